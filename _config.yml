@@ -1,0 +1,43 @@
+# Book settings (jupyter-book 1.x). tools/build_book.py adds the offline assets and, when
+# REPO_URL is given to make, the repository and launch buttons.
+title: "The Two-Link Arm"
+author: "the twolink-book contributors"
+copyright: "2026"
+only_build_toc_files: true
+exclude_patterns: [_build, .venv, _assets, "**.ipynb_checkpoints", README.md, tests, benchmarks]
+
+execute:
+  execute_notebooks: force
+  timeout: 600
+  allow_errors: false
+
+parse:
+  myst_enable_extensions: [amsmath, dollarmath, colon_fence, deflist, linkify, substitution]
+
+bibtex_bibfiles:
+  - references.bib
+
+repository:
+  url: https://github.com/twolink-book/twolink-book  # replaced by REPO_URL at build time
+  branch: main
+
+html:
+  use_repository_button: false
+  use_issues_button: false
+  use_edit_page_button: false
+  use_download_button: true
+  use_fullscreen_button: true
+  home_page_in_navbar: true
+
+sphinx:
+  config:
+    nb_execution_raise_on_error: true
+    nb_execution_show_tb: true
+    nb_merge_streams: true
+    numfig: true
+    math_numfig: true
+    math_eqref_format: "({number})"
+    bibtex_reference_style: author_year
+    html_show_copyright: false
+    suppress_warnings: ["mystnb.unknown_mime_type"]
+    nitpick_ignore_regex: [["py:class", ".*"]]

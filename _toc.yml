@@ -1,0 +1,9 @@
+format: jb-book
+root: book/intro
+parts:
+  - caption: Chapters
+    chapters:
+      - file: notebooks/01_equations_of_motion
+  - caption: Back matter
+    chapters:
+      - file: book/references

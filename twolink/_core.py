@@ -1,0 +1,173 @@
+"""Compiled inner loop: plant integration and joint PID over whole robot periods.
+
+This module is the only place where speed matters. Its functions work on plain floats and
+flat float arrays so that numba can compile them (``cache=True``); without numba (or with the
+environment variable ``TWOLINK_NO_NUMBA=1``) the very same source runs as ordinary Python,
+about a hundred times slower but with identical results.
+
+Parameter arrays ``P`` (the plant) and ``M`` (the controller's model, for the gravity
+feed-forward) follow :meth:`twolink.RobotParams.as_array`:
+``L1 L2 m1 m2 rc1 rc2 I1 I2 g friction q1lo q1hi q2lo q2hi``.
+"""
+
+from __future__ import annotations
+
+import math
+import os
+
+import numpy as np
+
+try:  # pragma: no cover - exercised by the fallback test in a subprocess
+    if os.environ.get("TWOLINK_NO_NUMBA", "") not in ("", "0"):
+        raise ImportError("disabled by TWOLINK_NO_NUMBA")
+    from numba import njit, prange
+
+    HAVE_NUMBA = True
+except ImportError:  # pragma: no cover
+    HAVE_NUMBA = False
+    prange = range
+
+    def njit(*args, **kwargs):
+        if args and callable(args[0]):
+            return args[0]
+        return lambda f: f
+
+
+#: Joint speed (rad/s) beyond which a simulation is declared diverged.
+MAX_SPEED = 1.0e4
+
+# indices into the controller state array ``cs``
+CS_INTEGRAL1, CS_INTEGRAL2, CS_EPREV1, CS_EPREV2, CS_STARTED = 0, 1, 2, 3, 4
+CS_SIZE = 5
+
+
+@njit(cache=True)
+def accel(P, q1, q2, w1, w2, t1, t2, lock1, lock2):
+    """Joint accelerations of the plant; a locked joint has zero acceleration."""
+    L1, m2, rc2 = P[0], P[3], P[5]
+    s2, c2 = math.sin(q2), math.cos(q2)
+    a11 = P[2] * P[4] ** 2 + P[6] + m2 * (L1 * L1 + rc2 * rc2 + 2.0 * L1 * rc2 * c2) + P[7]
+    a12 = m2 * (rc2 * rc2 + L1 * rc2 * c2) + P[7]
+    a22 = m2 * rc2 * rc2 + P[7]
+    h = m2 * L1 * rc2 * s2
+    g = P[8]
+    c12 = math.cos(q1 + q2)
+    g2 = g * m2 * rc2 * c12
+    g1 = g * (P[2] * P[4] + m2 * L1) * math.cos(q1) + g2
+    r1 = t1 + h * (2.0 * w1 * w2 + w2 * w2) - g1 - P[9] * w1
+    r2 = t2 - h * w1 * w1 - g2 - P[9] * w2
+    if lock1 and lock2:
+        return 0.0, 0.0
+    if lock2:
+        return r1 / a11, 0.0
+    if lock1:
+        return 0.0, r2 / a22
+    det = a11 * a22 - a12 * a12
+    return (a22 * r1 - a12 * r2) / det, (a11 * r2 - a12 * r1) / det
+
+
+@njit(cache=True)
+def gravity_ff(M, q1, q2):
+    """Gravity torques of the model ``M`` (the controller's feed-forward)."""
+    c12 = math.cos(q1 + q2)
+    g2 = M[8] * M[3] * M[5] * c12
+    return M[8] * (M[2] * M[4] + M[3] * M[0]) * math.cos(q1) + g2, g2
+
+
+@njit(cache=True)
+def rk4(P, q1, q2, w1, w2, t1, t2, h, lock1, lock2):
+    """One classical Runge-Kutta step of length ``h`` with constant torque."""
+    a1, b1 = accel(P, q1, q2, w1, w2, t1, t2, lock1, lock2)
+    k = 0.5 * h
+    a2, b2 = accel(P, q1 + k * w1, q2 + k * w2, w1 + k * a1, w2 + k * b1, t1, t2, lock1, lock2)
+    v1, v2 = w1 + k * a1, w2 + k * b1
+    a3, b3 = accel(P, q1 + k * v1, q2 + k * v2, w1 + k * a2, w2 + k * b2, t1, t2, lock1, lock2)
+    u1, u2 = w1 + k * a2, w2 + k * b2
+    a4, b4 = accel(P, q1 + h * u1, q2 + h * u2, w1 + h * a3, w2 + h * b3, t1, t2, lock1, lock2)
+    z1, z2 = w1 + h * a3, w2 + h * b3
+    nq1 = q1 + h / 6.0 * (w1 + 2.0 * v1 + 2.0 * u1 + z1)
+    nq2 = q2 + h / 6.0 * (w2 + 2.0 * v2 + 2.0 * u2 + z2)
+    nw1 = w1 + h / 6.0 * (a1 + 2.0 * a2 + 2.0 * a3 + a4)
+    nw2 = w2 + h / 6.0 * (b1 + 2.0 * b2 + 2.0 * b3 + b4)
+    if lock1:
+        nq1, nw1 = q1, 0.0
+    if lock2:
+        nq2, nw2 = q2, 0.0
+    return nq1, nq2, nw1, nw2
+
+
+@njit(cache=True)
+def run_periods(P, M, x, cs, tau, qd_ref, gains, ff, n_sub, dt, n_rk, limits_on, lock1, lock2,
+                out_q, out_qd, out_tau, offset):
+    """Advance the closed loop over ``len(qd_ref)`` robot periods.
+
+    Within each robot period of ``n_sub`` controller steps of length ``dt``: the PID is
+    evaluated at every controller step from the current state (updating its integral and
+    its previous error); the torque applied to the plant is the PID output of the first
+    step of the period, held for the whole period (zero-order hold); the plant is integrated
+    with ``n_rk`` RK4 steps per controller step; with ``limits_on`` a joint beyond its limit
+    is clamped to it and its outward velocity zeroed (the course's dynamics functions).
+
+    Parameters (all arrays are modified in place)
+    ----------
+    x : (4,) state ``q1 q2 qd1 qd2``; cs : (5,) PID state; tau : (2,) held torque
+    qd_ref : (n, 2) velocity reference of each period; gains : (3, 2) rows Kp, Ki, Kd
+    ff : (2,) 1.0 where the joint adds the model's gravity torque, else 0.0
+    out_q, out_qd, out_tau : (N+1, 2) outputs; sample ``offset + k`` is written after step k.
+
+    Returns
+    -------
+    int
+        ``-1`` on success, else the output index of the first invalid sample.
+    """
+    q1, q2, w1, w2 = x[0], x[1], x[2], x[3]
+    h = dt / n_rk
+    q1lo, q1hi, q2lo, q2hi = P[10], P[11], P[12], P[13]
+    idx = offset
+    for n in range(qd_ref.shape[0]):
+        r1, r2 = qd_ref[n, 0], qd_ref[n, 1]
+        for s in range(n_sub):
+            e1, e2 = r1 - w1, r2 - w2
+            if cs[CS_STARTED] == 0.0:
+                cs[CS_EPREV1], cs[CS_EPREV2], cs[CS_STARTED] = e1, e2, 1.0
+            # rectangular integral of the velocity error (report eq. 19) and Euler difference (eq. 20, corrected)
+            cs[CS_INTEGRAL1] += cs[CS_EPREV1] * dt
+            cs[CS_INTEGRAL2] += cs[CS_EPREV2] * dt
+            d1, d2 = (e1 - cs[CS_EPREV1]) / dt, (e2 - cs[CS_EPREV2]) / dt
+            cs[CS_EPREV1], cs[CS_EPREV2] = e1, e2
+            if s == 0:
+                u1 = gains[0, 0] * e1 + gains[1, 0] * cs[CS_INTEGRAL1] + gains[2, 0] * d1
+                u2 = gains[0, 1] * e2 + gains[1, 1] * cs[CS_INTEGRAL2] + gains[2, 1] * d2
+                if ff[0] != 0.0 or ff[1] != 0.0:
+                    f1, f2 = gravity_ff(M, q1, q2)
+                    u1 += ff[0] * f1
+                    u2 += ff[1] * f2
+                tau[0], tau[1] = u1, u2
+            out_tau[idx, 0], out_tau[idx, 1] = tau[0], tau[1]
+            for _ in range(n_rk):
+                q1, q2, w1, w2 = rk4(P, q1, q2, w1, w2, tau[0], tau[1], h, lock1, lock2)
+                if limits_on:
+                    if q1 > q1hi:
+                        q1 = q1hi
+                        if w1 > 0.0:
+                            w1 = 0.0
+                    elif q1 < q1lo:
+                        q1 = q1lo
+                        if w1 < 0.0:
+                            w1 = 0.0
+                    if q2 > q2hi:
+                        q2 = q2hi
+                        if w2 > 0.0:
+                            w2 = 0.0
+                    elif q2 < q2lo:
+                        q2 = q2lo
+                        if w2 < 0.0:
+                            w2 = 0.0
+            idx += 1
+            out_q[idx, 0], out_q[idx, 1], out_qd[idx, 0], out_qd[idx, 1] = q1, q2, w1, w2
+            if not (abs(w1) < MAX_SPEED and abs(w2) < MAX_SPEED and abs(q1) < 1e6 and abs(q2) < 1e6):
+                x[0], x[1], x[2], x[3] = q1, q2, w1, w2
+                return idx
+    out_tau[idx, 0], out_tau[idx, 1] = tau[0], tau[1]
+    x[0], x[1], x[2], x[3] = q1, q2, w1, w2
+    return -1

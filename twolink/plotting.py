@@ -1,0 +1,254 @@
+"""One consistent figure style for the whole book.
+
+Every helper labels its axes with units and returns the matplotlib objects so a chapter can
+add to them. Animations render to self-contained HTML (:func:`animation_html`) that needs no
+CDN: matplotlib's player icons (normally fetched from a font CDN) are replaced by text.
+"""
+
+from __future__ import annotations
+
+import re
+from collections.abc import Sequence
+
+import matplotlib
+
+matplotlib.use("Agg") if matplotlib.get_backend().lower() in ("", "agg") else None
+import matplotlib.pyplot as plt  # noqa: E402
+import numpy as np  # noqa: E402
+from matplotlib import animation  # noqa: E402
+
+from .kinematics import joint_positions  # noqa: E402
+from .params import RobotParams  # noqa: E402
+
+__all__ = [
+    "COLORS", "STYLE", "use_style", "plot_joints", "plot_torques", "plot_task", "draw_arm",
+    "plot_snapshots", "animate", "animation_html",
+]
+
+#: Colours: joint 1 / x, joint 2 / y, reference, arm, obstacle.
+COLORS = {"j1": "#1f5fa8", "j2": "#d1495b", "ref": "#555555", "arm": "#2e3440", "elbow": "#edae49",
+          "obstacle": "#8c564b", "limit": "#999999", "workspace": "#e8eef6", "path": "#00798c"}
+
+STYLE = {
+    "figure.figsize": (7.0, 3.2), "figure.dpi": 100, "savefig.dpi": 100, "font.size": 10,
+    "axes.grid": True, "grid.alpha": 0.3, "axes.spines.top": False, "axes.spines.right": False,
+    "legend.frameon": False, "lines.linewidth": 1.6, "figure.constrained_layout.use": True,
+}
+
+
+def use_style() -> None:
+    """Apply the book's matplotlib style (called on import of this module)."""
+    plt.rcParams.update(STYLE)
+
+
+use_style()
+
+
+def _deg(a):
+    return np.degrees(np.asarray(a))
+
+
+def plot_joints(res, *, which: str = "q", ax=None, limits: bool = False, title: str | None = None):
+    """Joint angles (``which="q"``, deg) or velocities (``"qd"``, deg/s) against time, with references if any.
+
+    Parameters
+    ----------
+    res : twolink.sim.SimResult
+    which : {"q", "qd"}
+    ax : matplotlib Axes, optional
+    limits : bool
+        Draw the plant's joint limits (dashed).
+
+    Returns
+    -------
+    matplotlib.axes.Axes
+
+    Examples
+    --------
+    >>> from twolink.sim import simulate
+    >>> ax = plot_joints(simulate((0.0, 0.0), 0.1))
+    >>> ax.get_ylabel()
+    'joint angle (deg)'
+    """
+    if ax is None:
+        _, ax = plt.subplots()
+    data, ref = (res.q, res.q_ref) if which == "q" else (res.qd, res.qd_ref)
+    unit = "joint angle (deg)" if which == "q" else "joint velocity (deg/s)"
+    sym = "q" if which == "q" else r"\dot q"
+    for j, c in ((0, COLORS["j1"]), (1, COLORS["j2"])):
+        ax.plot(res.t, _deg(data[:, j]), color=c, label=f"${sym}_{j + 1}$")
+        if ref is not None:
+            ax.plot(res.t, _deg(ref[:, j]), color=c, ls="--", lw=1.0, alpha=0.8, label=f"${sym}_{{{j + 1},ref}}$")
+    if limits and which == "q":
+        for j, c in ((0, COLORS["j1"]), (1, COLORS["j2"])):
+            for v in _deg(res.params.limits[j]):
+                ax.axhline(v, color=c, ls=":", lw=0.9)
+    ax.set_xlabel("time (s)")
+    ax.set_ylabel(unit)
+    ax.legend(ncol=4 if ref is not None else 2, fontsize=8)
+    if title:
+        ax.set_title(title)
+    return ax
+
+
+def plot_torques(res, *, ax=None, title: str | None = None):
+    """Applied joint torques (N m) against time (the held values, drawn as steps).
+
+    Examples
+    --------
+    >>> from twolink.sim import simulate
+    >>> plot_torques(simulate((0.0, 0.0), 0.1)).get_ylabel()
+    'torque (N m)'
+    """
+    if ax is None:
+        _, ax = plt.subplots()
+    for j, c in ((0, COLORS["j1"]), (1, COLORS["j2"])):
+        ax.step(res.t, res.tau[:, j], where="post", color=c, label=rf"$\tau_{j + 1}$")
+    ax.set_xlabel("time (s)")
+    ax.set_ylabel("torque (N m)")
+    ax.legend(fontsize=8)
+    if title:
+        ax.set_title(title)
+    return ax
+
+
+def plot_task(res, *, ref=None, axes=None, title: str | None = None):
+    """End-effector ``x`` and ``y`` (m) against time, with a task-space reference ``ref=(x_ref, y_ref)`` if given.
+
+    Returns
+    -------
+    tuple of two Axes
+    """
+    if axes is None:
+        _, axes = plt.subplots(1, 2, figsize=(8, 3))
+    for ax, val, r, name, c in zip(axes, (res.x, res.y), (None, None) if ref is None else ref, "xy", (COLORS["j1"], COLORS["j2"])):
+        ax.plot(res.t, val, color=c, label=f"${name}$")
+        if r is not None:
+            ax.plot(res.t, r, color=COLORS["ref"], ls="--", lw=1.0, label=f"${name}_{{ref}}$")
+        ax.set_xlabel("time (s)")
+        ax.set_ylabel(f"{name} (m)")
+        ax.legend(fontsize=8)
+    if title:
+        axes[0].figure.suptitle(title)
+    return axes
+
+
+def draw_arm(ax, q, p: RobotParams | None = None, *, alpha: float = 1.0, color: str | None = None, lw: float = 2.5):
+    """Draw the arm at joint angles ``q`` on ``ax``; returns the line artist."""
+    pts = joint_positions(q, p)
+    (line,) = ax.plot(pts[:, 0], pts[:, 1], "-o", color=color or COLORS["arm"], lw=lw, ms=3.5, alpha=alpha,
+                      mfc=COLORS["elbow"], mec=color or COLORS["arm"])
+    return line
+
+
+def _xy_axes(ax, p: RobotParams, background=None):
+    if background is not None:
+        background(ax)
+    reach = p.L1 + p.L2
+    ax.plot(0, 0, "ks", ms=6)
+    ax.set_aspect("equal")
+    ax.set_xlim(-0.4, reach + 0.1)
+    ax.set_ylim(-reach - 0.1, reach + 0.1)
+    ax.set_xlabel("$x_0$ (m)")
+    ax.set_ylabel("$y_0$ (m)")
+
+
+def plot_snapshots(res, *, every: float = 0.5, ax=None, ref_path: Sequence | None = None, background=None,
+                   title: str | None = None):
+    """The arm drawn every ``every`` seconds over the plane (the report's "XY plot every 0.5 s").
+
+    Parameters
+    ----------
+    res : SimResult
+    every : float
+        Time between snapshots (s); later snapshots are drawn darker.
+    ref_path : (x, y) arrays, optional
+        A reference path to draw (dashed).
+    background : callable, optional
+        ``background(ax)`` draws e.g. the reachable workspace first.
+
+    Examples
+    --------
+    >>> from twolink.sim import simulate
+    >>> ax = plot_snapshots(simulate((0.0, 0.0), 1.0))
+    >>> len(ax.lines) > 3
+    True
+    """
+    if ax is None:
+        _, ax = plt.subplots(figsize=(5, 5))
+    _xy_axes(ax, res.params, background)
+    idx = res.indices_every(every)
+    for n, i in enumerate(idx):
+        draw_arm(ax, res.q[i], res.params, alpha=0.25 + 0.75 * n / max(1, len(idx) - 1))
+    if ref_path is not None:
+        ax.plot(ref_path[0], ref_path[1], ls="--", color=COLORS["ref"], lw=1.0, label="reference path")
+    ax.plot(res.x, res.y, color=COLORS["path"], lw=1.2, label="end-effector path")
+    ax.legend(fontsize=8, loc="lower left")
+    if title:
+        ax.set_title(title)
+    return ax
+
+
+_ICONS = {"fa-minus": "&minus;", "fa-fast-backward": "&#9198;", "fa-step-backward": "&#9664;&#10073;",
+          "fa-play fa-flip-horizontal": "&#9664;", "fa-pause": "&#10073;&#10073;", "fa-play": "&#9654;",
+          "fa-step-forward": "&#10073;&#9654;", "fa-fast-forward": "&#9197;", "fa-plus": "+"}
+
+
+def animation_html(anim: animation.Animation, *, default_mode: str = "once") -> str:
+    """Self-contained HTML (jshtml) of a matplotlib animation, with no request to any other host.
+
+    Examples
+    --------
+    >>> from twolink.sim import simulate
+    >>> html = animation_html(animate(simulate((0.0, 0.0), 0.2), fps=10))
+    >>> "http" in html, "<img" in html
+    (False, True)
+    """
+    html = anim.to_jshtml(default_mode=default_mode)
+    html = re.sub(r'<link rel="stylesheet"\s+href="https?://[^"]*font-awesome[^"]*">', "", html)
+    for cls, text in sorted(_ICONS.items(), key=lambda kv: -len(kv[0])):
+        html = html.replace(f'<i class="fa {cls}"></i>', f'<span aria-hidden="true">{text}</span>')
+    plt.close(anim._fig)
+    return html
+
+
+def animate(res, *, fps: int = 20, duration: float | None = None, background=None, ref_path=None, extra=None,
+            title: str | None = None, figsize=(4.2, 4.2), dpi: int = 72) -> animation.FuncAnimation:
+    """Animate a run: the arm and the end-effector trace, ``fps`` frames per simulated second.
+
+    Parameters
+    ----------
+    res : SimResult
+    fps : int
+        Frames per second of simulated time (also the playback rate).
+    background, ref_path : as in :func:`plot_snapshots`
+    extra : callable, optional
+        ``extra(ax)`` draws static things (an obstacle, a via point) once.
+
+    Returns
+    -------
+    matplotlib.animation.FuncAnimation
+        Pass it to :func:`animation_html` and display the result with ``IPython.display.HTML``.
+    """
+    fig, ax = plt.subplots(figsize=figsize, dpi=dpi)
+    _xy_axes(ax, res.params, background)
+    if extra is not None:
+        extra(ax)
+    if ref_path is not None:
+        ax.plot(ref_path[0], ref_path[1], ls="--", color=COLORS["ref"], lw=1.0)
+    t_end = res.t[-1] if duration is None else min(duration, res.t[-1])
+    frames = np.unique(np.searchsorted(res.t, np.arange(0.0, t_end + 1e-9, 1.0 / fps)).clip(0, res.t.size - 1))
+    arm = draw_arm(ax, res.q[0], res.params)
+    (trace,) = ax.plot([], [], color=COLORS["path"], lw=1.0)
+    label = ax.text(0.02, 0.97, "", transform=ax.transAxes, va="top", fontsize=9)
+    if title:
+        ax.set_title(title, fontsize=10)
+
+    def update(i):
+        pts = joint_positions(res.q[i], res.params)
+        arm.set_data(pts[:, 0], pts[:, 1])
+        trace.set_data(res.x[: i + 1], res.y[: i + 1])
+        label.set_text(f"t = {res.t[i]:.2f} s")
+        return arm, trace, label
+
+    return animation.FuncAnimation(fig, update, frames=frames, interval=1000 / fps, blit=True)

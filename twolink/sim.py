@@ -1,0 +1,275 @@
+r"""The simulator every chapter uses.
+
+Two clocks, as in the course: the **controller period** ``dt`` (default 1 ms), at which the
+joint PID is evaluated and the plant is integrated (fixed-step RK4), and the **robot period**
+``hold`` (default 10 ms), at which the torque actually reaching the robot and the velocity
+reference are refreshed (a zero-order hold: the robot gets every tenth PID output). All
+multi-rate decisions use integer step counters, never float remainders.
+
+Use :func:`simulate` for a run whose references are known in advance (Chapters 1-3) and
+:class:`JointLoop` to step robot period by robot period when Python logic decides the next
+velocity reference (task-space feedback, sensing and re-planning in Chapters 4-5).
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from . import _core
+from ._validate import pair_array, params_or_default
+from .control import JointPID, zero_torque
+from .errors import ParameterError, ShapeError, SimulationDiverged
+from .kinematics import fk
+from .params import RobotParams
+
+__all__ = ["SimResult", "JointLoop", "simulate", "steps_per_period"]
+
+
+def steps_per_period(dt: float, hold: float) -> int:
+    """Number of controller steps in one robot period; ``hold`` must be a whole multiple of ``dt``.
+
+    Examples
+    --------
+    >>> steps_per_period(1e-3, 1e-2), steps_per_period(2e-3, 1e-2)
+    (10, 5)
+    >>> steps_per_period(3e-3, 1e-2)
+    Traceback (most recent call last):
+    ...
+    twolink.errors.ParameterError: hold (0.01 s) must be a whole multiple of dt (0.003 s)
+    """
+    for name, v in (("dt", dt), ("hold", hold)):
+        if not (isinstance(v, (int, float, np.floating)) and math.isfinite(v) and v > 0):
+            raise ParameterError(f"{name} must be a finite time > 0 s, got {v!r}")
+    n = round(hold / dt)
+    if n < 1 or abs(n * dt - hold) > 1e-9 * hold:
+        raise ParameterError(f"hold ({hold:g} s) must be a whole multiple of dt ({dt:g} s)")
+    return int(n)
+
+
+def _readonly(a: np.ndarray | None) -> np.ndarray | None:
+    if a is not None:
+        a.setflags(write=False)
+    return a
+
+
+@dataclass(frozen=True)
+class SimResult:
+    """A simulated run, sampled at every controller step ``t = k dt``.
+
+    Attributes
+    ----------
+    t : (N+1,) times (s)
+    q, qd : (N+1, 2) joint angles (rad) and velocities (rad/s)
+    tau : (N+1, 2) torque applied to the plant during the step that starts at ``t`` (N m)
+    x, y : (N+1,) end-effector position (m)
+    q_ref, qd_ref : (N+1, 2) or None; the references, where the run had any
+    params : RobotParams, the plant
+    dt, hold : controller and robot periods (s)
+    """
+
+    t: np.ndarray
+    q: np.ndarray
+    qd: np.ndarray
+    tau: np.ndarray
+    x: np.ndarray
+    y: np.ndarray
+    q_ref: np.ndarray | None = None
+    qd_ref: np.ndarray | None = None
+    params: RobotParams = field(default_factory=RobotParams)
+    dt: float = 1e-3
+    hold: float = 1e-2
+
+    def __post_init__(self) -> None:
+        for name in ("t", "q", "qd", "tau", "x", "y", "q_ref", "qd_ref"):
+            _readonly(getattr(self, name))
+
+    @property
+    def robot_instants(self) -> np.ndarray:
+        """Indices of the robot-period instants ``t = n hold`` (where the hold refreshes)."""
+        return np.arange(0, self.t.size, steps_per_period(self.dt, self.hold))
+
+    def indices_every(self, interval: float) -> np.ndarray:
+        """Indices of samples every ``interval`` seconds (e.g. 0.5 s snapshots), first and last included."""
+        step = max(1, round(interval / self.dt))
+        idx = np.arange(0, self.t.size, step)
+        return idx if idx[-1] == self.t.size - 1 else np.append(idx, self.t.size - 1)
+
+
+class JointLoop:
+    """Closed joint loop stepped one robot period at a time.
+
+    Parameters
+    ----------
+    controller : JointPID
+        The joint controller (its model defaults to ``params``).
+    q0, qd0 : pair of float
+        Initial joint angles (rad) and velocities (rad/s).
+    t_end : float
+        Length of the run (s); a whole number of robot periods.
+    params : RobotParams, optional
+        The robot (course defaults).
+    plant : RobotParams, optional
+        The simulated robot if it differs from the controller's model (model mismatch).
+    dt, hold : float
+        Controller and robot periods (s).
+    joint_limits : bool
+        Clamp at the plant's joint limits and zero the outward velocity (Tasks 3-5).
+    lock : pair of bool
+        Lock a joint rigidly in place (used for Ziegler-Nichols with the other joint held).
+    rk_substeps : int
+        RK4 steps per controller period.
+
+    Examples
+    --------
+    >>> from twolink.control import JointPID, PIDGains
+    >>> loop = JointLoop(JointPID(PIDGains(Kp=(200, 37.5))), q0=(0.0, 0.0), t_end=0.05)
+    >>> for _ in range(loop.n_periods):
+    ...     loop.step(qd_ref=(0.0, 0.0))
+    >>> res = loop.result()
+    >>> res.t.size, float(abs(res.q).max()) < 1e-9
+    (51, True)
+    """
+
+    def __init__(self, controller: JointPID | None, q0, qd0=(0.0, 0.0), *, t_end: float = 5.0,
+                 params: RobotParams | None = None, plant: RobotParams | None = None,
+                 dt: float = 1e-3, hold: float = 1e-2, joint_limits: bool = False,
+                 lock=(False, False), rk_substeps: int = 1):
+        controller = zero_torque() if controller is None else controller
+        if not isinstance(controller, JointPID):
+            raise ShapeError(f"controller must be a twolink.control.JointPID, got {type(controller).__name__}")
+        self.params = params_or_default(params)
+        self.plant = self.params if plant is None else params_or_default(plant)
+        model = controller.model if controller.model is not None else self.params
+        self.n_sub = steps_per_period(dt, hold)
+        if not (math.isfinite(t_end) and t_end > 0):
+            raise ParameterError(f"t_end must be a finite time > 0 s, got {t_end!r}")
+        n_periods = round(t_end / hold)
+        if n_periods < 1 or abs(n_periods * hold - t_end) > 1e-9 * max(1.0, t_end):
+            raise ParameterError(f"t_end ({t_end:g} s) must be a whole number of robot periods ({hold:g} s)")
+        if not (isinstance(rk_substeps, (int, np.integer)) and rk_substeps >= 1):
+            raise ParameterError(f"rk_substeps must be an integer >= 1, got {rk_substeps!r}")
+        lock = tuple(bool(v) for v in lock)
+        if len(lock) != 2:
+            raise ParameterError(f"lock must be a pair of bools, got {lock!r}")
+        q0, qd0 = pair_array(q0, "q0"), pair_array(qd0, "qd0")
+        if q0.shape != (2,) or qd0.shape != (2,):
+            raise ShapeError(f"q0 and qd0 must have shape (2,), got {q0.shape} and {qd0.shape}")
+        if joint_limits:
+            lim = self.plant.limits
+            if np.any(q0 < lim[:, 0] - 1e-12) or np.any(q0 > lim[:, 1] + 1e-12):
+                raise ParameterError(f"q0 = {np.degrees(q0).round(3)} deg lies outside the joint limits {np.degrees(lim).round(3).tolist()} deg")
+        self.controller, self.dt, self.hold, self.n_periods = controller, float(dt), float(hold), int(n_periods)
+        self.joint_limits, self.lock, self.rk_substeps = bool(joint_limits), lock, int(rk_substeps)
+        self._P, self._M = self.plant.as_array(), model.as_array()
+        self._gains, self._ff = controller.gain_array(), controller.feedforward_flags()
+        self._x = np.array([q0[0], q0[1], qd0[0], qd0[1]], dtype=float)
+        self._cs = np.zeros(_core.CS_SIZE)
+        self._tau = np.zeros(2)
+        N = self.n_periods * self.n_sub
+        self._q, self._qd, self._out_tau = np.empty((N + 1, 2)), np.empty((N + 1, 2)), np.zeros((N + 1, 2))
+        self._q[0], self._qd[0] = q0, qd0
+        self._qd_ref_held = np.zeros((self.n_periods, 2))
+        self.k = 0  # robot periods done
+
+    @property
+    def t(self) -> float:
+        """Current time (s)."""
+        return self.k * self.hold
+
+    @property
+    def q(self) -> np.ndarray:
+        return self._x[:2].copy()
+
+    @property
+    def qd(self) -> np.ndarray:
+        return self._x[2:].copy()
+
+    @property
+    def done(self) -> bool:
+        return self.k >= self.n_periods
+
+    def step(self, qd_ref, n: int = 1) -> None:
+        """Advance ``n`` robot periods with the velocity reference(s) ``qd_ref``, shape (2,) or (n, 2)."""
+        ref = np.ascontiguousarray(np.broadcast_to(pair_array(qd_ref, "qd_ref"), (n, 2)), dtype=float)
+        if self.k + n > self.n_periods:
+            raise ParameterError(f"cannot step {n} period(s): only {self.n_periods - self.k} of {self.n_periods} left")
+        bad = _core.run_periods(self._P, self._M, self._x, self._cs, self._tau, ref, self._gains, self._ff,
+                                self.n_sub, self.dt, self.rk_substeps, self.joint_limits, self.lock[0], self.lock[1],
+                                self._q, self._qd, self._out_tau, self.k * self.n_sub)
+        self._qd_ref_held[self.k:self.k + n] = ref
+        if bad >= 0:
+            raise SimulationDiverged(
+                f"simulation diverged at t = {bad * self.dt:.4g} s (q = {self._q[bad]}, qd = {self._qd[bad]}): "
+                f"joint speed exceeded {_core.MAX_SPEED:g} rad/s or became non-finite; "
+                "lower the gains, or shorten dt/hold",
+                time=bad * self.dt,
+            )
+        self.k += n
+
+    def result(self, q_ref=None, qd_ref=None) -> SimResult:
+        """The run so far as a :class:`SimResult` (references optional, sampled like ``t``)."""
+        m = self.k * self.n_sub + 1
+        q, qd, tau = self._q[:m].copy(), self._qd[:m].copy(), self._out_tau[:m].copy()
+        x, y = fk(q, self.plant)
+        t = np.arange(m) * self.dt
+        cut = lambda a: None if a is None else np.array(a, dtype=float)[:m].copy()  # noqa: E731
+        return SimResult(t, q, qd, tau, x, y, cut(q_ref), cut(qd_ref), self.plant, self.dt, self.hold)
+
+
+def simulate(q0, t_end: float = 5.0, *, controller: JointPID | None = None,
+             reference: Callable | None = None, params: RobotParams | None = None,
+             plant: RobotParams | None = None, qd0=(0.0, 0.0), dt: float = 1e-3, hold: float = 1e-2,
+             joint_limits: bool = False, lock=(False, False), rk_substeps: int = 1) -> SimResult:
+    """Simulate the arm under a joint controller for ``t_end`` seconds.
+
+    Parameters
+    ----------
+    q0 : pair of float
+        Initial joint angles (rad).
+    t_end : float
+        Duration (s), a whole number of robot periods.
+    controller : JointPID, optional
+        ``None`` applies zero torque (Task 1); :func:`twolink.control.gravity_compensation`
+        applies :math:`\\tau = G(q)`; a :class:`~twolink.control.JointPID` tracks ``reference``.
+    reference : callable, optional
+        ``reference(t) -> (q_ref, qd_ref)`` vectorised over a time array (e.g. a
+        :class:`~twolink.trajectory.CubicTrajectory`). The velocity reference is sampled at
+        each robot-period instant and held. Default: hold still (zero velocity reference).
+    params, plant, qd0, dt, hold, joint_limits, lock, rk_substeps
+        As in :class:`JointLoop`.
+
+    Returns
+    -------
+    SimResult
+
+    Raises
+    ------
+    SimulationDiverged
+        If the state becomes non-finite or a joint spins faster than 1e4 rad/s.
+
+    Examples
+    --------
+    Gravity compensation holds the arm still (the report's Task 1, second case):
+
+    >>> from twolink.control import gravity_compensation
+    >>> res = simulate((0.0, 0.0), 5.0, controller=gravity_compensation())
+    >>> float(np.abs(res.q).max()) < 1e-12
+    True
+    """
+    loop = JointLoop(controller, q0, qd0, t_end=t_end, params=params, plant=plant, dt=dt, hold=hold,
+                     joint_limits=joint_limits, lock=lock, rk_substeps=rk_substeps)
+    t = np.arange(loop.n_periods * loop.n_sub + 1) * loop.dt
+    if reference is None:
+        q_ref = qd_ref = None
+        held = np.zeros((loop.n_periods, 2))
+    else:
+        q_ref, qd_ref = (pair_array(a, "reference output") for a in reference(t))
+        if q_ref.shape != (t.size, 2) or qd_ref.shape != (t.size, 2):
+            raise ShapeError(f"reference(t) must return two arrays of shape {(t.size, 2)}, got {q_ref.shape} and {qd_ref.shape}")
+        held = qd_ref[: loop.n_periods * loop.n_sub : loop.n_sub]
+    loop.step(held, n=loop.n_periods)
+    return loop.result(q_ref, qd_ref)
