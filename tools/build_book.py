@@ -57,6 +57,7 @@ def main(argv: list[str]) -> int:
     OUT.mkdir(exist_ok=True)
     cfg_path = OUT / "_config.yml"
     cfg_path.write_text(yaml.safe_dump(effective_config(repo_url, offline), sort_keys=False))
+    os.environ["TWOLINK_STATIC_BUILD"] = "1"
     cmd = [str(Path(sys.executable).parent / "jupyter-book"), "build", str(ROOT), "--config", str(cfg_path),
            "--path-output", str(ROOT), "-W", "-n", "--keep-going", "--all", *argv]
     rc = subprocess.run(cmd, cwd=ROOT).returncode

@@ -1,0 +1,162 @@
+"""Sliders that work everywhere: live in JupyterLab, precomputed in the static book.
+
+:func:`explore` is the one entry point the chapters use. With a kernel it shows ipywidgets
+sliders that re-run ``draw`` on every change. When the book is built (``tools/build_book.py``
+sets ``TWOLINK_STATIC_BUILD=1``) there is no kernel behind the page, so it instead renders
+``draw`` once per slider value into a self-contained player (:func:`precomputed_player`):
+an HTML range input that swaps pre-rendered images, with a note saying so. No reader meets a
+dead slider.
+"""
+
+from __future__ import annotations
+
+import base64
+import html as _html
+import io
+import itertools
+import os
+import uuid
+from collections.abc import Callable, Sequence
+
+import matplotlib.pyplot as plt
+import numpy as np
+
+__all__ = ["static_build", "explore", "precomputed_player", "figure_png"]
+
+
+def static_build() -> bool:
+    """True while the static book is being built (no live kernel for the reader)."""
+    return os.environ.get("TWOLINK_STATIC_BUILD", "") not in ("", "0")
+
+
+def figure_png(fig, dpi: int = 80) -> str:
+    """A figure as a base64 PNG string (the figure is closed)."""
+    buf = io.BytesIO()
+    fig.savefig(buf, format="png", dpi=dpi)
+    plt.close(fig)
+    return base64.b64encode(buf.getvalue()).decode("ascii")
+
+
+def precomputed_player(draw: Callable[..., object], grid: dict[str, Sequence[float]], *, alt: str,
+                       fmt: str = "{:g}", dpi: int = 80, note: str | None = None) -> str:
+    """HTML with one range slider per parameter over pre-rendered figures.
+
+    Parameters
+    ----------
+    draw : callable
+        ``draw(**values)`` returns a matplotlib Figure (or draws on the current figure and
+        returns None).
+    grid : dict
+        Parameter name -> the values its slider steps through (at most a few dozen in all).
+    alt : str
+        Alt text of the image; ``{name}`` placeholders are filled with the current values.
+    note : str, optional
+        Text shown above the player (default: says the frames were computed at build time).
+
+    Returns
+    -------
+    str
+        Self-contained HTML (inline PNGs and a few lines of JavaScript, no external request).
+
+    Examples
+    --------
+    >>> def draw(k):
+    ...     fig, ax = plt.subplots(figsize=(2, 1))
+    ...     ax.plot([0, 1], [0, k])
+    ...     return fig
+    >>> html = precomputed_player(draw, {"k": [1.0, 2.0]}, alt="line of slope {k}")
+    >>> html.count("data:image/png;base64,"), 'type="range"' in html
+    (2, True)
+    """
+    names = list(grid)
+    values = [list(grid[n]) for n in names]
+    frames = {}
+    for combo in itertools.product(*[range(len(v)) for v in values]):
+        kwargs = {n: values[i][c] for i, (n, c) in enumerate(zip(names, combo))}
+        fig = draw(**kwargs)
+        frames[",".join(map(str, combo))] = figure_png(fig if fig is not None else plt.gcf(), dpi=dpi)
+    uid = "tl" + uuid.uuid5(uuid.NAMESPACE_OID, repr((names, values, alt))).hex[:10]
+    note = note or ("Computed when the book was built: drag the slider to step through the precomputed results. "
+                    "Open the notebook in JupyterLab to recompute for any value.")
+    first = ",".join("0" for _ in names)
+    rows = []
+    for i, n in enumerate(names):
+        labels = [fmt.format(v) for v in values[i]]
+        rows.append(
+            f'<label style="display:block;margin:.2em 0">{_html.escape(n)} = <output id="{uid}-o{i}">{labels[0]}</output><br>'
+            f'<input type="range" id="{uid}-s{i}" min="0" max="{len(labels) - 1}" step="1" value="0" '
+            f'aria-label="{_html.escape(n)}" data-labels="{_html.escape("|".join(labels))}" style="width:60%"></label>'
+        )
+    import json
+
+    script = (
+        f"(function(){{var F={json.dumps(frames)};var n={len(names)};var A={json.dumps(alt)};var N={json.dumps(names)};"
+        f"function up(){{var k=[];var a=A;for(var i=0;i<n;i++){{var s=document.getElementById('{uid}-s'+i);"
+        f"var L=s.dataset.labels.split('|');k.push(s.value);document.getElementById('{uid}-o'+i).textContent=L[s.value];"
+        f"a=a.split('{{'+N[i]+'}}').join(L[s.value]);}}var im=document.getElementById('{uid}-img');"
+        f"im.src='data:image/png;base64,'+F[k.join(',')];im.alt=a;}}"
+        f"for(var i=0;i<n;i++){{document.getElementById('{uid}-s'+i).addEventListener('input',up);}}up();}})();"
+    )
+    first_alt = alt
+    for i, n in enumerate(names):
+        first_alt = first_alt.replace("{" + n + "}", fmt.format(values[i][0]))
+    return (
+        f'<div class="twolink-player" id="{uid}"><p style="font-size:90%;margin:0 0 .3em 0"><em>{_html.escape(note)}</em></p>'
+        + "".join(rows)
+        + f'<img id="{uid}-img" src="data:image/png;base64,{frames[first]}" alt="{_html.escape(first_alt)}" style="max-width:100%">'
+        + f"<script>{script}</script></div>"
+    )
+
+
+def explore(draw: Callable[..., object], grid: dict[str, Sequence[float]], *, alt: str, live_ranges: dict | None = None,
+            fmt: str = "{:g}", dpi: int = 80, report: Callable[..., str] | None = None):
+    """Explore ``draw`` over parameters: live sliders with a kernel, a precomputed player in the static book.
+
+    Parameters
+    ----------
+    draw : callable
+        ``draw(**values) -> Figure``.
+    grid : dict
+        Parameter -> values for the precomputed player (and the live slider's default range).
+    alt : str
+        Alt text template for the images, e.g. ``"step response for Kp = {Kp}"``.
+    live_ranges : dict, optional
+        Parameter -> ``(min, max, step)`` for the live sliders (default: the grid's range).
+    report : callable, optional
+        ``report(**values) -> str`` printed under the live figure (e.g. metrics).
+
+    Returns
+    -------
+    The ipywidgets ``interactive`` object (live) or an ``IPython.display.HTML`` (static build).
+    """
+    from IPython.display import HTML, display
+
+    if static_build():
+        def draw_with_report(**kw):
+            fig = draw(**kw)
+            if report is not None:
+                fig = fig if fig is not None else plt.gcf()
+                fig.text(0.01, 0.005, report(**kw), fontsize=8, family="monospace", va="bottom")
+            return fig
+
+        return HTML(precomputed_player(draw_with_report, grid, alt=alt, fmt=fmt, dpi=dpi))
+
+    import ipywidgets as w
+
+    sliders = {}
+    for name, vals in grid.items():
+        lo, hi, step = (live_ranges or {}).get(name, (float(np.min(vals)), float(np.max(vals)), None))
+        step = step or (hi - lo) / 100
+        sliders[name] = w.FloatSlider(value=float(vals[0]), min=lo, max=hi, step=step, description=name,
+                                      continuous_update=False, readout_format=".4g", style={"description_width": "initial"},
+                                      layout=w.Layout(width="70%"))
+
+    def show(**kw):
+        fig = draw(**kw)
+        fig = fig if fig is not None else plt.gcf()
+        display(fig)
+        plt.close(fig)
+        if report is not None:
+            print(report(**kw))
+
+    return w.interactive(show, **sliders)
