@@ -1,6 +1,9 @@
 format: jb-book
 root: book/intro
 parts:
+  - caption: Getting started
+    chapters:
+      - file: book/parameters
   - caption: Chapters
     chapters:
       - file: notebooks/01_equations_of_motion

@@ -58,8 +58,20 @@ def main(argv: list[str]) -> int:
     cfg_path = OUT / "_config.yml"
     cfg_path.write_text(yaml.safe_dump(effective_config(repo_url, offline), sort_keys=False))
     os.environ["TWOLINK_STATIC_BUILD"] = "1"
-    cmd = [str(Path(sys.executable).parent / "jupyter-book"), "build", str(ROOT), "--config", str(cfg_path),
-           "--path-output", str(ROOT), "-W", "-n", "--keep-going", "--all", *argv]
+    cmd = [
+        str(Path(sys.executable).parent / "jupyter-book"),
+        "build",
+        str(ROOT),
+        "--config",
+        str(cfg_path),
+        "--path-output",
+        str(ROOT),
+        "-W",
+        "-n",
+        "--keep-going",
+        "--all",
+        *argv,
+    ]
     rc = subprocess.run(cmd, cwd=ROOT).returncode
     if rc == 0:
         print(f"\nThe book is in {OUT / 'html'}; open {OUT / 'html' / 'index.html'} in a browser.")

@@ -65,8 +65,22 @@ def main(argv: list[str]) -> int:
     changed = []
     for path in args.paths:
         if args.execute:
-            subprocess.run([sys.executable, "-m", "jupyter", "nbconvert", "--to", "notebook", "--execute", "--inplace",
-                            "--ExecutePreprocessor.timeout=600", path.name], cwd=path.parent, check=True)
+            subprocess.run(
+                [
+                    sys.executable,
+                    "-m",
+                    "jupyter",
+                    "nbconvert",
+                    "--to",
+                    "notebook",
+                    "--execute",
+                    "--inplace",
+                    "--ExecutePreprocessor.timeout=600",
+                    path.name,
+                ],
+                cwd=path.parent,
+                check=True,
+            )
         text = path.read_text()
         new = dumps(strip(json.loads(text)))
         if new != text:

@@ -15,8 +15,6 @@ from __future__ import annotations
 import math
 import os
 
-import numpy as np
-
 try:  # pragma: no cover - exercised by the fallback test in a subprocess
     if os.environ.get("TWOLINK_NO_NUMBA", "") not in ("", "0"):
         raise ImportError("disabled by TWOLINK_NO_NUMBA")
@@ -97,8 +95,7 @@ def rk4(P, q1, q2, w1, w2, t1, t2, h, lock1, lock2):
 
 
 @njit(cache=True)
-def run_periods(P, M, x, cs, tau, qd_ref, gains, ff, n_sub, dt, n_rk, limits_on, lock1, lock2,
-                out_q, out_qd, out_tau, offset):
+def run_periods(P, M, x, cs, tau, qd_ref, gains, ff, n_sub, dt, n_rk, limits_on, lock1, lock2, out_q, out_qd, out_tau, offset):
     """Advance the closed loop over ``len(qd_ref)`` robot periods.
 
     Within each robot period of ``n_sub`` controller steps of length ``dt``: the PID is

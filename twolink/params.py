@@ -12,9 +12,18 @@ from .errors import ParameterError
 __all__ = ["RobotParams", "PARAM_UNITS", "PARAM_DESCRIPTIONS"]
 
 PARAM_UNITS = {
-    "L1": "m", "L2": "m", "m1": "kg", "m2": "kg", "rc1": "m", "rc2": "m",
-    "I1": "kg m^2", "I2": "kg m^2", "g": "m/s^2", "friction": "N m s/rad",
-    "q1_limits": "rad", "q2_limits": "rad",
+    "L1": "m",
+    "L2": "m",
+    "m1": "kg",
+    "m2": "kg",
+    "rc1": "m",
+    "rc2": "m",
+    "I1": "kg m^2",
+    "I2": "kg m^2",
+    "g": "m/s^2",
+    "friction": "N m s/rad",
+    "q1_limits": "rad",
+    "q2_limits": "rad",
 }
 PARAM_DESCRIPTIONS = {
     "L1": "length of link 1 (joint 1 to joint 2)",

@@ -21,18 +21,45 @@ from .kinematics import joint_positions  # noqa: E402
 from .params import RobotParams  # noqa: E402
 
 __all__ = [
-    "COLORS", "STYLE", "use_style", "plot_joints", "plot_torques", "plot_task", "draw_arm",
-    "plot_snapshots", "animate", "animation_html",
+    "COLORS",
+    "STYLE",
+    "use_style",
+    "plot_joints",
+    "plot_torques",
+    "plot_task",
+    "draw_arm",
+    "plot_snapshots",
+    "animate",
+    "animation_html",
+    "plot_frames",
+    "plot_energy",
 ]
 
 #: Colours: joint 1 / x, joint 2 / y, reference, arm, obstacle.
-COLORS = {"j1": "#1f5fa8", "j2": "#d1495b", "ref": "#555555", "arm": "#2e3440", "elbow": "#edae49",
-          "obstacle": "#8c564b", "limit": "#999999", "workspace": "#e8eef6", "path": "#00798c"}
+COLORS = {
+    "j1": "#1f5fa8",
+    "j2": "#d1495b",
+    "ref": "#555555",
+    "arm": "#2e3440",
+    "elbow": "#edae49",
+    "obstacle": "#8c564b",
+    "limit": "#999999",
+    "workspace": "#e8eef6",
+    "path": "#00798c",
+}
 
 STYLE = {
-    "figure.figsize": (7.0, 3.2), "figure.dpi": 100, "savefig.dpi": 100, "font.size": 10,
-    "axes.grid": True, "grid.alpha": 0.3, "axes.spines.top": False, "axes.spines.right": False,
-    "legend.frameon": False, "lines.linewidth": 1.6, "figure.constrained_layout.use": True,
+    "figure.figsize": (7.0, 3.2),
+    "figure.dpi": 100,
+    "savefig.dpi": 100,
+    "font.size": 10,
+    "axes.grid": True,
+    "grid.alpha": 0.3,
+    "axes.spines.top": False,
+    "axes.spines.right": False,
+    "legend.frameon": False,
+    "lines.linewidth": 1.6,
+    "figure.constrained_layout.use": True,
 }
 
 
@@ -121,7 +148,9 @@ def plot_task(res, *, ref=None, axes=None, title: str | None = None):
     """
     if axes is None:
         _, axes = plt.subplots(1, 2, figsize=(8, 3))
-    for ax, val, r, name, c in zip(axes, (res.x, res.y), (None, None) if ref is None else ref, "xy", (COLORS["j1"], COLORS["j2"])):
+    for ax, val, r, name, c in zip(
+        axes, (res.x, res.y), (None, None) if ref is None else ref, "xy", (COLORS["j1"], COLORS["j2"])
+    ):
         ax.plot(res.t, val, color=c, label=f"${name}$")
         if r is not None:
             ax.plot(res.t, r, color=COLORS["ref"], ls="--", lw=1.0, label=f"${name}_{{ref}}$")
@@ -136,8 +165,17 @@ def plot_task(res, *, ref=None, axes=None, title: str | None = None):
 def draw_arm(ax, q, p: RobotParams | None = None, *, alpha: float = 1.0, color: str | None = None, lw: float = 2.5):
     """Draw the arm at joint angles ``q`` on ``ax``; returns the line artist."""
     pts = joint_positions(q, p)
-    (line,) = ax.plot(pts[:, 0], pts[:, 1], "-o", color=color or COLORS["arm"], lw=lw, ms=3.5, alpha=alpha,
-                      mfc=COLORS["elbow"], mec=color or COLORS["arm"])
+    (line,) = ax.plot(
+        pts[:, 0],
+        pts[:, 1],
+        "-o",
+        color=color or COLORS["arm"],
+        lw=lw,
+        ms=3.5,
+        alpha=alpha,
+        mfc=COLORS["elbow"],
+        mec=color or COLORS["arm"],
+    )
     return line
 
 
@@ -153,8 +191,9 @@ def _xy_axes(ax, p: RobotParams, background=None):
     ax.set_ylabel("$y_0$ (m)")
 
 
-def plot_snapshots(res, *, every: float = 0.5, ax=None, ref_path: Sequence | None = None, background=None,
-                   title: str | None = None):
+def plot_snapshots(
+    res, *, every: float = 0.5, ax=None, ref_path: Sequence | None = None, background=None, title: str | None = None
+):
     """The arm drawn every ``every`` seconds over the plane (the report's "XY plot every 0.5 s").
 
     Parameters
@@ -189,9 +228,17 @@ def plot_snapshots(res, *, every: float = 0.5, ax=None, ref_path: Sequence | Non
     return ax
 
 
-_ICONS = {"fa-minus": "&minus;", "fa-fast-backward": "&#9198;", "fa-step-backward": "&#9664;&#10073;",
-          "fa-play fa-flip-horizontal": "&#9664;", "fa-pause": "&#10073;&#10073;", "fa-play": "&#9654;",
-          "fa-step-forward": "&#10073;&#9654;", "fa-fast-forward": "&#9197;", "fa-plus": "+"}
+_ICONS = {
+    "fa-minus": "&minus;",
+    "fa-fast-backward": "&#9198;",
+    "fa-step-backward": "&#9664;&#10073;",
+    "fa-play fa-flip-horizontal": "&#9664;",
+    "fa-pause": "&#10073;&#10073;",
+    "fa-play": "&#9654;",
+    "fa-step-forward": "&#10073;&#9654;",
+    "fa-fast-forward": "&#9197;",
+    "fa-plus": "+",
+}
 
 
 def animation_html(anim: animation.Animation, *, default_mode: str = "once") -> str:
@@ -212,8 +259,18 @@ def animation_html(anim: animation.Animation, *, default_mode: str = "once") -> 
     return html
 
 
-def animate(res, *, fps: int = 20, duration: float | None = None, background=None, ref_path=None, extra=None,
-            title: str | None = None, figsize=(4.2, 4.2), dpi: int = 72) -> animation.FuncAnimation:
+def animate(
+    res,
+    *,
+    fps: int = 20,
+    duration: float | None = None,
+    background=None,
+    ref_path=None,
+    extra=None,
+    title: str | None = None,
+    figsize=(4.2, 4.2),
+    dpi: int = 72,
+) -> animation.FuncAnimation:
     """Animate a run: the arm and the end-effector trace, ``fps`` frames per simulated second.
 
     Parameters
@@ -252,3 +309,75 @@ def animate(res, *, fps: int = 20, duration: float | None = None, background=Non
         return arm, trace, label
 
     return animation.FuncAnimation(fig, update, frames=frames, interval=1000 / fps, blit=True)
+
+
+def plot_frames(q, p: RobotParams | None = None, *, ax=None):
+    """The arm at ``q`` with its DH frames {0}, {1}, {2}, the centres of mass and the joint angles.
+
+    Examples
+    --------
+    >>> ax = plot_frames(np.radians([30.0, 45.0]))
+    >>> ax.get_xlabel()
+    '$x_0$ (m)'
+    """
+    p = p or RobotParams()
+    if ax is None:
+        _, ax = plt.subplots(figsize=(5, 4))
+    q = np.asarray(q, dtype=float)
+    pts = joint_positions(q, p)
+    draw_arm(ax, q, p, lw=6, alpha=0.35)
+    frames = ((pts[0], 0.0), (pts[0], q[0]), (pts[1], q[0] + q[1]))
+    angles = (0.0, q[0], q[0] + q[1])
+    s = 0.42
+    for i, (origin, ang) in enumerate(frames):
+        for d, lab in ((0.0, "x"), (np.pi / 2, "y")):
+            v = s * np.array([np.cos(ang + d), np.sin(ang + d)])
+            ax.annotate(
+                "",
+                origin + v,
+                origin,
+                arrowprops=dict(arrowstyle="->", lw=1.4, color=COLORS["j1"] if lab == "x" else COLORS["j2"]),
+                zorder=5,
+            )
+            ax.text(*(origin + 1.15 * v), f"${lab}_{i}$", fontsize=9, ha="center", va="center")
+    for j, (rc, base, ang) in enumerate(((p.rc1, pts[0], angles[1]), (p.rc2, pts[1], angles[2]))):
+        c = base + rc * np.array([np.cos(ang), np.sin(ang)])
+        ax.plot(*c, marker="o", ms=8, mfc="white", mec="k", zorder=6)
+        nrm = np.array([np.sin(ang), -np.cos(ang)])
+        ax.text(*(c + 0.1 * nrm), f"COM$_{j + 1}$", fontsize=8, ha="center", va="center")
+    for base, a0, dq, name in ((pts[0], 0.0, q[0], "q_1"), (pts[1], q[0], q[1], "q_2")):
+        th = np.linspace(a0, a0 + dq, 30)
+        ax.plot(base[0] + 0.14 * np.cos(th), base[1] + 0.14 * np.sin(th), color="k", lw=0.8)
+        mid = a0 + dq / 2
+        ax.text(base[0] + 0.2 * np.cos(mid) + 0.03, base[1] + 0.2 * np.sin(mid) - 0.02, f"${name}$", fontsize=9)
+    ax.annotate("", (pts[0][0] - 0.25, -0.05), (pts[0][0] - 0.25, 0.3), arrowprops=dict(arrowstyle="->", color="k"))
+    ax.text(pts[0][0] - 0.23, 0.1, "$g$", fontsize=9)
+    ax.set_aspect("equal")
+    ax.set_xlim(-0.45, p.L1 + p.L2 + 0.1)
+    ax.set_ylim(-0.2, p.L1 + p.L2)
+    ax.set_xlabel("$x_0$ (m)")
+    ax.set_ylabel("$y_0$ (m)")
+    return ax
+
+
+def plot_energy(res, *, ax=None):
+    """Kinetic, potential and total energy (J) of a run, and the total plus the friction work.
+
+    Without friction the total is flat; with friction, total + dissipated work is flat.
+    """
+    from .dynamics import energy
+
+    if ax is None:
+        _, ax = plt.subplots()
+    T, V = energy(res.q, res.qd, res.params)
+    E = T + V
+    power = res.params.friction * np.sum(res.qd**2, axis=1)
+    work = np.concatenate([[0.0], np.cumsum(0.5 * (power[1:] + power[:-1]) * np.diff(res.t))])
+    ax.plot(res.t, T, color=COLORS["j1"], label="kinetic $T$")
+    ax.plot(res.t, V, color=COLORS["j2"], label="potential $V$")
+    ax.plot(res.t, E, color="k", label="total $T+V$")
+    ax.plot(res.t, E + work, color=COLORS["path"], ls="--", label="total + friction work")
+    ax.set_xlabel("time (s)")
+    ax.set_ylabel("energy (J)")
+    ax.legend(fontsize=8, ncol=2)
+    return ax

@@ -134,10 +134,21 @@ class JointLoop:
     (51, True)
     """
 
-    def __init__(self, controller: JointPID | None, q0, qd0=(0.0, 0.0), *, t_end: float = 5.0,
-                 params: RobotParams | None = None, plant: RobotParams | None = None,
-                 dt: float = 1e-3, hold: float = 1e-2, joint_limits: bool = False,
-                 lock=(False, False), rk_substeps: int = 1):
+    def __init__(
+        self,
+        controller: JointPID | None,
+        q0,
+        qd0=(0.0, 0.0),
+        *,
+        t_end: float = 5.0,
+        params: RobotParams | None = None,
+        plant: RobotParams | None = None,
+        dt: float = 1e-3,
+        hold: float = 1e-2,
+        joint_limits: bool = False,
+        lock=(False, False),
+        rk_substeps: int = 1,
+    ):
         controller = zero_torque() if controller is None else controller
         if not isinstance(controller, JointPID):
             raise ShapeError(f"controller must be a twolink.control.JointPID, got {type(controller).__name__}")
@@ -161,7 +172,9 @@ class JointLoop:
         if joint_limits:
             lim = self.plant.limits
             if np.any(q0 < lim[:, 0] - 1e-12) or np.any(q0 > lim[:, 1] + 1e-12):
-                raise ParameterError(f"q0 = {np.degrees(q0).round(3)} deg lies outside the joint limits {np.degrees(lim).round(3).tolist()} deg")
+                raise ParameterError(
+                    f"q0 = {np.degrees(q0).round(3)} deg lies outside the joint limits {np.degrees(lim).round(3).tolist()} deg"
+                )
         self.controller, self.dt, self.hold, self.n_periods = controller, float(dt), float(hold), int(n_periods)
         self.joint_limits, self.lock, self.rk_substeps = bool(joint_limits), lock, int(rk_substeps)
         self._P, self._M = self.plant.as_array(), model.as_array()
@@ -197,10 +210,27 @@ class JointLoop:
         ref = np.ascontiguousarray(np.broadcast_to(pair_array(qd_ref, "qd_ref"), (n, 2)), dtype=float)
         if self.k + n > self.n_periods:
             raise ParameterError(f"cannot step {n} period(s): only {self.n_periods - self.k} of {self.n_periods} left")
-        bad = _core.run_periods(self._P, self._M, self._x, self._cs, self._tau, ref, self._gains, self._ff,
-                                self.n_sub, self.dt, self.rk_substeps, self.joint_limits, self.lock[0], self.lock[1],
-                                self._q, self._qd, self._out_tau, self.k * self.n_sub)
-        self._qd_ref_held[self.k:self.k + n] = ref
+        bad = _core.run_periods(
+            self._P,
+            self._M,
+            self._x,
+            self._cs,
+            self._tau,
+            ref,
+            self._gains,
+            self._ff,
+            self.n_sub,
+            self.dt,
+            self.rk_substeps,
+            self.joint_limits,
+            self.lock[0],
+            self.lock[1],
+            self._q,
+            self._qd,
+            self._out_tau,
+            self.k * self.n_sub,
+        )
+        self._qd_ref_held[self.k : self.k + n] = ref
         if bad >= 0:
             raise SimulationDiverged(
                 f"simulation diverged at t = {bad * self.dt:.4g} s (q = {self._q[bad]}, qd = {self._qd[bad]}): "
@@ -220,10 +250,21 @@ class JointLoop:
         return SimResult(t, q, qd, tau, x, y, cut(q_ref), cut(qd_ref), self.plant, self.dt, self.hold)
 
 
-def simulate(q0, t_end: float = 5.0, *, controller: JointPID | None = None,
-             reference: Callable | None = None, params: RobotParams | None = None,
-             plant: RobotParams | None = None, qd0=(0.0, 0.0), dt: float = 1e-3, hold: float = 1e-2,
-             joint_limits: bool = False, lock=(False, False), rk_substeps: int = 1) -> SimResult:
+def simulate(
+    q0,
+    t_end: float = 5.0,
+    *,
+    controller: JointPID | None = None,
+    reference: Callable | None = None,
+    params: RobotParams | None = None,
+    plant: RobotParams | None = None,
+    qd0=(0.0, 0.0),
+    dt: float = 1e-3,
+    hold: float = 1e-2,
+    joint_limits: bool = False,
+    lock=(False, False),
+    rk_substeps: int = 1,
+) -> SimResult:
     """Simulate the arm under a joint controller for ``t_end`` seconds.
 
     Parameters
@@ -260,8 +301,19 @@ def simulate(q0, t_end: float = 5.0, *, controller: JointPID | None = None,
     >>> float(np.abs(res.q).max()) < 1e-12
     True
     """
-    loop = JointLoop(controller, q0, qd0, t_end=t_end, params=params, plant=plant, dt=dt, hold=hold,
-                     joint_limits=joint_limits, lock=lock, rk_substeps=rk_substeps)
+    loop = JointLoop(
+        controller,
+        q0,
+        qd0,
+        t_end=t_end,
+        params=params,
+        plant=plant,
+        dt=dt,
+        hold=hold,
+        joint_limits=joint_limits,
+        lock=lock,
+        rk_substeps=rk_substeps,
+    )
     t = np.arange(loop.n_periods * loop.n_sub + 1) * loop.dt
     if reference is None:
         q_ref = qd_ref = None

@@ -48,12 +48,14 @@ def dh_transform(a, alpha, d, theta) -> sp.Matrix:
     [sin(q1),  cos(q1)]])
     """
     ct, st, ca, sa = sp.cos(theta), sp.sin(theta), sp.cos(alpha), sp.sin(alpha)
-    return sp.Matrix([
-        [ct, -st, 0, a],
-        [st * ca, ct * ca, -sa, -sa * d],
-        [st * sa, ct * sa, ca, ca * d],
-        [0, 0, 0, 1],
-    ])
+    return sp.Matrix(
+        [
+            [ct, -st, 0, a],
+            [st * ca, ct * ca, -sa, -sa * d],
+            [st * sa, ct * sa, ca, ca * d],
+            [0, 0, 0, 1],
+        ]
+    )
 
 
 @dataclass(frozen=True)
@@ -114,7 +116,12 @@ def derive() -> EquationsOfMotion:
         r_com=(r1, r2),
         J_com=(sp.Matrix.vstack(Jv1, Jw1), sp.Matrix.vstack(Jv2, Jw2)),
         J_end=sp.Matrix.vstack(Jve, Jw2),
-        A=A, christoffel=b, B=B, C=C, G=G, symbols=SYMBOLS,
+        A=A,
+        christoffel=b,
+        B=B,
+        C=C,
+        G=G,
+        symbols=SYMBOLS,
     )
 
 

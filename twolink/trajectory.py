@@ -95,7 +95,9 @@ class CubicTrajectory:
         for name, val in (("times", t), ("positions", pos), ("velocities", vel)):
             val.setflags(write=False)
             object.__setattr__(self, name, val)
-        coeffs = np.stack([cubic_coefficients(pos[i], pos[i + 1], vel[i], vel[i + 1], t[i + 1] - t[i]) for i in range(t.size - 1)])
+        coeffs = np.stack(
+            [cubic_coefficients(pos[i], pos[i + 1], vel[i], vel[i + 1], t[i + 1] - t[i]) for i in range(t.size - 1)]
+        )
         coeffs.setflags(write=False)
         object.__setattr__(self, "_coeffs", coeffs)
 

@@ -37,8 +37,15 @@ def figure_png(fig, dpi: int = 80) -> str:
     return base64.b64encode(buf.getvalue()).decode("ascii")
 
 
-def precomputed_player(draw: Callable[..., object], grid: dict[str, Sequence[float]], *, alt: str,
-                       fmt: str = "{:g}", dpi: int = 80, note: str | None = None) -> str:
+def precomputed_player(
+    draw: Callable[..., object],
+    grid: dict[str, Sequence[float]],
+    *,
+    alt: str,
+    fmt: str = "{:g}",
+    dpi: int = 80,
+    note: str | None = None,
+) -> str:
     """HTML with one range slider per parameter over pre-rendered figures.
 
     Parameters
@@ -76,8 +83,10 @@ def precomputed_player(draw: Callable[..., object], grid: dict[str, Sequence[flo
         fig = draw(**kwargs)
         frames[",".join(map(str, combo))] = figure_png(fig if fig is not None else plt.gcf(), dpi=dpi)
     uid = "tl" + uuid.uuid5(uuid.NAMESPACE_OID, repr((names, values, alt))).hex[:10]
-    note = note or ("Computed when the book was built: drag the slider to step through the precomputed results. "
-                    "Open the notebook in JupyterLab to recompute for any value.")
+    note = note or (
+        "Computed when the book was built: drag the slider to step through the precomputed results. "
+        "Open the notebook in JupyterLab to recompute for any value."
+    )
     first = ",".join("0" for _ in names)
     rows = []
     for i, n in enumerate(names):
@@ -108,8 +117,16 @@ def precomputed_player(draw: Callable[..., object], grid: dict[str, Sequence[flo
     )
 
 
-def explore(draw: Callable[..., object], grid: dict[str, Sequence[float]], *, alt: str, live_ranges: dict | None = None,
-            fmt: str = "{:g}", dpi: int = 80, report: Callable[..., str] | None = None):
+def explore(
+    draw: Callable[..., object],
+    grid: dict[str, Sequence[float]],
+    *,
+    alt: str,
+    live_ranges: dict | None = None,
+    fmt: str = "{:g}",
+    dpi: int = 80,
+    report: Callable[..., str] | None = None,
+):
     """Explore ``draw`` over parameters: live sliders with a kernel, a precomputed player in the static book.
 
     Parameters
@@ -132,6 +149,7 @@ def explore(draw: Callable[..., object], grid: dict[str, Sequence[float]], *, al
     from IPython.display import HTML, display
 
     if static_build():
+
         def draw_with_report(**kw):
             fig = draw(**kw)
             if report is not None:
@@ -147,9 +165,17 @@ def explore(draw: Callable[..., object], grid: dict[str, Sequence[float]], *, al
     for name, vals in grid.items():
         lo, hi, step = (live_ranges or {}).get(name, (float(np.min(vals)), float(np.max(vals)), None))
         step = step or (hi - lo) / 100
-        sliders[name] = w.FloatSlider(value=float(vals[0]), min=lo, max=hi, step=step, description=name,
-                                      continuous_update=False, readout_format=".4g", style={"description_width": "initial"},
-                                      layout=w.Layout(width="70%"))
+        sliders[name] = w.FloatSlider(
+            value=float(vals[0]),
+            min=lo,
+            max=hi,
+            step=step,
+            description=name,
+            continuous_update=False,
+            readout_format=".4g",
+            style={"description_width": "initial"},
+            layout=w.Layout(width="70%"),
+        )
 
     def show(**kw):
         fig = draw(**kw)

@@ -1,0 +1,61 @@
+"""Setup hygiene: environment.yml and pyproject.toml agree; CI pins cover every dependency; notebooks are stripped."""
+
+from __future__ import annotations
+
+import re
+import subprocess
+import sys
+import tomllib
+from pathlib import Path
+
+import yaml
+
+ROOT = Path(__file__).resolve().parents[1]
+CONDA_ONLY = {"python", "pip", "nodejs"}
+
+
+def _name(req: str) -> str:
+    return re.split(r"[<>=!\[ ;]", req.strip(), maxsplit=1)[0].lower().replace("_", "-")
+
+
+def pyproject_deps() -> set[str]:
+    proj = tomllib.loads((ROOT / "pyproject.toml").read_text())["project"]
+    deps = {_name(d) for d in proj["dependencies"]}
+    for extra in proj["optional-dependencies"].values():
+        deps |= {_name(d) for d in extra}
+    return deps
+
+
+def test_environment_yml_and_pyproject_list_the_same_packages():
+    env = yaml.safe_load((ROOT / "environment.yml").read_text())
+    names = set()
+    for dep in env["dependencies"]:
+        if isinstance(dep, dict):
+            names |= {_name(d) for d in dep["pip"]}
+        else:
+            names.add(_name(dep))
+    assert names - CONDA_ONLY == pyproject_deps()
+
+
+def test_constraints_pin_every_dependency():
+    pins = {}
+    for line in (ROOT / "requirements" / "constraints.txt").read_text().splitlines():
+        if "==" in line:
+            name, version = line.split("==")
+            pins[_name(name)] = version
+    missing = pyproject_deps() - set(pins)
+    assert not missing, f"not pinned in requirements/constraints.txt: {missing}"
+
+
+def test_jupyter_book_pin_agrees():
+    pins = (ROOT / "requirements" / "constraints.txt").read_text()
+    assert "jupyter-book==1.0.4.post1" in pins and "jupyter-book==1.0.4.post1" in (ROOT / "pyproject.toml").read_text()
+
+
+def test_notebooks_are_stripped():
+    nbs = sorted(str(p) for p in (ROOT / "notebooks").glob("*.ipynb"))
+    assert nbs
+    proc = subprocess.run(
+        [sys.executable, str(ROOT / "tools" / "strip_outputs.py"), "--check", *nbs], capture_output=True, text=True
+    )
+    assert proc.returncode == 0, proc.stdout

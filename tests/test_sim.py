@@ -1,0 +1,155 @@
+"""The simulator: conservation laws, the hold semantics, accuracy against a tight-tolerance solver."""
+
+from __future__ import annotations
+
+import json
+import os
+import subprocess
+import sys
+from dataclasses import replace
+
+import numpy as np
+import pytest
+from scipy.integrate import solve_ivp
+
+from twolink import RobotParams, SimulationDiverged
+from twolink.control import JointPID, PIDGains, gravity_compensation
+from twolink.dynamics import energy, forward_dynamics
+from twolink.errors import ParameterError, ShapeError
+from twolink.sim import JointLoop, simulate
+from twolink.trajectory import JOINT_TRAJECTORY
+
+NO_FRICTION = replace(RobotParams(), friction=0.0)
+
+
+def total_energy(res, p):
+    T, V = energy(res.q, res.qd, p)
+    return T + V
+
+
+def test_energy_conserved_without_friction():
+    res = simulate((0.0, 0.0), 5.0, params=NO_FRICTION)
+    E = total_energy(res, NO_FRICTION)
+    assert np.abs(E - E[0]).max() < 1e-6  # J; the swing exchanges ~30 J between T and V
+    assert np.ptp(energy(res.q, res.qd, NO_FRICTION)[0]) > 10
+
+
+def test_energy_balance_with_friction():
+    """E(t) - E(0) equals minus the friction work, integrated along the trajectory."""
+    p = RobotParams()
+    res = simulate((0.0, 0.0), 5.0, params=p)
+    E = total_energy(res, p)
+    power = p.friction * np.sum(res.qd**2, axis=1)
+    work = np.concatenate([[0.0], np.cumsum(0.5 * (power[1:] + power[:-1]) * np.diff(res.t))])
+    assert E[-1] < E[0] - 1.0  # friction really dissipates
+    np.testing.assert_allclose(E - E[0], -work, atol=2e-3)
+
+
+def test_free_fall_matches_report_description():
+    res = simulate((0.0, 0.0), 5.0)
+    q1, q2 = np.degrees(res.q[:, 0]), np.degrees(res.q[:, 1])
+    assert q1.max() < 1.0 and q1.min() > -185  # swings between about 0 and -pi
+    assert -900 < q2[-1] < -600  # about two clockwise revolutions
+
+
+def test_rk4_agrees_with_tight_tolerance_solver():
+    p = RobotParams()
+    res = simulate((0.0, 0.0), 2.0, params=p)
+    sol = solve_ivp(
+        lambda t, x: np.r_[x[2:], forward_dynamics(x[:2], x[2:], [0.0, 0.0], p)],
+        (0, 2.0),
+        [0, 0, 0, 0],
+        method="DOP853",
+        rtol=1e-12,
+        atol=1e-12,
+        t_eval=res.t,
+    )
+    assert np.abs(sol.y[:2].T - res.q).max() < 1e-7
+
+
+def test_gravity_compensation_holds_still_with_hold():
+    for q0 in [(0.0, 0.0), (0.7, -1.2), (-2.0, 2.5)]:
+        res = simulate(q0, 5.0, controller=gravity_compensation())
+        assert np.abs(res.q - np.asarray(q0)).max() < 1e-12
+
+
+def test_model_mismatch_drifts():
+    model, plant = RobotParams(), replace(RobotParams(), L1=1.005)
+    res = simulate((0.0, 0.0), 5.0, controller=gravity_compensation(model), params=model, plant=plant)
+    assert np.degrees(np.abs(res.q[-1])).max() > 5.0
+
+
+def test_torque_held_for_robot_period():
+    res = simulate((0.0, 0.0), 1.0, controller=JointPID(PIDGains(Kp=10.0), gravity_compensation=True), reference=JOINT_TRAJECTORY)
+    changes = np.flatnonzero(np.any(np.diff(res.tau[:-1], axis=0) != 0, axis=1)) + 1
+    assert set(changes) <= set(range(0, res.t.size, 10))
+    assert len(changes) > 90  # it does refresh at (nearly) every 10 ms instant
+
+
+def test_periods_are_parameters():
+    a = simulate((0.3, 0.2), 1.0, controller=JointPID(PIDGains(Kp=(200, 37.5))), dt=2e-3, hold=1e-2)
+    assert a.t.size == 501 and a.t[-1] == pytest.approx(1.0)
+    with pytest.raises(ParameterError, match="whole multiple"):
+        simulate((0.0, 0.0), 1.0, dt=3e-3)
+    with pytest.raises(ParameterError, match="robot periods"):
+        simulate((0.0, 0.0), 1.005)
+
+
+def test_stepping_equals_single_call():
+    ctrl = JointPID(PIDGains(Kp=(200, 37.5), Ki=(0.5, 0.1), Kd=(0.125, 0.005)))
+    whole = simulate(np.radians([30, 75]), 5.0, controller=ctrl, reference=JOINT_TRAJECTORY)
+    loop = JointLoop(ctrl, np.radians([30, 75]), t_end=5.0)
+    for k in range(loop.n_periods):
+        loop.step(JOINT_TRAJECTORY(np.array([k * 0.01]))[1][0])
+    np.testing.assert_array_equal(loop.result().q, whole.q)
+
+
+def test_joint_limits_clamp_and_release():
+    p = RobotParams()
+    ctrl = JointPID(PIDGains(Kp=(200, 37.5)))
+    loop = JointLoop(ctrl, (0.0, 1.4), t_end=2.0, joint_limits=True)
+    loop.step((0.0, 2.0), n=100)  # drive joint 2 into its +90 deg limit
+    assert loop.q[1] == p.q2_limits[1]
+    loop.step((0.0, -1.0), n=100)  # and back out: the joint is not frozen for good
+    assert loop.q[1] < p.q2_limits[1] - 0.5
+    res = loop.result()
+    assert np.all(res.q[:, 1] <= p.q2_limits[1])
+
+
+def test_lock_holds_joint():
+    res = simulate((0.0, 0.3), 1.0, lock=(False, True))
+    assert np.all(res.q[:, 1] == 0.3) and np.all(res.qd[:, 1] == 0.0)
+    assert res.q[-1, 0] < -0.1  # joint 1 falls
+
+
+def test_divergence_raises_with_time():
+    with pytest.raises(SimulationDiverged, match="diverged at t ="):
+        simulate(
+            (0.0, 0.0), 5.0, controller=JointPID(PIDGains(Kp=5000.0), gravity_compensation=False), reference=JOINT_TRAJECTORY
+        )
+
+
+@pytest.mark.parametrize("kwargs", [dict(q0=(np.nan, 0.0)), dict(q0=(0.0,)), dict(q0=(0.0, 0.0), qd0=(np.inf, 0.0))])
+def test_bad_initial_state(kwargs):
+    with pytest.raises(ShapeError):
+        simulate(kwargs.pop("q0"), 1.0, **kwargs)
+
+
+def test_bad_controller_and_limits():
+    with pytest.raises(ShapeError, match="JointPID"):
+        simulate((0.0, 0.0), 1.0, controller=lambda t, q, qd: (0, 0))
+    with pytest.raises(ParameterError, match="outside the joint limits"):
+        simulate((2.0, 0.0), 1.0, joint_limits=True)
+
+
+def test_pure_python_fallback_gives_identical_results():
+    """The same source runs without numba (e.g. in Pyodide) and gives the same numbers."""
+    code = (
+        "import json, numpy as np; from twolink.sim import simulate; from twolink import _core; "
+        "r = simulate((0.1, 0.2), 0.5); print(json.dumps([_core.HAVE_NUMBA, r.q[-1].tolist()]))"
+    )
+    env = dict(os.environ, TWOLINK_NO_NUMBA="1")
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, env=env, check=True).stdout
+    have, q_end = json.loads(out)
+    assert have is False
+    np.testing.assert_allclose(q_end, simulate((0.1, 0.2), 0.5).q[-1], rtol=0, atol=1e-13)

@@ -1,0 +1,45 @@
+"""Markdown tables generated from the package's data (for the book's reference pages)."""
+
+from __future__ import annotations
+
+import math
+from dataclasses import fields
+
+from .params import PARAM_DESCRIPTIONS, PARAM_UNITS, RobotParams
+
+__all__ = ["parameter_table", "markdown_table"]
+
+
+def markdown_table(header: list[str], rows: list[list[object]]) -> str:
+    """A Markdown pipe table.
+
+    Examples
+    --------
+    >>> print(markdown_table(["a", "b"], [[1, 2]]))
+    | a | b |
+    |---|---|
+    | 1 | 2 |
+    """
+    lines = ["| " + " | ".join(header) + " |", "|" + "---|" * len(header)]
+    lines += ["| " + " | ".join(str(c) for c in row) + " |" for row in rows]
+    return "\n".join(lines)
+
+
+def parameter_table(p: RobotParams | None = None) -> str:
+    """The parameters of ``p`` (default: the course's) as a Markdown table with units and meaning.
+
+    Examples
+    --------
+    >>> parameter_table().splitlines()[2]
+    '| `L1` | 1 | m | length of link 1 (joint 1 to joint 2) |'
+    """
+    p = p or RobotParams()
+    rows = []
+    for f in fields(p):
+        v = getattr(p, f.name)
+        if isinstance(v, tuple):
+            shown = f"({v[0]:.6g}, {v[1]:.6g}) = ({math.degrees(v[0]):.6g}°, {math.degrees(v[1]):.6g}°)"
+        else:
+            shown = f"{v:.6g}"
+        rows.append([f"`{f.name}`", shown, PARAM_UNITS[f.name], PARAM_DESCRIPTIONS[f.name]])
+    return markdown_table(["field", "value", "unit", "meaning"], rows)
