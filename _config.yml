@@ -30,7 +30,11 @@ html:
   home_page_in_navbar: true
 
 sphinx:
+  local_extensions:
+    twolink_sphinx: tools/
   config:
+    html_context:
+      default_mode: auto  # pydata-sphinx-theme reads it; unset, every page logs "invalid theme mode"
     nb_execution_raise_on_error: true
     nb_execution_show_tb: true
     nb_merge_streams: true

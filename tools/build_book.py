@@ -28,7 +28,9 @@ OUT = ROOT / "_build"
 
 def effective_config(repo_url: str | None, offline: bool) -> dict:
     cfg = yaml.safe_load((ROOT / "_config.yml").read_text())
-    sphinx = cfg.setdefault("sphinx", {}).setdefault("config", {})
+    local = cfg.setdefault("sphinx", {}).get("local_extensions") or {}
+    cfg["sphinx"]["local_extensions"] = {name: str(ROOT / path) for name, path in local.items()}  # the config moves to _build/
+    sphinx = cfg["sphinx"].setdefault("config", {})
     html = cfg.setdefault("html", {})
     if offline:
         sphinx["html_static_path"] = list(sphinx.get("html_static_path", [])) + ["_assets/site"]

@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import re
 from collections.abc import Sequence
+from html import escape as _html_escape
 
 import matplotlib
 
@@ -241,8 +242,10 @@ _ICONS = {
 }
 
 
-def animation_html(anim: animation.Animation, *, default_mode: str = "once") -> str:
+def animation_html(anim: animation.Animation, *, alt: str = "animation of the arm's motion", default_mode: str = "once") -> str:
     """Self-contained HTML (jshtml) of a matplotlib animation, with no request to any other host.
+
+    ``alt`` becomes the alt text of the frame image (describe what the motion shows).
 
     Examples
     --------
@@ -252,6 +255,7 @@ def animation_html(anim: animation.Animation, *, default_mode: str = "once") -> 
     (False, True)
     """
     html = anim.to_jshtml(default_mode=default_mode)
+    html = html.replace("<img id=", f'<img alt="{_html_escape(alt)}" id=', 1)
     html = re.sub(r'<link rel="stylesheet"\s+href="https?://[^"]*font-awesome[^"]*">', "", html)
     for cls, text in sorted(_ICONS.items(), key=lambda kv: -len(kv[0])):
         html = html.replace(f'<i class="fa {cls}"></i>', f'<span aria-hidden="true">{text}</span>')

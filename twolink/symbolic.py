@@ -19,7 +19,7 @@ from functools import lru_cache
 
 import sympy as sp
 
-__all__ = ["DH_TABLE", "dh_transform", "EquationsOfMotion", "derive", "lambdify_dynamics"]
+__all__ = ["DH_TABLE", "dh_transform", "EquationsOfMotion", "derive", "lambdify_dynamics", "latex", "LATEX_NAMES"]
 
 q1, q2, qd1, qd2 = sp.symbols("q1 q2 qd1 qd2", real=True)
 L1, L2, m1, m2, rc1, rc2, I1, I2, g = sp.symbols("L1 L2 m1 m2 rc1 rc2 I1 I2 g", positive=True)
@@ -151,3 +151,32 @@ def lambdify_dynamics():
         return call
 
     return {name: wrap(fn, name in ("B", "G")) for name, fn in funcs.items()}
+
+
+#: How the symbols are typeset in the book.
+LATEX_NAMES = {
+    q1: "q_1",
+    q2: "q_2",
+    qd1: r"\dot q_1",
+    qd2: r"\dot q_2",
+    L1: "L_1",
+    L2: "L_2",
+    m1: "m_1",
+    m2: "m_2",
+    rc1: "r_{c1}",
+    rc2: "r_{c2}",
+    I1: "I_1",
+    I2: "I_2",
+    g: "g",
+}
+
+
+def latex(expr) -> str:
+    r"""LaTeX of a sympy expression with the book's symbol names (``rc1`` -> :math:`r_{c1}`, ...).
+
+    Examples
+    --------
+    >>> latex(rc2 * sp.cos(q1 + q2))
+    'r_{c2} \\cos{\\left(q_1 + q_2 \\right)}'
+    """
+    return sp.latex(expr, symbol_names=LATEX_NAMES)

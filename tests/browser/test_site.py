@@ -1,0 +1,160 @@
+"""The built book in a real browser (Playwright driving headless Chromium), page by page.
+
+For every page of the table of contents: no console errors, every request stays on the local
+server, math is typeset by MathJax (no raw TeX left), every image has loaded and has alt text,
+every animation plays, and every internal link and #anchor resolves.
+"""
+
+from __future__ import annotations
+
+import re
+import urllib.request
+from functools import cache
+from pathlib import Path
+from urllib.parse import urldefrag, urljoin, urlparse
+
+import pytest
+import yaml
+
+from tests.browser.conftest import ROOT
+
+pytestmark = [pytest.mark.browser, pytest.mark.xdist_group("browser")]
+
+
+def toc_pages() -> list[str]:
+    toc = yaml.safe_load((ROOT / "_toc.yml").read_text())
+    files = [toc["root"]]
+
+    def walk(node):
+        for key in ("parts", "chapters", "sections"):
+            for child in node.get(key, []):
+                if "file" in child:
+                    files.append(child["file"])
+                walk(child)
+
+    walk(toc)
+    return [str(Path(f).with_suffix("")) + ".html" for f in files]
+
+
+PAGES = toc_pages()
+
+
+@cache
+def fetch(url: str) -> tuple[int, str]:
+    try:
+        with urllib.request.urlopen(url, timeout=10) as r:
+            return r.status, r.read().decode("utf-8", "replace")
+    except urllib.error.HTTPError as e:
+        return e.code, ""
+
+
+def ids_of(html: str) -> set[str]:
+    return set(re.findall(r'\bid="([^"]+)"', html))
+
+
+@pytest.fixture
+def page(browser, site_server):
+    ctx = browser.new_context(viewport={"width": 1280, "height": 900})
+    pg = ctx.new_page()
+    pg.errors, pg.foreign = [], []
+    pg.on("console", lambda m: pg.errors.append(f"console.{m.type}: {m.text}") if m.type == "error" else None)
+    pg.on("pageerror", lambda e: pg.errors.append(f"pageerror: {e}"))
+
+    def route(r):
+        url = r.request.url
+        if url.startswith(site_server) or url.startswith(("data:", "blob:", "about:")):
+            return r.continue_()
+        pg.foreign.append(url)
+        return r.abort()
+
+    pg.route("**/*", route)
+    yield pg
+    ctx.close()
+
+
+def open_page(page, site_server, rel):
+    resp = page.goto(f"{site_server}/{rel}", wait_until="load")
+    assert resp is not None and resp.status == 200, f"{rel}: HTTP {resp and resp.status}"
+    page.wait_for_function("() => !window.MathJax || (window.MathJax.startup && window.MathJax.startup.promise)", timeout=20000)
+    page.evaluate("() => window.MathJax && window.MathJax.startup ? window.MathJax.startup.promise : null")
+    page.wait_for_timeout(300)
+
+
+def test_toc_pages_exist(built_site):
+    missing = [p for p in PAGES if not (built_site / p).exists()]
+    assert not missing and len(PAGES) >= 3
+
+
+@pytest.mark.parametrize("rel", PAGES)
+def test_page_loads_clean_and_offline(page, site_server, rel):
+    open_page(page, site_server, rel)
+    assert not page.errors, f"{rel}: {page.errors}"
+    assert not page.foreign, f"{rel} requested other hosts: {sorted(set(page.foreign))}"
+
+
+@pytest.mark.parametrize("rel", PAGES)
+def test_math_is_typeset(page, site_server, rel):
+    open_page(page, site_server, rel)
+    stats = page.evaluate("""() => {
+        const math = [...document.querySelectorAll('div.math, span.math')];
+        const untypeset = math.filter(e => !e.querySelector('mjx-container')).map(e => e.textContent.slice(0, 80));
+        const text = document.querySelector('main, article, body').innerText;
+        return {n: math.length, typeset: document.querySelectorAll('mjx-container').length, untypeset,
+                raw: (text.match(/\\$\\$|\\\\begin\\{|\\\\frac|\\\\dot/g) || []).length};
+    }""")
+    assert not stats["untypeset"], f"{rel}: raw TeX left in {stats['untypeset'][:3]}"
+    assert stats["raw"] == 0, f"{rel}: {stats['raw']} raw TeX fragments in the text"
+    if rel.startswith("notebooks/"):
+        assert stats["typeset"] > 5, f"{rel}: expected typeset equations, found {stats}"
+
+
+@pytest.mark.parametrize("rel", PAGES)
+def test_images_loaded_with_alt_text(page, site_server, rel):
+    open_page(page, site_server, rel)
+    page.evaluate("() => Promise.all([...document.images].map(i => i.decode().catch(() => null)))")
+    imgs = page.evaluate("""() => [...document.images].filter(i => i.offsetParent !== null || i.closest('figure, .cell_output')).map(i => ({
+        src: i.currentSrc.slice(0, 60), ok: i.complete && i.naturalWidth > 0, alt: (i.getAttribute('alt') || '').trim()}))""")
+    broken = [i["src"] for i in imgs if not i["ok"]]
+    no_alt = [i["src"] for i in imgs if not i["alt"]]
+    assert not broken, f"{rel}: images not loaded: {broken}"
+    assert not no_alt, f"{rel}: images without alt text: {no_alt}"
+
+
+@pytest.mark.parametrize("rel", [p for p in PAGES if p.startswith("notebooks/")])
+def test_animations_play(page, site_server, rel):
+    open_page(page, site_server, rel)
+    anims = page.locator("div.animation")
+    n = anims.count()
+    if "01_" in rel:
+        assert n >= 2, f"{rel}: expected the chapter's animations"
+    for k in range(n):
+        anim = anims.nth(k)
+        anim.scroll_into_view_if_needed()
+        img = anim.locator("img").first
+        before = img.get_attribute("src")
+        anim.locator("button[title='Play']").first.click()
+        page.wait_for_timeout(700)
+        after = img.get_attribute("src")
+        assert after != before, f"{rel}: animation {k} did not advance after pressing play"
+
+
+def test_internal_links_and_anchors_resolve(site_server, built_site):
+    bad = []
+    for rel in PAGES + ["genindex.html"]:
+        base = f"{site_server}/{rel}"
+        status, html = fetch(base)
+        assert status == 200
+        for href in set(re.findall(r'<a [^>]*href="([^"]+)"', html)):
+            if (
+                href.startswith(("mailto:", "javascript:"))
+                or urlparse(href).scheme in ("http", "https")
+                and not href.startswith(site_server)
+            ):
+                continue
+            target, frag = urldefrag(urljoin(base, href))
+            t_status, t_html = fetch(target)
+            if t_status != 200:
+                bad.append(f"{rel}: {href} -> HTTP {t_status}")
+            elif frag and target.endswith(".html") and frag not in ids_of(t_html):
+                bad.append(f"{rel}: {href} -> no #{frag}")
+    assert not bad, "\n".join(bad[:20])
