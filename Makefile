@@ -48,7 +48,7 @@ strip: $(STAMP)
 	$(PY) tools/strip_outputs.py notebooks/*.ipynb
 
 test: book lint
-	$(PY) -m pytest -n 2 --dist loadgroup --nbval-lax -q
+	$(PY) -m pytest -n 2 --dist loadfile --nbval-lax -q
 
 bench: setup
 	$(PY) benchmarks/run.py

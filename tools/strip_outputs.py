@@ -31,6 +31,7 @@ def _keep(output: dict) -> bool:
 
 def strip(nb: dict) -> dict:
     nb.get("metadata", {}).pop("widgets", None)
+    n_code = 0
     for cell in nb.get("cells", []):
         cell.get("metadata", {}).pop("execution", None)
         cell.get("metadata", {}).pop("collapsed", None)
@@ -38,17 +39,19 @@ def strip(nb: dict) -> dict:
             cell.pop("outputs", None)
             cell.pop("execution_count", None)
             continue
+        n_code += 1
         src = "".join(cell.get("source", ""))
         outs = cell.get("outputs", [])
         if MARK in src and outs and all(_keep(o) for o in outs):
+            # nbval compares only cells that carry an execution count: number them by position (stable)
             for o in outs:
                 if "execution_count" in o:
-                    o["execution_count"] = None
-                o.pop("metadata", None) if not o.get("metadata") else None
+                    o["execution_count"] = n_code
             cell["outputs"] = outs
+            cell["execution_count"] = n_code
         else:
             cell["outputs"] = []
-        cell["execution_count"] = None
+            cell["execution_count"] = None
     return nb
 
 

@@ -18,7 +18,7 @@ import yaml
 
 from tests.browser.conftest import ROOT
 
-pytestmark = [pytest.mark.browser, pytest.mark.xdist_group("browser")]
+pytestmark = pytest.mark.browser
 
 
 def toc_pages() -> list[str]:
