@@ -30,6 +30,9 @@ html:
   home_page_in_navbar: true
 
 sphinx:
+  extra_extensions:
+    - sphinx.ext.autodoc
+    - sphinx.ext.napoleon
   local_extensions:
     twolink_sphinx: tools/
   config:
@@ -44,4 +47,9 @@ sphinx:
     bibtex_reference_style: author_year
     html_show_copyright: false
     suppress_warnings: ["mystnb.unknown_mime_type"]
-    nitpick_ignore_regex: [["py:class", ".*"]]
+    nitpick_ignore_regex: [["py:class", ".*"], ["py:obj", ".*"], ["py:exc", ".*"], ["py:func", ".*"], ["py:mod", ".*"], ["py:meth", ".*"]]
+    autodoc_member_order: bysource
+    autodoc_typehints: description
+    napoleon_numpy_docstring: true
+    napoleon_google_docstring: false
+    napoleon_use_rtype: false

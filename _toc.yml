@@ -3,10 +3,12 @@ root: book/intro
 parts:
   - caption: Getting started
     chapters:
+      - file: book/notation
       - file: book/parameters
   - caption: Chapters
     chapters:
       - file: notebooks/01_equations_of_motion
   - caption: Back matter
     chapters:
+      - file: book/api
       - file: book/references
