@@ -31,9 +31,16 @@ def _pair(value, name: str, nonneg: bool = True) -> tuple[float, float]:
 class PIDGains:
     """Per-joint PID gains on the joint-velocity error.
 
-    ``Kp`` (N m s/rad) multiplies the velocity error, ``Ki`` (N m/rad) its integral (the
-    position error), ``Kd`` (N m s^2/rad) its derivative. Each is a pair (joint 1, joint 2) or
-    one number for both.
+    Parameters
+    ----------
+    Kp : float or pair of float
+        Multiplies the velocity error (N m s/rad).
+    Ki : float or pair of float
+        Multiplies its integral, the position error (N m/rad).
+    Kd : float or pair of float
+        Multiplies its derivative (N m s^2/rad).
+
+    Each is a pair (joint 1, joint 2) or one number for both, finite and >= 0.
 
     Examples
     --------
@@ -112,10 +119,27 @@ class JointPID:
 
 
 def zero_torque() -> JointPID:
-    """The Task 1 "controller" that applies no torque at all."""
+    """The Task 1 "controller" that applies no torque at all.
+
+    Examples
+    --------
+    >>> zero_torque().gain_array().sum()
+    np.float64(0.0)
+    """
     return JointPID(PIDGains(), gravity_compensation=False)
 
 
 def gravity_compensation(model: RobotParams | None = None) -> JointPID:
-    """The Task 1 feed-forward :math:`\\tau = G(q)` of ``model``, evaluated every controller step and held."""
+    """The Task 1 feed-forward :math:`\\tau = G(q)` of ``model``, evaluated every controller step and held.
+
+    Parameters
+    ----------
+    model : RobotParams, optional
+        The model whose :math:`G(q)` is applied (default: the simulated robot's own).
+
+    Examples
+    --------
+    >>> gravity_compensation().feedforward_flags()
+    array([1., 1.])
+    """
     return JointPID(PIDGains(), gravity_compensation=True, model=model)

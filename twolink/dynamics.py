@@ -34,6 +34,17 @@ def mass_matrix(q, p: RobotParams | None = None) -> np.ndarray:
        a_{12} = m_2 (r_{c2}^2 + L_1 r_{c2} \cos q_2) + I_2,\;
        a_{22} = m_2 r_{c2}^2 + I_2
 
+    Parameters
+    ----------
+    q : array_like, shape (..., 2)
+        Joint angles (rad).
+    p : RobotParams, optional
+        Robot parameters (the course's if omitted).
+
+    Returns
+    -------
+    ndarray, shape (..., 2, 2)
+
     Examples
     --------
     >>> mass_matrix([0.0, 0.0]).round(6)
@@ -54,6 +65,20 @@ def coriolis(q, qd, p: RobotParams | None = None) -> np.ndarray:
     With :math:`h = m_2 L_1 r_{c2} \sin q_2` (report eqs. 13-14):
     :math:`B = [-2h, 0]^T`, :math:`C = \begin{pmatrix} 0 & -h \\ h & 0 \end{pmatrix}`.
 
+    Parameters
+    ----------
+    q : array_like, shape (..., 2)
+        Joint angles (rad).
+    qd : array_like, shape (..., 2)
+        Joint velocities (rad/s).
+    p : RobotParams, optional
+        Robot parameters (the course's if omitted).
+
+    Returns
+    -------
+    ndarray, shape (..., 2)
+        Torques (N m) on the left-hand side of eq. 8.
+
     Examples
     --------
     >>> coriolis([0.0, np.pi / 2], [1.0, 0.0]).round(6) + 0.0
@@ -73,6 +98,18 @@ def gravity(q, p: RobotParams | None = None) -> np.ndarray:
        G_1 = g (m_1 r_{c1} + m_2 L_1) \cos q_1 + g m_2 r_{c2} \cos(q_1 + q_2), \quad
        G_2 = g m_2 r_{c2} \cos(q_1 + q_2)
 
+    Parameters
+    ----------
+    q : array_like, shape (..., 2)
+        Joint angles (rad).
+    p : RobotParams, optional
+        Robot parameters (the course's if omitted).
+
+    Returns
+    -------
+    ndarray, shape (..., 2)
+        Torques (N m).
+
     Examples
     --------
     >>> gravity([0.0, 0.0]).round(6)
@@ -89,6 +126,13 @@ def gravity(q, p: RobotParams | None = None) -> np.ndarray:
 def friction(qd, p: RobotParams | None = None) -> np.ndarray:
     r"""Viscous joint friction torques :math:`F \dot q` (opposing the motion on the left-hand side).
 
+    Parameters
+    ----------
+    qd : array_like, shape (..., 2)
+        Joint velocities (rad/s).
+    p : RobotParams, optional
+        Robot parameters (the course's if omitted).
+
     Examples
     --------
     >>> friction([1.0, -2.0])
@@ -100,6 +144,22 @@ def friction(qd, p: RobotParams | None = None) -> np.ndarray:
 
 def forward_dynamics(q, qd, tau, p: RobotParams | None = None) -> np.ndarray:
     r"""Joint accelerations :math:`\ddot q = A^{-1}(\tau - B\dot q_1\dot q_2 - C\dot q^2 - G - F\dot q)` (eq. 18).
+
+    Parameters
+    ----------
+    q : array_like, shape (..., 2)
+        Joint angles (rad).
+    qd : array_like, shape (..., 2)
+        Joint velocities (rad/s).
+    tau : array_like, shape (..., 2)
+        Joint torques (N m).
+    p : RobotParams, optional
+        Robot parameters (the course's if omitted).
+
+    Returns
+    -------
+    ndarray, shape (..., 2)
+        Joint accelerations (rad/s^2).
 
     Examples
     --------
@@ -117,6 +177,17 @@ def forward_dynamics(q, qd, tau, p: RobotParams | None = None) -> np.ndarray:
 
 def inverse_dynamics(q, qd, qdd, p: RobotParams | None = None) -> np.ndarray:
     r"""Joint torques :math:`\tau = A\ddot q + B\dot q_1\dot q_2 + C\dot q^2 + G + F\dot q` (eq. 8 plus friction).
+
+    Parameters
+    ----------
+    q : array_like, shape (..., 2)
+        Joint angles (rad).
+    qd : array_like, shape (..., 2)
+        Joint velocities (rad/s).
+    qdd : array_like, shape (..., 2)
+        Joint accelerations (rad/s^2).
+    p : RobotParams, optional
+        Robot parameters (the course's if omitted).
 
     Examples
     --------
@@ -138,6 +209,15 @@ def energy(q, qd, p: RobotParams | None = None) -> tuple[np.ndarray, np.ndarray]
        V = g\,[m_1 r_{c1} \sin q_1 + m_2 (L_1 \sin q_1 + r_{c2} \sin(q_1+q_2))]
 
     Without friction and torque, :math:`T + V` is conserved (a test checks the simulator).
+
+    Parameters
+    ----------
+    q : array_like, shape (..., 2)
+        Joint angles (rad).
+    qd : array_like, shape (..., 2)
+        Joint velocities (rad/s).
+    p : RobotParams, optional
+        Robot parameters (the course's if omitted).
 
     Examples
     --------

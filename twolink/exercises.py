@@ -19,7 +19,29 @@ __all__ = ["Exercise", "EXERCISES", "register", "check", "solution"]
 
 @dataclass(frozen=True)
 class Exercise:
-    """One exercise: ``solution()`` returns the reference answer; answers match within ``atol``/``rtol``."""
+    """One exercise with its reference solution.
+
+    Parameters
+    ----------
+    id : str
+        ``"chapter.number"``, e.g. ``"1.2"``.
+    title : str
+        Short description shown in the verdict.
+    solution : callable
+        ``solution()`` returns the reference answer (computed with twolink).
+    atol, rtol : float
+        Tolerances for numeric answers (``numpy.allclose``); booleans and strings must match exactly.
+    hint : str
+        Shown when an answer is wrong.
+    wrong : callable, optional
+        A plausible wrong answer, used by the tests to show the check can fail.
+
+    Examples
+    --------
+    >>> ex = Exercise("0.1", "one plus one", lambda: 2.0)
+    >>> ex.solution()
+    2.0
+    """
 
     id: str
     title: str
@@ -34,6 +56,17 @@ EXERCISES: dict[str, Exercise] = {}
 
 
 def register(ex: Exercise) -> Exercise:
+    """Add ``ex`` to :data:`EXERCISES` (ids are unique).
+
+    Parameters
+    ----------
+    ex : Exercise
+
+    Examples
+    --------
+    >>> "1.1" in EXERCISES
+    True
+    """
     if ex.id in EXERCISES:
         raise ValueError(f"exercise {ex.id} is already registered")
     EXERCISES[ex.id] = ex
@@ -41,7 +74,17 @@ def register(ex: Exercise) -> Exercise:
 
 
 def solution(ex_id: str):
-    """The reference answer of exercise ``ex_id``."""
+    """The reference answer of exercise ``ex_id``.
+
+    Parameters
+    ----------
+    ex_id : str
+
+    Examples
+    --------
+    >>> solution("1.3")
+    array([0.049, 0.   ])
+    """
     return _get(ex_id).solution()
 
 
@@ -54,6 +97,15 @@ def _get(ex_id: str) -> Exercise:
 
 def check(ex_id: str, answer, *, quiet: bool = False) -> bool:
     """Check ``answer`` to exercise ``ex_id``; prints a verdict and returns whether it is right.
+
+    Parameters
+    ----------
+    ex_id : str
+        The exercise, e.g. ``"1.2"``.
+    answer : object
+        The reader's answer (number, array, bool or str as the exercise asks).
+    quiet : bool
+        Do not print the verdict.
 
     Examples
     --------

@@ -65,7 +65,14 @@ STYLE = {
 
 
 def use_style() -> None:
-    """Apply the book's matplotlib style (called on import of this module)."""
+    """Apply the book's matplotlib style (called on import of this module).
+
+    Examples
+    --------
+    >>> use_style()
+    >>> plt.rcParams["axes.grid"]
+    True
+    """
     plt.rcParams.update(STYLE)
 
 
@@ -85,7 +92,9 @@ def plot_joints(res, *, which: str = "q", ax=None, limits: bool = False, title: 
     which : {"q", "qd"}
     ax : matplotlib Axes, optional
     limits : bool
-        Draw the plant's joint limits (dashed).
+        Draw the plant's joint limits (dotted).
+    title : str, optional
+        Axes title.
 
     Returns
     -------
@@ -122,6 +131,12 @@ def plot_joints(res, *, which: str = "q", ax=None, limits: bool = False, title: 
 def plot_torques(res, *, ax=None, title: str | None = None):
     """Applied joint torques (N m) against time (the held values, drawn as steps).
 
+    Parameters
+    ----------
+    res : twolink.sim.SimResult
+    ax : matplotlib Axes, optional
+    title : str, optional
+
     Examples
     --------
     >>> from twolink.sim import simulate
@@ -141,11 +156,27 @@ def plot_torques(res, *, ax=None, title: str | None = None):
 
 
 def plot_task(res, *, ref=None, axes=None, title: str | None = None):
-    """End-effector ``x`` and ``y`` (m) against time, with a task-space reference ``ref=(x_ref, y_ref)`` if given.
+    """End-effector ``x`` and ``y`` (m) against time, with a task-space reference if given.
+
+    Parameters
+    ----------
+    res : twolink.sim.SimResult
+    ref : pair of arrays, optional
+        ``(x_ref, y_ref)`` sampled like ``res.t``.
+    axes : pair of Axes, optional
+    title : str, optional
+        Figure title.
 
     Returns
     -------
     tuple of two Axes
+
+    Examples
+    --------
+    >>> from twolink.sim import simulate
+    >>> axes = plot_task(simulate((0.0, 0.0), 0.1))
+    >>> [a.get_ylabel() for a in axes]
+    ['x (m)', 'y (m)']
     """
     if axes is None:
         _, axes = plt.subplots(1, 2, figsize=(8, 3))
@@ -164,7 +195,24 @@ def plot_task(res, *, ref=None, axes=None, title: str | None = None):
 
 
 def draw_arm(ax, q, p: RobotParams | None = None, *, alpha: float = 1.0, color: str | None = None, lw: float = 2.5):
-    """Draw the arm at joint angles ``q`` on ``ax``; returns the line artist."""
+    """Draw the arm at joint angles ``q`` on ``ax``; returns the line artist.
+
+    Parameters
+    ----------
+    ax : matplotlib Axes
+    q : pair of float
+        Joint angles (rad).
+    p : RobotParams, optional
+    alpha, color, lw : optional
+        Line opacity, colour and width.
+
+    Examples
+    --------
+    >>> fig, ax = plt.subplots()
+    >>> line = draw_arm(ax, [0.0, 0.0])
+    >>> line.get_xdata().tolist()
+    [0.0, 1.0, 1.6]
+    """
     pts = joint_positions(q, p)
     (line,) = ax.plot(
         pts[:, 0],
@@ -206,6 +254,8 @@ def plot_snapshots(
         A reference path to draw (dashed).
     background : callable, optional
         ``background(ax)`` draws e.g. the reachable workspace first.
+    ax : matplotlib Axes, optional
+    title : str, optional
 
     Examples
     --------
@@ -245,7 +295,13 @@ _ICONS = {
 def animation_html(anim: animation.Animation, *, alt: str = "animation of the arm's motion", default_mode: str = "once") -> str:
     """Self-contained HTML (jshtml) of a matplotlib animation, with no request to any other host.
 
-    ``alt`` becomes the alt text of the frame image (describe what the motion shows).
+    Parameters
+    ----------
+    anim : matplotlib.animation.Animation
+    alt : str
+        Alt text of the frame image (describe what the motion shows).
+    default_mode : {"once", "loop", "reflect"}
+        Playback mode the player starts in.
 
     Examples
     --------
@@ -285,11 +341,23 @@ def animate(
     background, ref_path : as in :func:`plot_snapshots`
     extra : callable, optional
         ``extra(ax)`` draws static things (an obstacle, a via point) once.
+    duration : float, optional
+        Animate only the first ``duration`` seconds.
+    title : str, optional
+    figsize, dpi : optional
+        Size of the frames (inches, dots per inch).
 
     Returns
     -------
     matplotlib.animation.FuncAnimation
         Pass it to :func:`animation_html` and display the result with ``IPython.display.HTML``.
+
+    Examples
+    --------
+    >>> from twolink.sim import simulate
+    >>> anim = animate(simulate((0.0, 0.0), 0.5), fps=10)
+    >>> len(list(anim.new_frame_seq()))
+    6
     """
     fig, ax = plt.subplots(figsize=figsize, dpi=dpi)
     _xy_axes(ax, res.params, background)
@@ -317,6 +385,13 @@ def animate(
 
 def plot_frames(q, p: RobotParams | None = None, *, ax=None):
     """The arm at ``q`` with its DH frames {0}, {1}, {2}, the centres of mass and the joint angles.
+
+    Parameters
+    ----------
+    q : pair of float
+        Joint angles (rad).
+    p : RobotParams, optional
+    ax : matplotlib Axes, optional
 
     Examples
     --------
@@ -368,6 +443,17 @@ def plot_energy(res, *, ax=None):
     """Kinetic, potential and total energy (J) of a run, and the total plus the friction work.
 
     Without friction the total is flat; with friction, total + dissipated work is flat.
+
+    Parameters
+    ----------
+    res : twolink.sim.SimResult
+    ax : matplotlib Axes, optional
+
+    Examples
+    --------
+    >>> from twolink.sim import simulate
+    >>> len(plot_energy(simulate((0.0, 0.0), 0.2)).lines)
+    4
     """
     from .dynamics import energy
 

@@ -32,6 +32,13 @@ __all__ = ["SimResult", "JointLoop", "simulate", "steps_per_period"]
 def steps_per_period(dt: float, hold: float) -> int:
     """Number of controller steps in one robot period; ``hold`` must be a whole multiple of ``dt``.
 
+    Parameters
+    ----------
+    dt : float
+        Controller period (s).
+    hold : float
+        Robot period (s).
+
     Examples
     --------
     >>> steps_per_period(1e-3, 1e-2), steps_per_period(2e-3, 1e-2)
@@ -69,6 +76,12 @@ class SimResult:
     q_ref, qd_ref : (N+1, 2) or None; the references, where the run had any
     params : RobotParams, the plant
     dt, hold : controller and robot periods (s)
+
+    Examples
+    --------
+    >>> res = simulate((0.0, 0.0), 0.05)
+    >>> res.t.size, res.q.shape, res.robot_instants.tolist()
+    (51, (51, 2), [0, 10, 20, 30, 40, 50])
     """
 
     t: np.ndarray
@@ -280,7 +293,7 @@ def simulate(
         ``reference(t) -> (q_ref, qd_ref)`` vectorised over a time array (e.g. a
         :class:`~twolink.trajectory.CubicTrajectory`). The velocity reference is sampled at
         each robot-period instant and held. Default: hold still (zero velocity reference).
-    params, plant, qd0, dt, hold, joint_limits, lock, rk_substeps
+    params, plant, qd0, dt, hold, joint_limits, lock, rk_substeps : optional
         As in :class:`JointLoop`.
 
     Returns

@@ -40,6 +40,11 @@ def dh_transform(a, alpha, d, theta) -> sp.Matrix:
 
     :math:`{}^{i-1}_{i}T = R_x(\alpha_{i-1})\, D_x(a_{i-1})\, R_z(\theta_i)\, D_z(d_i)`.
 
+    Parameters
+    ----------
+    a, alpha, d, theta : sympy expressions or numbers
+        :math:`a_{i-1}, \alpha_{i-1}, d_i, \theta_i` of one DH row.
+
     Examples
     --------
     >>> dh_transform(0, 0, 0, q1)[:2, :2]
@@ -60,7 +65,30 @@ def dh_transform(a, alpha, d, theta) -> sp.Matrix:
 
 @dataclass(frozen=True)
 class EquationsOfMotion:
-    """The symbolic pieces of :math:`\\tau = A\\ddot q + B\\dot q_1\\dot q_2 + C[\\dot q_1^2, \\dot q_2^2]^T + G`."""
+    """The symbolic pieces of :math:`\\tau = A\\ddot q + B\\dot q_1\\dot q_2 + C[\\dot q_1^2, \\dot q_2^2]^T + G`.
+
+    Attributes
+    ----------
+    transforms : tuple of sympy.Matrix
+        :math:`{}^0_1T, {}^0_2T, {}^0_3T, {}^0_ET`.
+    r_com : tuple of sympy.Matrix
+        Centre-of-mass positions in frame {0}.
+    J_com : tuple of sympy.Matrix
+        6x2 COM Jacobians (linear rows 0-2, angular rows 3-5).
+    J_end : sympy.Matrix
+        6x2 end-effector Jacobian.
+    A, B, C, G : sympy.Matrix
+        Inertia matrix, Coriolis vector, centrifugal matrix, gravity vector.
+    christoffel : dict
+        ``(i, j, k) -> b_{i,jk}`` (1-based).
+    symbols : dict
+        Name -> sympy symbol.
+
+    Examples
+    --------
+    >>> derive().B.shape
+    (2, 1)
+    """
 
     transforms: tuple  # 0_1T, 0_2T, 0_3T, 0_ET
     r_com: tuple  # COM positions in frame 0 (3-vectors)
@@ -173,6 +201,10 @@ LATEX_NAMES = {
 
 def latex(expr) -> str:
     r"""LaTeX of a sympy expression with the book's symbol names (``rc1`` -> :math:`r_{c1}`, ...).
+
+    Parameters
+    ----------
+    expr : sympy expression or Matrix
 
     Examples
     --------

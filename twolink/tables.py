@@ -13,6 +13,11 @@ __all__ = ["parameter_table", "markdown_table"]
 def markdown_table(header: list[str], rows: list[list[object]]) -> str:
     """A Markdown pipe table.
 
+    Parameters
+    ----------
+    header : list of str
+    rows : list of lists
+
     Examples
     --------
     >>> print(markdown_table(["a", "b"], [[1, 2]]))
@@ -26,7 +31,12 @@ def markdown_table(header: list[str], rows: list[list[object]]) -> str:
 
 
 def parameter_table(p: RobotParams | None = None) -> str:
-    """The parameters of ``p`` (default: the course's) as a Markdown table with units and meaning.
+    """The parameters of ``p`` as a Markdown table with units and meaning.
+
+    Parameters
+    ----------
+    p : RobotParams, optional
+        Default: the course's.
 
     Examples
     --------

@@ -24,7 +24,14 @@ __all__ = ["TaskPIGains", "REPORT_TASK_GAINS_WITH_G", "REPORT_TASK_GAINS_MODEL_F
 
 @dataclass(frozen=True)
 class TaskPIGains:
-    """Task-space PI gains per axis: ``Kp = (K_Px, K_Py)`` (1/s), ``Ki = (K_Ix, K_Iy)`` (1/s^2).
+    """Task-space PI gains per axis.
+
+    Parameters
+    ----------
+    Kp : pair of float
+        ``(K_Px, K_Py)`` (1/s), >= 0.
+    Ki : pair of float
+        ``(K_Ix, K_Iy)`` (1/s^2), >= 0.
 
     Examples
     --------

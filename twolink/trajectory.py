@@ -28,6 +28,15 @@ __all__ = ["cubic_coefficients", "CubicTrajectory", "numerical_velocity", "TRAJE
 def cubic_coefficients(p0, pf, v0, vf, T: float) -> np.ndarray:
     """Coefficients ``a0..a3`` (rows) of a cubic segment; columns are coordinates.
 
+    Parameters
+    ----------
+    p0, pf : array_like
+        Start and end positions.
+    v0, vf : array_like
+        Start and end velocities.
+    T : float
+        Duration (s), > 0.
+
     Examples
     --------
     >>> cubic_coefficients([0.0], [1.0], [0.0], [0.0], 1.0)
@@ -138,6 +147,13 @@ class CubicTrajectory:
 
 def numerical_velocity(positions, dt: float) -> np.ndarray:
     """Velocity by central differences of sampled positions, as MATLAB's ``gradient`` (the report's way).
+
+    Parameters
+    ----------
+    positions : array_like, shape (n, ...)
+        Samples along the first axis.
+    dt : float
+        Sample period (s).
 
     Examples
     --------

@@ -25,12 +25,30 @@ __all__ = ["static_build", "explore", "precomputed_player", "figure_png"]
 
 
 def static_build() -> bool:
-    """True while the static book is being built (no live kernel for the reader)."""
+    """True while the static book is being built (no live kernel for the reader).
+
+    Examples
+    --------
+    >>> import os
+    >>> static_build() == (os.environ.get("TWOLINK_STATIC_BUILD", "") not in ("", "0"))
+    True
+    """
     return os.environ.get("TWOLINK_STATIC_BUILD", "") not in ("", "0")
 
 
 def figure_png(fig, dpi: int = 80) -> str:
-    """A figure as a base64 PNG string (the figure is closed)."""
+    """A figure as a base64 PNG string (the figure is closed).
+
+    Parameters
+    ----------
+    fig : matplotlib Figure
+    dpi : int
+
+    Examples
+    --------
+    >>> figure_png(plt.figure(figsize=(1, 1)))[:8]
+    'iVBORw0K'
+    """
     buf = io.BytesIO()
     fig.savefig(buf, format="png", dpi=dpi)
     plt.close(fig)
@@ -59,6 +77,10 @@ def precomputed_player(
         Alt text of the image; ``{name}`` placeholders are filled with the current values.
     note : str, optional
         Text shown above the player (default: says the frames were computed at build time).
+    fmt : str
+        Format of the values shown beside the sliders.
+    dpi : int
+        Resolution of the frames.
 
     Returns
     -------
@@ -141,10 +163,24 @@ def explore(
         Parameter -> ``(min, max, step)`` for the live sliders (default: the grid's range).
     report : callable, optional
         ``report(**values) -> str`` printed under the live figure (e.g. metrics).
+    fmt, dpi : optional
+        As in :func:`precomputed_player`.
 
     Returns
     -------
     The ipywidgets ``interactive`` object (live) or an ``IPython.display.HTML`` (static build).
+
+    Examples
+    --------
+    >>> def draw(k):
+    ...     fig, ax = plt.subplots(figsize=(2, 1))
+    ...     ax.plot([0, 1], [0, k])
+    ...     return fig
+    >>> import contextlib, io
+    >>> with contextlib.redirect_stdout(io.StringIO()):  # the live widget displays its first figure
+    ...     ui = explore(draw, {"k": [1.0, 2.0]}, alt="slope {k}")
+    >>> type(ui).__name__ in ("interactive", "HTML")
+    True
     """
     from IPython.display import HTML, display
 
