@@ -3,6 +3,7 @@
 title: "The Two-Link Arm"
 author: "the twolink-book contributors"
 copyright: "2026"
+logo: book/_images/logo.svg
 only_build_toc_files: true
 exclude_patterns: [_build, .venv, _assets, "**.ipynb_checkpoints", README.md, tests, benchmarks]
 
@@ -22,6 +23,7 @@ repository:
   branch: main
 
 html:
+  favicon: book/_images/favicon.svg
   use_repository_button: false
   use_issues_button: false
   use_edit_page_button: false
@@ -47,7 +49,7 @@ sphinx:
     bibtex_reference_style: author_year
     html_show_copyright: false
     suppress_warnings: ["mystnb.unknown_mime_type"]
-    nitpick_ignore_regex: [["py:class", ".*"], ["py:obj", ".*"], ["py:exc", ".*"], ["py:func", ".*"], ["py:mod", ".*"], ["py:meth", ".*"]]
+    nitpick_ignore_regex: [["py:class", ".*"], ["py:obj", ".*"], ["py:exc", ".*"], ["py:func", ".*"], ["py:mod", ".*"], ["py:meth", ".*"], ["py:data", ".*"], ["py:attr", ".*"]]
     autodoc_member_order: bysource
     autodoc_typehints: description
     napoleon_numpy_docstring: true

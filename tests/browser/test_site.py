@@ -158,3 +158,22 @@ def test_internal_links_and_anchors_resolve(site_server, built_site):
             elif frag and target.endswith(".html") and frag not in ids_of(t_html):
                 bad.append(f"{rel}: {href} -> no #{frag}")
     assert not bad, "\n".join(bad[:20])
+
+
+def test_dark_mode_switches_cleanly(page, site_server):
+    open_page(page, site_server, PAGES[0])
+    page.evaluate("() => localStorage.setItem('mode', 'dark')")
+    open_page(page, site_server, "notebooks/01_equations_of_motion.html")
+    theme = page.evaluate("() => document.documentElement.dataset.theme")
+    bg = page.evaluate("() => getComputedStyle(document.body).backgroundColor")
+    rgb = [int(v) for v in re.findall(r"\d+", bg)[:3]]
+    assert theme == "dark" and sum(rgb) < 200, f"dark mode not applied: theme={theme}, background={bg}"
+    assert not page.errors, page.errors
+
+
+def test_site_has_logo_and_favicon(built_site):
+    html = (built_site / "index.html").read_text() if (built_site / "index.html").exists() else ""
+    intro = (built_site / PAGES[0]).read_text()
+    assert 'rel="icon"' in intro and "favicon.svg" in intro
+    assert "logo.svg" in intro
+    assert html
