@@ -8,6 +8,7 @@ parts:
   - caption: Chapters
     chapters:
       - file: notebooks/01_equations_of_motion
+      - file: notebooks/02_joint_pid
   - caption: Back matter
     chapters:
       - file: book/api

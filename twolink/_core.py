@@ -126,10 +126,13 @@ def run_periods(P, M, x, cs, tau, qd_ref, gains, ff, n_sub, dt, n_rk, limits_on,
         for s in range(n_sub):
             e1, e2 = r1 - w1, r2 - w2
             if cs[CS_STARTED] == 0.0:
+                # first step: no previous error yet, so the integral starts at 0 and the difference at 0
                 cs[CS_EPREV1], cs[CS_EPREV2], cs[CS_STARTED] = e1, e2, 1.0
-            # rectangular integral of the velocity error (report eq. 19) and Euler difference (eq. 20, corrected)
-            cs[CS_INTEGRAL1] += cs[CS_EPREV1] * dt
-            cs[CS_INTEGRAL2] += cs[CS_EPREV2] * dt
+            else:
+                # rectangular integral of the velocity error (report eq. 19): E_k = E_{k-1} + e_{k-1} dt
+                cs[CS_INTEGRAL1] += cs[CS_EPREV1] * dt
+                cs[CS_INTEGRAL2] += cs[CS_EPREV2] * dt
+            # Euler difference of the velocity error (report eq. 20, corrected)
             d1, d2 = (e1 - cs[CS_EPREV1]) / dt, (e2 - cs[CS_EPREV2]) / dt
             cs[CS_EPREV1], cs[CS_EPREV2] = e1, e2
             if s == 0:
@@ -168,3 +171,20 @@ def run_periods(P, M, x, cs, tau, qd_ref, gains, ff, n_sub, dt, n_rk, limits_on,
     out_tau[idx, 0], out_tau[idx, 1] = tau[0], tau[1]
     x[0], x[1], x[2], x[3] = q1, q2, w1, w2
     return -1
+
+
+@njit(cache=True, parallel=True)
+def run_batch(P, M, x0, qd_ref, gains, ff, n_sub, dt, n_rk, limits_on, lock1, lock2, out_q, out_qd, out_tau, status):
+    """:func:`run_periods` for many gain settings in parallel (used by :func:`twolink.batch.batch_simulate`).
+
+    Run ``i`` starts from ``x0`` with a fresh PID state and uses ``gains[i]`` (3, 2) and ``ff[i]`` (2,);
+    its outputs go to ``out_q[i]`` etc. (sample 0 included) and ``status[i]`` gets run_periods' return value.
+    It lives in this module so that numba's cache is invalidated together with :func:`run_periods`.
+    """
+    for i in prange(gains.shape[0]):
+        x = x0.copy()
+        cs = np.zeros(CS_SIZE)
+        tau = np.zeros(2)
+        out_q[i, 0, 0], out_q[i, 0, 1], out_qd[i, 0, 0], out_qd[i, 0, 1] = x0[0], x0[1], x0[2], x0[3]
+        status[i] = run_periods(P, M, x, cs, tau, qd_ref, gains[i], ff[i], n_sub, dt, n_rk, limits_on, lock1, lock2,
+                                out_q[i], out_qd[i], out_tau[i], 0)

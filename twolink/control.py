@@ -14,7 +14,28 @@ import numpy as np
 from .errors import ParameterError
 from .params import RobotParams
 
-__all__ = ["PIDGains", "JointPID", "REPORT_GAINS_WITH_G", "REPORT_GAINS_MODEL_FREE", "zero_torque", "gravity_compensation"]
+__all__ = [
+    "PIDGains",
+    "JointPID",
+    "REPORT_GAINS_WITH_G",
+    "REPORT_GAINS_MODEL_FREE",
+    "REPORT_KU",
+    "zero_torque",
+    "gravity_compensation",
+    "original_code_gains",
+    "StepMetrics",
+    "step_metrics",
+    "effective_inertia",
+    "predicted_ultimate",
+    "predicted_growth",
+    "oscillation_growth",
+    "oscillation_period",
+    "find_ultimate_gain",
+    "TUNING_RULES",
+    "tuning_rule",
+    "tuning_table",
+    "pd_position_gains",
+]
 
 
 def _pair(value, name: str, nonneg: bool = True) -> tuple[float, float]:
@@ -143,3 +164,367 @@ def gravity_compensation(model: RobotParams | None = None) -> JointPID:
     array([1., 1.])
     """
     return JointPID(PIDGains(), gravity_compensation=True, model=model)
+
+
+#: The ultimate gains the report's code comments give (10 ms torque hold): ``Ku1 = 400``, ``Ku2 = 75``.
+REPORT_KU = (400.0, 75.0)
+
+
+def original_code_gains(gains: PIDGains) -> PIDGains:
+    """Gains that reproduce the original code's PID, whose "integral" sums the *derivative* of the error.
+
+    The original accumulated ``(de/dt) * dt`` instead of ``e * dt``; that sum telescopes back to
+    ``e_k - e_0``, so its "Ki" only adds to Kp (exactly, when the run starts with zero velocity
+    error, as every run from rest does). Simulating ``original_code_gains(g)`` with the corrected
+    controller is therefore the same as simulating ``g`` with the original one.
+
+    Examples
+    --------
+    >>> original_code_gains(REPORT_GAINS_MODEL_FREE)
+    PIDGains(Kp=(225.0, 42.5), Ki=(0.0, 0.0), Kd=(0.01, 0.0025))
+    """
+    if not isinstance(gains, PIDGains):
+        raise ParameterError(f"gains must be a PIDGains, got {type(gains).__name__}")
+    return PIDGains(Kp=tuple(p + i for p, i in zip(gains.Kp, gains.Ki)), Ki=(0.0, 0.0), Kd=gains.Kd)
+
+
+# --------------------------------------------------------------------------------------------
+# step-response metrics
+# --------------------------------------------------------------------------------------------
+
+
+@dataclass(frozen=True)
+class StepMetrics:
+    """Metrics of a step response from ``y0`` to ``target`` (all times from the step, in s).
+
+    Attributes
+    ----------
+    rise_time : float
+        Time from 10 % to 90 % of the step (``nan`` if 90 % is never reached).
+    overshoot : float
+        Peak beyond the target, in percent of the step (0 if none).
+    settling_2, settling_5 : float
+        Time after which the response stays within 2 % / 5 % of the step around the target
+        (``nan`` if it never settles within the record).
+    steady_state_error : float
+        ``target - y`` averaged over the last 10 % of the record (same unit as ``y``).
+    step : float
+        ``target - y0``.
+    """
+
+    rise_time: float
+    overshoot: float
+    settling_2: float
+    settling_5: float
+    steady_state_error: float
+    step: float
+
+    def summary(self, unit: str = "deg", scale: float = 1.0) -> str:
+        """One line of text: the numbers a reader compares (``scale`` converts ``y`` to ``unit``).
+
+        Examples
+        --------
+        >>> StepMetrics(0.004, 1.25, 0.03, 0.02, 0.0, 1.0).summary()
+        'rise 0.004 s, overshoot 1.2 %, settling 2 % 0.030 s / 5 % 0.020 s, steady-state error +0.0000 deg'
+        """
+
+        def fmt(v):
+            return "never" if not math.isfinite(v) else f"{v:.3f} s"
+
+        return (
+            f"rise {fmt(self.rise_time)}, overshoot {self.overshoot:.1f} %, settling 2 % {fmt(self.settling_2)} / "
+            f"5 % {fmt(self.settling_5)}, steady-state error {self.steady_state_error * scale:+.4f} {unit}"
+        )
+
+
+def _settling(t, err, band) -> float:
+    outside = np.flatnonzero(np.abs(err) > band)
+    if outside.size == 0:
+        return float(t[0])
+    if outside[-1] == t.size - 1:
+        return float("nan")
+    return float(t[outside[-1] + 1])
+
+
+def step_metrics(t, y, target: float, y0: float | None = None, t_step: float = 0.0) -> StepMetrics:
+    """Rise time, overshoot, settling times (2 %, 5 %) and steady-state error of a step response.
+
+    Parameters
+    ----------
+    t : (N,) array
+        Sample times (s), increasing.
+    y : (N,) array
+        The response.
+    target : float
+        The commanded final value.
+    y0 : float, optional
+        The value before the step (default ``y`` at ``t_step``).
+    t_step : float
+        When the step was commanded; times are measured from it.
+
+    Examples
+    --------
+    A first-order response with time constant 0.1 s settles to 2 % in ``0.1 ln 50 = 0.391`` s:
+
+    >>> t = np.linspace(0, 2, 20001)
+    >>> m = step_metrics(t, 1 - np.exp(-t / 0.1), target=1.0)
+    >>> round(m.rise_time, 4), m.overshoot, round(m.settling_2, 3), round(m.settling_5, 3)
+    (0.2197, 0.0, 0.391, 0.3)
+    """
+    t, y = np.asarray(t, dtype=float), np.asarray(y, dtype=float)
+    if t.ndim != 1 or t.shape != y.shape or t.size < 3:
+        raise ParameterError(f"t and y must be 1-D arrays of the same length >= 3, got shapes {t.shape} and {y.shape}")
+    if not (np.all(np.isfinite(t)) and np.all(np.isfinite(y)) and math.isfinite(target)):
+        raise ParameterError("t, y and target must be finite (a diverged run has no step metrics)")
+    keep = t >= t_step - 1e-12
+    t, y = t[keep] - t_step, y[keep]
+    y0 = float(y[0]) if y0 is None else float(y0)
+    step = float(target) - y0
+    if step == 0.0:
+        raise ParameterError("the step is zero (target == y0): no step response to measure")
+    frac = (y - y0) / step  # 0 before, 1 at the target
+    i10, i90 = np.flatnonzero(frac >= 0.1), np.flatnonzero(frac >= 0.9)
+    rise = float(t[i90[0]] - t[i10[0]]) if i90.size else float("nan")
+    overshoot = max(0.0, float(frac.max() - 1.0) * 100.0)
+    err = 1.0 - frac
+    tail = max(1, t.size // 10)
+    return StepMetrics(rise, overshoot, _settling(t, err, 0.02), _settling(t, err, 0.05), float(target - y[-tail:].mean()), step)
+
+
+# --------------------------------------------------------------------------------------------
+# the sampled velocity loop: effective inertia and the predicted ultimate gain
+# --------------------------------------------------------------------------------------------
+
+
+def effective_inertia(q, joint: int, other: str = "free", p: RobotParams | None = None) -> np.ndarray:
+    r"""Inertia one joint's torque sees, with the other joint free (no torque) or locked.
+
+    Locked: :math:`J_1 = a_{11}`, :math:`J_2 = a_{22}`. Free (the other joint's torque is zero,
+    so its acceleration follows): :math:`J_1 = a_{11} - a_{12}^2/a_{22}`,
+    :math:`J_2 = a_{22} - a_{12}^2/a_{11}` (the Schur complements of :math:`A(q)`).
+
+    Examples
+    --------
+    >>> [round(float(effective_inertia([0.0, 0.0], j, o)), 4) for j in (1, 2) for o in ("free", "locked")]
+    [1.7692, 2.99, 0.2308, 0.39]
+    """
+    from .dynamics import mass_matrix
+
+    if joint not in (1, 2):
+        raise ParameterError(f"joint must be 1 or 2, got {joint!r}")
+    if other not in ("free", "locked"):
+        raise ParameterError(f"other must be 'free' or 'locked', got {other!r}")
+    A = mass_matrix(q, p)
+    a11, a12, a22 = A[..., 0, 0], A[..., 0, 1], A[..., 1, 1]
+    if other == "locked":
+        return a11 if joint == 1 else a22
+    return a11 - a12**2 / a22 if joint == 1 else a22 - a12**2 / a11
+
+
+def predicted_ultimate(J, hold: float, friction: float = 0.0) -> tuple[float, float]:
+    r"""Ultimate gain and period of a P loop on velocity error with the torque held ``hold`` seconds.
+
+    Over one hold period the velocity obeys :math:`J\dot\omega = K_p(r-\omega_n) - b\,\omega`, so at
+    the sampling instants :math:`\omega_{n+1} = z\,\omega_n + \dots` with
+    :math:`z = e^{-bT/J} - (K_p/b)(1-e^{-bT/J})` (:math:`z = 1 - K_pT/J` for :math:`b = 0`). The loop
+    oscillates without decay when :math:`z = -1`:
+
+    .. math:: K_u = \frac{b\,(1 + e^{-bT/J})}{1 - e^{-bT/J}} \approx \frac{2J}{T} - \dots, \qquad T_u = 2T.
+
+    Examples
+    --------
+    >>> ku, tu = predicted_ultimate(effective_inertia([0.0, 0.0], 1), 0.01)
+    >>> round(ku, 1), tu
+    (353.8, 0.02)
+    >>> round(predicted_ultimate(2.99, 0.01, friction=0.1)[0], 2)  # friction barely matters
+    598.0
+    """
+    J, hold, b = float(np.asarray(J)), float(hold), float(friction)
+    if not (math.isfinite(J) and J > 0 and math.isfinite(hold) and hold > 0 and math.isfinite(b) and b >= 0):
+        raise ParameterError(f"need J > 0, hold > 0 and friction >= 0 (finite), got J={J!r}, hold={hold!r}, friction={b!r}")
+    if b == 0.0:
+        return 2.0 * J / hold, 2.0 * hold
+    a = math.exp(-b * hold / J)
+    return b * (1.0 + a) / (1.0 - a), 2.0 * hold
+
+
+def predicted_growth(Kp, J, hold: float) -> np.ndarray:
+    r"""Growth rate :math:`\ln|z|/T` (1/s) of the sampled P velocity loop, :math:`z = 1 - K_pT/J` (no friction).
+
+    Negative while stable, zero at :math:`K_u = 2J/T`, ``-inf`` at the deadbeat gain :math:`J/T`.
+
+    Examples
+    --------
+    >>> predicted_growth([100.0, 200.0, 300.0], 1.0, 0.01).round(2)
+    array([  -inf,   0.  , 69.31])
+    """
+    z = 1.0 - np.asarray(Kp, dtype=float) * float(hold) / float(J)
+    with np.errstate(divide="ignore"):
+        return np.log(np.abs(z)) / float(hold)
+
+
+# --------------------------------------------------------------------------------------------
+# finding Ku and Tu from simulated responses
+# --------------------------------------------------------------------------------------------
+
+
+def _detrend(t, x):
+    if t.size < 3:
+        return x - x.mean()
+    A = np.stack([np.ones_like(t), t - t.mean()], axis=1)
+    coef, *_ = np.linalg.lstsq(A, x, rcond=None)
+    return x - A @ coef
+
+
+def oscillation_growth(t, x, t_start: float = 0.0) -> float:
+    """Growth rate (1/s) of the oscillation in ``x``: > 0 growing, < 0 decaying, ~0 sustained.
+
+    ``x`` after ``t_start`` is split into two halves; each is detrended (a straight line removed,
+    so a slow drift is not mistaken for an oscillation) and the log-ratio of their RMS values is
+    divided by the time between the halves' centres. A non-finite sample (a diverged run) counts
+    as growing without bound (``inf``).
+
+    Examples
+    --------
+    >>> t = np.arange(0, 1, 1e-3)
+    >>> round(oscillation_growth(t, np.exp(-3 * t) * np.sin(60 * t)), 1)
+    -3.0
+    """
+    t, x = np.asarray(t, dtype=float), np.asarray(x, dtype=float)
+    if t.shape != x.shape or t.ndim != 1:
+        raise ParameterError(f"t and x must be 1-D of equal length, got {t.shape} and {x.shape}")
+    if not np.all(np.isfinite(x)):
+        return math.inf
+    keep = t >= t_start
+    t, x = t[keep], x[keep]
+    if t.size < 8:
+        raise ParameterError(f"need at least 8 samples after t_start = {t_start} s, got {t.size}")
+    h = t.size // 2
+    r1 = math.sqrt(np.mean(_detrend(t[:h], x[:h]) ** 2))
+    r2 = math.sqrt(np.mean(_detrend(t[h:], x[h:]) ** 2))
+    floor = 1e-13 * max(1.0, float(np.abs(x).max()))
+    return float(math.log(max(r2, floor) / max(r1, floor)) / (t[h:].mean() - t[:h].mean()))
+
+
+def oscillation_period(t, x, t_start: float = 0.0) -> float:
+    """Period (s) of the oscillation in ``x`` from the spacing of its zero crossings (after detrending).
+
+    Returns ``nan`` when there are fewer than three crossings.
+
+    Examples
+    --------
+    >>> t = np.arange(0, 1, 1e-3)
+    >>> round(oscillation_period(t, 0.3 * t + np.sin(2 * np.pi * t / 0.02)), 4)
+    0.02
+    """
+    t, x = np.asarray(t, dtype=float), np.asarray(x, dtype=float)
+    keep = t >= t_start
+    t, x = t[keep], x[keep]
+    d = _detrend(t, x)
+    if not np.any(np.abs(d) > 1e-9 * max(1e-300, float(np.abs(x).max()))):
+        return float("nan")  # nothing but a straight line: no oscillation
+    s = np.signbit(d)
+    i = np.flatnonzero(s[1:] != s[:-1])
+    if i.size < 3:
+        return float("nan")
+    tc = t[i] - d[i] * (t[i + 1] - t[i]) / (d[i + 1] - d[i])
+    return float(2.0 * np.mean(np.diff(tc)))
+
+
+def find_ultimate_gain(gains, growth) -> float:
+    """The smallest gain where ``growth`` crosses from <= 0 to > 0 (linear interpolation), or ``nan``.
+
+    Examples
+    --------
+    >>> find_ultimate_gain([100, 200, 300, 400], [-5.0, -1.0, 1.0, 3.0])
+    250.0
+    """
+    k, g = np.asarray(gains, dtype=float), np.asarray(growth, dtype=float)
+    if k.ndim != 1 or k.shape != g.shape or np.any(np.diff(k) <= 0):
+        raise ParameterError("gains must be strictly increasing and match growth in length")
+    up = np.flatnonzero((g[:-1] <= 0) & (g[1:] > 0))
+    if up.size == 0:
+        return float("nan")
+    i = up[0]
+    if not math.isfinite(g[i + 1]):
+        return float(k[i + 1])
+    return float(k[i] + (k[i + 1] - k[i]) * (0.0 - g[i]) / (g[i + 1] - g[i]))
+
+
+# --------------------------------------------------------------------------------------------
+# tuning rules
+# --------------------------------------------------------------------------------------------
+
+#: Tuning rules from (Ku, Tu): name -> (Kp/Ku, Ti/Tu, Td/Tu); ``inf`` Ti means no integral action.
+TUNING_RULES: dict[str, tuple[float, float, float]] = {
+    "ZN P": (0.5, math.inf, 0.0),
+    "ZN PI": (0.45, 1 / 1.2, 0.0),
+    "ZN PID": (0.6, 0.5, 0.125),
+    "ZN no overshoot": (0.2, 0.5, 1 / 3),
+    "Tyreus-Luyben PI": (1 / 3.2, 2.2, 0.0),
+    "Tyreus-Luyben PID": (1 / 2.2, 2.2, 1 / 6.3),
+}
+
+
+def tuning_rule(rule: str, Ku: float, Tu: float) -> tuple[float, float, float]:
+    """``(Kp, Ki, Kd)`` of one rule of :data:`TUNING_RULES`, with ``Ki = Kp/Ti`` and ``Kd = Kp Td``.
+
+    Examples
+    --------
+    >>> [round(v, 4) for v in tuning_rule("ZN PID", 400.0, 0.02)]
+    [240.0, 24000.0, 0.6]
+    >>> tuning_rule("ZN P", 75.0, 0.02)
+    (37.5, 0.0, 0.0)
+    """
+    if rule not in TUNING_RULES:
+        raise ParameterError(f"unknown tuning rule {rule!r}; choose one of {sorted(TUNING_RULES)}")
+    if not (math.isfinite(Ku) and Ku > 0 and math.isfinite(Tu) and Tu > 0):
+        raise ParameterError(f"Ku and Tu must be finite and > 0, got Ku={Ku!r}, Tu={Tu!r}")
+    a, b, c = TUNING_RULES[rule]
+    kp = a * Ku
+    ki = 0.0 if math.isinf(b) else kp / (b * Tu)
+    return kp, ki, kp * c * Tu
+
+
+def tuning_table(Ku, Tu) -> dict[str, PIDGains]:
+    """Every rule of :data:`TUNING_RULES` applied per joint to ``Ku = (Ku1, Ku2)``, ``Tu = (Tu1, Tu2)``.
+
+    Examples
+    --------
+    >>> tuning_table((400, 75), (0.02, 0.02))["ZN P"].Kp
+    (200.0, 37.5)
+    """
+    Ku, Tu = _pair(Ku, "Ku"), _pair(Tu, "Tu")
+    out = {}
+    for rule in TUNING_RULES:
+        g = [tuning_rule(rule, k, t) for k, t in zip(Ku, Tu)]
+        out[rule] = PIDGains(Kp=(g[0][0], g[1][0]), Ki=(g[0][1], g[1][1]), Kd=(g[0][2], g[1][2]))
+    return out
+
+
+def pd_position_gains(J, omega: float, zeta: float = 1.0) -> PIDGains:
+    r"""A tuning from the arm, not the sample rate: P and I on velocity error as a PD position loop.
+
+    With :math:`u = K_p(\dot q_{ref}-\dot q) + K_i(q_{ref}-q)` a joint of inertia :math:`J` obeys
+    :math:`J\ddot e + K_p\dot e + K_i e = 0` (for the tracking error :math:`e`, gravity compensated), a
+    second-order loop with :math:`\omega_n^2 = K_i/J`, :math:`2\zeta\omega_n = K_p/J`. So
+    :math:`K_p = 2\zeta\omega_n J`, :math:`K_i = \omega_n^2 J`.
+
+    Parameters
+    ----------
+    J : pair of float
+        Inertia per joint (kg m^2), e.g. the diagonal of :math:`A(q)`.
+    omega : float
+        Natural frequency of the position loop (rad/s).
+    zeta : float
+        Damping ratio (1: critically damped, no overshoot).
+
+    Examples
+    --------
+    >>> pd_position_gains((2.99, 0.39), omega=20.0)
+    PIDGains(Kp=(119.6, 15.6), Ki=(1196.0, 156.0), Kd=(0.0, 0.0))
+    """
+    J = _pair(J, "J")
+    if not (math.isfinite(omega) and omega > 0 and math.isfinite(zeta) and zeta > 0):
+        raise ParameterError(f"omega and zeta must be finite and > 0, got omega={omega!r}, zeta={zeta!r}")
+    return PIDGains(Kp=tuple(round(2 * zeta * omega * j, 12) for j in J), Ki=tuple(round(omega**2 * j, 12) for j in J))

@@ -1,0 +1,150 @@
+"""Chapter 2 in a real JupyterLab, driven by headless Chromium.
+
+Starts ``jupyter lab`` from this interpreter on a free loopback port (no token, no browser,
+news pop-up off) over a temporary copy of the notebooks, opens Chapter 2, runs all cells, moves
+the Kp slider with the keyboard and checks that the figure and the printed step metrics change
+and agree with :func:`twolink.batch.step_summary` computed here for the slider's new value.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import re
+import shutil
+import socket
+import subprocess
+import sys
+import time
+import urllib.request
+from pathlib import Path
+
+import pytest
+
+ROOT = Path(__file__).resolve().parents[2]
+
+NOTEBOOK = "02_joint_pid.ipynb"
+pytestmark = [pytest.mark.browser, pytest.mark.xdist_group("jupyterlab")]
+
+
+@pytest.fixture()
+def lab_server(tmp_path):
+    """A JupyterLab server over a copy of the notebooks; yields its base URL and shuts it down afterwards."""
+    nb_dir = tmp_path / "notebooks"
+    shutil.copytree(ROOT / "notebooks", nb_dir, ignore=shutil.ignore_patterns(".ipynb_checkpoints", "_build"))
+    settings = tmp_path / "settings"
+    notif = settings / "@jupyterlab" / "apputils-extension"
+    notif.mkdir(parents=True)
+    (notif / "notification.jupyterlab-settings").write_text(json.dumps({"fetchNews": "false", "checkForUpdates": False}))
+    env = dict(
+        os.environ,
+        JUPYTERLAB_SETTINGS_DIR=str(settings),
+        JUPYTERLAB_WORKSPACES_DIR=str(tmp_path / "workspaces"),
+        JUPYTER_RUNTIME_DIR=str(tmp_path / "runtime"),
+    )
+    port = free_port()
+    log = (tmp_path / "lab.log").open("w")
+    proc = subprocess.Popen(
+        [
+            sys.executable,
+            "-m",
+            "jupyterlab",
+            "--no-browser",
+            "--allow-root",
+            f"--port={port}",
+            "--ServerApp.ip=127.0.0.1",
+            "--IdentityProvider.token=",
+            "--ServerApp.password=",
+            f"--ServerApp.root_dir={nb_dir}",
+            "--ServerApp.disable_check_xsrf=True",
+            "--LabApp.news_url=",
+            "--ServerApp.port_retries=0",
+        ],
+        env=env,
+        stdout=log,
+        stderr=subprocess.STDOUT,
+        cwd=nb_dir,
+    )
+    try:
+        wait_for_port(port, timeout=90)
+        yield f"http://127.0.0.1:{port}"
+    finally:
+        try:  # shut the kernels and the server down cleanly, then make sure
+            req = urllib.request.Request(f"http://127.0.0.1:{port}/api/shutdown", method="POST", data=b"")
+            urllib.request.urlopen(req, timeout=10)
+            proc.wait(20)
+        except Exception:
+            proc.terminate()
+            try:
+                proc.wait(20)
+            except subprocess.TimeoutExpired:
+                proc.kill()
+        log.close()
+
+
+def free_port() -> int:
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        return s.getsockname()[1]
+
+
+def wait_for_port(port: int, timeout: float) -> None:
+    deadline = time.time() + timeout
+    while time.time() < deadline:
+        with socket.socket() as s:
+            if s.connect_ex(("127.0.0.1", port)) == 0:
+                return
+        time.sleep(0.2)
+    raise TimeoutError(f"JupyterLab does not listen on 127.0.0.1:{port} after {timeout} s")
+
+
+def _kp_interact(page):
+    label = page.locator(".widget-label", has_text=re.compile(r"^\s*Kp\s*$"))
+    return page.locator(".widget-interact").filter(has=label).first
+
+
+def test_kp_slider_resimulates_in_jupyterlab(browser, lab_server):
+    from twolink.batch import step_summary
+
+    page = browser.new_page(viewport={"width": 1400, "height": 1000})
+    try:
+        page.goto(f"{lab_server}/lab/tree/{NOTEBOOK}", wait_until="domcontentloaded", timeout=120_000)
+        status = page.locator(".jp-StatusBar-Widget, #jp-main-statusbar").filter(has_text="Idle").first
+        status.wait_for(timeout=120_000)
+        page.locator(".jp-Notebook").first.click()
+        page.locator(".lm-MenuBar-itemLabel", has_text=re.compile(r"^Run$")).click()
+        page.locator(".lm-Menu-itemLabel", has_text=re.compile(r"^Run All Cells$")).click()
+        # the last checked cell prints this once everything above it ran
+        page.get_by_text("Ku1 at your pose vs 400").first.wait_for(timeout=240_000)
+
+        box = _kp_interact(page)
+        box.scroll_into_view_if_needed()
+        out = box  # the interact's text: slider label, readout and the printed metrics
+        img = box.locator("img").first
+        img.wait_for(timeout=60_000)
+        text0 = out.text_content()
+        src0 = img.get_attribute("src")
+        value0 = float(box.locator(".widget-readout").first.text_content())
+        assert step_summary(value0, joint=1) in text0
+
+        handle = box.locator(".widget-slider .noUi-handle").first
+        handle.focus()
+        for _ in range(3):
+            handle.press("ArrowRight")
+        deadline = time.time() + 60
+        value = value0
+        while time.time() < deadline:
+            value = float(box.locator(".widget-readout").first.text_content())
+            text = out.text_content()
+            if value != value0 and step_summary(value, joint=1) in text:
+                break
+            time.sleep(0.3)
+        assert value > value0, "the slider did not move"
+        text = out.text_content()
+        expected = step_summary(value, joint=1)
+        assert expected in text, f"printed metrics {text!r} do not match Kp1 = {value}: {expected!r}"
+        assert text != text0
+        src = img.get_attribute("src")
+        assert src and src != src0, "the figure was not redrawn"
+    finally:
+        page.close()

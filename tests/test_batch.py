@@ -1,0 +1,162 @@
+"""The batch simulator and the Ziegler-Nichols experiments of twolink.batch."""
+
+from __future__ import annotations
+
+import json
+import math
+import os
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+from twolink.batch import batch_simulate, ku_sweep, pulse_reference, step_experiment, step_summary, tracking_metrics
+from twolink.control import REPORT_GAINS_WITH_G, JointPID, PIDGains, effective_inertia, predicted_ultimate
+from twolink.errors import ParameterError, ShapeError
+from twolink.sim import JointLoop, simulate
+
+gains_st = st.tuples(
+    *[st.floats(0, 300) for _ in range(2)], *[st.floats(0, 50) for _ in range(2)], *[st.floats(0, 0.2) for _ in range(2)]
+)
+
+
+@given(
+    st.lists(gains_st, min_size=1, max_size=4),
+    st.sampled_from([(False, False), (True, False), (False, True)]),
+    st.tuples(st.floats(-1, 1), st.floats(-1.5, 1.5)),
+    st.booleans(),
+)
+@settings(max_examples=15, deadline=None)
+def test_batch_equals_joint_loop_run_by_run(gains, lock, q0, ff):
+    ref = np.column_stack([np.linspace(0, 0.5, 15), np.linspace(0.3, -0.2, 15)])
+    G = [PIDGains(Kp=g[:2], Ki=g[2:4], Kd=g[4:]) for g in gains]
+    b = batch_simulate(G, q0, ref, feedforward=(float(ff), float(ff)), lock=lock)
+    for i, g in enumerate(G):
+        loop = JointLoop(JointPID(g, gravity_compensation=ff), q0, t_end=0.15, lock=lock)
+        try:
+            loop.step(ref, n=15)
+        except Exception:
+            assert b.diverged[i]
+            continue
+        r = loop.result()
+        assert not b.diverged[i]
+        np.testing.assert_array_equal(b.q[i], r.q)
+        np.testing.assert_array_equal(b.qd[i], r.qd)
+        np.testing.assert_array_equal(b.tau[i], r.tau)
+
+
+def test_a_diverging_run_does_not_spoil_the_others():
+    G = np.zeros((3, 3, 2))
+    G[:, 0] = [[200, 37.5], [1e5, 1e5], [100, 20]]
+    b = batch_simulate(G, (0.0, 0.0), np.zeros((50, 2)) + 0.1)
+    assert b.diverged.tolist() == [False, True, False]
+    k = b.diverged_at[1]
+    assert np.isnan(b.q[1, k:]).all() and np.isfinite(b.q[1, :k]).all()
+    assert np.isfinite(b.q[[0, 2]]).all()
+
+
+@pytest.mark.parametrize("bad", [np.zeros((2, 3)), -np.ones((1, 3, 2)), np.full((1, 3, 2), np.nan)])
+def test_batch_rejects_bad_gains(bad):
+    with pytest.raises(ShapeError):
+        batch_simulate(bad, (0, 0), np.zeros((3, 2)))
+
+
+def test_batch_runs_without_numba_with_the_same_numbers():
+    """The pure-Python fallback (TWOLINK_NO_NUMBA=1) gives the compiled results."""
+    code = (
+        "import json, numpy as np; from twolink.batch import batch_simulate, HAVE_NUMBA; "
+        "b = batch_simulate(np.array([[[150, 30], [2, 1], [0.1, 0.01]]] * 2, float), (0.2, 0.4), np.full((5, 2), 0.3)); "
+        "print(json.dumps([HAVE_NUMBA, b.q[1].tolist()]))"
+    )
+    env = dict(os.environ, TWOLINK_NO_NUMBA="1")
+    out = subprocess.run([sys.executable, "-c", code], env=env, capture_output=True, text=True, check=True).stdout
+    have, q = json.loads(out)
+    assert have is False
+    b = batch_simulate(np.array([[[150, 30], [2, 1], [0.1, 0.01]]] * 2, float), (0.2, 0.4), np.full((5, 2), 0.3))
+    np.testing.assert_allclose(q, b.q[1], rtol=0, atol=1e-12)
+
+
+# ---------------------------------------------------------------- the step experiment
+
+
+def test_pulse_reference_integrates_to_the_step():
+    ref = pulse_reference(30, 1, math.radians(1.0), 0.01)
+    assert ref.sum(axis=0)[0] * 0.01 == pytest.approx(math.radians(1.0)) and ref[:, 1].sum() == 0
+    with pytest.raises(ParameterError):
+        pulse_reference(0, 1, 1.0, 0.01)
+
+
+@pytest.mark.parametrize("joint", [1, 2])
+def test_p_only_step_moves_the_joint_by_kp_over_kp_plus_friction(joint):
+    J = float(effective_inertia((0, 0), joint, "locked"))
+    Kp = 0.3 * J / 0.01
+    res, m = step_experiment(Kp, joint, other="locked", t_end=1.0)
+    final = math.degrees(res.q[-1, joint - 1])
+    assert final == pytest.approx(Kp / (Kp + 0.1), abs=2e-4)  # friction b = 0.1 takes the rest
+    assert m.overshoot == 0.0  # 0 < z < 1: no overshoot
+    assert m.steady_state_error == pytest.approx(0.1 / (Kp + 0.1), abs=2e-4)
+
+
+def test_deadbeat_gain_kills_the_velocity_error_in_one_period():
+    J = float(effective_inertia((0, 0), 1, "locked"))
+    res, _ = step_experiment(J / 0.01, 1, other="locked", t_end=0.1)
+    w_ref = math.radians(1.0) / 0.01
+    # at the end of the pulse period the joint moves at the commanded speed (z = 0), up to friction
+    assert res.qd[10, 0] == pytest.approx(w_ref, rel=2e-3)
+    # one period later it is back at rest
+    assert abs(res.qd[20, 0]) < 2e-3 * w_ref
+
+
+def test_step_experiment_reports_divergence_and_summary_matches_metrics():
+    res, m = step_experiment(5000.0, 1, t_end=1.0)
+    assert m is None and res.t.size < 1001
+    assert "unstable" in step_summary(5000.0, t_end=1.0)
+    _, m = step_experiment(177.0, 1)
+    assert step_summary(177.0) == "Kp1 = 177 N m s/rad: " + m.summary()
+
+
+# ---------------------------------------------------------------- the ultimate gain
+
+
+@pytest.mark.parametrize("joint,other,expected", [(1, "free", 354), (2, "free", 46), (1, "locked", 598), (2, "locked", 78)])
+@pytest.mark.parametrize("hold", [0.01, 0.02])
+def test_swept_ku_matches_2j_over_t(joint, other, expected, hold):
+    guess = expected * 0.01 / hold
+    s = ku_sweep(np.linspace(0.5 * guess, 1.5 * guess, 201), joint, other=other, hold=hold)
+    assert s.Ku == pytest.approx(s.Ku_pred, rel=5e-3)
+    assert s.Ku == pytest.approx(guess, rel=0.01)
+    assert s.Tu == pytest.approx(2 * hold, rel=0.01)
+
+
+def test_ku_depends_on_the_hold_not_on_the_pid_period():
+    kp = np.linspace(250, 450, 201)
+    a = ku_sweep(kp, 1, dt=1e-3)
+    b = ku_sweep(kp, 1, dt=2e-3)  # the sheet's 2 ms PID loop, same 10 ms hold
+    assert b.Ku == pytest.approx(a.Ku, rel=2e-3)
+
+
+def test_ku_moves_with_the_pose():
+    s = ku_sweep(np.linspace(350, 450, 101), 1, q0=(0.0, math.pi / 2))
+    assert s.Ku == pytest.approx(400.0, rel=5e-3)  # J1 = 2 - 0.2308 cos^2 q2 = 2 at q2 = 90 deg
+    assert s.Ku_pred == pytest.approx(predicted_ultimate(2.0, 0.01, 0.1)[0])
+
+
+def test_no_crossing_gives_nan():
+    s = ku_sweep(np.linspace(10, 100, 10), 1)
+    assert math.isnan(s.Ku) and math.isnan(s.Tu)
+
+
+def test_tracking_metrics_against_a_direct_computation():
+    q0 = np.radians([30.0, 75.0])
+    from twolink.trajectory import JOINT_TRAJECTORY
+
+    res = simulate(q0, 1.0, controller=JointPID(REPORT_GAINS_WITH_G), reference=JOINT_TRAJECTORY)
+    m = tracking_metrics(res)
+    e = np.degrees(res.q_ref - res.q)
+    assert m["max_error_deg"][1] == np.max(np.abs(e[:, 1]))
+    assert m["rms_error_deg"][0] == pytest.approx(np.sqrt(np.mean(e[:, 0] ** 2)))
+    with pytest.raises(ParameterError):
+        tracking_metrics(simulate(q0, 0.1))

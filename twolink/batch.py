@@ -1,0 +1,450 @@
+r"""Many closed-loop runs at once, and the Ziegler-Nichols experiments of Chapter 2.
+
+:func:`batch_simulate` runs the very loop of :func:`twolink.sim.simulate` (the compiled
+:func:`twolink._core.run_periods`) for many gain settings in parallel (numba ``prange``, one run
+per thread at a time). Without numba the same source runs as plain Python, one run after the other.
+
+The step experiment
+-------------------
+The PID acts on the *velocity* error, and the robot gets a new velocity reference once per robot
+period :math:`T`. A position step of size :math:`\Delta q` is a Dirac impulse in velocity, which a
+held reference cannot carry; the closest realisable command is a velocity **pulse** of height
+:math:`\Delta q / T` for the first robot period. Its integral is exactly the step, so the
+position reference :math:`q_{ref}(t) = \int \dot q_{ref}` ramps to :math:`\Delta q` within one period
+and stays there. A P-only loop then moves the joint by :math:`\Delta q\,K_p/(K_p+b)` (the friction
+:math:`b` takes the rest); the Ki term (the integral of the velocity error, i.e. the position
+error) removes that remainder. :func:`step_experiment` runs this for one joint, with the other
+joint's PID off and either *free* (its weight still carried by the gravity feed-forward, so it
+floats instead of falling) or *locked*.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from . import _core
+from ._validate import pair_array, params_or_default
+from .control import (
+    JointPID,
+    PIDGains,
+    StepMetrics,
+    effective_inertia,
+    find_ultimate_gain,
+    oscillation_growth,
+    oscillation_period,
+    predicted_ultimate,
+    step_metrics,
+)
+from .errors import ParameterError, ShapeError
+from .params import RobotParams
+from .sim import JointLoop, SimResult, steps_per_period
+
+__all__ = [
+    "BatchResult",
+    "batch_simulate",
+    "pulse_reference",
+    "step_controller",
+    "step_experiment",
+    "SweepResult",
+    "ku_sweep",
+    "HAVE_NUMBA",
+]
+
+HAVE_NUMBA = _core.HAVE_NUMBA
+
+
+@dataclass(frozen=True)
+class BatchResult:
+    """Runs of :func:`batch_simulate`, sampled at every controller step.
+
+    Attributes
+    ----------
+    t : (N+1,) times (s)
+    q, qd, tau : (n, N+1, 2) joint angles (rad), velocities (rad/s), applied torques (N m) of run ``i``;
+        ``nan`` after a run diverged
+    diverged_at : (n,) int, the sample index where run ``i`` diverged, ``-1`` if it did not
+    """
+
+    t: np.ndarray
+    q: np.ndarray
+    qd: np.ndarray
+    tau: np.ndarray
+    diverged_at: np.ndarray
+
+    @property
+    def diverged(self) -> np.ndarray:
+        return self.diverged_at >= 0
+
+
+def batch_simulate(
+    gains,
+    q0,
+    qd_ref,
+    *,
+    feedforward=(1.0, 1.0),
+    params: RobotParams | None = None,
+    model: RobotParams | None = None,
+    qd0=(0.0, 0.0),
+    dt: float = 1e-3,
+    hold: float = 1e-2,
+    joint_limits: bool = False,
+    lock=(False, False),
+    rk_substeps: int = 1,
+) -> BatchResult:
+    """Simulate the joint PID loop for many gain settings at once (same physics as :func:`twolink.sim.simulate`).
+
+    Parameters
+    ----------
+    gains : (n, 3, 2) array or sequence of PIDGains
+        Rows Kp, Ki, Kd; columns joints (a disabled joint has zero gains).
+    q0, qd0 : pair of float
+        Common initial state (rad, rad/s).
+    qd_ref : (n_periods, 2) array
+        Velocity reference of each robot period (rad/s), common to all runs.
+    feedforward : pair or (n, 2) array
+        1.0 where a joint adds the model's gravity torque :math:`G(q)`, else 0.0.
+    params, model : RobotParams, optional
+        Plant and controller model (default: course values, model = plant).
+    dt, hold, joint_limits, lock, rk_substeps
+        As in :class:`twolink.sim.JointLoop`.
+
+    Returns
+    -------
+    BatchResult
+        A run that diverges is marked (``diverged_at``) and ``nan`` from there on; the others are unaffected.
+
+    Examples
+    --------
+    The batch agrees with :func:`twolink.sim.simulate` run by run:
+
+    >>> from twolink.control import REPORT_GAINS_WITH_G, JointPID
+    >>> from twolink.sim import JointLoop
+    >>> ref = np.full((20, 2), 0.1)
+    >>> b = batch_simulate([REPORT_GAINS_WITH_G] * 3, (0.0, 0.0), ref)
+    >>> loop = JointLoop(JointPID(REPORT_GAINS_WITH_G), (0.0, 0.0), t_end=0.2)
+    >>> loop.step(ref, n=20)
+    >>> bool(np.array_equal(b.q[2], loop.result().q))
+    True
+    """
+    if isinstance(gains, PIDGains):
+        gains = [gains]
+    if len(gains) and isinstance(gains[0], PIDGains):
+        gains = np.stack([g.as_array() for g in gains])
+    G = np.ascontiguousarray(gains, dtype=float)
+    if G.ndim != 3 or G.shape[1:] != (3, 2) or not np.all(np.isfinite(G)) or np.any(G < 0):
+        raise ShapeError(f"gains must be finite, >= 0, of shape (n, 3, 2) (rows Kp Ki Kd), got shape {G.shape}")
+    n = G.shape[0]
+    ref = np.ascontiguousarray(pair_array(qd_ref, "qd_ref"))
+    if ref.ndim != 2 or ref.shape[0] < 1:
+        raise ShapeError(f"qd_ref must have shape (n_periods, 2), got {ref.shape}")
+    ff = np.ascontiguousarray(np.broadcast_to(np.asarray(feedforward, dtype=float), (n, 2)))
+    P = params_or_default(params)
+    M = P if model is None else params_or_default(model)
+    n_sub = steps_per_period(dt, hold)
+    if not (isinstance(rk_substeps, (int, np.integer)) and rk_substeps >= 1):
+        raise ParameterError(f"rk_substeps must be an integer >= 1, got {rk_substeps!r}")
+    q0, qd0 = pair_array(q0, "q0"), pair_array(qd0, "qd0")
+    lock = tuple(bool(v) for v in lock)
+    if len(lock) != 2:
+        raise ParameterError(f"lock must be a pair of bools, got {lock!r}")
+    N = ref.shape[0] * n_sub
+    out_q, out_qd = np.full((n, N + 1, 2), np.nan), np.full((n, N + 1, 2), np.nan)
+    out_tau = np.full((n, N + 1, 2), np.nan)
+    status = np.empty(n, dtype=np.int64)
+    x0 = np.array([q0[0], q0[1], qd0[0], qd0[1]], dtype=float)
+    _core.run_batch(
+        P.as_array(),
+        M.as_array(),
+        x0,
+        ref,
+        G,
+        ff,
+        n_sub,
+        float(dt),
+        int(rk_substeps),
+        bool(joint_limits),
+        lock[0],
+        lock[1],
+        out_q,
+        out_qd,
+        out_tau,
+        status,
+    )
+    for i in np.flatnonzero(status >= 0):  # make everything after a divergence nan, not half-written
+        out_q[i, status[i] :] = out_qd[i, status[i] :] = out_tau[i, status[i] :] = np.nan
+    return BatchResult(np.arange(N + 1) * float(dt), out_q, out_qd, out_tau, status)
+
+
+# --------------------------------------------------------------------------------------------
+# the Ziegler-Nichols step experiment
+# --------------------------------------------------------------------------------------------
+
+
+def _check_joint(joint, other):
+    if joint not in (1, 2):
+        raise ParameterError(f"joint must be 1 or 2, got {joint!r}")
+    if other not in ("free", "locked"):
+        raise ParameterError(f"other must be 'free' (its PID off, weight carried by G) or 'locked', got {other!r}")
+
+
+def pulse_reference(n_periods: int, joint: int, size: float, hold: float) -> np.ndarray:
+    """Per-period velocity references of a position step of ``size`` rad on ``joint``: ``size/hold`` for one period.
+
+    Examples
+    --------
+    >>> pulse_reference(3, 2, np.radians(1.0), 0.01).round(4)
+    array([[0.    , 1.7453],
+           [0.    , 0.    ],
+           [0.    , 0.    ]])
+    """
+    _check_joint(joint, "free")
+    if not (isinstance(n_periods, (int, np.integer)) and n_periods >= 1):
+        raise ParameterError(f"n_periods must be an integer >= 1, got {n_periods!r}")
+    ref = np.zeros((int(n_periods), 2))
+    ref[0, joint - 1] = size / hold
+    return ref
+
+
+def step_controller(joint: int, Kp: float, Ki: float = 0.0, Kd: float = 0.0) -> tuple[np.ndarray, np.ndarray]:
+    """``(gains (3, 2), feedforward (2,))`` of the step experiment: PID on ``joint`` only, G(q) on both."""
+    _check_joint(joint, "free")
+    g = np.zeros((3, 2))
+    g[:, joint - 1] = Kp, Ki, Kd
+    PIDGains(Kp=float(Kp), Ki=float(Ki), Kd=float(Kd))  # validates
+    return g, np.ones(2)
+
+
+def step_experiment(
+    Kp: float,
+    joint: int = 1,
+    *,
+    Ki: float = 0.0,
+    Kd: float = 0.0,
+    other: str = "free",
+    hold: float = 1e-2,
+    dt: float = 1e-3,
+    q0=(0.0, 0.0),
+    size_deg: float = 1.0,
+    t_end: float = 0.3,
+    params: RobotParams | None = None,
+) -> tuple[SimResult, StepMetrics | None]:
+    """The course's "1 deg step" on one joint (a velocity pulse, see the module docstring) and its metrics.
+
+    Parameters
+    ----------
+    Kp, Ki, Kd : float
+        Gains of the tested joint's PID (the other joint's PID is off).
+    joint : {1, 2}
+    other : {"free", "locked"}
+        The other joint floats with its weight carried by :math:`G(q)` ("free") or is held rigidly.
+    hold, dt : float
+        Robot (torque hold) and controller periods (s).
+    q0 : pair of float
+        Starting pose (rad), at rest.
+    size_deg : float
+        Step size (deg).
+    t_end : float
+        Length of the record (s).
+
+    Returns
+    -------
+    (SimResult, StepMetrics or None)
+        Metrics of the tested joint's angle in degrees; ``None`` if the run diverged (the result
+        then holds the samples up to the divergence).
+
+    Examples
+    --------
+    >>> res, m = step_experiment(177.0, joint=1, other="free")
+    >>> round(float(np.degrees(res.q[-1, 0])), 2), m.overshoot < 1.0, m.settling_2 < 0.03
+    (1.0, True, True)
+    """
+    from .errors import SimulationDiverged
+
+    _check_joint(joint, other)
+    g, ff = step_controller(joint, Kp, Ki, Kd)
+    lock = (False, other == "locked") if joint == 1 else (other == "locked", False)
+    pid = JointPID(PIDGains(Kp=tuple(g[0]), Ki=tuple(g[1]), Kd=tuple(g[2])), gravity_compensation=True)
+    loop = JointLoop(pid, q0, t_end=t_end, params=params, dt=dt, hold=hold, lock=lock)
+    ref = pulse_reference(loop.n_periods, joint, math.radians(size_deg), hold)
+    n_sub = steps_per_period(dt, hold)
+    qd_ref = np.repeat(ref, n_sub, axis=0)
+    qd_ref = np.vstack([qd_ref, qd_ref[-1:]])
+    q_ref = np.asarray(q0, dtype=float) + np.vstack([np.zeros((1, 2)), np.cumsum(qd_ref[:-1], axis=0) * dt])
+    try:
+        loop.step(ref, n=loop.n_periods)
+    except SimulationDiverged:
+        # keep the samples up to the divergence
+        k = int(np.flatnonzero(~np.isfinite(loop._qd).all(axis=1) | (np.abs(loop._qd) >= _core.MAX_SPEED).any(axis=1))[0])
+        m = k + 1
+        res = SimResult(
+            np.arange(m) * dt,
+            loop._q[:m].copy(),
+            loop._qd[:m].copy(),
+            loop._out_tau[:m].copy(),
+            *_fk(loop._q[:m], loop.plant),
+            q_ref[:m],
+            qd_ref[:m],
+            loop.plant,
+            dt,
+            hold,
+        )
+        return res, None
+    res = loop.result(q_ref, qd_ref)
+    j = joint - 1
+    y = np.degrees(res.q[:, j])
+    return res, step_metrics(res.t, y, target=float(np.degrees(q0[j])) + size_deg)
+
+
+def _fk(q, p):
+    from .kinematics import fk
+
+    return fk(q, p)
+
+
+@dataclass(frozen=True)
+class SweepResult:
+    """A Kp sweep of the step experiment: where the oscillation stops decaying.
+
+    Attributes
+    ----------
+    kp : (n,) the gains tried; growth : (n,) oscillation growth rate (1/s) of each
+    Ku, Tu : ultimate gain (N m s/rad) and period (s) found (``nan`` if no crossing)
+    Ku_pred, Tu_pred : the discrete-time prediction :math:`2J_{eff}/T`, :math:`2T`
+    J_eff : effective inertia (kg m^2) at the start pose
+    joint, other, hold, dt : the experiment
+    """
+
+    kp: np.ndarray
+    growth: np.ndarray
+    Ku: float
+    Tu: float
+    Ku_pred: float
+    Tu_pred: float
+    J_eff: float
+    joint: int
+    other: str
+    hold: float
+    dt: float
+
+    def summary(self) -> str:
+        """``Ku``, ``Tu`` and the prediction in one line.
+
+        Examples
+        --------
+        >>> SweepResult(np.zeros(2), np.zeros(2), 353.9, 0.02, 353.8, 0.02, 1.769, 1, "free", 0.01, 0.001).summary()
+        'joint 1, other free, hold 10 ms: Ku = 353.9 (2 J/T = 353.8), Tu = 20.0 ms (2T = 20.0 ms)'
+        """
+        return (
+            f"joint {self.joint}, other {self.other}, hold {self.hold * 1e3:g} ms: Ku = {self.Ku:.1f} "
+            f"(2 J/T = {self.Ku_pred:.1f}), Tu = {self.Tu * 1e3:.1f} ms (2T = {self.Tu_pred * 1e3:.1f} ms)"
+        )
+
+
+def ku_sweep(
+    kp,
+    joint: int = 1,
+    *,
+    other: str = "free",
+    hold: float = 1e-2,
+    dt: float = 1e-3,
+    q0=(0.0, 0.0),
+    t_end: float | None = None,
+    size_deg: float = 0.01,
+    params: RobotParams | None = None,
+) -> SweepResult:
+    """Find the ultimate gain: run the P-only step experiment for every gain in ``kp`` at once.
+
+    The growth rate of the tested joint's velocity oscillation (:func:`twolink.control.oscillation_growth`,
+    after the first two robot periods) is negative while the loop is stable and positive beyond
+    :math:`K_u`; :math:`K_u` is where it crosses zero and :math:`T_u` is the period of the
+    oscillation in the run closest to :math:`K_u`.
+
+    Parameters
+    ----------
+    kp : (n,) increasing array
+        The proportional gains to try (N m s/rad).
+    t_end : float, optional
+        Record length; default 20 robot periods.
+    size_deg : float
+        Size of the step (deg). The default, a small one, keeps unstable runs in the linear regime
+        for the whole record (a large growing oscillation changes the pose, and with it :math:`J_{eff}`).
+    joint, other, hold, dt, q0, params
+        As in :func:`step_experiment`.
+
+    Examples
+    --------
+    >>> s = ku_sweep(np.linspace(300, 400, 51), joint=1)
+    >>> abs(s.Ku / s.Ku_pred - 1) < 0.01, round(s.Tu, 4)
+    (True, 0.02)
+    """
+    _check_joint(joint, other)
+    kp = np.asarray(kp, dtype=float)
+    if kp.ndim != 1 or kp.size < 2 or np.any(np.diff(kp) <= 0) or np.any(kp < 0):
+        raise ParameterError("kp must be a strictly increasing 1-D array of >= 2 gains >= 0")
+    n_sub = steps_per_period(dt, hold)
+    n_periods = 20 if t_end is None else round(t_end / hold)
+    j = joint - 1
+    G = np.zeros((kp.size, 3, 2))
+    G[:, 0, j] = kp
+    lock = (False, other == "locked") if joint == 1 else (other == "locked", False)
+    b = batch_simulate(
+        G,
+        q0,
+        pulse_reference(n_periods, joint, math.radians(size_deg), hold),
+        feedforward=(1.0, 1.0),
+        params=params,
+        dt=dt,
+        hold=hold,
+        lock=lock,
+    )
+    t0 = 2 * n_sub * dt
+    growth = np.array([oscillation_growth(b.t, b.qd[i, :, j], t_start=t0) for i in range(kp.size)])
+    Ku = find_ultimate_gain(kp, growth)
+    Tu = float("nan")
+    if math.isfinite(Ku):
+        i = int(np.argmin(np.abs(kp - Ku)))
+        if not np.isfinite(b.qd[i, :, j]).all():
+            i = max(0, i - 1)
+        Tu = oscillation_period(b.t, b.qd[i, :, j], t_start=t0)
+    p = params_or_default(params)
+    J = float(effective_inertia(q0, joint, other, p))
+    Ku_pred, Tu_pred = predicted_ultimate(J, hold, friction=p.friction)
+    return SweepResult(kp, growth, Ku, Tu, Ku_pred, Tu_pred, J, joint, other, float(hold), float(dt))
+
+
+def step_summary(Kp: float, joint: int = 1, **kwargs) -> str:
+    """The one-line report of :func:`step_experiment` printed under the Chapter 2 slider.
+
+    Examples
+    --------
+    >>> step_summary(177.0)
+    'Kp1 = 177 N m s/rad: rise 0.011 s, overshoot 0.0 %, settling 2 % 0.019 s / 5 % 0.017 s, steady-state error +0.0022 deg'
+    """
+    _, m = step_experiment(Kp, joint, **kwargs)
+    head = f"Kp{joint} = {Kp:.4g} N m s/rad: "
+    return head + ("unstable, the run diverged" if m is None else m.summary())
+
+
+def tracking_metrics(res: SimResult) -> dict[str, np.ndarray]:
+    """Max and RMS joint tracking error (deg) and peak torque (N m) per joint of a run with a reference.
+
+    Examples
+    --------
+    >>> from twolink.control import REPORT_GAINS_WITH_G
+    >>> from twolink.sim import simulate
+    >>> from twolink.trajectory import JOINT_TRAJECTORY
+    >>> res = simulate(np.radians([30, 75]), 5.0, controller=JointPID(REPORT_GAINS_WITH_G), reference=JOINT_TRAJECTORY)
+    >>> {k: v.round(3).tolist() for k, v in tracking_metrics(res).items()}
+    {'max_error_deg': [0.137, 0.252], 'rms_error_deg': [0.101, 0.181], 'peak_torque': [22.081, 2.707]}
+    """
+    if not isinstance(res, SimResult) or res.q_ref is None:
+        raise ParameterError("tracking_metrics needs a SimResult of a run with a reference (q_ref is None)")
+    e = np.degrees(res.q_ref - res.q)
+    return {
+        "max_error_deg": np.abs(e).max(axis=0),
+        "rms_error_deg": np.sqrt(np.mean(e**2, axis=0)),
+        "peak_torque": np.abs(res.tau).max(axis=0),
+    }
