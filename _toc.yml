@@ -9,6 +9,7 @@ parts:
     chapters:
       - file: notebooks/01_equations_of_motion
       - file: notebooks/02_joint_pid
+      - file: notebooks/03_task_space_trajectories
   - caption: Back matter
     chapters:
       - file: book/api

@@ -2,7 +2,8 @@
 
 One module per concept of the course: :mod:`~twolink.kinematics`, :mod:`~twolink.dynamics`,
 :mod:`~twolink.symbolic`, :mod:`~twolink.trajectory`, :mod:`~twolink.control`,
-:mod:`~twolink.sim`, :mod:`~twolink.plotting`.
+:mod:`~twolink.sim`, :mod:`~twolink.plotting`, :mod:`~twolink.reference` (task-space paths to joint
+references, Chapter 3).
 """
 
 from .errors import ParameterError, ShapeError, SimulationDiverged, TwolinkError, UnreachableError

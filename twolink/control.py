@@ -35,6 +35,8 @@ __all__ = [
     "tuning_rule",
     "tuning_table",
     "pd_position_gains",
+    "PIDGains", "JointPID", "REPORT_GAINS_WITH_G", "REPORT_GAINS_MODEL_FREE", "zero_torque", "gravity_compensation",
+    "hold_spectral_radius",
 ]
 
 
@@ -528,3 +530,50 @@ def pd_position_gains(J, omega: float, zeta: float = 1.0) -> PIDGains:
     if not (math.isfinite(omega) and omega > 0 and math.isfinite(zeta) and zeta > 0):
         raise ParameterError(f"omega and zeta must be finite and > 0, got omega={omega!r}, zeta={zeta!r}")
     return PIDGains(Kp=tuple(round(2 * zeta * omega * j, 12) for j in J), Ki=tuple(round(omega**2 * j, 12) for j in J))
+def hold_spectral_radius(q2, gains: PIDGains, p: RobotParams | None = None, hold: float = 1e-2) -> np.ndarray:
+    r"""Spectral radius of the sampled velocity loop of both joints together, at elbow angle ``q2``.
+
+    With gravity compensated and the torque :math:`K_P(\dot q_{ref} - \dot q)` held for one robot
+    period :math:`T`, the joint velocities evolve (to first order, ignoring friction, the
+    velocity-product terms and the small I and D terms) as
+    :math:`\dot q_{k+1} = (I - T A(q)^{-1} K_P)\,\dot q_k + \dots`. The loop is stable when every
+    eigenvalue of :math:`I - T A^{-1} K_P` lies inside the unit circle, i.e. when the
+    eigenvalues :math:`\lambda` of :math:`A^{-1} K_P` (real and positive) satisfy
+    :math:`T \lambda < 2`. Because :math:`A` couples the joints, this can fail even though each
+    joint on its own (:math:`K_{P,i} < 2 J_{eff,i} / T`) is stable.
+
+    Parameters
+    ----------
+    q2 : array_like
+        Elbow angle(s) (rad); :math:`A` does not depend on :math:`q_1`.
+    gains : PIDGains
+        Only ``Kp`` is used.
+    p : RobotParams, optional
+    hold : float
+        Robot period :math:`T` (s).
+
+    Returns
+    -------
+    ndarray
+        :math:`\max_i |1 - T\lambda_i|`, same shape as ``q2``; below 1 means stable.
+
+    Examples
+    --------
+    The report's gains are unstable with the arm stretched (q2 = 0) and stable at q2 = 90 deg:
+
+    >>> hold_spectral_radius([0.0, np.pi / 2], REPORT_GAINS_WITH_G).round(3)
+    array([1.278, 0.514])
+    """
+    from .dynamics import mass_matrix
+
+    if not isinstance(gains, PIDGains):
+        raise ParameterError(f"gains must be a PIDGains, got {type(gains).__name__}")
+    if not (math.isfinite(hold) and hold > 0):
+        raise ParameterError(f"hold must be a finite time > 0 s, got {hold!r}")
+    q2 = np.asarray(q2, dtype=float)
+    if not np.all(np.isfinite(q2)):
+        raise ParameterError(f"q2 must be finite, got {q2!r}")
+    A = mass_matrix(np.stack([np.zeros_like(q2), q2], -1), p)
+    M = np.linalg.solve(A, np.broadcast_to(np.diag(gains.Kp), A.shape))
+    lam = np.linalg.eigvals(M)
+    return np.abs(1.0 - hold * lam).max(axis=-1).real

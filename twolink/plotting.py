@@ -18,7 +18,7 @@ import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 from matplotlib import animation  # noqa: E402
 
-from .kinematics import joint_positions  # noqa: E402
+from .kinematics import joint_positions, workspace_arcs, workspace_boundary  # noqa: E402
 from .params import RobotParams  # noqa: E402
 
 __all__ = [
@@ -34,6 +34,7 @@ __all__ = [
     "animation_html",
     "plot_frames",
     "plot_energy",
+    "draw_workspace",
 ]
 
 #: Colours: joint 1 / x, joint 2 / y, reference, arm, obstacle.
@@ -228,6 +229,56 @@ def draw_arm(ax, q, p: RobotParams | None = None, *, alpha: float = 1.0, color: 
     return line
 
 
+def draw_workspace(ax, p: RobotParams | None = None, *, families: bool = False, label: str | None = "reachable workspace",
+                   dead_zone: bool = True):
+    """Draw the workspace reachable under the joint limits (filled, exact boundary) on ``ax``.
+
+    Every XY figure of the book passes it as ``background=`` to :func:`plot_snapshots` and
+    :func:`animate` (``functools.partial(draw_workspace, p=...)`` for other parameters).
+
+    Parameters
+    ----------
+    ax : matplotlib Axes
+    p : RobotParams, optional
+    families : bool
+        Also draw the four families of candidate boundary curves (joint 1 or joint 2 at a
+        limit) and the outer circle, thin and dotted, to show where the boundary comes from.
+    label : str or None
+        Legend label of the filled region.
+    dead_zone : bool
+        Draw the circle ``r = sqrt(L1^2 + L2^2)`` (dashed) that the end-effector cannot enter.
+
+    Returns
+    -------
+    matplotlib.patches.Polygon
+        The filled region.
+
+    Examples
+    --------
+    >>> fig, ax = plt.subplots()
+    >>> patch = draw_workspace(ax)
+    >>> patch.get_xy().shape[1]
+    2
+    >>> plt.close(fig)
+    """
+    from matplotlib.patches import Polygon
+
+    p = RobotParams() if p is None else p
+    xy = workspace_boundary(p)
+    patch = Polygon(xy, closed=True, facecolor=COLORS["workspace"], edgecolor="#7a9cc6", lw=1.0, label=label, zorder=0)
+    ax.add_patch(patch)
+    if families:
+        styles = {"q1=lo": COLORS["j1"], "q1=hi": COLORS["j1"], "q2=lo": COLORS["j2"], "q2=hi": COLORS["j2"],
+                  "q2=0": COLORS["ref"]}
+        for name, pts in workspace_arcs(p).items():
+            ax.plot(pts[:, 0], pts[:, 1], ls=":", lw=1.0, color=styles[name], zorder=1)
+    if dead_zone:
+        r = float(np.hypot(p.L1, p.L2))
+        a = np.linspace(0, 2 * np.pi, 200)
+        ax.plot(r * np.cos(a), r * np.sin(a), ls="--", lw=0.7, color=COLORS["limit"], zorder=1)
+    return patch
+
+
 def _xy_axes(ax, p: RobotParams, background=None):
     if background is not None:
         background(ax)
@@ -309,6 +360,8 @@ def animation_html(anim: animation.Animation, *, alt: str = "animation of the ar
     >>> html = animation_html(animate(simulate((0.0, 0.0), 0.2), fps=10))
     >>> "http" in html, "<img" in html
     (False, True)
+    >>> 'alt="the arm at rest"' in animation_html(animate(simulate((0.0, 0.0), 0.2), fps=10), alt="the arm at rest")
+    True
     """
     html = anim.to_jshtml(default_mode=default_mode)
     html = html.replace("<img id=", f'<img alt="{_html_escape(alt)}" id=', 1)

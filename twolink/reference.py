@@ -1,0 +1,296 @@
+r"""Joint references for a task-space trajectory (Chapter 3, the report's Task 3).
+
+A task-space trajectory :math:`p_{ref}(t) = (x_{ref}(t), y_{ref}(t))` becomes a joint
+reference by inverse kinematics for the positions and by the inverse Jacobian for the
+velocities (the report's eq. 24):
+
+.. math:: q_{ref}(t) = \operatorname{IK}(p_{ref}(t)), \qquad \dot q_{ref}(t) = J(q_{ref}(t))^{-1} \dot p_{ref}(t)
+
+Where the target is outside the workspace that the chosen elbow branch can reach under the
+joint limits there is no such :math:`q_{ref}`. :class:`JointReference` then follows one of
+two explicit policies (it never returns NaN and never raises for a trajectory that is at
+least partly reachable):
+
+``"hold"`` (default)
+    Hold the joint reference of the last instant at which the target was valid and command
+    zero velocity. Before the trajectory first becomes valid, hold the first valid pose
+    (the arm waits where the path enters the workspace). The arm stops at the edge of the
+    workspace and, when the target comes back inside, the reference *jumps* to the new
+    pose while the velocity reference resumes from :math:`J^{-1}\dot p_{ref}`.
+``"project"``
+    Replace the target by the nearest point of the branch's workspace
+    (:func:`twolink.kinematics.project_to_workspace`) and command the velocity of that
+    point: where it slides along a boundary arc the velocity is the tangential part of
+    :math:`\dot p_{ref}` turned into the one joint that moves along that arc; at a corner
+    it is zero. The arm slides along the edge of its workspace.
+
+Validity is decided exactly at every time asked for; the ``"hold"`` policy also needs the
+instants where the path leaves and re-enters the workspace, which are found once on a grid
+of 20 000 intervals over the trajectory and refined by bisection (excursions shorter than
+one grid interval are not seen as crossings).
+
+Near the singular pose :math:`q_2 = 0` (arm straight, :math:`\det J = L_1 L_2 \sin q_2 = 0`)
+the inverse Jacobian is replaced by damped least squares with :math:`\lambda = 10^{-3}` m
+where :math:`|\sin q_2| < 10^{-3}`, so the velocity reference stays finite.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from ._validate import finite_array, params_or_default
+from .errors import ShapeError, UnreachableError
+from .kinematics import ELBOW_BRANCHES, fk, ik_trajectory, jacobian, project_to_workspace
+from .params import RobotParams
+from .trajectory import CubicTrajectory
+
+__all__ = ["POLICIES", "JointReference", "joint_reference", "tracking_metrics", "time_on_limits"]
+
+#: Accepted values of ``policy``.
+POLICIES = ("hold", "project")
+
+_SING = 1e-3  # |sin q2| below which damped least squares replaces J^-1
+_DAMP = 1e-3  # damping (m)
+_GRID = 20000  # grid intervals for locating workspace crossings
+_BISECT = 60
+
+
+def _inverse_jacobian_velocity(q, v, p: RobotParams) -> np.ndarray:
+    J = jacobian(q, p)
+    sing = np.abs(np.sin(q[..., 1])) < _SING
+    det = J[..., 0, 0] * J[..., 1, 1] - J[..., 0, 1] * J[..., 1, 0]
+    det_safe = np.where(sing, 1.0, det)
+    inv = np.stack([np.stack([J[..., 1, 1], -J[..., 0, 1]], -1), np.stack([-J[..., 1, 0], J[..., 0, 0]], -1)], -2)
+    qd = np.einsum("...ij,...j->...i", inv, v) / det_safe[..., None]
+    if np.any(sing):
+        Js, vs = J[sing], v[sing]
+        JJt = Js @ np.swapaxes(Js, -1, -2) + _DAMP**2 * np.eye(2)
+        qd[sing] = (np.swapaxes(Js, -1, -2) @ np.linalg.solve(JJt, vs[..., None]))[..., 0]
+    return qd
+
+
+@dataclass(frozen=True, eq=False)
+class JointReference:
+    """Joint reference of a task-space trajectory, usable as ``reference=`` of :func:`twolink.sim.simulate`.
+
+    Parameters
+    ----------
+    trajectory : CubicTrajectory
+        A task-space trajectory with two coordinates ``(x, y)`` in metres.
+    params : RobotParams, optional
+        The robot whose kinematics and joint limits are used (course defaults).
+    elbow : {"down", "up"}
+        IK branch; ``"down"`` is the report's eq. 23 (:math:`q_2 = +\\arccos D`).
+    policy : {"hold", "project"}
+        What to command where the target cannot be reached (see the module docstring).
+
+    Examples
+    --------
+    >>> from twolink.trajectory import TRAJECTORY_A, TRAJECTORY_B
+    >>> ref = JointReference(TRAJECTORY_A)
+    >>> q, qd = ref([0.0, 2.5, 5.0])
+    >>> np.degrees(q).round(2)
+    array([[ 30.04,  75.  ],
+           [ -1.8 ,  82.4 ],
+           [-15.05,  45.11]])
+    >>> bool(ref.valid_fraction == 1.0)
+    True
+    >>> refB = JointReference(TRAJECTORY_B)
+    >>> q, qd, valid = refB.evaluate([0.0, 2.5, 5.0])
+    >>> valid, bool(np.isfinite(q).all() and np.isfinite(qd).all())
+    (array([False, False,  True]), True)
+    >>> round(refB.valid_fraction, 3)
+    0.736
+    """
+
+    trajectory: CubicTrajectory
+    params: RobotParams | None = None
+    elbow: str = "down"
+    policy: str = "hold"
+    crossings: np.ndarray = field(init=False, repr=False)
+    valid_fraction: float = field(init=False, repr=False)
+
+    def __post_init__(self) -> None:
+        if not isinstance(self.trajectory, CubicTrajectory):
+            raise ShapeError(f"trajectory must be a twolink.trajectory.CubicTrajectory, got {type(self.trajectory).__name__}")
+        if self.trajectory.positions.shape[1] != 2:
+            raise ShapeError(f"trajectory must have 2 coordinates (x, y) in m, got {self.trajectory.positions.shape[1]}")
+        if self.elbow not in ELBOW_BRANCHES:
+            raise ShapeError(f"elbow must be one of {ELBOW_BRANCHES}, got {self.elbow!r}")
+        if self.policy not in POLICIES:
+            raise ShapeError(f"policy must be one of {POLICIES}, got {self.policy!r}")
+        object.__setattr__(self, "params", params_or_default(self.params))
+        t0, tf = self.trajectory.t_start, self.trajectory.t_end
+        grid = np.linspace(t0, tf, _GRID + 1)
+        ok = self.valid(grid)
+        object.__setattr__(self, "valid_fraction", float(ok.mean()))
+        if not ok.any():
+            x, y = self.task(grid)
+            xp, yp, *_ = project_to_workspace(x, y, self.params, self.elbow)
+            gap = float(np.hypot(xp - x, yp - y).min())
+            if self.policy == "hold":
+                raise UnreachableError(
+                    f"the trajectory never enters the workspace of the elbow-{self.elbow} branch under the joint limits "
+                    f"(its closest point is {gap:.4g} m outside): there is no valid pose to hold; use policy='project'",
+                    excess=gap,
+                )
+        # crossings: (time on the valid side, +1 entering / -1 leaving)
+        rows = []
+        for k in np.flatnonzero(ok[1:] != ok[:-1]):
+            a, b = grid[k], grid[k + 1]  # ok[a] != ok[b]
+            good_left = bool(ok[k])
+            for _ in range(_BISECT):
+                m = 0.5 * (a + b)
+                if bool(self.valid(m)) == good_left:
+                    a = m
+                else:
+                    b = m
+            rows.append((a if good_left else b, -1.0 if good_left else 1.0))
+        cross = np.array(rows, dtype=float).reshape(-1, 2)
+        cross.setflags(write=False)
+        object.__setattr__(self, "crossings", cross)
+
+    def valid(self, t) -> np.ndarray:
+        """Whether the target at ``t`` is reachable by the chosen branch within the joint limits."""
+        pos, _, _ = self.trajectory.evaluate(finite_array(t, "t"))
+        return ik_trajectory(pos[..., 0], pos[..., 1], self.params, self.elbow)[1]
+
+    def task(self, t) -> tuple[np.ndarray, np.ndarray]:
+        """The task-space reference ``(x_ref, y_ref)`` (m) at ``t``, as planned (it may be unreachable)."""
+        pos, _, _ = self.trajectory.evaluate(finite_array(t, "t"))
+        return pos[..., 0], pos[..., 1]
+
+    def _hold_time(self, t: np.ndarray) -> np.ndarray:
+        """For each time, the valid instant whose pose is held (the last exit before it, or the first entry)."""
+        tc = np.clip(t, self.trajectory.t_start, self.trajectory.t_end)
+        exits = self.crossings[self.crossings[:, 1] < 0, 0]
+        entries = self.crossings[self.crossings[:, 1] > 0, 0]
+        first = entries[0] if entries.size else self.trajectory.t_start
+        if exits.size == 0:
+            return np.full(tc.shape, first)
+        i = np.searchsorted(exits, tc, side="right") - 1
+        return np.where(i >= 0, exits[np.clip(i, 0, None)], first)
+
+    def evaluate(self, t) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Joint reference ``q_ref`` (rad), ``qd_ref`` (rad/s) and the validity mask at times ``t``.
+
+        Shapes: ``t.shape + (2,)``, ``t.shape + (2,)``, ``t.shape``.
+        """
+        t = finite_array(t, "t")
+        p = self.params
+        pos, vel, _ = self.trajectory.evaluate(t)
+        x, y = pos[..., 0], pos[..., 1]
+        q, ok = ik_trajectory(x, y, p, self.elbow)
+        qd = np.zeros(q.shape)
+        if np.any(ok):
+            qd[ok] = _inverse_jacobian_velocity(q[ok], vel[ok], p)
+        lim = p.limits
+        if np.all(ok):
+            return np.clip(q, lim[:, 0], lim[:, 1]), qd, ok  # valid means within 1e-9 rad: snap onto the limits
+        bad = ~ok
+        if self.policy == "hold":
+            th = self._hold_time(t[bad])
+            hp, _, _ = self.trajectory.evaluate(th)
+            qh, okh = ik_trajectory(hp[..., 0], hp[..., 1], p, self.elbow)
+            if not np.all(okh):  # the valid-side crossing can sit a hair outside through round-off: project it
+                qh = project_to_workspace(hp[..., 0], hp[..., 1], p, self.elbow)[2]
+            q[bad], qd[bad] = qh, 0.0
+        else:
+            xp, yp, qp, edge, slides = project_to_workspace(x[bad], y[bad], p, self.elbow)
+            v = vel[bad]
+            qdp = np.zeros(qp.shape)
+            # sliding on a circle about the elbow (joint 1 at a limit): only joint 2 moves
+            on_elbow = slides & (edge <= 1)
+            if np.any(on_elbow):
+                ex, ey = p.L1 * np.cos(qp[on_elbow, 0]), p.L1 * np.sin(qp[on_elbow, 0])
+                dx, dy = x[bad][on_elbow] - ex, y[bad][on_elbow] - ey
+                r2 = dx * dx + dy * dy
+                w = (dx * v[on_elbow, 1] - dy * v[on_elbow, 0]) / np.maximum(r2, 1e-12)
+                qdp[on_elbow, 1] = np.where(r2 > 1e-12, w, 0.0)
+            # sliding on a circle about the base (joint 2 at a limit): only joint 1 moves
+            on_base = slides & (edge >= 2)
+            if np.any(on_base):
+                bx, by = x[bad][on_base], y[bad][on_base]
+                r2 = bx * bx + by * by
+                w = (bx * v[on_base, 1] - by * v[on_base, 0]) / np.maximum(r2, 1e-12)
+                qdp[on_base, 0] = np.where(r2 > 1e-12, w, 0.0)
+            q[bad], qd[bad] = qp, qdp
+        return np.clip(q, lim[:, 0], lim[:, 1]), qd, ok
+
+    def __call__(self, t) -> tuple[np.ndarray, np.ndarray]:
+        """``(q_ref, qd_ref)`` at ``t``: the reference interface of :func:`twolink.sim.simulate`."""
+        q, qd, _ = self.evaluate(t)
+        return q, qd
+
+    @property
+    def q0(self) -> np.ndarray:
+        """The joint reference at the start (the pose to start a simulation from)."""
+        return self.evaluate(np.array([self.trajectory.t_start]))[0][0]
+
+    def commanded(self, t) -> tuple[np.ndarray, np.ndarray]:
+        """The task-space point the joint reference actually asks for, ``fk(q_ref(t))`` (m)."""
+        return fk(self.evaluate(t)[0], self.params)
+
+
+def joint_reference(
+    trajectory: CubicTrajectory, p: RobotParams | None = None, elbow: str = "down", policy: str = "hold"
+) -> JointReference:
+    """Shorthand for :class:`JointReference` ``(trajectory, p, elbow, policy)``.
+
+    Examples
+    --------
+    >>> from twolink.trajectory import TRAJECTORY_B
+    >>> ref = joint_reference(TRAJECTORY_B, policy="project")
+    >>> np.degrees(ref.q0).round(2)  # B starts outside; projected onto the q1 = 60 deg edge
+    array([60.  , 11.12])
+    """
+    return JointReference(trajectory, p, elbow, policy)
+
+
+def time_on_limits(res, tol: float = 1e-9) -> np.ndarray:
+    """Time (s) each joint spends on one of its limits in a run (samples within ``tol`` rad, times ``dt``).
+
+    Examples
+    --------
+    >>> from twolink.sim import simulate
+    >>> time_on_limits(simulate((0.0, 0.0), 0.1, joint_limits=True))
+    array([0., 0.])
+    """
+    lim = res.params.limits
+    on = (np.abs(res.q - lim[:, 0]) <= tol) | (np.abs(res.q - lim[:, 1]) <= tol)
+    return on.sum(axis=0) * res.dt
+
+
+def tracking_metrics(res, trajectory: CubicTrajectory) -> dict[str, float]:
+    """Task-space tracking metrics of a run against a task-space trajectory.
+
+    Returns
+    -------
+    dict
+        ``max_error``, ``rms_error``, ``final_error`` (m, Euclidean end-effector error),
+        ``time_on_limit_q1``, ``time_on_limit_q2`` (s) and ``time_on_any_limit`` (s).
+
+    Examples
+    --------
+    >>> from twolink.sim import simulate
+    >>> from twolink.trajectory import CubicTrajectory
+    >>> from twolink.kinematics import fk
+    >>> still = CubicTrajectory.rest_to_rest(fk([0.0, 0.5]), fk([0.0, 0.5]), 1.0)
+    >>> m = tracking_metrics(simulate((0.0, 0.5), 0.1), still)
+    >>> m["max_error"] > 0.0, sorted(m)[:2]
+    (True, ['final_error', 'max_error'])
+    """
+    pos, _, _ = trajectory.evaluate(res.t)
+    e = np.hypot(res.x - pos[:, 0], res.y - pos[:, 1])
+    lim = res.params.limits
+    on = (np.abs(res.q - lim[:, 0]) <= 1e-9) | (np.abs(res.q - lim[:, 1]) <= 1e-9)
+    return {
+        "max_error": float(e.max()),
+        "rms_error": float(np.sqrt(np.mean(e**2))),
+        "final_error": float(e[-1]),
+        "time_on_limit_q1": float(on[:, 0].sum() * res.dt),
+        "time_on_limit_q2": float(on[:, 1].sum() * res.dt),
+        "time_on_any_limit": float(on.any(axis=1).sum() * res.dt),
+    }
