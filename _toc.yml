@@ -10,6 +10,7 @@ parts:
       - file: notebooks/01_equations_of_motion
       - file: notebooks/02_joint_pid
       - file: notebooks/03_task_space_trajectories
+      - file: notebooks/04_task_space_pi
   - caption: Back matter
     chapters:
       - file: book/api

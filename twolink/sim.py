@@ -199,6 +199,7 @@ class JointLoop:
         self._q, self._qd, self._out_tau = np.empty((N + 1, 2)), np.empty((N + 1, 2)), np.zeros((N + 1, 2))
         self._q[0], self._qd[0] = q0, qd0
         self._qd_ref_held = np.zeros((self.n_periods, 2))
+        self._ref1 = np.zeros((1, 2))
         self.k = 0  # robot periods done
 
     @property
@@ -223,27 +224,25 @@ class JointLoop:
         ref = np.ascontiguousarray(np.broadcast_to(pair_array(qd_ref, "qd_ref"), (n, 2)), dtype=float)
         if self.k + n > self.n_periods:
             raise ParameterError(f"cannot step {n} period(s): only {self.n_periods - self.k} of {self.n_periods} left")
-        bad = _core.run_periods(
-            self._P,
-            self._M,
-            self._x,
-            self._cs,
-            self._tau,
-            ref,
-            self._gains,
-            self._ff,
-            self.n_sub,
-            self.dt,
-            self.rk_substeps,
-            self.joint_limits,
-            self.lock[0],
-            self.lock[1],
-            self._q,
-            self._qd,
-            self._out_tau,
-            self.k * self.n_sub,
-        )
-        self._qd_ref_held[self.k : self.k + n] = ref
+        self._run(ref)
+
+    def _step_one(self, r1: float, r2: float) -> None:
+        """Fast path of :meth:`step` for one period and a reference the caller has checked to be finite.
+
+        Used by the task-space loop, which calls it every robot period (no array validation).
+        """
+        if self.k >= self.n_periods:
+            raise ParameterError(f"cannot step: all {self.n_periods} periods are done")
+        buf = self._ref1
+        buf[0, 0], buf[0, 1] = r1, r2
+        self._run(buf)
+
+    def _run(self, ref: np.ndarray) -> None:
+        n = ref.shape[0]
+        bad = _core.run_periods(self._P, self._M, self._x, self._cs, self._tau, ref, self._gains, self._ff,
+                                self.n_sub, self.dt, self.rk_substeps, self.joint_limits, self.lock[0], self.lock[1],
+                                self._q, self._qd, self._out_tau, self.k * self.n_sub)
+        self._qd_ref_held[self.k:self.k + n] = ref
         if bad >= 0:
             raise SimulationDiverged(
                 f"simulation diverged at t = {bad * self.dt:.4g} s (q = {self._q[bad]}, qd = {self._qd[bad]}): "
