@@ -221,7 +221,12 @@ class JointLoop:
 
     def step(self, qd_ref, n: int = 1) -> None:
         """Advance ``n`` robot periods with the velocity reference(s) ``qd_ref``, shape (2,) or (n, 2)."""
-        ref = np.ascontiguousarray(np.broadcast_to(pair_array(qd_ref, "qd_ref"), (n, 2)), dtype=float)
+        if n == 1 and type(qd_ref) is np.ndarray and qd_ref.shape == (2,) and qd_ref.dtype == float:
+            ref = qd_ref.reshape(1, 2)  # fast path for the per-period loops of Chapters 4-5
+            if not (math.isfinite(ref[0, 0]) and math.isfinite(ref[0, 1])):
+                raise ShapeError(f"qd_ref must be finite, got {qd_ref!r}")
+        else:
+            ref = np.ascontiguousarray(np.broadcast_to(pair_array(qd_ref, "qd_ref"), (n, 2)), dtype=float)
         if self.k + n > self.n_periods:
             raise ParameterError(f"cannot step {n} period(s): only {self.n_periods - self.k} of {self.n_periods} left")
         self._run(ref)

@@ -1,0 +1,486 @@
+r"""Plane geometry of Chapter 5: circles, circle fits, tangents, via points, arm clearance.
+
+Everything here is pure geometry (no simulation); :mod:`twolink.obstacle` builds the sensing
+and avoidance protocol on top of it.
+
+Circle fits (all return a :class:`CircleFit`):
+
+* ``"kasa"`` (Kåsa 1976; the report's ``circfit``): linear least squares on
+  :math:`x^2 + y^2 + D x + E y + F = 0`. Cheap, exact on exact data, but biased toward too-small
+  circles when noisy points cover a short arc.
+* ``"pratt"``, ``"taubin"``, ``"hyper"`` (Pratt 1987, Taubin 1991, Al-Sharadqah & Chernov 2009):
+  the algebraic fit :math:`A z + B x + C y + D = 0` (:math:`z = x^2+y^2`) minimising
+  :math:`\mathbf a^T M \mathbf a` under a quadratic constraint :math:`\mathbf a^T N \mathbf a = 1`;
+  a generalised eigenproblem :math:`M \mathbf a = \eta N \mathbf a`. Hyper has no essential bias.
+* ``"geometric"``: Levenberg–Marquardt on the orthogonal distances :math:`|p_i - c| - r`,
+  seeded by Taubin (Chernov & Lesort 2005).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from ._validate import finite_array, params_or_default
+from .errors import ParameterError, ShapeError, TwolinkError
+from .kinematics import joint_positions
+from .params import RobotParams
+
+__all__ = [
+    "Circle",
+    "CircleFit",
+    "DegenerateFitError",
+    "FIT_METHODS",
+    "fit_circle",
+    "arc_span",
+    "tangent_angles",
+    "via_point",
+    "segment_distance",
+    "arm_clearance",
+    "dead_zone_radius",
+    "wrap_angle",
+]
+
+#: Accepted ``method`` values of :func:`fit_circle`.
+FIT_METHODS = ("kasa", "pratt", "taubin", "hyper", "geometric")
+
+
+class DegenerateFitError(TwolinkError):
+    """The points do not determine a circle (fewer than 3, coincident or collinear)."""
+
+
+@dataclass(frozen=True)
+class Circle:
+    """A circle (an obstacle) with centre ``(x, y)`` and radius ``r`` (m), ``r > 0``.
+
+    Examples
+    --------
+    >>> c = Circle(1.0, 0.5, 0.1)
+    >>> round(c.distance(1.3, 0.5), 12)  # signed distance of a point to the circle's boundary
+    0.2
+    >>> Circle(0, 0, -1)
+    Traceback (most recent call last):
+    ...
+    twolink.errors.ParameterError: the radius r must be a finite number > 0 m, got -1
+    """
+
+    x: float
+    y: float
+    r: float
+
+    def __post_init__(self) -> None:
+        for name in ("x", "y", "r"):
+            v = getattr(self, name)
+            if isinstance(v, bool) or not isinstance(v, (int, float, np.floating, np.integer)) or not math.isfinite(v):
+                raise ParameterError(f"Circle.{name} must be a finite number (m), got {v!r}")
+            object.__setattr__(self, name, float(v))
+        if not self.r > 0:
+            raise ParameterError(f"the radius r must be a finite number > 0 m, got {self.r:g}")
+
+    @property
+    def center(self) -> np.ndarray:
+        return np.array([self.x, self.y])
+
+    def distance(self, x, y) -> np.ndarray | float:
+        """Signed distance (m) of points to the boundary: positive outside, negative inside."""
+        d = np.hypot(np.asarray(x, dtype=float) - self.x, np.asarray(y, dtype=float) - self.y) - self.r
+        return float(d) if np.ndim(d) == 0 else d
+
+    def inflated(self, margin: float) -> "Circle":
+        """The same centre with radius ``r + margin``."""
+        return Circle(self.x, self.y, self.r + margin)
+
+
+@dataclass(frozen=True)
+class CircleFit:
+    """Result of :func:`fit_circle`.
+
+    Attributes
+    ----------
+    circle : Circle
+    residual : float
+        RMS orthogonal distance of the points to the fitted circle (m).
+    method : str
+    n : int
+        Number of points.
+    arc : float
+        Angular span of the points seen from the fitted centre (rad), see :func:`arc_span`.
+    cov : ndarray, shape (3, 3)
+        Approximate covariance of ``(x, y, r)`` (m^2) from the residuals and the Jacobian of the
+        orthogonal distances at the fitted circle, :math:`s^2 (J^T J)^{-1}`; it grows quickly
+        as the arc gets shorter.
+    """
+
+    circle: Circle
+    residual: float
+    method: str
+    n: int
+    arc: float
+    cov: np.ndarray
+
+    @property
+    def sigma_r(self) -> float:
+        """Standard error of the radius (m), from :attr:`cov`."""
+        return float(np.sqrt(max(self.cov[2, 2], 0.0)))
+
+    @property
+    def sigma_center(self) -> float:
+        """Standard error of the centre (m, the root of the summed variances of x and y)."""
+        return float(np.sqrt(max(self.cov[0, 0] + self.cov[1, 1], 0.0)))
+
+
+def wrap_angle(a):
+    """Wrap angles to ``[-pi, pi)``.
+
+    Examples
+    --------
+    >>> round(float(wrap_angle(3 * np.pi / 2)), 6)
+    -1.570796
+    """
+    return (np.asarray(a, dtype=float) + np.pi) % (2 * np.pi) - np.pi
+
+
+def _points(points) -> np.ndarray:
+    p = finite_array(points, "points")
+    if p.ndim != 2 or p.shape[1] != 2:
+        raise ShapeError(f"points must have shape (n, 2), got {p.shape}")
+    return p
+
+
+def arc_span(points, center) -> float:
+    """Angular span (rad) of points around ``center``: :math:`2\\pi` minus the largest empty gap.
+
+    Examples
+    --------
+    >>> a = np.radians([10.0, 40.0, 70.0])
+    >>> round(float(np.degrees(arc_span(np.c_[np.cos(a), np.sin(a)], (0.0, 0.0)))), 6)
+    60.0
+    """
+    p = _points(points)
+    c = np.asarray(center, dtype=float)
+    ang = np.sort(np.arctan2(p[:, 1] - c[1], p[:, 0] - c[0]))
+    if ang.size < 2:
+        return 0.0
+    gaps = np.diff(np.append(ang, ang[0] + 2 * np.pi))
+    return float(2 * np.pi - gaps.max())
+
+
+def _check_degenerate(p: np.ndarray) -> tuple[np.ndarray, float]:
+    n = p.shape[0]
+    if n < 3:
+        raise DegenerateFitError(f"a circle fit needs at least 3 points, got {n}")
+    mean = p.mean(axis=0)
+    c = p - mean
+    scale = float(np.sqrt((c**2).sum(axis=1).mean()))
+    if scale < 1e-12 * max(1.0, float(np.abs(mean).max())):
+        raise DegenerateFitError(f"the {n} points coincide (spread {scale:.3g} m): no circle through them")
+    s = np.linalg.svd(c / scale, compute_uv=False)
+    if s[1] < 1e-9 * s[0]:
+        raise DegenerateFitError(f"the {n} points are collinear: no finite circle passes through them")
+    return mean, scale
+
+
+def _from_algebraic(a: np.ndarray, mean: np.ndarray, scale: float, method: str) -> Circle:
+    A, B, C, D = a
+    if abs(A) < 1e-12 * max(1.0, float(np.abs(a).max())):
+        raise DegenerateFitError(f"{method} fit: the points are (nearly) collinear, the fitted radius is infinite")
+    xc, yc = -B / (2 * A), -C / (2 * A)
+    rr = (B * B + C * C - 4 * A * D) / (4 * A * A)
+    if not rr > 0:
+        raise DegenerateFitError(f"{method} fit gave no real circle (r^2 = {rr:.3g})")
+    return Circle(mean[0] + scale * xc, mean[1] + scale * yc, scale * math.sqrt(rr))
+
+
+def _algebraic(c: np.ndarray, method: str) -> np.ndarray:
+    """Generalised-eigenvector fit of A z + B x + C y + D = 0 on centred, scaled points ``c``."""
+    z = (c**2).sum(axis=1)
+    Z = np.c_[z, c, np.ones(len(c))]
+    M = Z.T @ Z / len(c)
+    zm = z.mean()
+    if method == "pratt":
+        N = np.array([[0, 0, 0, -2.0], [0, 1, 0, 0], [0, 0, 1, 0], [-2, 0, 0, 0]])
+    elif method == "taubin":
+        N = np.array([[4 * zm, 0, 0, 0], [0, 1, 0, 0], [0, 0, 1, 0], [0, 0, 0, 0.0]])
+    else:  # hyper = 2 Taubin - Pratt
+        N = np.array([[8 * zm, 0, 0, 2.0], [0, 1, 0, 0], [0, 0, 1, 0], [2, 0, 0, 0]])
+    # M a = eta N a  <=>  N a = (1/eta) M a; M is positive definite for points not on a circle, but
+    # exactly cocircular points make it singular, so solve the symmetric problem through M's eigenbasis.
+    w, V = np.linalg.eigh(M)
+    w = np.maximum(w, 1e-14 * w.max())
+    S = V / np.sqrt(w)  # M^{-1/2} basis: S^T M S = I
+    mu, U = np.linalg.eigh(S.T @ N @ S)  # a = S u, a^T N a = mu, a^T M a = 1, eta = 1 / mu
+    # the minimum of a^T M a / a^T N a over a^T N a > 0 is the largest positive mu
+    k = int(np.argmax(mu))
+    if not mu[k] > 0:
+        raise DegenerateFitError(f"{method} fit: no admissible solution (constraint not positive)")
+    return S @ U[:, k]
+
+
+def _geometric(p: np.ndarray, seed: Circle, max_iter: int = 50, tol: float = 1e-12) -> Circle:
+    """Levenberg–Marquardt on r_i = |p_i - c| - r."""
+    xc, yc, r = seed.x, seed.y, seed.r
+    lam = 1e-3
+
+    def resid(xc, yc, r):
+        dx, dy = p[:, 0] - xc, p[:, 1] - yc
+        rho = np.hypot(dx, dy)
+        return rho - r, dx, dy, rho
+
+    f, dx, dy, rho = resid(xc, yc, r)
+    cost = float(f @ f)
+    for _ in range(max_iter):
+        rho_safe = np.where(rho > 0, rho, 1.0)
+        J = np.c_[-dx / rho_safe, -dy / rho_safe, -np.ones_like(rho)]
+        g = J.T @ f
+        H = J.T @ J
+        improved = False
+        for _ in range(20):
+            step = np.linalg.solve(H + lam * np.diag(np.diag(H) + 1e-15), -g)
+            nx, ny, nr = xc + step[0], yc + step[1], r + step[2]
+            nf, ndx, ndy, nrho = resid(nx, ny, nr)
+            ncost = float(nf @ nf)
+            if ncost < cost and nr > 0:
+                lam = max(lam / 10, 1e-12)
+                improved = True
+                break
+            lam *= 10
+        if not improved:
+            break
+        done = cost - ncost <= tol * max(cost, 1e-300) or float(np.abs(step).max()) < 1e-14 * max(1.0, abs(nr))
+        xc, yc, r, f, dx, dy, rho, cost = nx, ny, nr, nf, ndx, ndy, nrho, ncost
+        if done:
+            break
+    return Circle(xc, yc, r)
+
+
+def fit_circle(points, method: str = "geometric") -> CircleFit:
+    """Fit a circle to points in the plane.
+
+    Parameters
+    ----------
+    points : array_like, shape (n, 2)
+        Points (m), ``n >= 3``, not all collinear or coincident.
+    method : {"kasa", "pratt", "taubin", "hyper", "geometric"}
+        See the module docstring. ``"kasa"`` is the report's fit.
+
+    Returns
+    -------
+    CircleFit
+
+    Raises
+    ------
+    DegenerateFitError
+        Fewer than 3 points, coincident points, or collinear points (no finite circle).
+
+    Examples
+    --------
+    Exact points on a quarter of the circle centred at (1, 2) with radius 0.5:
+
+    >>> a = np.linspace(0, np.pi / 2, 7)
+    >>> pts = np.c_[1 + 0.5 * np.cos(a), 2 + 0.5 * np.sin(a)]
+    >>> for m in FIT_METHODS:
+    ...     c = fit_circle(pts, m).circle
+    ...     print(m, round(c.x, 9), round(c.y, 9), round(c.r, 9))
+    kasa 1.0 2.0 0.5
+    pratt 1.0 2.0 0.5
+    taubin 1.0 2.0 0.5
+    hyper 1.0 2.0 0.5
+    geometric 1.0 2.0 0.5
+    >>> fit_circle([[0, 0], [1, 1], [2, 2]], "kasa")
+    Traceback (most recent call last):
+    ...
+    twolink.geometry.DegenerateFitError: the 3 points are collinear: no finite circle passes through them
+    """
+    if method not in FIT_METHODS:
+        raise ParameterError(f"method must be one of {FIT_METHODS}, got {method!r}")
+    p = _points(points)
+    mean, scale = _check_degenerate(p)
+    c = (p - mean) / scale
+    if method == "kasa":
+        A = np.c_[c, np.ones(len(c))]
+        sol, *_ = np.linalg.lstsq(A, -(c**2).sum(axis=1), rcond=None)
+        circle = _from_algebraic(np.array([1.0, *sol]), mean, scale, method)
+    elif method == "geometric":
+        seed = _from_algebraic(_algebraic(c, "taubin"), np.zeros(2), 1.0, "taubin")
+        cs = _geometric(c, seed)
+        circle = Circle(mean[0] + scale * cs.x, mean[1] + scale * cs.y, scale * cs.r)
+    else:
+        circle = _from_algebraic(_algebraic(c, method), mean, scale, method)
+    dx, dy = p[:, 0] - circle.x, p[:, 1] - circle.y
+    rho = np.hypot(dx, dy)
+    res = rho - circle.r
+    rho = np.where(rho > 0, rho, 1.0)
+    J = np.c_[-dx / rho, -dy / rho, -np.ones_like(rho)]
+    s2 = float(res @ res) / max(1, len(res) - 3)
+    try:
+        cov = s2 * np.linalg.inv(J.T @ J)
+    except np.linalg.LinAlgError:
+        cov = np.full((3, 3), np.inf)
+    cov.setflags(write=False)
+    return CircleFit(circle, float(np.sqrt(np.mean(res**2))), method, int(p.shape[0]), arc_span(p, circle.center), cov)
+
+
+def tangent_angles(point, circle: Circle) -> tuple[float, float]:
+    r"""Angles (around the centre, from +X0) of the two tangent points seen from an outside ``point``.
+
+    They are :math:`\varphi \pm \arccos(r / |PO|)` with :math:`\varphi` the direction from the
+    centre O to the point P. The first is the tangent point on the *left* of the ray P -> O.
+
+    Examples
+    --------
+    >>> a, b = tangent_angles((2.0, 0.0), Circle(0.0, 0.0, 1.0))
+    >>> round(float(np.degrees(a)), 9), round(float(np.degrees(b)), 9)
+    (-60.0, 60.0)
+    """
+    P = np.asarray(point, dtype=float)
+    v = P - circle.center
+    dist = float(np.hypot(*v))
+    if not dist > circle.r:
+        raise ParameterError(
+            f"point {tuple(P.round(6))} is not outside the circle (distance {dist:.6g} m from the centre <= r = {circle.r:.6g} m)"
+        )
+    phi, alpha = math.atan2(v[1], v[0]), math.acos(circle.r / dist)
+    return phi - alpha, phi + alpha
+
+
+def via_point(
+    start,
+    goal,
+    circle: Circle,
+    margin: float = 0.025,
+    side: str = "right",
+    *,
+    construction: str = "tangent",
+    shift: bool = False,
+    shift_offset: float = 0.05,
+) -> np.ndarray:
+    r"""The via point D of the shortest two-segment path start -> D -> goal around a circle.
+
+    With ``construction="tangent"`` D is the intersection of the tangent from the start B and the
+    tangent from the goal C to the circle inflated by ``margin`` (on the chosen side): with tangent
+    points at angles :math:`\theta_B, \theta_C` around the centre O and
+    :math:`\Delta = \mathrm{wrap}(\theta_C - \theta_B)`,
+
+    .. math:: D = O + \frac{r}{\cos(\Delta/2)} \begin{pmatrix}\cos(\theta_B + \Delta/2)\\ \sin(\theta_B + \Delta/2)\end{pmatrix}
+
+    so both legs BD and DC just touch the inflated circle (Alexopoulos & Griffin 1992).
+
+    Parameters
+    ----------
+    start, goal : pair of float
+        B and C (m); both must lie outside the inflated circle.
+    circle : Circle
+    margin : float
+        Safety margin added to the radius (m); the report used 0.025.
+    side : {"right", "left"}
+        Pass the circle on this side of the directed line start -> goal. For trajectory A
+        (heading down and right) ``"right"`` is the side toward the base, the report's choice
+        ("the point under the obstacle").
+    construction : {"tangent", "secant"}
+        ``"secant"``: the report's simpler construction as we reconstruct it (its code is not
+        public): D sits on the inflated circle itself, on the normal to BC through O, so the legs
+        BD and DC are secants that cut into the inflated circle, and only the margin keeps them
+        off the real one.
+    shift : bool
+        The report's shift rule: if D's x exceeds :math:`x_O - r`, move it to
+        :math:`x_O - r - ` ``shift_offset`` (to keep the links away from the obstacle).
+
+    Returns
+    -------
+    ndarray, shape (2,)
+
+    Examples
+    --------
+    >>> D = via_point((-2.0, 0.0), (2.0, 0.0), Circle(0.0, 0.0, 1.0), margin=0.0, side="left")
+    >>> D.round(6)  # on the y axis at r / sin(alpha), alpha = acos(1/2)
+    array([0.      , 1.154701])
+    """
+    if side not in ("left", "right"):
+        raise ParameterError(f"side must be 'left' or 'right', got {side!r}")
+    if construction not in ("tangent", "secant"):
+        raise ParameterError(f"construction must be 'tangent' or 'secant', got {construction!r}")
+    if not (math.isfinite(margin) and margin >= 0):
+        raise ParameterError(f"margin must be finite and >= 0 m, got {margin!r}")
+    B, C = np.asarray(start, dtype=float), np.asarray(goal, dtype=float)
+    big = circle.inflated(margin) if margin > 0 else circle
+    O, r = big.center, big.r  # noqa: E741
+    for name, P in (("start", B), ("goal", C)):
+        if not np.hypot(*(P - O)) > r:
+            raise ParameterError(
+                f"the {name} {tuple(P.round(4))} lies inside the circle inflated by the margin (r + margin = {r:.4g} m)"
+            )
+    if construction == "secant":
+        u = (C - B) / np.hypot(*(C - B))
+        n = np.array([u[1], -u[0]]) if side == "right" else np.array([-u[1], u[0]])
+        D = O + r * n
+    else:
+        bL, bR = tangent_angles(B, big)
+        cL, cR = tangent_angles(C, big)
+        # passing on the right of B -> C uses B's tangent on the left of the ray B -> O ... see tests
+        thB, thC = (bR, cL) if side == "right" else (bL, cR)
+        delta = float(wrap_angle(thC - thB))
+        if abs(delta) > np.pi - 1e-9:
+            raise ParameterError("the tangents from start and goal are parallel: no via point on this side")
+        mid = thB + delta / 2
+        D = O + r / math.cos(delta / 2) * np.array([math.cos(mid), math.sin(mid)])
+    if shift and D[0] > circle.x - circle.r:
+        D = np.array([circle.x - circle.r - shift_offset, D[1]])
+    return D
+
+
+def segment_distance(points, a, b) -> np.ndarray:
+    """Distance (m) from points to the segment(s) ``a``-``b``; all broadcast over leading axes.
+
+    Examples
+    --------
+    >>> segment_distance([[0.5, 1.0], [2.0, 0.0], [-3.0, 4.0]], [0.0, 0.0], [1.0, 0.0])
+    array([1., 1., 5.])
+    """
+    p, a, b = (np.asarray(v, dtype=float) for v in (points, a, b))
+    ab = b - a
+    L2 = (ab**2).sum(axis=-1)
+    s = np.clip(((p - a) * ab).sum(axis=-1) / np.where(L2 > 0, L2, 1.0), 0.0, 1.0)
+    return np.hypot(*np.moveaxis(p - (a + s[..., None] * ab), -1, 0))
+
+
+def arm_clearance(q, circle: Circle, p: RobotParams | None = None, *, per_link: bool = False) -> np.ndarray:
+    """Smallest distance (m) from the circle to either link (as segments), negative if they overlap.
+
+    The end-effector is the end of link 2, so it is included.
+
+    Parameters
+    ----------
+    q : array_like, shape (..., 2)
+    circle : Circle
+    per_link : bool
+        Return shape ``(..., 2)`` (link 1, link 2) instead of the minimum.
+
+    Examples
+    --------
+    >>> c = Circle(1.0, 0.5, 0.2)  # above the elbow of the straight arm
+    >>> float(arm_clearance([0.0, 0.0], c).round(12))
+    0.3
+    >>> arm_clearance([0.0, np.pi / 2], c, per_link=True).round(12)  # link 2 points up through it
+    array([ 0.3, -0.2])
+    """
+    pts = joint_positions(q, params_or_default(p))
+    O = circle.center  # noqa: E741
+    d1 = segment_distance(O, pts[..., 0, :], pts[..., 1, :])
+    d2 = segment_distance(O, pts[..., 1, :], pts[..., 2, :])
+    both = np.stack([d1, d2], axis=-1) - circle.r
+    return both if per_link else both.min(axis=-1)
+
+
+def dead_zone_radius(p: RobotParams | None = None) -> float:
+    r"""The radius :math:`\sqrt{L_1^2 + L_2^2}` inside which the end-effector cannot go when :math:`|q_2| \le 90°`.
+
+    Examples
+    --------
+    >>> round(dead_zone_radius(), 4)
+    1.1662
+    """
+    p = params_or_default(p)
+    lim = max(abs(p.q2_limits[0]), abs(p.q2_limits[1]))
+    return float(math.sqrt(p.L1**2 + p.L2**2 + 2 * p.L1 * p.L2 * math.cos(min(lim, math.pi))))
