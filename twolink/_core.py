@@ -15,6 +15,8 @@ from __future__ import annotations
 import math
 import os
 
+import numpy as np
+
 try:  # pragma: no cover - exercised by the fallback test in a subprocess
     if os.environ.get("TWOLINK_NO_NUMBA", "") not in ("", "0"):
         raise ImportError("disabled by TWOLINK_NO_NUMBA")
