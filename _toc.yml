@@ -13,5 +13,6 @@ parts:
       - file: notebooks/04_task_space_pi
   - caption: Back matter
     chapters:
+      - file: book/reproduction
       - file: book/api
       - file: book/references

@@ -7,7 +7,7 @@ from dataclasses import fields
 
 from .params import PARAM_DESCRIPTIONS, PARAM_UNITS, RobotParams
 
-__all__ = ["parameter_table", "markdown_table"]
+__all__ = ["parameter_table", "markdown_table", "verdict_table"]
 
 
 def markdown_table(header: list[str], rows: list[list[object]]) -> str:
@@ -53,3 +53,22 @@ def parameter_table(p: RobotParams | None = None) -> str:
             shown = f"{v:.6g}"
         rows.append([f"`{f.name}`", shown, PARAM_UNITS[f.name], PARAM_DESCRIPTIONS[f.name]])
     return markdown_table(["field", "value", "unit", "meaning"], rows)
+
+
+def verdict_table(rows: list[tuple[str, str, bool | None, str]]) -> str:
+    """A Markdown table comparing the report's claims with the book's results.
+
+    Parameters
+    ----------
+    rows : list of (claim, ours, agrees, why)
+        ``agrees`` is True (agrees), False (differs) or None (agrees only in part).
+
+    Examples
+    --------
+    >>> print(verdict_table([("the arm stays still", "moves 0 rad", True, "G(q) is exact")]))
+    | the report says | this book finds | verdict | why |
+    |---|---|---|---|
+    | the arm stays still | moves 0 rad | ✔ agrees | G(q) is exact |
+    """
+    mark = {True: "✔ agrees", False: "✘ differs", None: "◐ in part"}
+    return markdown_table(["the report says", "this book finds", "verdict", "why"], [[c, o, mark[a], w] for c, o, a, w in rows])
