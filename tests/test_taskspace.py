@@ -12,6 +12,8 @@ from hypothesis import strategies as st
 from twolink.control import REPORT_GAINS_MODEL_FREE, REPORT_GAINS_WITH_G, JointPID, PIDGains
 from twolink.errors import ParameterError, ShapeError, TwolinkError, UnreachableError
 from twolink.kinematics import fk, ik, jacobian
+from twolink.reference import JointReference
+from twolink.sim import simulate
 from twolink.taskspace import (
     DEFAULT_DAMPING,
     REPORT_TASK_GAINS_MODEL_FREE,
@@ -20,8 +22,8 @@ from twolink.taskspace import (
     SingularJacobianError,
     TaskPIGains,
     TaskSpacePI,
+    TaskSpaceResult,
     _convert,
-    _joint_space_baseline,
     joint_velocity,
     run_task_space,
     singular_values,
@@ -124,8 +126,35 @@ def test_zero_initial_error_stays_small(joint, gains, bound):
     assert np.allclose(np.einsum("nij,nj->ni", jacobian(res.sim.q[idx]), res.qd_cmd), res.v_cmd, atol=1e-9)
 
 
+def joint_space_only(joint, t_end=5.0):
+    """Chapter 3's joint-space-only tracking of trajectory A, as a TaskSpaceResult."""
+    ref = JointReference(TRAJECTORY_A)
+    return TaskSpaceResult.from_joint_run(simulate(ref.q0, t_end, controller=joint, reference=ref, joint_limits=True), ref)
+
+
+def test_joint_space_only_run_is_ik_and_inverse_jacobian_of_the_reference():
+    base = joint_space_only(WITH_G)
+    assert base.gains is None and base.completed and np.all(base.lam == 0.0)
+    n = base.t_cmd.size
+    assert n == 500 and np.array_equal(base.t_cmd, base.t[: 10 * n : 10])
+    # independent construction: closed-form elbow-down IK and numpy's solve of J qd = v
+    pos, vel = TRAJECTORY_A(base.t_cmd)
+    q_ref = ik(pos[:, 0], pos[:, 1])
+    assert np.allclose(base.sim.q_ref[: 10 * n : 10], q_ref, atol=1e-12)
+    assert np.allclose(base.qd_cmd, np.linalg.solve(jacobian(q_ref), vel[..., None])[..., 0], atol=1e-12)
+    assert np.allclose(base.v_cmd, vel, atol=0)
+    assert np.allclose(base.sigma_min, singular_values(jacobian(q_ref))[:, 1], atol=1e-12)
+    # the task error is the reference minus forward kinematics of the measured angles
+    x, y = fk(base.sim.q)
+    pos, _ = TRAJECTORY_A(base.t)
+    assert np.allclose(base.ex, pos[:, 0] - x, atol=1e-12) and np.allclose(base.ey, pos[:, 1] - y, atol=1e-12)
+    assert base.error[0] < 1e-12 and base.metrics().max_error < 0.01
+    with pytest.raises(ShapeError, match="reference"):
+        TaskSpaceResult.from_joint_run(simulate((0.0, 0.5), 0.1), TRAJECTORY_A)
+
+
 def test_task_feedback_beats_joint_space_only_without_gravity_model():
-    base = _joint_space_baseline(TRAJECTORY_A, MODEL_FREE).metrics()
+    base = joint_space_only(MODEL_FREE).metrics()
     task = run_task_space(TRAJECTORY_A, MODEL_FREE, REPORT_TASK_GAINS_MODEL_FREE).metrics()
     assert base.max_error > 0.3  # the model-free joint loop sags under gravity: tens of centimetres
     assert task.max_error < 0.01

@@ -233,7 +233,7 @@ def _ch4_design():
 register(
     Exercise(
         "4.1",
-        "task velocity commanded by eq. 29 (m/s)",
+        "task velocity commanded by eq. 29, in m/s",
         _ch4_task_velocity,
         atol=1e-6,
         rtol=0.0,
@@ -244,7 +244,7 @@ register(
 register(
     Exercise(
         "4.2",
-        "elbow angle where sigma_min of J reaches epsilon = 0.05 m/rad (deg)",
+        "elbow angle where sigma_min of J reaches epsilon = 0.05 m/rad, in deg",
         _ch4_damping_threshold,
         atol=0.05,
         rtol=0.0,
@@ -254,8 +254,8 @@ register(
 )
 register(
     Exercise(
-        "4.3",
-        "smallest possible final task error for a target at (1.75, 0.40) m (m)",
+        "4.4",
+        "smallest possible final task error for a target at (1.75, 0.40) m, in m",
         _ch4_reach_limit,
         atol=1e-3,
         rtol=0.0,
@@ -265,7 +265,7 @@ register(
 )
 register(
     Exercise(
-        "4.4",
+        "4.3",
         "task gains with K_Px <= 100/s and RMS error below 2.5 mm, model-free inner loop",
         _ch4_design,
         hint="Your gains do not meet the specification yet: the RMS error falls roughly like 1/K_P (see the map).",

@@ -17,8 +17,9 @@ Contents:
   a threshold; the plain inverse raises :class:`SingularJacobianError` instead of a NaN;
 * :func:`sweep_gains` - the same loop compiled, for a grid of task gains on several threads
   (:class:`GainSweep`, :func:`plot_gain_map`);
-* ``_joint_space_baseline`` - Chapter 3's joint-space-only tracking (IK + :math:`J^{-1}` of
-  the reference), a stand-in until ``twolink.reference`` is merged.
+* :meth:`TaskSpaceResult.from_joint_run` - a joint-space-only run (Chapter 3's
+  :class:`twolink.reference.JointReference` tracked by :func:`twolink.sim.simulate`) in the
+  same form, for side-by-side comparison with the task-space loop.
 """
 
 from __future__ import annotations
@@ -36,7 +37,7 @@ from .control import JointPID, _pair
 from .errors import ParameterError, ShapeError, SimulationDiverged, TwolinkError
 from .kinematics import ik, jacobian
 from .params import RobotParams
-from .sim import JointLoop, SimResult, simulate, steps_per_period
+from .sim import JointLoop, SimResult
 
 __all__ = [
     "TaskPIGains",
@@ -63,10 +64,23 @@ __all__ = [
 class SingularJacobianError(TwolinkError):
     """The plain inverse :math:`J^{-1}` was asked for at a singular Jacobian (``sin q2 = 0``).
 
+    Parameters
+    ----------
+    message : str
+        What happened and what to do instead.
+    time : float
+        Simulation time (s) of the robot instant where it happened.
+
     Attributes
     ----------
     time : float
-        Simulation time (s) of the robot instant where it happened.
+        As given.
+
+    Examples
+    --------
+    >>> err = SingularJacobianError("singular Jacobian at t = 0 s", time=0.0)
+    >>> isinstance(err, ValueError), err.time
+    (True, 0.0)
     """
 
     def __init__(self, message: str, time: float):
@@ -89,6 +103,8 @@ class TaskPIGains:
     --------
     >>> REPORT_TASK_GAINS_WITH_G.Kp
     (1.0, 0.5)
+    >>> TaskPIGains(Kp=(2, 1)).Kp, TaskPIGains(Kp=(2, 1)).Ki
+    ((2.0, 1.0), (0.0, 0.0))
     """
 
     Kp: tuple[float, float] = (0.0, 0.0)
@@ -114,9 +130,21 @@ def joint_velocity(J, v, damping: float = 0.0) -> np.ndarray:
     Parameters
     ----------
     J : array_like, shape (..., 2, 2)
+        Jacobians (m/rad), e.g. :func:`twolink.kinematics.jacobian`.
     v : array_like, shape (..., 2)
+        Task velocities (m/s).
     damping : float
         :math:`\lambda` (m), >= 0; 0 gives the plain inverse (eq. 24).
+
+    Returns
+    -------
+    ndarray, shape (..., 2)
+        Joint velocities (rad/s).
+
+    Raises
+    ------
+    ParameterError
+        For ``damping < 0``, or for ``damping = 0`` at a singular Jacobian.
 
     Examples
     --------
@@ -140,13 +168,19 @@ def joint_velocity(J, v, damping: float = 0.0) -> np.ndarray:
 
 
 class TaskSpacePI:
-    """Discrete task-space PI (eq. 29), evaluated once per robot period.
+    r"""Discrete task-space PI (eq. 29), evaluated once per robot period.
 
     Parameters
     ----------
     gains : TaskPIGains
+        The per-axis gains :math:`K_P`, :math:`K_I`.
     period : float
-        Robot period (s) for the rectangular integral.
+        Robot period :math:`T` (s) for the rectangular integral :math:`\sum e\,T`.
+
+    Attributes
+    ----------
+    integral : ndarray, shape (2,)
+        The running sum :math:`\sum_k e_k T` (m s); starts at zero, may be set.
 
     Examples
     --------
@@ -163,7 +197,17 @@ class TaskSpacePI:
         self.integral = np.zeros(2)
 
     def command(self, p, p_ref, v_ref) -> np.ndarray:
-        """Commanded task velocity (m/s) from position ``p``, reference ``p_ref`` and its velocity ``v_ref``."""
+        """Commanded task velocity (m/s) for one robot instant; adds ``e T`` to :attr:`integral` first.
+
+        Parameters
+        ----------
+        p : pair of float
+            Measured end-effector position (m).
+        p_ref : pair of float
+            Task reference at this instant (m).
+        v_ref : pair of float
+            Its velocity (m/s), the feed-forward term.
+        """
         e = pair_array(p_ref, "p_ref") - pair_array(p, "p")
         self.integral = self.integral + e * self.period
         return pair_array(v_ref, "v_ref") + self._kp * e + self._ki * self.integral
@@ -184,6 +228,7 @@ def singular_values(J) -> np.ndarray:
     Parameters
     ----------
     J : array_like, shape (..., 2, 2)
+        Jacobians (m/rad).
 
     Returns
     -------
@@ -253,7 +298,13 @@ class DampingRule:
             object.__setattr__(self, name, float(v))
 
     def __call__(self, sigma_min: float) -> float:
-        """Damping :math:`\\lambda` (m) for a smallest singular value ``sigma_min`` (m/rad)."""
+        """Damping :math:`\\lambda` (m) for a smallest singular value ``sigma_min`` (m/rad).
+
+        Parameters
+        ----------
+        sigma_min : float
+            Smallest singular value of :math:`J` (m/rad), e.g. from :func:`singular_values`.
+        """
         s = float(sigma_min)
         if s >= self.epsilon:
             return 0.0
@@ -328,6 +379,12 @@ class TrackingMetrics:
         Maximum, root-mean-square (over all controller samples) and final task error (m).
     peak_torque : float
         Largest absolute joint torque applied (N m).
+
+    Examples
+    --------
+    >>> m = TrackingMetrics(max_error=3e-3, rms_error=1e-3, final_error=2e-3, peak_torque=21.7)
+    >>> m.as_dict()["max error (mm)"]
+    3.0
     """
 
     max_error: float
@@ -336,7 +393,13 @@ class TrackingMetrics:
     peak_torque: float
 
     def as_dict(self, unit: str = "mm") -> dict:
-        """The metrics as a dict, errors in ``unit`` ("m" or "mm")."""
+        """The metrics as a dict, errors in ``unit``.
+
+        Parameters
+        ----------
+        unit : {"mm", "m"}
+            Unit of the three errors.
+        """
         s = {"m": 1.0, "mm": 1e3}[unit]
         return {
             f"max error ({unit})": self.max_error * s,
@@ -348,22 +411,38 @@ class TrackingMetrics:
 
 @dataclass(frozen=True)
 class TaskSpaceResult:
-    """A run of the task-space loop (or of the joint-space-only baseline).
+    """A run of the task-space loop (or of a joint-space-only run, :meth:`from_joint_run`).
 
     Attributes
     ----------
     sim : SimResult
         The joint-level run (every controller step ``dt``).
-    x_ref, y_ref : (N+1,) task reference at every controller step (m)
-    ex, ey : (N+1,) task error ``x_ref - x``, ``y_ref - y`` (m)
-    t_cmd : (n,) the robot-period instants at which commands were computed (s)
-    v_cmd : (n, 2) commanded task velocity (eq. 29, m/s)
-    qd_cmd : (n, 2) joint velocity reference sent to the joint PID (rad/s)
-    lam : (n,) damping used at each instant (m; 0 = plain inverse)
-    sigma_min : (n,) smallest singular value of J at each instant (m/rad)
-    gains : TaskPIGains or None (None for the joint-space baseline)
+    x_ref, y_ref : ndarray, shape (N+1,)
+        Task reference at every controller step (m).
+    ex, ey : ndarray, shape (N+1,)
+        Task error ``x_ref - x``, ``y_ref - y`` (m).
+    t_cmd : ndarray, shape (n,)
+        The robot-period instants at which commands were computed (s).
+    v_cmd : ndarray, shape (n, 2)
+        Commanded task velocity (eq. 29, m/s); the reference velocity for a joint-space-only run.
+    qd_cmd : ndarray, shape (n, 2)
+        Joint velocity reference sent to the joint PID (rad/s).
+    lam : ndarray, shape (n,)
+        Damping used at each instant (m; 0 = plain inverse).
+    sigma_min : ndarray, shape (n,)
+        Smallest singular value of J at each instant (m/rad).
+    gains : TaskPIGains or None
+        The task gains; None for a joint-space-only run.
     failure : str or None
         Why the run stopped early (``on_failure="stop"``), else None.
+
+    Examples
+    --------
+    >>> from twolink.control import JointPID, REPORT_GAINS_WITH_G
+    >>> from twolink.trajectory import TRAJECTORY_A
+    >>> res = run_task_space(TRAJECTORY_A, JointPID(REPORT_GAINS_WITH_G), REPORT_TASK_GAINS_WITH_G, t_end=1.0)
+    >>> res.completed, res.t_cmd.size, res.error.shape
+    (True, 100, (1001,))
     """
 
     sim: SimResult
@@ -385,6 +464,7 @@ class TaskSpaceResult:
 
     @property
     def t(self) -> np.ndarray:
+        """Times of the controller steps (s), ``sim.t``."""
         return self.sim.t
 
     @property
@@ -394,12 +474,69 @@ class TaskSpaceResult:
 
     @property
     def completed(self) -> bool:
+        """Whether the run reached its end (no :attr:`failure`)."""
         return self.failure is None
 
     def metrics(self) -> TrackingMetrics:
         """Max / RMS / final task error and peak torque of the run."""
         e = self.error
         return TrackingMetrics(float(e.max()), float(np.sqrt(np.mean(e * e))), float(e[-1]), float(np.abs(self.sim.tau).max()))
+
+    @classmethod
+    def from_joint_run(cls, sim: SimResult, reference, params: RobotParams | None = None) -> TaskSpaceResult:
+        """A joint-space-only run in the form of a task-space run, to compare the two side by side.
+
+        Chapter 3 tracks a task-space trajectory without task feedback: a
+        :class:`twolink.reference.JointReference` (elbow-down IK and :math:`J^{-1}\\dot p_{ref}`)
+        is the ``reference=`` of :func:`twolink.sim.simulate`. This wraps such a run: the task
+        reference and error at every controller step, and at every robot instant the task
+        reference velocity (``v_cmd``), the joint velocity reference (``qd_cmd``) and
+        :math:`\\sigma_{min}` of :math:`J(q_{ref})`. ``gains`` is None and ``lam`` zero.
+
+        Parameters
+        ----------
+        sim : SimResult
+            The joint-level run; it must carry its references (``sim.q_ref``, ``sim.qd_ref``).
+        reference : JointReference or callable
+            The joint reference, or any ``reference(t) -> (p_ref, v_ref)`` in task space (a
+            :class:`~twolink.reference.JointReference` is replaced by its ``trajectory``).
+        params : RobotParams, optional
+            The model whose kinematics gives :math:`\\sigma_{min}` (default: the reference's, else the course's).
+
+        Examples
+        --------
+        >>> from twolink.control import JointPID, REPORT_GAINS_WITH_G
+        >>> from twolink.reference import JointReference
+        >>> from twolink.sim import simulate
+        >>> from twolink.trajectory import TRAJECTORY_A
+        >>> ref = JointReference(TRAJECTORY_A)
+        >>> run = simulate(ref.q0, 5.0, controller=JointPID(REPORT_GAINS_WITH_G), reference=ref, joint_limits=True)
+        >>> base = TaskSpaceResult.from_joint_run(run, ref)
+        >>> base.gains is None, base.t_cmd.size, base.metrics().max_error < 0.01
+        (True, 500, True)
+        """
+        if not isinstance(sim, SimResult) or sim.q_ref is None or sim.qd_ref is None:
+            raise ShapeError("sim must be a twolink.sim.SimResult of a run with a reference (sim.q_ref, sim.qd_ref)")
+        p = params_or_default(params if params is not None else getattr(reference, "params", None))
+        task = getattr(reference, "trajectory", reference)
+        pos, vel = _sample_reference(task, sim.t)
+        idx = sim.robot_instants
+        idx = idx[idx < sim.t.size - 1]  # commands are computed at the start of each robot period
+        sv = singular_values(jacobian(sim.q_ref[idx], p))[:, 1]
+        return cls(
+            sim,
+            pos[:, 0].copy(),
+            pos[:, 1].copy(),
+            pos[:, 0] - sim.x,
+            pos[:, 1] - sim.y,
+            sim.t[idx].copy(),
+            vel[idx].copy(),
+            sim.qd_ref[idx].copy(),
+            np.zeros(idx.size),
+            sv,
+            None,
+            None,
+        )
 
 
 def _sample_reference(reference, t: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -585,70 +722,6 @@ def run_task_space(
     )
 
 
-def _joint_space_baseline(
-    reference,
-    joint_controller: JointPID,
-    *,
-    params: RobotParams | None = None,
-    plant: RobotParams | None = None,
-    q0=None,
-    t_end: float | None = None,
-    dt: float = 1e-3,
-    hold: float = 1e-2,
-    joint_limits: bool = True,
-) -> TaskSpaceResult:
-    """Chapter 3's joint-space-only tracking of a task-space reference (no task feedback).
-
-    ``q_ref = ik(p_ref)`` (elbow down) and ``qd_ref = J(q_ref)^-1 v_ref`` at every sample,
-    tracked by the joint PID alone. A minimal stand-in for the reachable trajectory A, to be
-    replaced by Chapter 3's ``twolink.reference`` / ``kinematics.ik_trajectory`` after merge.
-
-    Examples
-    --------
-    >>> from twolink.control import JointPID, REPORT_GAINS_WITH_G
-    >>> from twolink.trajectory import TRAJECTORY_A
-    >>> base = _joint_space_baseline(TRAJECTORY_A, JointPID(REPORT_GAINS_WITH_G))
-    >>> base.gains is None, base.metrics().max_error < 0.05
-    (True, True)
-    """
-    p = params_or_default(params)
-    t_end = _t_end(reference, t_end)
-    n_sub = steps_per_period(dt, hold)
-    t = np.arange(round(t_end / hold) * n_sub + 1) * dt
-    pos, vel = _sample_reference(reference, t)
-    q_ref = ik(pos[:, 0], pos[:, 1], p)
-    qd_ref = np.linalg.solve(jacobian(q_ref, p), vel[..., None])[..., 0]
-    q0 = q_ref[0] if q0 is None else q0
-    sim = simulate(
-        q0,
-        t_end,
-        controller=joint_controller,
-        reference=lambda _t: (q_ref, qd_ref),
-        params=p,
-        plant=plant,
-        dt=dt,
-        hold=hold,
-        joint_limits=joint_limits,
-    )
-    t_cmd = t[:-1:n_sub]
-    idx = np.arange(t_cmd.size) * n_sub
-    sv = singular_values(jacobian(q_ref[idx], p))[:, 1]
-    return TaskSpaceResult(
-        sim,
-        pos[:, 0].copy(),
-        pos[:, 1].copy(),
-        pos[:, 0] - sim.x,
-        pos[:, 1] - sim.y,
-        t_cmd,
-        vel[idx].copy(),
-        qd_ref[idx].copy(),
-        np.zeros(t_cmd.size),
-        sv,
-        None,
-        None,
-    )
-
-
 # ---------------------------------------------------------------------------------------------
 # Batch runs: a (Kp, Ki) gain sweep
 # ---------------------------------------------------------------------------------------------
@@ -713,10 +786,21 @@ class GainSweep:
 
     Attributes
     ----------
-    Kp, Ki : (nKp,), (nKi,) the x-axis gains swept (1/s, 1/s^2); y used ``y_scale`` times them
-    rms_error, max_error, final_error : (nKi, nKp) task error norms (m); NaN where the run failed
-    status : (nKi, nKp) int, 0 completed, 1 singular Jacobian (plain inverse), 2 diverged
+    Kp, Ki : ndarray, shapes (nKp,) and (nKi,)
+        The x-axis gains swept (1/s, 1/s^2); the y axis used ``y_scale`` times them.
+    rms_error, max_error, final_error : ndarray, shape (nKi, nKp)
+        Task error norms (m), row ``i`` for ``Ki[i]``, column ``j`` for ``Kp[j]``; NaN where the run failed.
+    status : ndarray of int, shape (nKi, nKp)
+        0 completed, 1 singular Jacobian (plain inverse), 2 diverged.
     y_scale : float
+        Ratio of the y gains to the x gains.
+
+    Examples
+    --------
+    >>> sw = GainSweep(np.array([0.0, 1.0]), np.array([0.0]), np.array([[2e-3, 1e-3]]), np.ones((1, 2)),
+    ...                np.ones((1, 2)), np.zeros((1, 2), dtype=int), 0.5)
+    >>> sw.best()
+    (1.0, 0.0, 0.001)
     """
 
     Kp: np.ndarray
@@ -732,7 +816,13 @@ class GainSweep:
             getattr(self, name).setflags(write=False)
 
     def best(self, metric: str = "rms_error") -> tuple[float, float, float]:
-        """``(Kp, Ki, error)`` of the grid point with the smallest ``metric`` among completed runs."""
+        """``(Kp, Ki, error)`` of the grid point with the smallest ``metric`` among completed runs.
+
+        Parameters
+        ----------
+        metric : {"rms_error", "max_error", "final_error"}
+            Which error to minimise.
+        """
         vals = getattr(self, metric)
         if np.all(np.isnan(vals)):
             raise ParameterError("no run of the sweep completed")
@@ -766,12 +856,28 @@ def sweep_gains(
 
     Parameters
     ----------
+    reference : callable
+        ``reference(t) -> (p_ref, v_ref)`` in task space, as in :func:`run_task_space`.
+    joint_controller : JointPID
+        The inner joint-velocity PID.
     Kp_values, Ki_values : 1-D array_like
         Non-negative x-axis gains (1/s, 1/s^2).
+    y_scale : float
+        y gains = ``y_scale`` times the x gains, >= 0.
+    params, plant : RobotParams, optional
+        Model and simulated robot, as in :func:`run_task_space`.
+    q0 : pair of float, optional
+        Initial joint angles (rad); default :func:`start_configuration`.
+    t_end : float, optional
+        Run length (s); default ``reference.t_end``.
+    dt, hold : float
+        Controller and robot periods (s).
+    joint_limits : bool
+        The plant's joint-limit clamp.
+    damping : None, float or DampingRule
+        The conversion, as in :func:`run_task_space`.
     workers : int
         Threads (the compiled loop releases the GIL); 1 runs serially.
-    others
-        As in :func:`run_task_space`.
 
     Returns
     -------
@@ -861,7 +967,22 @@ def sweep_gains(
 
 
 def plot_task_error(results: dict, *, ax=None, unit: str = "mm", title: str | None = None):
-    """Task error norm against time for several runs, ``results = {label: TaskSpaceResult}``.
+    """Task error norm against time for several runs.
+
+    Parameters
+    ----------
+    results : dict
+        ``{label: TaskSpaceResult}``, drawn in this order with the book's colours.
+    ax : matplotlib Axes, optional
+        Where to draw (default: a new figure).
+    unit : {"mm", "m"}
+        Unit of the error axis.
+    title : str, optional
+        Axes title.
+
+    Returns
+    -------
+    matplotlib Axes
 
     Examples
     --------
@@ -894,8 +1015,22 @@ def plot_gain_map(sweep: GainSweep, *, metric: str = "rms_error", ax=None, mark=
 
     Parameters
     ----------
+    sweep : GainSweep
+        The grid of runs.
+    metric : {"rms_error", "max_error", "final_error"}
+        Which error to show.
+    ax : matplotlib Axes, optional
+        Where to draw (default: a new figure).
     mark : dict, optional
         ``{label: (Kp, Ki)}`` points to mark (e.g. the report's gains).
+    unit : {"mm", "m"}
+        Unit of the colour scale.
+    title : str, optional
+        Axes title.
+
+    Returns
+    -------
+    matplotlib Axes
 
     Examples
     --------
