@@ -221,13 +221,14 @@ def _ch4_reach_limit():
 
 def _ch4_design():
     from .control import REPORT_GAINS_MODEL_FREE, JointPID
-    from .taskspace import TaskPIGains, run_task_space
+    from .taskspace import REPORT_TASK_GAINS_MODEL_FREE, TaskPIGains, run_task_space
     from .trajectory import TRAJECTORY_A
 
+    inner = JointPID(REPORT_GAINS_MODEL_FREE, gravity_compensation=False)
     Kp, Ki = 100.0, 5.0
-    gains = TaskPIGains(Kp=(Kp, 0.5 * Kp), Ki=(Ki, 0.5 * Ki))
-    rms = run_task_space(TRAJECTORY_A, JointPID(REPORT_GAINS_MODEL_FREE, gravity_compensation=False), gains).metrics().rms_error
-    return bool(Kp <= 100.0 and rms < 2.5e-3)
+    rms = run_task_space(TRAJECTORY_A, inner, TaskPIGains(Kp=(Kp, 0.5 * Kp), Ki=(Ki, 0.5 * Ki))).metrics().rms_error
+    report = run_task_space(TRAJECTORY_A, inner, REPORT_TASK_GAINS_MODEL_FREE).metrics().rms_error
+    return bool(Kp <= 100.0 and rms <= 2 / 3 * report)
 
 
 register(
@@ -266,9 +267,9 @@ register(
 register(
     Exercise(
         "4.3",
-        "task gains with K_Px <= 100/s and RMS error below 2.5 mm, model-free inner loop",
+        "task gains with K_Px <= 100/s and at most 2/3 of the report's RMS error, model-free inner loop",
         _ch4_design,
-        hint="Your gains do not meet the specification yet: the RMS error falls roughly like 1/K_P (see the map).",
+        hint="Your gains do not meet the specification yet: the RMS error falls roughly like 1/K_P (see the map of Section 5).",
         wrong=lambda: False,
     )
 )
