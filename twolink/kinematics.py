@@ -14,8 +14,18 @@ from .errors import ShapeError, UnreachableError
 from .params import RobotParams
 
 __all__ = [
-    "fk", "joint_positions", "jacobian", "ik", "ELBOW_BRANCHES", "within_limits", "ik_trajectory", "reachable",
-    "workspace_boundary", "workspace_arcs", "project_to_workspace", "DEAD_ZONE_NOTE",
+    "fk",
+    "joint_positions",
+    "jacobian",
+    "ik",
+    "ELBOW_BRANCHES",
+    "within_limits",
+    "ik_trajectory",
+    "reachable",
+    "workspace_boundary",
+    "workspace_arcs",
+    "project_to_workspace",
+    "DEAD_ZONE_NOTE",
 ]
 
 #: Accepted values of ``elbow`` in :func:`ik`.
@@ -62,6 +72,7 @@ def joint_positions(q, p: RobotParams | None = None) -> np.ndarray:
     q : array_like, shape (..., 2)
         Joint angles (rad).
     p : RobotParams, optional
+        Robot parameters: link lengths and joint limits (course defaults if omitted).
 
     Returns
     -------
@@ -97,7 +108,9 @@ def jacobian(q, p: RobotParams | None = None) -> np.ndarray:
     Parameters
     ----------
     q : array_like, shape (..., 2)
+        Joint angles (rad).
     p : RobotParams, optional
+        Robot parameters: link lengths and joint limits (course defaults if omitted).
 
     Returns
     -------
@@ -144,6 +157,7 @@ def ik(x, y, p: RobotParams | None = None, elbow: str = "down") -> np.ndarray:
     x, y : array_like
         Target position(s) (m); broadcast together.
     p : RobotParams, optional
+        Robot parameters: link lengths and joint limits (course defaults if omitted).
     elbow : {"down", "up"}
         Solution branch, see above.
 
@@ -207,9 +221,7 @@ def ik(x, y, p: RobotParams | None = None, elbow: str = "down") -> np.ndarray:
 #: Tolerance (rad) within which a joint angle counts as inside its limits.
 LIMIT_TOL = 1e-9
 
-DEAD_ZONE_NOTE = (
-    "with |q2| <= 90 deg the end-effector cannot come closer to the base than sqrt(L1^2 + L2^2)"
-)
+DEAD_ZONE_NOTE = "with |q2| <= 90 deg the end-effector cannot come closer to the base than sqrt(L1^2 + L2^2)"
 
 
 def _xy(x, y) -> tuple[np.ndarray, np.ndarray]:
@@ -237,7 +249,9 @@ def within_limits(q, p: RobotParams | None = None) -> np.ndarray:
     Parameters
     ----------
     q : array_like, shape (..., 2)
+        Joint angles (rad).
     p : RobotParams, optional
+        Robot parameters: link lengths and joint limits (course defaults if omitted).
 
     Returns
     -------
@@ -283,6 +297,7 @@ def ik_trajectory(x, y, p: RobotParams | None = None, elbow: str = "down") -> tu
     x, y : array_like
         Targets (m), broadcast together, e.g. a sampled task-space trajectory.
     p : RobotParams, optional
+        Robot parameters: link lengths and joint limits (course defaults if omitted).
     elbow : {"down", "up"}
         The branch, as in :func:`ik` (``"down"``: :math:`q_2 = +\arccos D`).
 
@@ -319,6 +334,7 @@ def reachable(x, y, p: RobotParams | None = None) -> np.ndarray:
     x, y : array_like
         Targets (m), broadcast together.
     p : RobotParams, optional
+        Robot parameters: link lengths and joint limits (course defaults if omitted).
 
     Returns
     -------
@@ -367,9 +383,17 @@ def workspace_arcs(p: RobotParams | None = None, n: int = 100) -> dict[str, np.n
     (a singular curve inside the box). The true boundary (:func:`workspace_boundary`) is made
     of pieces of these; the rest of each curve lies inside the workspace.
 
+    Parameters
+    ----------
+    p : RobotParams, optional
+        Robot parameters: link lengths and joint limits (course defaults if omitted).
+    n : int
+        Number of points on each curve (>= 2), evenly spaced in the joint that sweeps.
+
     Returns
     -------
     dict of str -> ndarray, shape (n, 2)
+        End-effector points ``(x, y)`` (m) of each curve, keyed by the joint condition.
 
     Examples
     --------
@@ -443,6 +467,7 @@ def workspace_boundary(p: RobotParams | None = None, n: int = 721) -> np.ndarray
     Parameters
     ----------
     p : RobotParams, optional
+        Robot parameters: link lengths and joint limits (course defaults if omitted).
     n : int
         Number of polar angles (>= 8); the polygon has about ``2 n`` vertices.
 
@@ -515,7 +540,9 @@ def project_to_workspace(x, y, p: RobotParams | None = None, elbow: str = "down"
     x, y : array_like
         Targets (m), broadcast together.
     p : RobotParams, optional
+        Robot parameters: link lengths and joint limits (course defaults if omitted).
     elbow : {"down", "up"}
+        The branch whose workspace is used, as in :func:`ik`.
 
     Returns
     -------

@@ -86,6 +86,22 @@ class JointReference:
     policy : {"hold", "project"}
         What to command where the target cannot be reached (see the module docstring).
 
+    Attributes
+    ----------
+    crossings : ndarray, shape (k, 2)
+        Times (s) where the path crosses the edge of the branch's workspace, each with ``+1``
+        (entering) or ``-1`` (leaving); the time is the last (first) valid instant.
+    valid_fraction : float
+        Fraction of a 20 000-interval time grid over the trajectory where the target is valid.
+
+    Raises
+    ------
+    ShapeError
+        For a trajectory that is not a 2-D :class:`~twolink.trajectory.CubicTrajectory`, an
+        unknown ``elbow`` or ``policy``.
+    UnreachableError
+        With ``policy="hold"``, if the trajectory never enters the workspace (nothing to hold).
+
     Examples
     --------
     >>> from twolink.trajectory import TRAJECTORY_A, TRAJECTORY_B
@@ -153,12 +169,24 @@ class JointReference:
         object.__setattr__(self, "crossings", cross)
 
     def valid(self, t) -> np.ndarray:
-        """Whether the target at ``t`` is reachable by the chosen branch within the joint limits."""
+        """Whether the target at ``t`` is reachable by the chosen branch within the joint limits.
+
+        Parameters
+        ----------
+        t : array_like
+            Time(s) (s).
+        """
         pos, _, _ = self.trajectory.evaluate(finite_array(t, "t"))
         return ik_trajectory(pos[..., 0], pos[..., 1], self.params, self.elbow)[1]
 
     def task(self, t) -> tuple[np.ndarray, np.ndarray]:
-        """The task-space reference ``(x_ref, y_ref)`` (m) at ``t``, as planned (it may be unreachable)."""
+        """The task-space reference ``(x_ref, y_ref)`` (m) at ``t``, as planned (it may be unreachable).
+
+        Parameters
+        ----------
+        t : array_like
+            Time(s) (s).
+        """
         pos, _, _ = self.trajectory.evaluate(finite_array(t, "t"))
         return pos[..., 0], pos[..., 1]
 
@@ -176,7 +204,16 @@ class JointReference:
     def evaluate(self, t) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """Joint reference ``q_ref`` (rad), ``qd_ref`` (rad/s) and the validity mask at times ``t``.
 
-        Shapes: ``t.shape + (2,)``, ``t.shape + (2,)``, ``t.shape``.
+        Parameters
+        ----------
+        t : array_like
+            Time(s) (s); times outside the trajectory's span see its end values.
+
+        Returns
+        -------
+        q_ref : ndarray, shape ``t.shape + (2,)``
+        qd_ref : ndarray, shape ``t.shape + (2,)``
+        valid : ndarray of bool, shape ``t.shape``
         """
         t = finite_array(t, "t")
         p = self.params
@@ -239,6 +276,21 @@ def joint_reference(
 ) -> JointReference:
     """Shorthand for :class:`JointReference` ``(trajectory, p, elbow, policy)``.
 
+    Parameters
+    ----------
+    trajectory : CubicTrajectory
+        A task-space trajectory with two coordinates ``(x, y)`` in metres.
+    p : RobotParams, optional
+        Robot parameters: link lengths and joint limits (course defaults if omitted).
+    elbow : {"down", "up"}
+        IK branch, as in :func:`twolink.kinematics.ik`.
+    policy : {"hold", "project"}
+        What to command where the target cannot be reached (see :class:`JointReference`).
+
+    Returns
+    -------
+    JointReference
+
     Examples
     --------
     >>> from twolink.trajectory import TRAJECTORY_B
@@ -251,6 +303,18 @@ def joint_reference(
 
 def time_on_limits(res, tol: float = 1e-9) -> np.ndarray:
     """Time (s) each joint spends on one of its limits in a run (samples within ``tol`` rad, times ``dt``).
+
+    Parameters
+    ----------
+    res : SimResult
+        A run of :func:`twolink.sim.simulate` (its ``q``, ``dt`` and ``params`` are used).
+    tol : float
+        Distance (rad) from a limit within which a sample counts as on the limit.
+
+    Returns
+    -------
+    ndarray, shape (2,)
+        Time on a limit (s) for joint 1 and joint 2.
 
     Examples
     --------
@@ -265,6 +329,14 @@ def time_on_limits(res, tol: float = 1e-9) -> np.ndarray:
 
 def tracking_metrics(res, trajectory: CubicTrajectory) -> dict[str, float]:
     """Task-space tracking metrics of a run against a task-space trajectory.
+
+    Parameters
+    ----------
+    res : SimResult
+        A run of :func:`twolink.sim.simulate` (its ``t``, ``x``, ``y``, ``q``, ``dt`` and ``params`` are used).
+    trajectory : CubicTrajectory
+        The *planned* task-space trajectory ``(x, y)`` (m); errors are measured against it even
+        where it is out of reach.
 
     Returns
     -------
