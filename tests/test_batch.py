@@ -115,7 +115,7 @@ def test_step_experiment_reports_divergence_and_summary_matches_metrics():
     assert m is None and res.t.size < 1001
     assert "unstable" in step_summary(5000.0, t_end=1.0)
     _, m = step_experiment(177.0, 1)
-    assert step_summary(177.0) == "Kp1 = 177 N m s/rad: " + m.summary()
+    assert step_summary(177.0) == "Kp1 = 177 N m s/rad, hold 10 ms: " + m.summary()
 
 
 # ---------------------------------------------------------------- the ultimate gain

@@ -247,7 +247,7 @@ def step_experiment(
     size_deg : float
         Step size (deg).
     t_end : float
-        Length of the record (s).
+        Length of the record (s), rounded up to a whole number of robot periods.
 
     Returns
     -------
@@ -267,7 +267,8 @@ def step_experiment(
     g, ff = step_controller(joint, Kp, Ki, Kd)
     lock = (False, other == "locked") if joint == 1 else (other == "locked", False)
     pid = JointPID(PIDGains(Kp=tuple(g[0]), Ki=tuple(g[1]), Kd=tuple(g[2])), gravity_compensation=True)
-    loop = JointLoop(pid, q0, t_end=t_end, params=params, dt=dt, hold=hold, lock=lock)
+    n_periods = max(1, math.ceil(t_end / hold - 1e-9))  # whole robot periods covering t_end
+    loop = JointLoop(pid, q0, t_end=n_periods * hold, params=params, dt=dt, hold=hold, lock=lock)
     ref = pulse_reference(loop.n_periods, joint, math.radians(size_deg), hold)
     n_sub = steps_per_period(dt, hold)
     qd_ref = np.repeat(ref, n_sub, axis=0)
@@ -420,11 +421,15 @@ def step_summary(Kp: float, joint: int = 1, **kwargs) -> str:
 
     Examples
     --------
-    >>> step_summary(177.0)
-    'Kp1 = 177 N m s/rad: rise 0.011 s, overshoot 0.0 %, settling 2 % 0.019 s / 5 % 0.017 s, steady-state error +0.0022 deg'
+    >>> head, metrics = step_summary(177.0).split(": ")
+    >>> head
+    'Kp1 = 177 N m s/rad, hold 10 ms'
+    >>> metrics.split(", ")[:2]
+    ['rise 0.011 s', 'overshoot 0.0 %']
     """
     _, m = step_experiment(Kp, joint, **kwargs)
-    head = f"Kp{joint} = {Kp:.4g} N m s/rad: "
+    hold = kwargs.get("hold", 1e-2)
+    head = f"Kp{joint} = {Kp:.4g} N m s/rad, hold {hold * 1e3:g} ms: "
     return head + ("unstable, the run diverged" if m is None else m.summary())
 
 

@@ -99,7 +99,7 @@ def wait_for_port(port: int, timeout: float) -> None:
 
 
 def _kp_interact(page):
-    label = page.locator(".widget-label", has_text=re.compile(r"^\s*Kp\s*$"))
+    label = page.locator(".widget-label", has_text=re.compile(r"^\s*Kp1\s*$"))
     return page.locator(".widget-interact").filter(has=label).first
 
 
@@ -115,7 +115,7 @@ def test_kp_slider_resimulates_in_jupyterlab(browser, lab_server):
         page.locator(".lm-MenuBar-itemLabel", has_text=re.compile(r"^Run$")).click()
         page.locator(".lm-Menu-itemLabel", has_text=re.compile(r"^Run All Cells$")).click()
         # the last checked cell prints this once everything above it ran
-        page.get_by_text("Ku1 at your pose vs 400").first.wait_for(timeout=240_000)
+        page.get_by_text("against the report's 400").first.wait_for(timeout=240_000)
 
         box = _kp_interact(page)
         box.scroll_into_view_if_needed()
