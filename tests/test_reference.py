@@ -172,3 +172,41 @@ def test_chapter3_data_has_no_nan():
                 assert within_limits(res.q, RobotParams()).all()
     for a in arrays:
         assert np.isfinite(np.asarray(a, dtype=float)).all()
+
+
+def test_chapter3_exercise_solutions_match_independent_derivations():
+    """The registry's answers to exercises 3.3-3.5 against closed forms and a second method."""
+    from twolink.dynamics import mass_matrix
+    from twolink.exercises import solution
+
+    p = RobotParams()
+    # 3.3: nearest approach at the largest |q2| = 120 deg (law of cosines)
+    assert solution("3.3") == pytest.approx(np.sqrt(p.L1**2 + p.L2**2 + 2 * p.L1 * p.L2 * np.cos(np.radians(120.0))), abs=1e-9)
+    # 3.4: the crossings-based time out of reach against the fraction of a fine grid that is invalid
+    ref = JointReference(TRAJECTORY_B)
+    t = np.linspace(0.0, 5.0, 500001)
+    assert solution("3.4") == pytest.approx(5.0 * (1.0 - ref.valid(t).mean()), abs=1e-4)
+    # 3.5: the stretched arm is the worst pose; there T lambda_max(A^-1 K_P) = 2 fixes the factor
+    lam = np.linalg.eigvals(np.linalg.solve(mass_matrix([0.0, 0.0], p), np.diag(REPORT_GAINS_WITH_G.Kp))).real.max()
+    assert solution("3.5") == pytest.approx(2.0 / (0.01 * lam), rel=1e-6)
+
+
+def test_chapter3_claims_hold_for_a_heavier_second_link():
+    """What the chapter asserts for any sensible parameters, here with m2 = 2 kg: the criterion predicts the runs."""
+    from dataclasses import replace
+
+    p = replace(RobotParams(), m2=2.0)
+    stable = PIDGains(Kp=(160.0, 30.0), Ki=REPORT_GAINS_WITH_G.Ki, Kd=REPORT_GAINS_WITH_G.Kd)
+    hold, proj = JointReference(TRAJECTORY_B, p, policy="hold"), JointReference(TRAJECTORY_B, p, policy="project")
+    assert hold_spectral_radius(hold.q0[1], REPORT_GAINS_WITH_G, p) > 1
+    assert hold_spectral_radius(np.radians(np.linspace(0, 90, 901)), stable, p).max() < 1
+    runs = {
+        name: simulate(ref.q0, 5.0, controller=JointPID(g, gravity_compensation=True), reference=ref, params=p, joint_limits=True)
+        for name, ref, g in (("report", hold, REPORT_GAINS_WITH_G), ("hold", hold, stable), ("project", proj, stable))
+    }
+    v_err = {k: np.abs(r.qd - r.qd_ref).max() for k, r in runs.items()}
+    assert v_err["report"] > 3 * v_err["hold"]
+    mH, mP = (tracking_metrics(runs[k], TRAJECTORY_B) for k in ("hold", "project"))
+    gap = np.hypot(*(np.stack(proj.task(T)) - np.stack(proj.commanded(T)))).max()
+    assert gap - 1e-6 <= mP["max_error"] < gap + 0.01
+    assert mH["final_error"] > 10 * mP["final_error"]
