@@ -11,6 +11,7 @@ parts:
       - file: notebooks/02_joint_pid
       - file: notebooks/03_task_space_trajectories
       - file: notebooks/04_task_space_pi
+      - file: notebooks/05_obstacle_avoidance
   - caption: Back matter
     chapters:
       - file: book/reproduction

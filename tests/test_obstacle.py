@@ -332,3 +332,19 @@ def test_evaluate_is_deterministic_across_workers():
     a = evaluate(3, workers=1)
     b = evaluate(3, workers=2)
     assert a == b
+
+
+def test_joint_loop_fast_path_matches_general_path():
+    """The per-period fast path added to JointLoop.step (a float array of shape (2,)) changes nothing."""
+    from twolink.control import REPORT_GAINS_WITH_G, JointPID
+    from twolink.errors import ShapeError
+    from twolink.sim import JointLoop
+
+    loops = [JointLoop(JointPID(REPORT_GAINS_WITH_G), (0.5, 1.2), t_end=0.2, joint_limits=True) for _ in range(2)]
+    for k in range(20):
+        ref = np.array([0.1 * math.sin(k), -0.2])
+        loops[0].step(ref)  # fast path
+        loops[1].step(ref.tolist())  # general path
+    assert np.array_equal(loops[0].result().q, loops[1].result().q)
+    with pytest.raises(ShapeError, match="finite"):
+        JointLoop(JointPID(REPORT_GAINS_WITH_G), (0.5, 1.2), t_end=0.2).step(np.array([np.nan, 0.0]))

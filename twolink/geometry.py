@@ -41,6 +41,7 @@ __all__ = [
     "arm_clearance",
     "dead_zone_radius",
     "wrap_angle",
+    "fit_bias_study",
 ]
 
 #: Accepted ``method`` values of :func:`fit_circle`.
@@ -54,6 +55,13 @@ class DegenerateFitError(TwolinkError):
 @dataclass(frozen=True)
 class Circle:
     """A circle (an obstacle) with centre ``(x, y)`` and radius ``r`` (m), ``r > 0``.
+
+    Parameters
+    ----------
+    x, y : float
+        Centre (m).
+    r : float
+        Radius (m), > 0.
 
     Examples
     --------
@@ -111,6 +119,13 @@ class CircleFit:
         Approximate covariance of ``(x, y, r)`` (m^2) from the residuals and the Jacobian of the
         orthogonal distances at the fitted circle, :math:`s^2 (J^T J)^{-1}`; it grows quickly
         as the arc gets shorter.
+
+    Examples
+    --------
+    >>> a = np.linspace(0, np.pi, 9)
+    >>> f = fit_circle(np.column_stack([np.cos(a), np.sin(a)]))
+    >>> f.n, round(f.residual, 12), round(float(np.degrees(f.arc)), 6)
+    (9, 0.0, 180.0)
     """
 
     circle: Circle
@@ -134,6 +149,11 @@ class CircleFit:
 def wrap_angle(a):
     """Wrap angles to ``[-pi, pi)``.
 
+    Parameters
+    ----------
+    a : array_like
+        Angles (rad).
+
     Examples
     --------
     >>> round(float(wrap_angle(3 * np.pi / 2)), 6)
@@ -152,10 +172,15 @@ def _points(points) -> np.ndarray:
 def arc_span(points, center) -> float:
     """Angular span (rad) of points around ``center``: :math:`2\\pi` minus the largest empty gap.
 
+    Parameters
+    ----------
+    points : array_like, shape (n, 2)
+    center : pair of float
+
     Examples
     --------
     >>> a = np.radians([10.0, 40.0, 70.0])
-    >>> round(float(np.degrees(arc_span(np.c_[np.cos(a), np.sin(a)], (0.0, 0.0)))), 6)
+    >>> round(float(np.degrees(arc_span(np.column_stack([np.cos(a), np.sin(a)]), (0.0, 0.0)))), 6)
     60.0
     """
     p = _points(points)
@@ -196,7 +221,7 @@ def _from_algebraic(a: np.ndarray, mean: np.ndarray, scale: float, method: str) 
 def _algebraic(c: np.ndarray, method: str) -> np.ndarray:
     """Generalised-eigenvector fit of A z + B x + C y + D = 0 on centred, scaled points ``c``."""
     z = (c**2).sum(axis=1)
-    Z = np.c_[z, c, np.ones(len(c))]
+    Z = np.column_stack([z, c, np.ones(len(c))])
     M = Z.T @ Z / len(c)
     zm = z.mean()
     if method == "pratt":
@@ -232,7 +257,7 @@ def _geometric(p: np.ndarray, seed: Circle, max_iter: int = 50, tol: float = 1e-
     cost = float(f @ f)
     for _ in range(max_iter):
         rho_safe = np.where(rho > 0, rho, 1.0)
-        J = np.c_[-dx / rho_safe, -dy / rho_safe, -np.ones_like(rho)]
+        J = np.column_stack([-dx / rho_safe, -dy / rho_safe, -np.ones_like(rho)])
         g = J.T @ f
         H = J.T @ J
         improved = False
@@ -279,7 +304,7 @@ def fit_circle(points, method: str = "geometric") -> CircleFit:
     Exact points on a quarter of the circle centred at (1, 2) with radius 0.5:
 
     >>> a = np.linspace(0, np.pi / 2, 7)
-    >>> pts = np.c_[1 + 0.5 * np.cos(a), 2 + 0.5 * np.sin(a)]
+    >>> pts = np.column_stack([1 + 0.5 * np.cos(a), 2 + 0.5 * np.sin(a)])
     >>> for m in FIT_METHODS:
     ...     c = fit_circle(pts, m).circle
     ...     print(m, round(c.x, 9), round(c.y, 9), round(c.r, 9))
@@ -299,7 +324,7 @@ def fit_circle(points, method: str = "geometric") -> CircleFit:
     mean, scale = _check_degenerate(p)
     c = (p - mean) / scale
     if method == "kasa":
-        A = np.c_[c, np.ones(len(c))]
+        A = np.column_stack([c, np.ones(len(c))])
         sol, *_ = np.linalg.lstsq(A, -(c**2).sum(axis=1), rcond=None)
         circle = _from_algebraic(np.array([1.0, *sol]), mean, scale, method)
     elif method == "geometric":
@@ -312,7 +337,7 @@ def fit_circle(points, method: str = "geometric") -> CircleFit:
     rho = np.hypot(dx, dy)
     res = rho - circle.r
     rho = np.where(rho > 0, rho, 1.0)
-    J = np.c_[-dx / rho, -dy / rho, -np.ones_like(rho)]
+    J = np.column_stack([-dx / rho, -dy / rho, -np.ones_like(rho)])
     s2 = float(res @ res) / max(1, len(res) - 3)
     try:
         cov = s2 * np.linalg.inv(J.T @ J)
@@ -327,6 +352,12 @@ def tangent_angles(point, circle: Circle) -> tuple[float, float]:
 
     They are :math:`\varphi \pm \arccos(r / |PO|)` with :math:`\varphi` the direction from the
     centre O to the point P. The first is the tangent point on the *left* of the ray P -> O.
+
+    Parameters
+    ----------
+    point : pair of float
+        P (m), outside the circle.
+    circle : Circle
 
     Examples
     --------
@@ -386,6 +417,8 @@ def via_point(
     shift : bool
         The report's shift rule: if D's x exceeds :math:`x_O - r`, move it to
         :math:`x_O - r - ` ``shift_offset`` (to keep the links away from the obstacle).
+    shift_offset : float
+        The report's 0.05 m.
 
     Returns
     -------
@@ -433,6 +466,12 @@ def via_point(
 def segment_distance(points, a, b) -> np.ndarray:
     """Distance (m) from points to the segment(s) ``a``-``b``; all broadcast over leading axes.
 
+    Parameters
+    ----------
+    points : array_like, shape (..., 2)
+    a, b : array_like, shape (..., 2)
+        End points of the segments.
+
     Examples
     --------
     >>> segment_distance([[0.5, 1.0], [2.0, 0.0], [-3.0, 4.0]], [0.0, 0.0], [1.0, 0.0])
@@ -454,6 +493,7 @@ def arm_clearance(q, circle: Circle, p: RobotParams | None = None, *, per_link: 
     ----------
     q : array_like, shape (..., 2)
     circle : Circle
+    p : RobotParams, optional
     per_link : bool
         Return shape ``(..., 2)`` (link 1, link 2) instead of the minimum.
 
@@ -476,6 +516,12 @@ def arm_clearance(q, circle: Circle, p: RobotParams | None = None, *, per_link: 
 def dead_zone_radius(p: RobotParams | None = None) -> float:
     r"""The radius :math:`\sqrt{L_1^2 + L_2^2}` inside which the end-effector cannot go when :math:`|q_2| \le 90°`.
 
+    In general :math:`\sqrt{L_1^2 + L_2^2 + 2 L_1 L_2 \cos q_{2,max}}`.
+
+    Parameters
+    ----------
+    p : RobotParams, optional
+
     Examples
     --------
     >>> round(dead_zone_radius(), 4)
@@ -484,3 +530,51 @@ def dead_zone_radius(p: RobotParams | None = None) -> float:
     p = params_or_default(p)
     lim = max(abs(p.q2_limits[0]), abs(p.q2_limits[1]))
     return float(math.sqrt(p.L1**2 + p.L2**2 + 2 * p.L1 * p.L2 * math.cos(min(lim, math.pi))))
+
+
+def fit_bias_study(
+    spans_deg, methods=FIT_METHODS, *, r: float = 0.15, sigma: float = 0.001, n_points: int = 30, trials: int = 200, seed: int = 0
+) -> dict:
+    """Monte Carlo of the fitted radius on short arcs: for each method and arc span, fit ``trials``
+    noisy arcs (``n_points`` equally spaced points, Gaussian noise ``sigma`` m on both coordinates)
+    of a circle of radius ``r``.
+
+    Parameters
+    ----------
+    spans_deg : array_like
+        Arc spans (deg).
+    methods : sequence of str
+    r, sigma : float
+        Radius and noise (m).
+    n_points, trials, seed : int
+
+    Returns
+    -------
+    dict
+        ``{"spans": (S,), method: (S, trials) fitted radii}``; a fit that fails counts as NaN.
+
+    Examples
+    --------
+    >>> out = fit_bias_study([90.0], ["kasa", "hyper"], trials=50)
+    >>> out["kasa"].shape, bool(np.nanmedian(out["kasa"]) < np.nanmedian(out["hyper"]))
+    ((1, 50), True)
+    """
+    spans = np.asarray(spans_deg, dtype=float)
+    rng = np.random.default_rng(seed)
+    out = {"spans": spans}
+    noise = rng.standard_normal((spans.size, trials, n_points, 2)) * sigma
+    start = rng.uniform(0, 2 * np.pi, (spans.size, trials))
+    for m in methods:
+        if m not in FIT_METHODS:
+            raise ParameterError(f"method must be one of {FIT_METHODS}, got {m!r}")
+        radii = np.full((spans.size, trials), np.nan)
+        for i, span in enumerate(np.radians(spans)):
+            for j in range(trials):
+                a = start[i, j] + np.linspace(0, span, n_points)
+                pts = np.column_stack([r * np.cos(a), r * np.sin(a)]) + noise[i, j]
+                try:
+                    radii[i, j] = fit_circle(pts, m).circle.r
+                except TwolinkError:
+                    pass
+        out[m] = radii
+    return out

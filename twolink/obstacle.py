@@ -74,6 +74,8 @@ __all__ = [
     "draw_obstacle",
     "draw_dead_zone",
     "plot_avoidance",
+    "REPORT_PROTOCOL",
+    "summarize",
 ]
 
 #: What the sensor returns for ``d`` and ``theta`` when the obstacle is out of range.
@@ -191,7 +193,25 @@ def _poses(path_xy: np.ndarray, p: RobotParams, joint_margin: float = 0.0) -> np
 
 @dataclass(frozen=True)
 class Detour:
-    """A re-planned reference: the cubic through the via point, and what was checked."""
+    """A re-planned reference: the cubic through the via point, and what was checked.
+
+    Attributes
+    ----------
+    trajectory : CubicTrajectory
+        From the re-planning time through ``via`` to the goal.
+    via : ndarray, shape (2,)
+    side : str
+    margin : float
+        The margin (m) the via point was built with.
+    clearance : float
+        Smallest planned-arm clearance to the circle planned around (m).
+
+    Examples
+    --------
+    >>> det = plan_detour(0.0, (0.71, 1.08), (0.0, 0.0), Circle(1.41, 0.43, 0.15))
+    >>> det.trajectory.t_end, det.margin
+    (5.0, 0.05)
+    """
 
     trajectory: CubicTrajectory
     via: np.ndarray
@@ -226,6 +246,35 @@ def plan_detour(
     arm at least ``clearance`` from ``circle`` (with ``check=False`` the first candidate is taken
     unchecked, as the report did). The via time splits the remaining time in proportion to the
     lengths of the two legs; the via velocity follows Craig's heuristic.
+
+    Parameters
+    ----------
+    t0 : float
+        Re-planning time (s).
+    p0, v0 : pair of float
+        Reference position (m) and velocity (m/s) at ``t0``.
+    circle : Circle
+        The (fitted) obstacle to plan around.
+    params : RobotParams, optional
+    goal : pair of float, optional
+        Default: the end of trajectory A.
+    t_goal : float
+        Arrival time (s), 5 s.
+    margin : float
+        Base margin of the via point (m).
+    sides : sequence of {"right", "left"}
+    margins : sequence of float
+        Multiples of ``margin`` tried on each side.
+    clearance : float
+        Required arm clearance along the whole planned path (m).
+    construction, shift
+        As in :func:`~twolink.geometry.via_point`.
+    check : bool
+        Check reachability and clearance (False: take the first candidate, as the report).
+    joint_margin : float
+        Distance (rad) the planned joint angles must keep from the limits.
+    samples : int
+        Points along the path that are checked.
 
     Returns
     -------
@@ -296,6 +345,15 @@ def classify(
       reachable and collision-free.
     * ``"avoidable"``: otherwise.
 
+    Parameters
+    ----------
+    circle : Circle
+    params : RobotParams, optional
+    clear_margin : float
+        Clearance (m) that counts as clear, and that a detour must keep.
+    margin, joint_margin : float
+        As in :func:`plan_detour`.
+
     Examples
     --------
     >>> classify(Circle(1.6, 1.2, 0.1)), classify(Circle(1.41, 0.43, 0.15)), classify(Circle(1.1, 0.55, 0.08))
@@ -327,6 +385,17 @@ def random_obstacle(
     seen them for 0.3 s (no end-effector sensor can protect against those; the chapter shows
     one). So the case frequencies are exactly ``p_cases`` in expectation, and within a case
     the obstacle is uniform over the part of its box that has that case.
+
+    Parameters
+    ----------
+    seed : int
+    p_cases : three floats
+        Probabilities of clear, avoidable, blocking.
+    params : RobotParams, optional
+    r_range : pair of float
+        Radius range (m).
+    max_tries : int
+        Candidates drawn before giving up.
 
     Returns
     -------
@@ -404,6 +473,12 @@ class AvoidanceResult:
     mapped : (m, 2) the mapped obstacle points (eq. 33)
     circle, strategy : the true obstacle and the strategy
     sim : SimResult at 1 ms (for the book's plots and animations)
+
+    Examples
+    --------
+    >>> res = run_avoidance(Circle(5.0, 5.0, 0.1))
+    >>> res.t.shape, res.outcome, res.stop_reason
+    ((551,), 'reached', None)
     """
 
     t: np.ndarray
@@ -432,27 +507,35 @@ class AvoidanceResult:
 
 
 def _qp2(v: np.ndarray, A: list, b: list) -> np.ndarray:
-    """argmin |u - v|^2 s.t. A_i . u <= b_i (at most a few constraints in 2-D), by active sets."""
+    """argmin |u - v|^2 s.t. A_i . u <= b_i (a few constraints in 2-D), by enumerating active sets.
+
+    Rows ``A_i`` are pairs of floats; plain float arithmetic, as this runs every period.
+    """
     v0, v1 = float(v[0]), float(v[1])
-    if all(a[0] * v0 + a[1] * v1 <= bi + 1e-12 for a, bi in zip(A, b)):
+    rows = [(float(a[0]), float(a[1]), float(bi)) for a, bi in zip(A, b)]
+    if all(a0 * v0 + a1 * v1 <= bi + 1e-12 for a0, a1, bi in rows):
         return v
-    best, best_cost = None, np.inf
-    m = len(A)
     cands = []
-    for i in range(m):
-        a = A[i]
-        cands.append(v - (a @ v - b[i]) / (a @ a) * a)
-    for i in range(m):
+    for a0, a1, bi in rows:  # one active constraint: project
+        nn = a0 * a0 + a1 * a1
+        if nn > 0:
+            t = (a0 * v0 + a1 * v1 - bi) / nn
+            cands.append((v0 - t * a0, v1 - t * a1))
+    m = len(rows)
+    for i in range(m):  # two active constraints: their intersection
         for j in range(i + 1, m):
-            M = np.array([A[i], A[j]])
-            if abs(np.linalg.det(M)) > 1e-12:
-                cands.append(np.linalg.solve(M, np.array([b[i], b[j]])))
-    for u in cands:
-        if all(a @ u <= bi + 1e-9 for a, bi in zip(A, b)):
-            c = float((u - v) @ (u - v))
-            if c < best_cost:
-                best, best_cost = u, c
-    return np.zeros(2) if best is None else best
+            a0, a1, bi = rows[i]
+            c0, c1, bj = rows[j]
+            det = a0 * c1 - a1 * c0
+            if abs(det) > 1e-12:
+                cands.append(((bi * c1 - a1 * bj) / det, (a0 * bj - bi * c0) / det))
+    best, best_cost = (0.0, 0.0), math.inf
+    for u0, u1 in cands:
+        if all(a0 * u0 + a1 * u1 <= bi + 1e-9 for a0, a1, bi in rows):
+            cost = (u0 - v0) ** 2 + (u1 - v1) ** 2
+            if cost < best_cost:
+                best, best_cost = (u0, u1), cost
+    return np.array(best)
 
 
 def _link_clearance_to_points(qk: np.ndarray, pts: np.ndarray, p: RobotParams) -> float:
@@ -511,37 +594,39 @@ def _worst_case_disc(N: np.ndarray, normal: np.ndarray, r: float) -> Circle:
 
 
 def _link_constraints(q, J, circle: Circle, p: RobotParams, gamma: float, keep: float, active: float):
-    """Barrier rows ``a . v <= b`` (task velocity v) keeping both links ``keep`` away from ``circle``."""
+    r"""Barrier rows ``a . v <= b`` (task velocity v) keeping both links ``keep`` away from ``circle``.
+
+    For the point c of a link nearest the centre, with unit normal n toward the centre and
+    :math:`\dot c = J_c \dot q = J_c J^{-1} v`: :math:`n^T J_c J^{-1} v \le \gamma h`, h the clearance
+    beyond ``keep``. Rows are only made for links closer than ``active``.
+    """
     A, b = [], []
-    try:
-        Jinv = np.linalg.inv(J)
-    except np.linalg.LinAlgError:
+    j00, j01, j10, j11 = float(J[0, 0]), float(J[0, 1]), float(J[1, 0]), float(J[1, 1])
+    det = j00 * j11 - j01 * j10
+    if abs(det) < 1e-9:
         return A, b
-    pts = joint_positions(q, p)
-    O = circle.center  # noqa: E741
-    q1, q12 = q[0], q[0] + q[1]
+    i00, i01, i10, i11 = j11 / det, -j01 / det, -j10 / det, j00 / det  # J^-1
+    q1, q12 = float(q[0]), float(q[0] + q[1])
+    c1, s1, c12, s12 = math.cos(q1), math.sin(q1), math.cos(q12), math.sin(q12)
+    ex, ey = p.L1 * c1, p.L1 * s1
+    pts = ((0.0, 0.0), (ex, ey), (ex + p.L2 * c12, ey + p.L2 * s12))
     for link in (0, 1):
-        a0, a1 = pts[link], pts[link + 1]
-        ab = a1 - a0
-        s = float(np.clip((O - a0) @ ab / (ab @ ab), 0.0, 1.0))
-        c = a0 + s * ab
-        dv = O - c
-        dist = float(np.hypot(*dv))
+        (ax, ay), (bx, by) = pts[link], pts[link + 1]
+        ux, uy = bx - ax, by - ay
+        s = ((circle.x - ax) * ux + (circle.y - ay) * uy) / (ux * ux + uy * uy)
+        s = 0.0 if s < 0.0 else 1.0 if s > 1.0 else s
+        dx, dy = circle.x - ax - s * ux, circle.y - ay - s * uy
+        dist = math.hypot(dx, dy)
         h = dist - circle.r - keep
         if h > active or dist == 0.0:
             continue
-        nvec = dv / dist
-        if link == 0:  # point at s L1 along link 1 moves with joint 1 only
-            Jc = s * p.L1 * np.array([[-math.sin(q1), 0.0], [math.cos(q1), 0.0]])
+        nx, ny = dx / dist, dy / dist
+        if link == 0:  # the point s L1 along link 1 moves with joint 1 only
+            r0 = (-s * p.L1 * s1 * nx + s * p.L1 * c1 * ny, 0.0)
         else:
-            e = pts[1]
-            Jc = np.array(
-                [
-                    [-e[1] - s * p.L2 * math.sin(q12), -s * p.L2 * math.sin(q12)],
-                    [e[0] + s * p.L2 * math.cos(q12), s * p.L2 * math.cos(q12)],
-                ]
-            )
-        A.append(nvec @ Jc @ Jinv)
+            w = s * p.L2
+            r0 = ((-ey - w * s12) * nx + (ex + w * c12) * ny, -w * s12 * nx + w * c12 * ny)
+        A.append((r0[0] * i00 + r0[1] * i10, r0[0] * i01 + r0[1] * i11))
         b.append(gamma * h)
     return A, b
 
@@ -562,6 +647,8 @@ def run_avoidance(
     d_decide: float = 0.12,
     uncertainty: float = 2.0,
     sigma_max: float = 0.01,
+    consistency: bool = True,
+    refit: bool = True,
     margin: float = 0.025,
     construction: str = "tangent",
     shift: bool = False,
@@ -617,6 +704,12 @@ def run_avoidance(
         ``d_decide`` (m) it must decide and takes any fit with a small residual.
     sigma_max : float
         ... and whose standard errors (radius plus centre) add up to at most this (m).
+    consistency : bool
+        Also require the fitted centre to lie ahead of the mapped points along their reading
+        directions (rejects e.g. a tiny circle through a cluster of noisy points).
+    refit : bool
+        Decide again (and re-plan from the current reference) when new points disagree with the
+        accepted fit; the report decided once.
     uncertainty : float
         ``"replan"`` classifies and plans around the fitted circle inflated by this many
         standard errors (:attr:`~twolink.geometry.CircleFit.sigma_r` plus
@@ -645,6 +738,8 @@ def run_avoidance(
         from the edges of the reachable annulus (m); the task speed cap (m/s); an extra
         proportional gain (1/s) on the position error, so that the arm catches up with the
         reference after a detour.
+    link_keep : float
+        ``"reactive"`` only: the distance (m) the link barriers keep from the obstacle estimate.
     goal_tol : float
         "reached" means within this distance (m) of the goal at ``t_end``.
     damping : float
@@ -738,7 +833,7 @@ def run_avoidance(
         elif not reactive and dead_zone == "points" and seen and math.hypot(*N) < R_dead:
             stop_reason = "obstacle in the dead zone"
         # --- replan: fit, classify, plan; again if new points disagree with the accepted fit
-        if stop_reason is None and not reactive and decided and seen and k % 5 == 0 and len(mapped) >= 10:
+        if stop_reason is None and not reactive and refit and decided and seen and k % 5 == 0 and len(mapped) >= 10:
             last = np.array(mapped[-10:])
             res_last = np.hypot(last[:, 0] - fit.circle.x, last[:, 1] - fit.circle.y) - fit.circle.r
             if float(np.sqrt(np.mean(res_last**2))) > fit_tol + 3 * noise:
@@ -792,8 +887,7 @@ def run_avoidance(
         if reactive:
             v = v + reactive_kp * (ref_pos[k] - (x, y))
             pr = math.hypot(x, y)
-            e_r = np.array([x / pr, y / pr])
-            A = [-e_r, e_r]
+            A = [(-x / pr, -y / pr), (x / pr, y / pr)]
             b = [cbf_gamma * (pr - R_dead - workspace_margin), cbf_gamma * (R_max - workspace_margin - pr)]
             if seen:
                 bound = cbf_gamma * (d - cbf_margin)
@@ -806,7 +900,7 @@ def run_avoidance(
                     stuck = stuck + 1 if speed < 0.02 else 0
                     if stuck > 30:  # deadlock: try the other way round
                         side, stuck = -side, 0
-                A.append(nvec)
+                A.append((nvec[0], nvec[1]))
                 b.append(bound)
             if link_cbf and est is not None and _clearance1(L1 * c1, L1 * s1, x, y, est) < cbf_margin + 0.15:
                 Al, bl = _link_constraints(q, J, est, p, cbf_gamma, link_keep, 0.15)
@@ -917,6 +1011,28 @@ def _decide(
     return "blocking", "no feasible detour", None
 
 
+#: The report's own protocol as options of :func:`run_avoidance`: Kåsa fit of the first 50 points,
+#: no check of the arc, the secant via point with the 0.025 m offset and the shift rule, no check
+#: of the new path, only the end-effector's 5 mm fail-safe (no braking allowance, no link check),
+#: the dead-zone rule on the mapped points, one decision.
+REPORT_PROTOCOL = {
+    "fit_method": "kasa",
+    "min_points": 50,
+    "min_arc": 0.0,
+    "sigma_max": math.inf,
+    "uncertainty": 0.0,
+    "consistency": False,
+    "refit": False,
+    "construction": "secant",
+    "shift": True,
+    "check_plan": False,
+    "brake_time": 0.0,
+    "link_failsafe": False,
+    "dead_zone": "points",
+    "margin": 0.025,
+}
+
+
 # --------------------------------------------------------------------------------------------
 # the statistical evaluation
 
@@ -949,6 +1065,18 @@ def evaluate(
 ) -> list[dict]:
     """Run every strategy on ``n`` seeded random obstacles (seeds ``seed0 .. seed0 + n - 1``).
 
+    Parameters
+    ----------
+    n : int
+    strategies : sequence of str
+    seed0 : int
+    noise : float
+        Sensor noise (m).
+    workers : int
+        Worker processes (1: run here).
+    **options
+        Passed to :func:`run_avoidance`.
+
     Results are deterministic (each run depends only on its seed) and in seed order, whatever
     ``workers`` is. Returns one dict per run: seed, case, strategy, outcome, stop_reason,
     min_clearance, t_goal and the obstacle.
@@ -972,7 +1100,23 @@ def evaluate(
 
 
 def draw_obstacle(ax, circle: Circle, *, label: str | None = "obstacle", **kw):
-    """Draw a circle (filled, the obstacle colour by default) on ``ax``."""
+    """Draw a circle (filled, the obstacle colour by default) on ``ax``; returns the patch.
+
+    Parameters
+    ----------
+    ax : matplotlib Axes
+    circle : Circle
+    label : str or None
+    **kw
+        Patch properties overriding the defaults.
+
+    Examples
+    --------
+    >>> import matplotlib.pyplot as plt
+    >>> _, ax = plt.subplots()
+    >>> draw_obstacle(ax, Circle(1.0, 0.5, 0.1)).get_radius()
+    0.1
+    """
     import matplotlib.patches as mpatches
 
     from .plotting import COLORS
@@ -985,7 +1129,22 @@ def draw_obstacle(ax, circle: Circle, *, label: str | None = "obstacle", **kw):
 
 
 def draw_dead_zone(ax, params: RobotParams | None = None, *, label: str | None = "dead zone / reach"):
-    """Shade the dead zone :math:`r < \\sqrt{L_1^2+L_2^2}` and draw the outer reach :math:`L_1 + L_2`."""
+    """Shade the dead zone :math:`r < \\sqrt{L_1^2+L_2^2}` and draw the outer reach :math:`L_1 + L_2`.
+
+    Parameters
+    ----------
+    ax : matplotlib Axes
+    params : RobotParams, optional
+    label : str or None
+
+    Examples
+    --------
+    >>> import matplotlib.pyplot as plt
+    >>> _, ax = plt.subplots()
+    >>> draw_dead_zone(ax)
+    >>> len(ax.patches)
+    2
+    """
     import matplotlib.patches as mpatches
 
     from .plotting import COLORS
@@ -1001,6 +1160,15 @@ def draw_dead_zone(ax, params: RobotParams | None = None, *, label: str | None =
 
 def plot_avoidance(res: AvoidanceResult, *, ax=None, every: float = 0.5, window=None, title: str | None = None):
     """XY plot of a run: dead zone, obstacle, mapped points, the fit, the via point, the paths and arm snapshots.
+
+    Parameters
+    ----------
+    res : AvoidanceResult
+    ax : matplotlib Axes, optional
+    every : float
+        Time between arm snapshots (s); none after a stop.
+    window : ((xmin, xmax), (ymin, ymax)), optional
+    title : str, optional
 
     Examples
     --------
@@ -1049,3 +1217,38 @@ def plot_avoidance(res: AvoidanceResult, *, ax=None, every: float = 0.5, window=
     ax.legend(fontsize=7, loc="lower left")
     ax.set_title(title or f"{res.strategy}: {res.outcome}" + (f" ({res.stop_reason})" if res.stop_reason else ""), fontsize=9)
     return ax
+
+
+def summarize(rows: list[dict]) -> dict:
+    """Outcome rates per strategy and case class from :func:`evaluate` rows.
+
+    Returns ``{(strategy, case): {"n": int, "reached": float, "stopped": float, "collided": float,
+    "t_goal_median": float, "min_clearance_min": float}}`` with rates as fractions; ``case``
+    also takes the value ``"all"``.
+
+    Parameters
+    ----------
+    rows : list of dict
+        As returned by :func:`evaluate`.
+
+    Examples
+    --------
+    >>> rows = [{"strategy": "replan", "case": "clear", "outcome": "reached", "t_goal": 5.0, "min_clearance": 0.1}]
+    >>> summarize(rows)[("replan", "all")]["reached"]
+    1.0
+    """
+    out = {}
+    strategies = sorted({r["strategy"] for r in rows}, key=lambda s: STRATEGIES.index(s) if s in STRATEGIES else 99)
+    for strat in strategies:
+        for case in (*CASES, "all"):
+            sel = [r for r in rows if r["strategy"] == strat and (case == "all" or r["case"] == case)]
+            if not sel:
+                continue
+            tg = [r["t_goal"] for r in sel if r["t_goal"] is not None and r["outcome"] == "reached"]
+            out[(strat, case)] = {
+                "n": len(sel),
+                **{o: sum(r["outcome"] == o for r in sel) / len(sel) for o in OUTCOMES},
+                "t_goal_median": float(np.median(tg)) if tg else math.nan,
+                "min_clearance_min": float(min(r["min_clearance"] for r in sel)),
+            }
+    return out
