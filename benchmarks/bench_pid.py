@@ -7,15 +7,16 @@ Each timing is compared with a baseline measured in the same run:
 * ``ku_sweep_1000``: :func:`twolink.batch.ku_sweep` over 1000 gains (target: < 2 s on 2 cores) against
   1000 separate :func:`twolink.batch.step_experiment` calls (a Python loop over the compiled simulator).
 
-Run ``python benchmarks/bench_pid.py`` (``--quick`` shortens the baseline to 1 s of simulated time and scales it).
+Run ``python benchmarks/bench_pid.py [--quick]`` or all benchmarks with ``python benchmarks/run.py [--quick]``;
+``--quick`` times the solve_ivp baseline on 0.5 s of simulated time and the loop baseline on 50 calls, and scales them.
 """
 
 from __future__ import annotations
 
 import sys
-import time
 
 import numpy as np
+from run import best_time, report
 from scipy.integrate import solve_ivp
 
 from twolink.batch import ku_sweep, step_experiment
@@ -58,50 +59,30 @@ def baseline_solve_ivp(t_end: float = 5.0, dt: float = 1e-3, n_sub: int = 10) ->
     return out
 
 
-def best_of(f, repeat: int) -> float:
-    best = np.inf
-    for _ in range(repeat):
-        t0 = time.perf_counter()
-        f()
-        best = min(best, time.perf_counter() - t0)
-    return best
-
-
 def main(quick: bool = False) -> dict:
-    results = {}
-    # warm up the compiled kernels (numba cache or first compilation)
-    simulate(Q0, 0.1, controller=JointPID(REPORT_GAINS_WITH_G), reference=JOINT_TRAJECTORY)
-    ku_sweep(np.linspace(300, 400, 4), 1)
-
+    """Time both benchmarks; ``quick`` times the baselines on shorter runs and scales them (a smoke run)."""
     run = lambda: simulate(Q0, 5.0, controller=JointPID(REPORT_GAINS_WITH_G), reference=JOINT_TRAJECTORY)  # noqa: E731
-    fast = best_of(run, 20)
-    t_base = 1.0 if quick else 5.0
-    t0 = time.perf_counter()
-    q_base = baseline_solve_ivp(t_base)
-    base = (time.perf_counter() - t0) * 5.0 / t_base
-    err = np.degrees(np.abs(q_base - run().q[: q_base.shape[0]]).max())
-    results["pid_5s"] = {"time": fast, "baseline": base, "ratio": base / fast, "max_difference_deg": float(err)}
-    print(
-        f"pid_5s: {fast * 1e3:.2f} ms (baseline solve_ivp per 1 ms step {base:.2f} s, ratio {base / fast:.0f}x; "
-        f"runs agree to {err:.1e} deg)"
-    )
+    fast = best_time(run, 3 if quick else 20)  # best_time warms up the compiled kernel first
+    t_base = 0.5 if quick else 5.0
+    kept = {}  # the baseline's last result, to compare the two runs without a third baseline call
+    base = best_time(lambda: kept.update(q=baseline_solve_ivp(t_base)), 1) * 5.0 / t_base
+    q_base = kept["q"]
+    err = float(np.degrees(np.abs(q_base - run().q[: q_base.shape[0]]).max()))
+    out = {"pid_5s": report("pid_5s (baseline: solve_ivp per 1 ms step)", fast, base, target=500)}
+    out["pid_5s"]["max_difference_deg"] = err
+    print(f"  the two 5 s runs agree to {err:.1e} deg")
 
     kp = np.linspace(1.0, 700.0, 1000)
-    sweep = best_of(lambda: ku_sweep(kp, 1), 3)
+    sweep = best_time(lambda: ku_sweep(kp, 1), 1 if quick else 3)
     s = ku_sweep(kp, 1)
-    t0 = time.perf_counter()
-    for k in kp:
-        step_experiment(float(k), 1, t_end=0.2, size_deg=0.01)
-    loop = time.perf_counter() - t0
-    results["ku_sweep_1000"] = {"time": sweep, "baseline": loop, "ratio": loop / sweep, "Ku": s.Ku, "Tu": s.Tu}
-    print(
-        f"ku_sweep_1000: {sweep * 1e3:.0f} ms (baseline 1000 step_experiment calls {loop:.2f} s, ratio {loop / sweep:.1f}x; "
-        f"Ku1 = {s.Ku:.1f}, Tu1 = {s.Tu * 1e3:.1f} ms)"
-    )
-    return results
+    n_loop = 50 if quick else kp.size
+    loop = best_time(lambda: [step_experiment(float(k), 1, t_end=0.2, size_deg=0.01) for k in kp[:n_loop]], 1)
+    loop *= kp.size / n_loop
+    out["ku_sweep_1000"] = report("ku_sweep_1000 (baseline: 1000 step_experiment calls)", sweep, loop)
+    out["ku_sweep_1000"].update(Ku=s.Ku, Tu=s.Tu)
+    print(f"  Ku1 = {s.Ku:.1f}, Tu1 = {s.Tu * 1e3:.1f} ms; sweep target < 2 s: {'met' if sweep < 2.0 else 'NOT met'}")
+    return out
 
 
 if __name__ == "__main__":
-    r = main(quick="--quick" in sys.argv)
-    ok = r["pid_5s"]["ratio"] >= 500 and r["ku_sweep_1000"]["time"] < 2.0
-    print("targets (>= 500x, sweep < 2 s):", "met" if ok else "NOT met")
+    main(quick="--quick" in sys.argv[1:])

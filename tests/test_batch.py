@@ -13,7 +13,7 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from twolink.batch import batch_simulate, ku_sweep, pulse_reference, step_experiment, step_summary, tracking_metrics
+from twolink.batch import batch_simulate, joint_tracking_metrics, ku_sweep, pulse_reference, step_experiment, step_summary
 from twolink.control import REPORT_GAINS_WITH_G, JointPID, PIDGains, effective_inertia, predicted_ultimate
 from twolink.errors import ParameterError, ShapeError
 from twolink.sim import JointLoop, simulate
@@ -149,14 +149,14 @@ def test_no_crossing_gives_nan():
     assert math.isnan(s.Ku) and math.isnan(s.Tu)
 
 
-def test_tracking_metrics_against_a_direct_computation():
+def test_joint_tracking_metrics_against_a_direct_computation():
     q0 = np.radians([30.0, 75.0])
     from twolink.trajectory import JOINT_TRAJECTORY
 
     res = simulate(q0, 1.0, controller=JointPID(REPORT_GAINS_WITH_G), reference=JOINT_TRAJECTORY)
-    m = tracking_metrics(res)
+    m = joint_tracking_metrics(res)
     e = np.degrees(res.q_ref - res.q)
     assert m["max_error_deg"][1] == np.max(np.abs(e[:, 1]))
     assert m["rms_error_deg"][0] == pytest.approx(np.sqrt(np.mean(e[:, 0] ** 2)))
     with pytest.raises(ParameterError):
-        tracking_metrics(simulate(q0, 0.1))
+        joint_tracking_metrics(simulate(q0, 0.1))

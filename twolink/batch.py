@@ -50,6 +50,8 @@ __all__ = [
     "step_experiment",
     "SweepResult",
     "ku_sweep",
+    "step_summary",
+    "joint_tracking_metrics",
     "HAVE_NUMBA",
 ]
 
@@ -62,10 +64,19 @@ class BatchResult:
 
     Attributes
     ----------
-    t : (N+1,) times (s)
-    q, qd, tau : (n, N+1, 2) joint angles (rad), velocities (rad/s), applied torques (N m) of run ``i``;
-        ``nan`` after a run diverged
-    diverged_at : (n,) int, the sample index where run ``i`` diverged, ``-1`` if it did not
+    t : (N+1,) array
+        Sample times (s).
+    q, qd, tau : (n, N+1, 2) array
+        Joint angles (rad), velocities (rad/s) and applied torques (N m) of run ``i``;
+        ``nan`` after a run diverged.
+    diverged_at : (n,) int array
+        The sample index where run ``i`` diverged, ``-1`` if it did not.
+
+    Examples
+    --------
+    >>> b = batch_simulate([PIDGains(Kp=(200.0, 37.5))], (0.0, 0.0), np.zeros((2, 2)))
+    >>> b.q.shape, b.diverged.tolist()
+    ((1, 21, 2), [False])
     """
 
     t: np.ndarray
@@ -193,6 +204,17 @@ def _check_joint(joint, other):
 def pulse_reference(n_periods: int, joint: int, size: float, hold: float) -> np.ndarray:
     """Per-period velocity references of a position step of ``size`` rad on ``joint``: ``size/hold`` for one period.
 
+    Parameters
+    ----------
+    n_periods : int
+        Number of robot periods (rows), >= 1.
+    joint : {1, 2}
+        The stepped joint.
+    size : float
+        Step size (rad).
+    hold : float
+        Robot period :math:`T` (s).
+
     Examples
     --------
     >>> pulse_reference(3, 2, np.radians(1.0), 0.01).round(4)
@@ -209,7 +231,21 @@ def pulse_reference(n_periods: int, joint: int, size: float, hold: float) -> np.
 
 
 def step_controller(joint: int, Kp: float, Ki: float = 0.0, Kd: float = 0.0) -> tuple[np.ndarray, np.ndarray]:
-    """``(gains (3, 2), feedforward (2,))`` of the step experiment: PID on ``joint`` only, G(q) on both."""
+    """``(gains (3, 2), feedforward (2,))`` of the step experiment: PID on ``joint`` only, G(q) on both.
+
+    Parameters
+    ----------
+    joint : {1, 2}
+        The tested joint (the other joint's PID is off).
+    Kp, Ki, Kd : float
+        Its gains, finite and >= 0.
+
+    Examples
+    --------
+    >>> g, ff = step_controller(2, 40.0, Ki=1.0)
+    >>> g.tolist(), ff.tolist()
+    ([[0.0, 40.0], [0.0, 1.0], [0.0, 0.0]], [1.0, 1.0])
+    """
     _check_joint(joint, "free")
     g = np.zeros((3, 2))
     g[:, joint - 1] = Kp, Ki, Kd
@@ -248,6 +284,8 @@ def step_experiment(
         Step size (deg).
     t_end : float
         Length of the record (s), rounded up to a whole number of robot periods.
+    params : RobotParams, optional
+        Plant (and model) parameters (default: the course values).
 
     Returns
     -------
@@ -311,11 +349,28 @@ class SweepResult:
 
     Attributes
     ----------
-    kp : (n,) the gains tried; growth : (n,) oscillation growth rate (1/s) of each
-    Ku, Tu : ultimate gain (N m s/rad) and period (s) found (``nan`` if no crossing)
-    Ku_pred, Tu_pred : the discrete-time prediction :math:`2J_{eff}/T`, :math:`2T`
-    J_eff : effective inertia (kg m^2) at the start pose
-    joint, other, hold, dt : the experiment
+    kp : (n,) array
+        The gains tried (N m s/rad).
+    growth : (n,) array
+        Oscillation growth rate (1/s) of each run.
+    Ku, Tu : float
+        Ultimate gain (N m s/rad) and period (s) found (``nan`` if no crossing).
+    Ku_pred, Tu_pred : float
+        The discrete-time prediction :math:`2J_{eff}/T` (with friction) and :math:`2T`.
+    J_eff : float
+        Effective inertia (kg m^2) at the start pose.
+    joint : int
+        The tested joint, 1 or 2.
+    other : str
+        ``"free"`` or ``"locked"``.
+    hold, dt : float
+        Robot and controller periods (s).
+
+    Examples
+    --------
+    >>> s = ku_sweep(np.linspace(30.0, 60.0, 31), joint=2)
+    >>> abs(s.Ku / s.Ku_pred - 1) < 0.02, s.other
+    (True, 'free')
     """
 
     kp: np.ndarray
@@ -419,6 +474,15 @@ def ku_sweep(
 def step_summary(Kp: float, joint: int = 1, **kwargs) -> str:
     """The one-line report of :func:`step_experiment` printed under the Chapter 2 slider.
 
+    Parameters
+    ----------
+    Kp : float
+        Proportional gain of the tested joint (N m s/rad).
+    joint : {1, 2}
+        The tested joint.
+    **kwargs
+        Passed on to :func:`step_experiment` (``hold``, ``other``, ``params``, ...).
+
     Examples
     --------
     >>> head, metrics = step_summary(177.0).split(": ")
@@ -433,8 +497,21 @@ def step_summary(Kp: float, joint: int = 1, **kwargs) -> str:
     return head + ("unstable, the run diverged" if m is None else m.summary())
 
 
-def tracking_metrics(res: SimResult) -> dict[str, np.ndarray]:
-    """Max and RMS joint tracking error (deg) and peak torque (N m) per joint of a run with a reference.
+def joint_tracking_metrics(res: SimResult) -> dict[str, np.ndarray]:
+    """Joint-space tracking metrics: max and RMS *joint angle* error (deg) and peak torque (N m), per joint.
+
+    For the end-effector (task-space) error of a run against a Cartesian trajectory use
+    :func:`twolink.reference.tracking_metrics` or :class:`twolink.taskspace.TrackingMetrics`.
+
+    Parameters
+    ----------
+    res : SimResult
+        A run with a joint reference (``res.q_ref`` not ``None``).
+
+    Returns
+    -------
+    dict
+        ``"max_error_deg"``, ``"rms_error_deg"`` (of ``q_ref - q``) and ``"peak_torque"``, each a ``(2,)`` array.
 
     Examples
     --------
@@ -442,11 +519,11 @@ def tracking_metrics(res: SimResult) -> dict[str, np.ndarray]:
     >>> from twolink.sim import simulate
     >>> from twolink.trajectory import JOINT_TRAJECTORY
     >>> res = simulate(np.radians([30, 75]), 5.0, controller=JointPID(REPORT_GAINS_WITH_G), reference=JOINT_TRAJECTORY)
-    >>> {k: v.round(3).tolist() for k, v in tracking_metrics(res).items()}
+    >>> {k: v.round(3).tolist() for k, v in joint_tracking_metrics(res).items()}
     {'max_error_deg': [0.137, 0.252], 'rms_error_deg': [0.101, 0.181], 'peak_torque': [22.081, 2.707]}
     """
     if not isinstance(res, SimResult) or res.q_ref is None:
-        raise ParameterError("tracking_metrics needs a SimResult of a run with a reference (q_ref is None)")
+        raise ParameterError("joint_tracking_metrics needs a SimResult of a run with a reference (q_ref is None)")
     e = np.degrees(res.q_ref - res.q)
     return {
         "max_error_deg": np.abs(e).max(axis=0),

@@ -35,7 +35,6 @@ __all__ = [
     "tuning_rule",
     "tuning_table",
     "pd_position_gains",
-    "PIDGains", "JointPID", "REPORT_GAINS_WITH_G", "REPORT_GAINS_MODEL_FREE", "zero_torque", "gravity_compensation",
     "hold_spectral_radius",
 ]
 
@@ -180,6 +179,16 @@ def original_code_gains(gains: PIDGains) -> PIDGains:
     error, as every run from rest does). Simulating ``original_code_gains(g)`` with the corrected
     controller is therefore the same as simulating ``g`` with the original one.
 
+    Parameters
+    ----------
+    gains : PIDGains
+        The gains as written in the original code.
+
+    Returns
+    -------
+    PIDGains
+        ``Kp + Ki`` as the proportional gain, no integral gain, the same ``Kd``.
+
     Examples
     --------
     >>> original_code_gains(REPORT_GAINS_MODEL_FREE)
@@ -212,6 +221,13 @@ class StepMetrics:
         ``target - y`` averaged over the last 10 % of the record (same unit as ``y``).
     step : float
         ``target - y0``.
+
+    Examples
+    --------
+    >>> t = np.linspace(0, 1, 1001)
+    >>> m = step_metrics(t, 1 - np.exp(-t / 0.05), target=1.0)
+    >>> round(m.overshoot, 1), m.step
+    (0.0, 1.0)
     """
 
     rise_time: float
@@ -305,6 +321,22 @@ def effective_inertia(q, joint: int, other: str = "free", p: RobotParams | None 
     so its acceleration follows): :math:`J_1 = a_{11} - a_{12}^2/a_{22}`,
     :math:`J_2 = a_{22} - a_{12}^2/a_{11}` (the Schur complements of :math:`A(q)`).
 
+    Parameters
+    ----------
+    q : (..., 2) array_like
+        Pose(s) (rad); only :math:`q_2` matters.
+    joint : {1, 2}
+        The joint whose torque is applied.
+    other : {"free", "locked"}
+        Whether the other joint moves freely (zero torque) or is held rigidly.
+    p : RobotParams, optional
+        Robot parameters (default: the course values).
+
+    Returns
+    -------
+    ndarray
+        Effective inertia (kg m^2), shape ``q.shape[:-1]``.
+
     Examples
     --------
     >>> [round(float(effective_inertia([0.0, 0.0], j, o)), 4) for j in (1, 2) for o in ("free", "locked")]
@@ -333,6 +365,20 @@ def predicted_ultimate(J, hold: float, friction: float = 0.0) -> tuple[float, fl
 
     .. math:: K_u = \frac{b\,(1 + e^{-bT/J})}{1 - e^{-bT/J}} \approx \frac{2J}{T} - \dots, \qquad T_u = 2T.
 
+    Parameters
+    ----------
+    J : float
+        Effective inertia of the joint (kg m^2), see :func:`effective_inertia`.
+    hold : float
+        Torque hold (robot) period :math:`T` (s).
+    friction : float
+        Viscous friction :math:`b` (N m s/rad); 0 gives exactly :math:`2J/T`.
+
+    Returns
+    -------
+    (float, float)
+        :math:`K_u` (N m s/rad) and :math:`T_u` (s).
+
     Examples
     --------
     >>> ku, tu = predicted_ultimate(effective_inertia([0.0, 0.0], 1), 0.01)
@@ -354,6 +400,15 @@ def predicted_growth(Kp, J, hold: float) -> np.ndarray:
     r"""Growth rate :math:`\ln|z|/T` (1/s) of the sampled P velocity loop, :math:`z = 1 - K_pT/J` (no friction).
 
     Negative while stable, zero at :math:`K_u = 2J/T`, ``-inf`` at the deadbeat gain :math:`J/T`.
+
+    Parameters
+    ----------
+    Kp : array_like
+        Proportional gain(s) (N m s/rad).
+    J : float
+        Effective inertia (kg m^2).
+    hold : float
+        Torque hold period :math:`T` (s).
 
     Examples
     --------
@@ -386,6 +441,15 @@ def oscillation_growth(t, x, t_start: float = 0.0) -> float:
     divided by the time between the halves' centres. A non-finite sample (a diverged run) counts
     as growing without bound (``inf``).
 
+    Parameters
+    ----------
+    t : (N,) array
+        Sample times (s).
+    x : (N,) array
+        The oscillating signal (e.g. a joint velocity).
+    t_start : float
+        Ignore samples before this time (s), e.g. the initial transient.
+
     Examples
     --------
     >>> t = np.arange(0, 1, 1e-3)
@@ -413,6 +477,15 @@ def oscillation_period(t, x, t_start: float = 0.0) -> float:
 
     Returns ``nan`` when there are fewer than three crossings.
 
+    Parameters
+    ----------
+    t : (N,) array
+        Sample times (s).
+    x : (N,) array
+        The oscillating signal.
+    t_start : float
+        Ignore samples before this time (s).
+
     Examples
     --------
     >>> t = np.arange(0, 1, 1e-3)
@@ -435,6 +508,13 @@ def oscillation_period(t, x, t_start: float = 0.0) -> float:
 
 def find_ultimate_gain(gains, growth) -> float:
     """The smallest gain where ``growth`` crosses from <= 0 to > 0 (linear interpolation), or ``nan``.
+
+    Parameters
+    ----------
+    gains : (n,) array_like
+        Strictly increasing gains.
+    growth : (n,) array_like
+        Oscillation growth rate at each gain (:func:`oscillation_growth`); ``inf`` for a diverged run.
 
     Examples
     --------
@@ -471,6 +551,15 @@ TUNING_RULES: dict[str, tuple[float, float, float]] = {
 def tuning_rule(rule: str, Ku: float, Tu: float) -> tuple[float, float, float]:
     """``(Kp, Ki, Kd)`` of one rule of :data:`TUNING_RULES`, with ``Ki = Kp/Ti`` and ``Kd = Kp Td``.
 
+    Parameters
+    ----------
+    rule : str
+        A key of :data:`TUNING_RULES`, e.g. ``"ZN PID"``.
+    Ku : float
+        Ultimate gain (N m s/rad), > 0.
+    Tu : float
+        Ultimate period (s), > 0.
+
     Examples
     --------
     >>> [round(v, 4) for v in tuning_rule("ZN PID", 400.0, 0.02)]
@@ -490,6 +579,18 @@ def tuning_rule(rule: str, Ku: float, Tu: float) -> tuple[float, float, float]:
 
 def tuning_table(Ku, Tu) -> dict[str, PIDGains]:
     """Every rule of :data:`TUNING_RULES` applied per joint to ``Ku = (Ku1, Ku2)``, ``Tu = (Tu1, Tu2)``.
+
+    Parameters
+    ----------
+    Ku : float or pair of float
+        Ultimate gain per joint (N m s/rad).
+    Tu : float or pair of float
+        Ultimate period per joint (s).
+
+    Returns
+    -------
+    dict of str to PIDGains
+        One entry per rule.
 
     Examples
     --------
@@ -530,6 +631,8 @@ def pd_position_gains(J, omega: float, zeta: float = 1.0) -> PIDGains:
     if not (math.isfinite(omega) and omega > 0 and math.isfinite(zeta) and zeta > 0):
         raise ParameterError(f"omega and zeta must be finite and > 0, got omega={omega!r}, zeta={zeta!r}")
     return PIDGains(Kp=tuple(round(2 * zeta * omega * j, 12) for j in J), Ki=tuple(round(omega**2 * j, 12) for j in J))
+
+
 def hold_spectral_radius(q2, gains: PIDGains, p: RobotParams | None = None, hold: float = 1e-2) -> np.ndarray:
     r"""Spectral radius of the sampled velocity loop of both joints together, at elbow angle ``q2``.
 
@@ -549,6 +652,7 @@ def hold_spectral_radius(q2, gains: PIDGains, p: RobotParams | None = None, hold
     gains : PIDGains
         Only ``Kp`` is used.
     p : RobotParams, optional
+        Robot parameters (default: the course values).
     hold : float
         Robot period :math:`T` (s).
 
