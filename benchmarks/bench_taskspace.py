@@ -9,9 +9,8 @@ single-run function called for every grid point.
 
 from __future__ import annotations
 
-import time
-
 import numpy as np
+from run import best_time, report
 
 from twolink.control import REPORT_GAINS_WITH_G, JointPID
 from twolink.kinematics import fk, jacobian
@@ -40,36 +39,19 @@ def _naive_run():
     return loop.result()
 
 
-def _best(f, repeat: int) -> float:
-    f()
-    best = float("inf")
-    for _ in range(repeat):
-        t0 = time.perf_counter()
-        f()
-        best = min(best, time.perf_counter() - t0)
-    return best
-
-
-def main() -> dict:
-    base = _best(_naive_run, 3)
-    one = _best(lambda: run_task_space(TRAJECTORY_A, CTRL, REPORT_TASK_GAINS_WITH_G), 10)
-    print(
-        f"task-space run, 5 s: {one * 1e3:.2f} ms (baseline {base * 1e3:.1f} ms, public building blocks; ratio {base / one:.1f}x)"
+def main(quick: bool = False) -> dict:
+    base = best_time(_naive_run, 1 if quick else 3)
+    one = best_time(lambda: run_task_space(TRAJECTORY_A, CTRL, REPORT_TASK_GAINS_WITH_G), 3 if quick else 10)
+    out = {"run": report("Chapter 4, 5 s task-space run (baseline: the loop from public building blocks)", one, base)}
+    n = 7 if quick else 21
+    kp, ki = np.linspace(0, 50, n), np.linspace(0, 2, n)
+    sweep1 = best_time(lambda: sweep_gains(TRAJECTORY_A, CTRL, kp, ki, workers=1), 1)
+    sweep2 = best_time(lambda: sweep_gains(TRAJECTORY_A, CTRL, kp, ki, workers=2), 1 if quick else 2)
+    out["sweep1"] = report(
+        f"Chapter 4, gain sweep of {n * n} runs, 1 thread (baseline: run_task_space per point)", sweep1, one * n * n
     )
-    kp, ki = np.linspace(0, 50, 21), np.linspace(0, 2, 21)
-    grid = kp.size * ki.size
-    sweep1 = _best(lambda: sweep_gains(TRAJECTORY_A, CTRL, kp, ki, workers=1), 1)
-    sweep2 = _best(lambda: sweep_gains(TRAJECTORY_A, CTRL, kp, ki, workers=2), 2)
-    loop_est = one * grid
-    print(
-        f"gain sweep {grid} runs, 1 thread: {sweep1 * 1e3:.0f} ms "
-        f"(baseline {loop_est:.2f} s, run_task_space per point; ratio {loop_est / sweep1:.1f}x)"
-    )
-    print(
-        f"gain sweep {grid} runs, 2 threads: {sweep2 * 1e3:.0f} ms "
-        f"(baseline {sweep1 * 1e3:.0f} ms, 1 thread; ratio {sweep1 / sweep2:.2f}x)"
-    )
-    return {"run_ms": one * 1e3, "run_baseline_ms": base * 1e3, "sweep1_s": sweep1, "sweep2_s": sweep2, "grid": grid}
+    out["sweep2"] = report(f"Chapter 4, gain sweep of {n * n} runs, 2 threads (baseline: 1 thread)", sweep2, sweep1)
+    return out
 
 
 if __name__ == "__main__":
