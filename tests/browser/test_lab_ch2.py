@@ -114,8 +114,8 @@ def test_kp_slider_resimulates_in_jupyterlab(browser, lab_server):
         page.locator(".jp-Notebook").first.click()
         page.locator(".lm-MenuBar-itemLabel", has_text=re.compile(r"^Run$")).click()
         page.locator(".lm-Menu-itemLabel", has_text=re.compile(r"^Run All Cells$")).click()
-        # the last checked cell prints this once everything above it ran
-        page.get_by_text("against the report's 400").first.wait_for(timeout=240_000)
+        # the last check cell (exercise 2.4) prints this verdict once everything above it ran
+        page.get_by_text("within 5 % of its maximum): correct.").first.wait_for(timeout=240_000)
 
         box = _kp_interact(page)
         box.scroll_into_view_if_needed()
