@@ -160,3 +160,18 @@ def test_joint_tracking_metrics_against_a_direct_computation():
     assert m["rms_error_deg"][0] == pytest.approx(np.sqrt(np.mean(e[:, 0] ** 2)))
     with pytest.raises(ParameterError):
         joint_tracking_metrics(simulate(q0, 0.1))
+
+
+def test_chapter2_exercise_solutions_agree_with_simulation():
+    """The formula answers of exercises 2.1-2.3 against independent simulated experiments."""
+    from twolink.exercises import _ch2_model_free_error, solution
+
+    # 2.1: the swept Ku of joint 2 with joint 1 locked matches 2 a22 / T
+    assert ku_sweep(np.linspace(60.0, 100.0, 81), 2, other="locked").Ku == pytest.approx(solution("2.1"), rel=0.01)
+    # 2.2: the deadbeat gain is where the 1 deg step starts to overshoot
+    kd = solution("2.2")
+    assert step_experiment(0.98 * kd, joint=1)[1].overshoot == 0.0
+    assert step_experiment(1.05 * kd, joint=1)[1].overshoot > 1.0
+    # 2.3: just below the answer the model-free run misses 1 deg, just above it meets it
+    w = solution("2.3")
+    assert _ch2_model_free_error(w - 0.3) > 1.0 > _ch2_model_free_error(w + 0.3)
