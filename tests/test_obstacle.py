@@ -273,6 +273,29 @@ def test_fast_task_pi_matches_taskspace_module():
         assert fast.joint_velocity(J, *a) == pytest.approx(joint_velocity(J, a, damping=1e-2), abs=1e-12)
 
 
+def test_fast_conversion_follows_a_damping_rule():
+    from twolink.kinematics import jacobian
+    from twolink.taskspace import DampingRule, singular_values
+
+    rule = DampingRule(epsilon=0.05, lambda_max=0.05)
+    fast = _TaskPIFast(REPORT_TASK_GAINS_WITH_G, 0.01, rule)
+    for q2 in np.radians([0.5, 3.0, 20.0, 80.0]):  # inside and outside the damped band
+        J = jacobian([0.3, q2])
+        lam = rule(singular_values(J)[1])
+        ref = joint_velocity(J, [0.1, -0.2], damping=lam) if lam > 0 else np.linalg.solve(J, [0.1, -0.2])
+        assert fast.joint_velocity(J, 0.1, -0.2) == pytest.approx(ref, abs=1e-12)
+
+
+def test_run_avoidance_starts_on_trajectory_a():
+    from twolink.taskspace import start_configuration
+    from twolink.trajectory import TRAJECTORY_A
+
+    res = run_avoidance(Circle(5.0, 5.0, 0.1))
+    assert res.q[0] == pytest.approx(start_configuration(TRAJECTORY_A), abs=1e-12)
+    with pytest.raises(ParameterError, match="damping"):
+        run_avoidance(Circle(5.0, 5.0, 0.1), damping=0.0)
+
+
 def test_generator_is_seeded_and_labels_are_ground_truth():
     for seed in range(6):
         c, case = random_obstacle(seed)
@@ -348,3 +371,11 @@ def test_joint_loop_fast_path_matches_general_path():
     assert np.array_equal(loops[0].result().q, loops[1].result().q)
     with pytest.raises(ShapeError, match="finite"):
         JointLoop(JointPID(REPORT_GAINS_WITH_G), (0.5, 1.2), t_end=0.2).step(np.array([np.nan, 0.0]))
+
+
+def test_evaluate_cache_reads_back_the_same_rows_and_keys_on_the_arguments(tmp_path):
+    rows = evaluate(2, strategies=["replan"], cache=tmp_path, workers=1)
+    assert evaluate(2, strategies=["replan"], cache=tmp_path, workers=1) == rows
+    assert len(list(tmp_path.glob("evaluate-*.json"))) == 1
+    evaluate(2, strategies=["replan"], cache=tmp_path, workers=1, noise=0.0)
+    assert len(list(tmp_path.glob("evaluate-*.json"))) == 2

@@ -89,15 +89,28 @@ class Circle:
 
     @property
     def center(self) -> np.ndarray:
+        """The centre ``(x, y)`` as an array (m)."""
         return np.array([self.x, self.y])
 
     def distance(self, x, y) -> np.ndarray | float:
-        """Signed distance (m) of points to the boundary: positive outside, negative inside."""
+        """Signed distance (m) of points to the boundary: positive outside, negative inside.
+
+        Parameters
+        ----------
+        x, y : float or array_like
+            Point coordinates (m); arrays broadcast.
+        """
         d = np.hypot(np.asarray(x, dtype=float) - self.x, np.asarray(y, dtype=float) - self.y) - self.r
         return float(d) if np.ndim(d) == 0 else d
 
     def inflated(self, margin: float) -> "Circle":
-        """The same centre with radius ``r + margin``."""
+        """The same centre with radius ``r + margin``.
+
+        Parameters
+        ----------
+        margin : float
+            Added to the radius (m); the result must still have ``r > 0``.
+        """
         return Circle(self.x, self.y, self.r + margin)
 
 

@@ -29,15 +29,19 @@ obstacle reaches into the dead zone :math:`r < \sqrt{L_1^2+L_2^2}` (eq. 32) and 
 from __future__ import annotations
 
 import functools
+import hashlib
+import json
 import math
+import os
 from concurrent.futures import ProcessPoolExecutor
 from dataclasses import dataclass, field
+from pathlib import Path
 
 import numpy as np
 
 from ._validate import params_or_default
 from .control import REPORT_GAINS_WITH_G, JointPID
-from .errors import ParameterError, TwolinkError, UnreachableError
+from .errors import ParameterError, SimulationDiverged, TwolinkError, UnreachableError
 from .geometry import (
     Circle,
     CircleFit,
@@ -52,7 +56,7 @@ from .geometry import (
 from .kinematics import fk, ik, joint_positions
 from .params import RobotParams
 from .sim import JointLoop, SimResult
-from .taskspace import REPORT_TASK_GAINS_WITH_G
+from .taskspace import REPORT_TASK_GAINS_WITH_G, DampingRule, _convert, _damping_mode, start_configuration
 from .trajectory import TRAJECTORY_A, CubicTrajectory
 
 __all__ = [
@@ -136,6 +140,11 @@ class Sensor:
 
         Inside the circle the nearest boundary point lies away from the centre; at the centre
         itself ``theta`` is 0. Out of range: ``(1000.0, 1000.0)``.
+
+        Parameters
+        ----------
+        x, y : float
+            End-effector position (m).
         """
         c = self.circle
         vx, vy = x - c.x, y - c.y
@@ -161,6 +170,16 @@ class Sensor:
         params: RobotParams | None = None,
     ) -> "Sensor":
         """A sensor around a random obstacle near trajectory A; see :func:`random_obstacle`.
+
+        Parameters
+        ----------
+        seed : int
+            Seed of the obstacle and of the sensor noise.
+        p_cases : three floats
+            Probabilities of clear, avoidable, blocking.
+        noise, range : float
+            As in :class:`Sensor`.
+        params : RobotParams, optional
 
         Examples
         --------
@@ -200,7 +219,9 @@ class Detour:
     trajectory : CubicTrajectory
         From the re-planning time through ``via`` to the goal.
     via : ndarray, shape (2,)
+        The via point D (m).
     side : str
+        ``"right"`` or ``"left"`` of the direction of travel.
     margin : float
         The margin (m) the via point was built with.
     clearance : float
@@ -558,11 +579,21 @@ def _clearance1(ex, ey, x, y, c: Circle) -> float:
 
 
 class _TaskPIFast:
-    """The arithmetic of :class:`~twolink.taskspace.TaskSpacePI` and damped :func:`~twolink.taskspace.joint_velocity`
-    without the per-call input checks (600 calls per run); ``tests/test_obstacle.py`` checks they agree."""
+    """Eq. 29 and the joint-velocity conversion for the hot loop of :func:`run_avoidance` (550 calls per run).
 
-    def __init__(self, gains, period: float, damping: float):
-        self.kp, self.ki, self.h, self.lam2 = gains.Kp, gains.Ki, period, damping * damping
+    Kept private for speed: :meth:`command` is the arithmetic of
+    :meth:`twolink.taskspace.TaskSpacePI.command` on plain floats, without its per-call input
+    checks (those cost about 12 us a call, 6 ms a run, 6 s of the chapter's 1000-run
+    evaluation); :meth:`joint_velocity` calls the compiled conversion kernel of
+    :func:`twolink.taskspace.run_task_space` (constant damping or a
+    :class:`~twolink.taskspace.DampingRule`), so damped least squares is written once.
+    ``tests/test_obstacle.py`` checks both against :class:`~twolink.taskspace.TaskSpacePI` and
+    :func:`twolink.taskspace.joint_velocity`.
+    """
+
+    def __init__(self, gains, period: float, damping):
+        self.kp, self.ki, self.h = gains.Kp, gains.Ki, period
+        self.mode, self.da, self.db = _damping_mode(damping)
         self.ix = self.iy = 0.0
 
     def command(self, x, y, xr, yr, vxr, vyr):
@@ -571,12 +602,14 @@ class _TaskPIFast:
         self.iy += ey * self.h
         return (vxr + self.kp[0] * ex + self.ki[0] * self.ix, vyr + self.kp[1] * ey + self.ki[1] * self.iy)
 
+    def convert(self, j00, j01, j10, j11, vx, vy):
+        """Joint velocity ``(qd1, qd2)`` for the task velocity ``(vx, vy)`` and the Jacobian entries (floats)."""
+        r1, r2, _, _, _ = _convert(j00, j01, j10, j11, vx, vy, self.mode, self.da, self.db)
+        return r1, r2
+
     def joint_velocity(self, J, vx, vy):
-        a, b, c, d = J[0, 0], J[0, 1], J[1, 0], J[1, 1]
-        m11, m12, m22 = a * a + b * b + self.lam2, a * c + b * d, c * c + d * d + self.lam2
-        det = m11 * m22 - m12 * m12
-        wx, wy = (m22 * vx - m12 * vy) / det, (m11 * vy - m12 * vx) / det
-        return np.array([a * wx + c * wy, b * wx + d * wy])
+        """:meth:`convert` for a (2, 2) Jacobian array; returns an array."""
+        return np.array(self.convert(float(J[0, 0]), float(J[0, 1]), float(J[1, 0]), float(J[1, 1]), float(vx), float(vy)))
 
 
 def _consistent(c: Circle, pts: np.ndarray, normals: np.ndarray, max_angle: float = math.radians(25.0)) -> bool:
@@ -669,7 +702,7 @@ def run_avoidance(
     reactive_kp: float = 2.0,
     link_keep: float = 0.05,
     goal_tol: float = 0.01,
-    damping: float = 1e-2,
+    damping: float | DampingRule = 1e-2,
 ) -> AvoidanceResult:
     """Run Task 5 on trajectory A around a hidden ``circle`` with ``strategy`` ("replan" or "reactive").
 
@@ -742,8 +775,10 @@ def run_avoidance(
         ``"reactive"`` only: the distance (m) the link barriers keep from the obstacle estimate.
     goal_tol : float
         "reached" means within this distance (m) of the goal at ``t_end``.
-    damping : float
-        Damped least squares for the joint velocity reference.
+    damping : float or DampingRule
+        Damped least squares for the joint velocity reference: a constant lambda > 0 (m)
+        or a :class:`~twolink.taskspace.DampingRule` (as in :func:`~twolink.taskspace.run_task_space`;
+        the plain inverse is not offered, the detours pass near singular poses).
 
     Returns
     -------
@@ -764,9 +799,13 @@ def run_avoidance(
         raise ParameterError(f"dead_zone must be 'fit', 'points' or 'off', got {dead_zone!r}")
     if not isinstance(circle, Circle):
         raise ParameterError(f"circle must be a twolink.obstacle.Circle, got {type(circle).__name__}")
+    if not isinstance(damping, DampingRule) and not (
+        isinstance(damping, (int, float)) and not isinstance(damping, bool) and math.isfinite(damping) and damping > 0
+    ):
+        raise ParameterError(f"damping must be a DampingRule or a finite lambda > 0 (m), got {damping!r}")
     p = params_or_default(params)
     sensor = Sensor(circle, range=sensor_range, noise=noise, seed=seed)
-    q0 = ik(_START[0], _START[1], p, elbow="down")
+    q0 = start_configuration(TRAJECTORY_A, p)
     loop = JointLoop(JointPID(REPORT_GAINS_WITH_G, gravity_compensation=True), q0, t_end=t_end, params=p, joint_limits=True)
     pi = _TaskPIFast(REPORT_TASK_GAINS_WITH_G, loop.hold, damping)
     n, h = loop.n_periods, loop.hold
@@ -775,6 +814,7 @@ def run_avoidance(
     ref_pos, ref_vel = (np.array(a) for a in TRAJECTORY_A(tk))
     L1, L2 = p.L1, p.L2
     lim = p.limits
+    lo1, lo2, hi1, hi2 = float(lim[0, 0]) + 0.01, float(lim[1, 0]) + 0.01, float(lim[0, 1]) - 0.01, float(lim[1, 1]) - 0.01
     reactive = strategy == "reactive"
 
     ds, ths = np.full(n + 1, NO_READING), np.full(n + 1, NO_READING)
@@ -793,8 +833,8 @@ def run_avoidance(
         c1, s1 = math.cos(q1), math.sin(q1)
         c12, s12 = math.cos(q1 + q2), math.sin(q1 + q2)
         x, y = L1 * c1 + L2 * c12, L1 * s1 + L2 * s12
-        J = np.array([[-L1 * s1 - L2 * s12, -L2 * s12], [L1 * c1 + L2 * c12, L2 * c12]])
-        speed = math.hypot(J[0, 0] * qd1 + J[0, 1] * qd2, J[1, 0] * qd1 + J[1, 1] * qd2)
+        j00, j01, j10, j11 = -L1 * s1 - L2 * s12, -L2 * s12, L1 * c1 + L2 * c12, L2 * c12
+        speed = math.hypot(j00 * qd1 + j01 * qd2, j10 * qd1 + j11 * qd2)
         d, th = sensor.read(x, y)
         ds[k], ths[k] = d, th
         seen = d < NO_READING
@@ -883,9 +923,9 @@ def run_avoidance(
                 ref_vel[k:] = 0.0
             loop.step(np.zeros(2), n=n - k)  # zero velocity reference: the joint PID holds the arm
             break
-        v = np.array(pi.command(x, y, ref_pos[k, 0], ref_pos[k, 1], ref_vel[k, 0], ref_vel[k, 1]))
+        vx, vy = pi.command(x, y, ref_pos[k, 0], ref_pos[k, 1], ref_vel[k, 0], ref_vel[k, 1])
         if reactive:
-            v = v + reactive_kp * (ref_pos[k] - (x, y))
+            v = np.array([vx + reactive_kp * (ref_pos[k, 0] - x), vy + reactive_kp * (ref_pos[k, 1] - y)])
             pr = math.hypot(x, y)
             A = [(-x / pr, -y / pr), (x / pr, y / pr)]
             b = [cbf_gamma * (pr - R_dead - workspace_margin), cbf_gamma * (R_max - workspace_margin - pr)]
@@ -903,6 +943,7 @@ def run_avoidance(
                 A.append((nvec[0], nvec[1]))
                 b.append(bound)
             if link_cbf and est is not None and _clearance1(L1 * c1, L1 * s1, x, y, est) < cbf_margin + 0.15:
+                J = np.array([[j00, j01], [j10, j11]])
                 Al, bl = _link_constraints(q, J, est, p, cbf_gamma, link_keep, 0.15)
                 A += Al
                 b += bl
@@ -910,10 +951,14 @@ def run_avoidance(
             sp = math.hypot(*v)
             if sp > v_max:
                 v = v * (v_max / sp)
-        qd_ref = pi.joint_velocity(J, v[0], v[1])
-        if reactive:
-            qd_ref = np.clip(qd_ref, cbf_gamma * (lim[:, 0] + 0.01 - q), cbf_gamma * (lim[:, 1] - 0.01 - q))
-        loop.step(qd_ref)
+            vx, vy = float(v[0]), float(v[1])
+        r1, r2 = pi.convert(j00, j01, j10, j11, vx, vy)
+        if reactive:  # approach the joint limits no faster than cbf_gamma times the distance left
+            r1 = min(max(r1, cbf_gamma * (lo1 - q1)), cbf_gamma * (hi1 - q1))
+            r2 = min(max(r2, cbf_gamma * (lo2 - q2)), cbf_gamma * (hi2 - q2))
+        if not (math.isfinite(r1) and math.isfinite(r2)):  # pragma: no cover - damping keeps it finite
+            raise SimulationDiverged(f"non-finite joint velocity reference at t = {k * h:.4g} s", time=k * h)
+        loop._step_one(r1, r2)
         k += 1
 
     sim = loop.result()
@@ -1060,8 +1105,25 @@ def _one(args):
     return rows
 
 
+def _cache_file(folder, n, strategies, seed0, noise, options) -> Path:
+    """Where :func:`evaluate` keeps these rows: the key hashes the arguments and every source file of twolink."""
+    h = hashlib.sha256(repr((n, tuple(strategies), seed0, noise, sorted(options.items()), np.__version__)).encode())
+    for f in sorted(Path(__file__).resolve().parent.glob("*.py")):
+        h.update(f.name.encode() + b"\0" + f.read_bytes())
+    if folder is True:
+        folder = Path(os.environ.get("XDG_CACHE_HOME", Path.home() / ".cache")) / "twolink"
+    return Path(folder) / f"evaluate-{h.hexdigest()[:20]}.json"
+
+
 def evaluate(
-    n: int = 500, strategies=STRATEGIES, *, seed0: int = 0, noise: float = 0.001, workers: int = 2, **options
+    n: int = 500,
+    strategies=STRATEGIES,
+    *,
+    seed0: int = 0,
+    noise: float = 0.001,
+    workers: int = 2,
+    cache=None,
+    **options,
 ) -> list[dict]:
     """Run every strategy on ``n`` seeded random obstacles (seeds ``seed0 .. seed0 + n - 1``).
 
@@ -1074,25 +1136,47 @@ def evaluate(
         Sensor noise (m).
     workers : int
         Worker processes (1: run here).
+    cache : None, True or path, optional
+        A folder to keep the rows in (``True``: ``$XDG_CACHE_HOME/twolink``, else
+        ``~/.cache/twolink``): a second call with the same arguments, parameters and twolink
+        source reads them back instead of running again (the key hashes all of them, so
+        editing any module or a default of :class:`~twolink.params.RobotParams` recomputes).
     **options
         Passed to :func:`run_avoidance`.
 
-    Results are deterministic (each run depends only on its seed) and in seed order, whatever
-    ``workers`` is. Returns one dict per run: seed, case, strategy, outcome, stop_reason,
-    min_clearance, t_goal and the obstacle.
+    Returns
+    -------
+    list of dict
+        One dict per run: seed, case, strategy, outcome, stop_reason, min_clearance, t_goal and
+        the obstacle (x, y, r). Deterministic (each run depends only on its seed) and in seed
+        order, whatever ``workers`` is.
 
     Examples
     --------
-    >>> rows = evaluate(2, workers=1, seed0=1)
+    >>> import tempfile
+    >>> folder = tempfile.mkdtemp()
+    >>> rows = evaluate(2, workers=1, seed0=1, cache=folder)
+    >>> evaluate(2, workers=1, seed0=1, cache=folder) == rows  # read back from the cache
+    True
     >>> [(r["case"], r["strategy"], r["outcome"]) for r in rows]  # doctest: +NORMALIZE_WHITESPACE
     [('avoidable', 'replan', 'reached'), ('avoidable', 'reactive', 'reached'),
      ('clear', 'replan', 'reached'), ('clear', 'reactive', 'reached')]
     """
+    path = None if cache is None or cache is False else _cache_file(cache, n, strategies, seed0, noise, options)
+    if path is not None and path.is_file():
+        return json.loads(path.read_text())
     jobs = [(seed0 + i, tuple(strategies), noise, options) for i in range(n)]
     if workers <= 1:
-        return [row for j in jobs for row in _one(j)]
-    with ProcessPoolExecutor(max_workers=workers) as ex:
-        return [row for rows in ex.map(_one, jobs, chunksize=max(1, len(jobs) // (8 * workers))) for row in rows]
+        rows = [row for j in jobs for row in _one(j)]
+    else:
+        with ProcessPoolExecutor(max_workers=workers) as ex:
+            rows = [row for rows in ex.map(_one, jobs, chunksize=max(1, len(jobs) // (8 * workers))) for row in rows]
+    if path is not None:
+        path.parent.mkdir(parents=True, exist_ok=True)
+        tmp = path.with_suffix(f".{os.getpid()}.tmp")
+        tmp.write_text(json.dumps(rows))
+        os.replace(tmp, path)  # atomic: a concurrent reader sees the old state or the whole file
+    return rows
 
 
 # --------------------------------------------------------------------------------------------
@@ -1131,6 +1215,9 @@ def draw_obstacle(ax, circle: Circle, *, label: str | None = "obstacle", **kw):
 def draw_dead_zone(ax, params: RobotParams | None = None, *, label: str | None = "dead zone / reach"):
     """Shade the dead zone :math:`r < \\sqrt{L_1^2+L_2^2}` and draw the outer reach :math:`L_1 + L_2`.
 
+    A sketch of the report's picture (two circles, ignoring the limits of :math:`q_1`); the
+    book's figures use the exact workspace, :func:`twolink.plotting.draw_workspace`.
+
     Parameters
     ----------
     ax : matplotlib Axes
@@ -1159,7 +1246,10 @@ def draw_dead_zone(ax, params: RobotParams | None = None, *, label: str | None =
 
 
 def plot_avoidance(res: AvoidanceResult, *, ax=None, every: float = 0.5, window=None, title: str | None = None):
-    """XY plot of a run: dead zone, obstacle, mapped points, the fit, the via point, the paths and arm snapshots.
+    """XY plot of a run: workspace, obstacle, mapped points, the fit, the via point, the paths and arm snapshots.
+
+    The background is :func:`twolink.plotting.draw_workspace` (the region reachable under the
+    joint limits, exact boundary, and the dead-zone circle of eq. 32).
 
     Parameters
     ----------
@@ -1178,12 +1268,12 @@ def plot_avoidance(res: AvoidanceResult, *, ax=None, every: float = 0.5, window=
     """
     import matplotlib.pyplot as plt
 
-    from .plotting import COLORS, draw_arm
+    from .plotting import COLORS, draw_arm, draw_workspace
 
     if ax is None:
         _, ax = plt.subplots(figsize=(5.2, 5.2))
     p = res.sim.params
-    draw_dead_zone(ax, p)
+    draw_workspace(ax, p)  # the exact reachable region, with the dead-zone circle (dashed)
     draw_obstacle(ax, res.circle)
     ax.plot(*TRAJECTORY_A.evaluate(np.linspace(0, _T_PATH, 100))[0].T, ls="--", color=COLORS["ref"], lw=1.0, label="trajectory A")
     idx = res.sim.indices_every(every)
@@ -1222,14 +1312,17 @@ def plot_avoidance(res: AvoidanceResult, *, ax=None, every: float = 0.5, window=
 def summarize(rows: list[dict]) -> dict:
     """Outcome rates per strategy and case class from :func:`evaluate` rows.
 
-    Returns ``{(strategy, case): {"n": int, "reached": float, "stopped": float, "collided": float,
-    "t_goal_median": float, "min_clearance_min": float}}`` with rates as fractions; ``case``
-    also takes the value ``"all"``.
-
     Parameters
     ----------
     rows : list of dict
         As returned by :func:`evaluate`.
+
+    Returns
+    -------
+    dict
+        ``{(strategy, case): {"n": int, "reached": float, "stopped": float, "collided": float,
+        "t_goal_median": float, "min_clearance_min": float}}`` with rates as fractions; ``case``
+        also takes the value ``"all"``.
 
     Examples
     --------
