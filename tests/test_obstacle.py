@@ -374,8 +374,13 @@ def test_joint_loop_fast_path_matches_general_path():
 
 
 def test_evaluate_cache_reads_back_the_same_rows_and_keys_on_the_arguments(tmp_path):
+    from twolink.obstacle import _cache_file
+
     rows = evaluate(2, strategies=["replan"], cache=tmp_path, workers=1)
-    assert evaluate(2, strategies=["replan"], cache=tmp_path, workers=1) == rows
-    assert len(list(tmp_path.glob("evaluate-*.json"))) == 1
-    evaluate(2, strategies=["replan"], cache=tmp_path, workers=1, noise=0.0)
+    path = _cache_file(tmp_path, 2, ["replan"], 0, 0.001, {})
+    assert path.is_file() and evaluate(2, strategies=["replan"], cache=tmp_path, workers=1) == rows
+    evaluate(2, strategies=["replan"], cache=tmp_path, workers=1, noise=0.0)  # other arguments: another file
     assert len(list(tmp_path.glob("evaluate-*.json"))) == 2
+    path.write_text("{not json")  # a damaged file is recomputed and overwritten
+    assert evaluate(2, strategies=["replan"], cache=tmp_path, workers=1) == rows
+    assert evaluate(2, strategies=["replan"], cache=tmp_path, workers=1) == rows

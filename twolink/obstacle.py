@@ -1164,7 +1164,10 @@ def evaluate(
     """
     path = None if cache is None or cache is False else _cache_file(cache, n, strategies, seed0, noise, options)
     if path is not None and path.is_file():
-        return json.loads(path.read_text())
+        try:
+            return json.loads(path.read_text())
+        except (OSError, ValueError):  # unreadable or damaged: run again and overwrite it
+            pass
     jobs = [(seed0 + i, tuple(strategies), noise, options) for i in range(n)]
     if workers <= 1:
         rows = [row for j in jobs for row in _one(j)]
