@@ -830,6 +830,7 @@ def run_avoidance(
     while k < n:
         q = loop.q
         q1, q2, qd1, qd2 = loop._x.tolist()
+        # twolink.kinematics.fk and .jacobian on plain floats (their per-call checks would double the loop's cost)
         c1, s1 = math.cos(q1), math.sin(q1)
         c12, s12 = math.cos(q1 + q2), math.sin(q1 + q2)
         x, y = L1 * c1 + L2 * c12, L1 * s1 + L2 * s12
