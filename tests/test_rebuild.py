@@ -41,8 +41,19 @@ def test_book_executes_with_a_heavier_second_link(tmp_path):
 
     def run(nb: Path) -> tuple[str, int, str]:
         target = tmp_path / nb.relative_to(ROOT)
-        cmd = [sys.executable, "-m", "jupyter", "nbconvert", "--to", "notebook", "--execute", "--ExecutePreprocessor.timeout=600",
-               "--output", str(tmp_path / (target.stem + ".out.ipynb")), target.name]
+        cmd = [
+            sys.executable,
+            "-m",
+            "jupyter",
+            "nbconvert",
+            "--to",
+            "notebook",
+            "--execute",
+            "--ExecutePreprocessor.timeout=600",
+            "--output",
+            str(tmp_path / (target.stem + ".out.ipynb")),
+            target.name,
+        ]
         proc = subprocess.run(cmd, cwd=target.parent, env=env, capture_output=True, text=True)
         return nb.name, proc.returncode, proc.stderr[-3000:]
 

@@ -188,5 +188,23 @@ def run_batch(P, M, x0, qd_ref, gains, ff, n_sub, dt, n_rk, limits_on, lock1, lo
         cs = np.zeros(CS_SIZE)
         tau = np.zeros(2)
         out_q[i, 0, 0], out_q[i, 0, 1], out_qd[i, 0, 0], out_qd[i, 0, 1] = x0[0], x0[1], x0[2], x0[3]
-        status[i] = run_periods(P, M, x, cs, tau, qd_ref, gains[i], ff[i], n_sub, dt, n_rk, limits_on, lock1, lock2,
-                                out_q[i], out_qd[i], out_tau[i], 0)
+        status[i] = run_periods(
+            P,
+            M,
+            x,
+            cs,
+            tau,
+            qd_ref,
+            gains[i],
+            ff[i],
+            n_sub,
+            dt,
+            n_rk,
+            limits_on,
+            lock1,
+            lock2,
+            out_q[i],
+            out_qd[i],
+            out_tau[i],
+            0,
+        )

@@ -229,8 +229,9 @@ def draw_arm(ax, q, p: RobotParams | None = None, *, alpha: float = 1.0, color: 
     return line
 
 
-def draw_workspace(ax, p: RobotParams | None = None, *, families: bool = False, label: str | None = "reachable workspace",
-                   dead_zone: bool = True):
+def draw_workspace(
+    ax, p: RobotParams | None = None, *, families: bool = False, label: str | None = "reachable workspace", dead_zone: bool = True
+):
     """Draw the workspace reachable under the joint limits (filled, exact boundary) on ``ax``.
 
     Every XY figure of the book passes it as ``background=`` to :func:`plot_snapshots` and
@@ -268,8 +269,13 @@ def draw_workspace(ax, p: RobotParams | None = None, *, families: bool = False, 
     patch = Polygon(xy, closed=True, facecolor=COLORS["workspace"], edgecolor="#7a9cc6", lw=1.0, label=label, zorder=0)
     ax.add_patch(patch)
     if families:
-        styles = {"q1=lo": COLORS["j1"], "q1=hi": COLORS["j1"], "q2=lo": COLORS["j2"], "q2=hi": COLORS["j2"],
-                  "q2=0": COLORS["ref"]}
+        styles = {
+            "q1=lo": COLORS["j1"],
+            "q1=hi": COLORS["j1"],
+            "q2=lo": COLORS["j2"],
+            "q2=hi": COLORS["j2"],
+            "q2=0": COLORS["ref"],
+        }
         for name, pts in workspace_arcs(p).items():
             ax.plot(pts[:, 0], pts[:, 1], ls=":", lw=1.0, color=styles[name], zorder=1)
     if dead_zone:

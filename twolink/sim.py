@@ -244,10 +244,27 @@ class JointLoop:
 
     def _run(self, ref: np.ndarray) -> None:
         n = ref.shape[0]
-        bad = _core.run_periods(self._P, self._M, self._x, self._cs, self._tau, ref, self._gains, self._ff,
-                                self.n_sub, self.dt, self.rk_substeps, self.joint_limits, self.lock[0], self.lock[1],
-                                self._q, self._qd, self._out_tau, self.k * self.n_sub)
-        self._qd_ref_held[self.k:self.k + n] = ref
+        bad = _core.run_periods(
+            self._P,
+            self._M,
+            self._x,
+            self._cs,
+            self._tau,
+            ref,
+            self._gains,
+            self._ff,
+            self.n_sub,
+            self.dt,
+            self.rk_substeps,
+            self.joint_limits,
+            self.lock[0],
+            self.lock[1],
+            self._q,
+            self._qd,
+            self._out_tau,
+            self.k * self.n_sub,
+        )
+        self._qd_ref_held[self.k : self.k + n] = ref
         if bad >= 0:
             raise SimulationDiverged(
                 f"simulation diverged at t = {bad * self.dt:.4g} s (q = {self._q[bad]}, qd = {self._qd[bad]}): "
