@@ -587,6 +587,18 @@ def start_configuration(reference, params: RobotParams | None = None, *, elbow: 
     return ik(pos[0, 0], pos[0, 1], p, elbow=elbow)
 
 
+def _prepare_loop(reference, joint_controller, *, p, plant, q0, t_end, dt, hold, joint_limits):
+    """The set-up shared by :func:`run_task_space` and :func:`sweep_gains`: the joint loop and the sampled reference."""
+    p = params_or_default(p)
+    t_end = _t_end(reference, t_end)
+    if q0 is None:
+        q0 = start_configuration(reference, p)
+    loop = JointLoop(joint_controller, q0, t_end=t_end, params=p, plant=plant, dt=dt, hold=hold, joint_limits=joint_limits)
+    t = np.arange(loop.n_periods * loop.n_sub + 1) * loop.dt
+    pos, vel = _sample_reference(reference, t)
+    return p, loop, t, pos, vel
+
+
 def run_task_space(
     reference,
     joint_controller: JointPID,
@@ -657,14 +669,10 @@ def run_task_space(
     if on_failure not in ("raise", "stop"):
         raise ParameterError(f"on_failure must be 'raise' or 'stop', got {on_failure!r}")
     mode, da, db = _damping_mode(damping)
-    p = params_or_default(params)
-    t_end = _t_end(reference, t_end)
-    if q0 is None:
-        q0 = start_configuration(reference, p)
-    loop = JointLoop(joint_controller, q0, t_end=t_end, params=p, plant=plant, dt=dt, hold=hold, joint_limits=joint_limits)
+    p, loop, t, pos, vel = _prepare_loop(
+        reference, joint_controller, p=params, plant=plant, q0=q0, t_end=t_end, dt=dt, hold=hold, joint_limits=joint_limits
+    )
     n_sub, n_per = loop.n_sub, loop.n_periods
-    t = np.arange(n_per * n_sub + 1) * loop.dt
-    pos, vel = _sample_reference(reference, t)
     pr, vr = pos[::n_sub][:n_per], vel[::n_sub][:n_per]
     v_cmd, qd_cmd, info = np.zeros((n_per, 2)), np.zeros((n_per, 2)), np.zeros((n_per, 2))
     kpx, kpy = gains.Kp
@@ -904,14 +912,10 @@ def sweep_gains(
     if not isinstance(joint_controller, JointPID):
         raise ShapeError(f"joint_controller must be a twolink.control.JointPID, got {type(joint_controller).__name__}")
     mode, da, db = _damping_mode(damping)
-    p = params_or_default(params)
-    t_end = _t_end(reference, t_end)
-    if q0 is None:
-        q0 = start_configuration(reference, p)
-    loop = JointLoop(joint_controller, q0, t_end=t_end, params=p, plant=plant, dt=dt, hold=hold, joint_limits=joint_limits)
+    p, loop, t, pos, vel = _prepare_loop(
+        reference, joint_controller, p=params, plant=plant, q0=q0, t_end=t_end, dt=dt, hold=hold, joint_limits=joint_limits
+    )
     n_sub, n_per = loop.n_sub, loop.n_periods
-    t = np.arange(n_per * n_sub + 1) * loop.dt
-    pos, vel = _sample_reference(reference, t)
     pr, vr = np.ascontiguousarray(pos[::n_sub][:n_per]), np.ascontiguousarray(vel[::n_sub][:n_per])
     KP, KI = np.meshgrid(kp, ki)  # (nKi, nKp)
     kps = np.stack([KP.ravel(), y_scale * KP.ravel()], axis=1)

@@ -12,7 +12,6 @@ import json
 import os
 import re
 import shutil
-import socket
 import subprocess
 import sys
 import time
@@ -20,6 +19,8 @@ import urllib.request
 from pathlib import Path
 
 import pytest
+
+from tests.browser.conftest import free_port, wait_for_port
 
 ROOT = Path(__file__).resolve().parents[2]
 
@@ -80,22 +81,6 @@ def lab_server(tmp_path):
             except subprocess.TimeoutExpired:
                 proc.kill()
         log.close()
-
-
-def free_port() -> int:
-    with socket.socket() as s:
-        s.bind(("127.0.0.1", 0))
-        return s.getsockname()[1]
-
-
-def wait_for_port(port: int, timeout: float) -> None:
-    deadline = time.time() + timeout
-    while time.time() < deadline:
-        with socket.socket() as s:
-            if s.connect_ex(("127.0.0.1", port)) == 0:
-                return
-        time.sleep(0.2)
-    raise TimeoutError(f"JupyterLab does not listen on 127.0.0.1:{port} after {timeout} s")
 
 
 def _kp_interact(page):
