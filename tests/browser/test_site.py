@@ -98,7 +98,11 @@ def test_math_is_typeset(page, site_server, rel):
     stats = page.evaluate("""() => {
         const math = [...document.querySelectorAll('div.math, span.math')];
         const untypeset = math.filter(e => !e.querySelector('mjx-container')).map(e => e.textContent.slice(0, 80));
-        const text = document.querySelector('main, article, body').innerText;
+        const prose = document.querySelector('main, article, body').cloneNode(true);
+        prose.querySelectorAll('pre, code, .highlight, script').forEach(e => e.remove());  // code may hold TeX strings
+        document.body.appendChild(prose);
+        const text = prose.innerText;
+        prose.remove();
         return {n: math.length, typeset: document.querySelectorAll('mjx-container').length, untypeset,
                 raw: (text.match(/\\$\\$|\\\\begin\\{|\\\\frac|\\\\dot/g) || []).length};
     }""")
