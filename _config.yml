@@ -43,6 +43,7 @@ sphinx:
     nb_execution_raise_on_error: true
     nb_execution_show_tb: true
     nb_merge_streams: true
+    nb_render_markdown_format: gfm  # Markdown outputs (tables from twolink.tables) render as tables
     numfig: true
     math_numfig: true
     math_eqref_format: "({number})"

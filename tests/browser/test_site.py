@@ -104,10 +104,12 @@ def test_math_is_typeset(page, site_server, rel):
         const text = prose.innerText;
         prose.remove();
         return {n: math.length, typeset: document.querySelectorAll('mjx-container').length, untypeset,
-                raw: (text.match(/\\$\\$|\\\\begin\\{|\\\\frac|\\\\dot/g) || []).length};
+                raw: (text.match(/\\$\\$|\\\\begin\\{|\\\\frac|\\\\dot/g) || []).length,
+                tables: (text.match(/^\\|.*\\|\\s*$/gm) || []).length};
     }""")
     assert not stats["untypeset"], f"{rel}: raw TeX left in {stats['untypeset'][:3]}"
     assert stats["raw"] == 0, f"{rel}: {stats['raw']} raw TeX fragments in the text"
+    assert stats["tables"] == 0, f"{rel}: {stats['tables']} lines of unrendered Markdown tables"
     if rel.startswith("notebooks/"):
         assert stats["typeset"] > 5, f"{rel}: expected typeset equations, found {stats}"
 
