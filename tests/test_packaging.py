@@ -53,7 +53,7 @@ def test_jupyter_book_pin_agrees():
 
 
 def test_notebooks_are_stripped():
-    nbs = sorted(str(p) for p in (ROOT / "notebooks").glob("*.ipynb"))
+    nbs = sorted(str(p) for p in [*(ROOT / "notebooks").glob("*.ipynb"), *(ROOT / "book").glob("*.ipynb")])
     assert nbs
     proc = subprocess.run(
         [sys.executable, str(ROOT / "tools" / "strip_outputs.py"), "--check", *nbs], capture_output=True, text=True
