@@ -44,6 +44,7 @@ from ._validate import finite_array, params_or_default
 from .errors import ShapeError, UnreachableError
 from .kinematics import ELBOW_BRANCHES, fk, ik_trajectory, jacobian, project_to_workspace
 from .params import RobotParams
+from .taskspace import joint_velocity
 from .trajectory import CubicTrajectory
 
 __all__ = ["POLICIES", "JointReference", "joint_reference", "tracking_metrics", "time_on_limits"]
@@ -65,9 +66,7 @@ def _inverse_jacobian_velocity(q, v, p: RobotParams) -> np.ndarray:
     inv = np.stack([np.stack([J[..., 1, 1], -J[..., 0, 1]], -1), np.stack([-J[..., 1, 0], J[..., 0, 0]], -1)], -2)
     qd = np.einsum("...ij,...j->...i", inv, v) / det_safe[..., None]
     if np.any(sing):
-        Js, vs = J[sing], v[sing]
-        JJt = Js @ np.swapaxes(Js, -1, -2) + _DAMP**2 * np.eye(2)
-        qd[sing] = (np.swapaxes(Js, -1, -2) @ np.linalg.solve(JJt, vs[..., None]))[..., 0]
+        qd[sing] = joint_velocity(J[sing], v[sing], damping=_DAMP)
     return qd
 
 
