@@ -26,7 +26,7 @@ from .errors import ParameterError, ShapeError, SimulationDiverged
 from .kinematics import fk
 from .params import RobotParams
 
-__all__ = ["SimResult", "JointLoop", "simulate", "steps_per_period"]
+__all__ = ["SimResult", "JointLoop", "simulate", "steps_per_period", "sample_reference"]
 
 
 def steps_per_period(dt: float, hold: float) -> int:
@@ -284,6 +284,39 @@ class JointLoop:
         return SimResult(t, q, qd, tau, x, y, cut(q_ref), cut(qd_ref), self.plant, self.dt, self.hold)
 
 
+def sample_reference(reference, t: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Evaluate a reference ``reference(t) -> (position, velocity)`` on the time array ``t`` and check it.
+
+    Used by :func:`simulate` (joint references) and by the task-space loop (end-effector references).
+
+    Parameters
+    ----------
+    reference : callable
+        Vectorised over ``t``, e.g. a :class:`~twolink.trajectory.CubicTrajectory`.
+    t : ndarray, shape (n,)
+        Times (s).
+
+    Returns
+    -------
+    position, velocity : ndarray, shape (n, 2)
+
+    Examples
+    --------
+    >>> from twolink.trajectory import TRAJECTORY_A
+    >>> pos, vel = sample_reference(TRAJECTORY_A, np.array([0.0, 5.0]))
+    >>> pos.round(6).tolist(), vel.shape
+    ([[0.71, 1.08], [1.485, 0.041]], (2, 2))
+    """
+    if not callable(reference):
+        raise ShapeError(
+            f"reference must be callable as reference(t) -> (position, velocity), e.g. a CubicTrajectory; got {type(reference).__name__}"
+        )
+    pos, vel = (pair_array(a, "reference output") for a in reference(t))
+    if pos.shape != (t.size, 2) or vel.shape != (t.size, 2):
+        raise ShapeError(f"reference(t) must return two arrays of shape {(t.size, 2)}, got {pos.shape} and {vel.shape}")
+    return pos, vel
+
+
 def simulate(
     q0,
     t_end: float = 5.0,
@@ -353,9 +386,7 @@ def simulate(
         q_ref = qd_ref = None
         held = np.zeros((loop.n_periods, 2))
     else:
-        q_ref, qd_ref = (pair_array(a, "reference output") for a in reference(t))
-        if q_ref.shape != (t.size, 2) or qd_ref.shape != (t.size, 2):
-            raise ShapeError(f"reference(t) must return two arrays of shape {(t.size, 2)}, got {q_ref.shape} and {qd_ref.shape}")
+        q_ref, qd_ref = sample_reference(reference, t)
         held = qd_ref[: loop.n_periods * loop.n_sub : loop.n_sub]
     loop.step(held, n=loop.n_periods)
     return loop.result(q_ref, qd_ref)

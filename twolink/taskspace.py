@@ -37,7 +37,7 @@ from .control import JointPID, _pair
 from .errors import ParameterError, ShapeError, SimulationDiverged, TwolinkError
 from .kinematics import ik, jacobian
 from .params import RobotParams
-from .sim import JointLoop, SimResult
+from .sim import JointLoop, SimResult, sample_reference
 
 __all__ = [
     "TaskPIGains",
@@ -519,7 +519,7 @@ class TaskSpaceResult:
             raise ShapeError("sim must be a twolink.sim.SimResult of a run with a reference (sim.q_ref, sim.qd_ref)")
         p = params_or_default(params if params is not None else getattr(reference, "params", None))
         task = getattr(reference, "trajectory", reference)
-        pos, vel = _sample_reference(task, sim.t)
+        pos, vel = sample_reference(task, sim.t)
         idx = sim.robot_instants
         idx = idx[idx < sim.t.size - 1]  # commands are computed at the start of each robot period
         sv = singular_values(jacobian(sim.q_ref[idx], p))[:, 1]
@@ -537,18 +537,6 @@ class TaskSpaceResult:
             None,
             None,
         )
-
-
-def _sample_reference(reference, t: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    if not callable(reference):
-        raise ShapeError(
-            "reference must be callable as reference(t) -> (p_ref, v_ref), e.g. a CubicTrajectory; "
-            f"got {type(reference).__name__}"
-        )
-    pos, vel = (pair_array(a, "reference output") for a in reference(t))
-    if pos.shape != (t.size, 2) or vel.shape != (t.size, 2):
-        raise ShapeError(f"reference(t) must return two (x, y) arrays of shape {(t.size, 2)}, got {pos.shape} and {vel.shape}")
-    return pos, vel
 
 
 def _t_end(reference, t_end) -> float:
@@ -583,7 +571,7 @@ def start_configuration(reference, params: RobotParams | None = None, *, elbow: 
     """
     p = params_or_default(params)
     t0 = float(getattr(reference, "t_start", 0.0))
-    pos, _ = _sample_reference(reference, np.array([t0]))
+    pos, _ = sample_reference(reference, np.array([t0]))
     return ik(pos[0, 0], pos[0, 1], p, elbow=elbow)
 
 
@@ -595,7 +583,7 @@ def _prepare_loop(reference, joint_controller, *, p, plant, q0, t_end, dt, hold,
         q0 = start_configuration(reference, p)
     loop = JointLoop(joint_controller, q0, t_end=t_end, params=p, plant=plant, dt=dt, hold=hold, joint_limits=joint_limits)
     t = np.arange(loop.n_periods * loop.n_sub + 1) * loop.dt
-    pos, vel = _sample_reference(reference, t)
+    pos, vel = sample_reference(reference, t)
     return p, loop, t, pos, vel
 
 
