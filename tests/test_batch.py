@@ -164,7 +164,8 @@ def test_joint_tracking_metrics_against_a_direct_computation():
 
 def test_chapter2_exercise_solutions_agree_with_simulation():
     """The formula answers of exercises 2.1-2.3 against independent simulated experiments."""
-    from twolink.exercises import _ch2_model_free_error, solution
+    from twolink.exercises import solution
+    from twolink.exercises.ch2 import _ch2_model_free_error
 
     # 2.1: the swept Ku of joint 2 with joint 1 locked matches 2 a22 / T
     assert ku_sweep(np.linspace(60.0, 100.0, 81), 2, other="locked").Ku == pytest.approx(solution("2.1"), rel=0.01)

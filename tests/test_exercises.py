@@ -20,6 +20,7 @@ def test_check_accepts_solution_and_rejects_wrong(ex_id):
     assert ex.wrong is not None, f"exercise {ex_id} needs a plausible wrong answer for this test"
     assert not check(ex_id, ex.wrong(), quiet=True)
     assert not check(ex_id, "not a number", quiet=True)
+    assert not check(ex_id, None, quiet=True)
 
 
 def test_each_chapter_has_three_checked_exercises():

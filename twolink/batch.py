@@ -315,32 +315,12 @@ def step_experiment(
     try:
         loop.step(ref, n=loop.n_periods)
     except SimulationDiverged:
-        # keep the samples up to the divergence
-        k = int(np.flatnonzero(~np.isfinite(loop._qd).all(axis=1) | (np.abs(loop._qd) >= _core.MAX_SPEED).any(axis=1))[0])
-        m = k + 1
-        res = SimResult(
-            np.arange(m) * dt,
-            loop._q[:m].copy(),
-            loop._qd[:m].copy(),
-            loop._out_tau[:m].copy(),
-            *_fk(loop._q[:m], loop.plant),
-            q_ref[:m],
-            qd_ref[:m],
-            loop.plant,
-            dt,
-            hold,
-        )
+        res = loop.result(q_ref, qd_ref)  # the samples up to the divergence
         return res, None
     res = loop.result(q_ref, qd_ref)
     j = joint - 1
     y = np.degrees(res.q[:, j])
     return res, step_metrics(res.t, y, target=float(np.degrees(q0[j])) + size_deg)
-
-
-def _fk(q, p):
-    from .kinematics import fk
-
-    return fk(q, p)
 
 
 @dataclass(frozen=True)

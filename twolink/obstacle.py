@@ -829,7 +829,7 @@ def run_avoidance(
     k = 0
     while k < n:
         q = loop.q
-        q1, q2, qd1, qd2 = loop._x.tolist()
+        q1, q2, qd1, qd2 = loop.state
         # twolink.kinematics.fk and .jacobian on plain floats (their per-call checks would double the loop's cost)
         c1, s1 = math.cos(q1), math.sin(q1)
         c12, s12 = math.cos(q1 + q2), math.sin(q1 + q2)
@@ -959,7 +959,7 @@ def run_avoidance(
             r2 = min(max(r2, cbf_gamma * (lo2 - q2)), cbf_gamma * (hi2 - q2))
         if not (math.isfinite(r1) and math.isfinite(r2)):  # pragma: no cover - damping keeps it finite
             raise SimulationDiverged(f"non-finite joint velocity reference at t = {k * h:.4g} s", time=k * h)
-        loop._step_one(r1, r2)
+        loop.step_period(r1, r2)
         k += 1
 
     sim = loop.result()

@@ -201,6 +201,7 @@ class JointLoop:
         self._qd_ref_held = np.zeros((self.n_periods, 2))
         self._ref1 = np.zeros((1, 2))
         self.k = 0  # robot periods done
+        self._bad = -1  # output index of the first invalid sample after a divergence
 
     @property
     def t(self) -> float:
@@ -209,33 +210,101 @@ class JointLoop:
 
     @property
     def q(self) -> np.ndarray:
+        """Current joint angles (rad), a copy."""
         return self._x[:2].copy()
 
     @property
     def qd(self) -> np.ndarray:
+        """Current joint velocities (rad/s), a copy."""
         return self._x[2:].copy()
 
     @property
+    def state(self) -> tuple[float, float, float, float]:
+        """Current state ``(q1, q2, qd1, qd2)`` as plain floats (cheap: for per-period Python loops)."""
+        x = self._x
+        return float(x[0]), float(x[1]), float(x[2]), float(x[3])
+
+    @property
+    def tau(self) -> np.ndarray:
+        """The torque currently held on the plant (N m), a copy."""
+        return self._tau.copy()
+
+    @property
     def done(self) -> bool:
+        """Whether every robot period has been run."""
         return self.k >= self.n_periods
 
+    @property
+    def diverged(self) -> bool:
+        """Whether the run stopped at a divergence (see :meth:`result`, which then holds the samples up to it)."""
+        return self._bad >= 0
+
+    def kernel_arrays(self) -> dict[str, np.ndarray]:
+        """Copies of the arrays the compiled loop runs on, for callers that batch it in their own kernels.
+
+        Keys: ``plant`` and ``model`` (:meth:`RobotParams.as_array`), ``gains`` (3, 2) rows Kp, Ki, Kd,
+        ``ff`` (2,) gravity feed-forward flags, ``x`` (4,) the current state.
+
+        Examples
+        --------
+        >>> from twolink.control import JointPID, PIDGains
+        >>> loop = JointLoop(JointPID(PIDGains(Kp=(200, 37.5))), q0=(0.0, 0.0), t_end=0.05)
+        >>> sorted(loop.kernel_arrays()), loop.kernel_arrays()["gains"].shape
+        (['ff', 'gains', 'model', 'plant', 'x'], (3, 2))
+        """
+        return {
+            "plant": self._P.copy(),
+            "model": self._M.copy(),
+            "gains": self._gains.copy(),
+            "ff": self._ff.copy(),
+            "x": self._x.copy(),
+        }
+
     def step(self, qd_ref, n: int = 1) -> None:
-        """Advance ``n`` robot periods with the velocity reference(s) ``qd_ref``, shape (2,) or (n, 2)."""
+        """Advance ``n`` robot periods with the velocity reference(s) ``qd_ref``, shape (2,) or (n, 2).
+
+        Raises
+        ------
+        SimulationDiverged
+            If the state becomes non-finite or too fast; :meth:`result` then returns the run up to it.
+        """
         if n == 1 and type(qd_ref) is np.ndarray and qd_ref.shape == (2,) and qd_ref.dtype == float:
             ref = qd_ref.reshape(1, 2)  # fast path for the per-period loops of Chapters 4-5
             if not (math.isfinite(ref[0, 0]) and math.isfinite(ref[0, 1])):
                 raise ShapeError(f"qd_ref must be finite, got {qd_ref!r}")
         else:
             ref = np.ascontiguousarray(np.broadcast_to(pair_array(qd_ref, "qd_ref"), (n, 2)), dtype=float)
+        if self._bad >= 0:
+            raise ParameterError("cannot step: the run has diverged (see result())")
         if self.k + n > self.n_periods:
             raise ParameterError(f"cannot step {n} period(s): only {self.n_periods - self.k} of {self.n_periods} left")
         self._run(ref)
 
-    def _step_one(self, r1: float, r2: float) -> None:
-        """Fast path of :meth:`step` for one period and a reference the caller has checked to be finite.
+    def step_period(self, r1: float, r2: float) -> None:
+        """Advance one robot period with the joint velocity reference ``(r1, r2)`` (rad/s), plain floats.
 
-        Used by the task-space loop, which calls it every robot period (no array validation).
+        The fast path of :meth:`step` for loops that decide the reference every robot period in
+        Python (task-space control, sensing and re-planning): no array is built or validated
+        beyond the finiteness of the two numbers.
+
+        Raises
+        ------
+        ShapeError
+            If ``r1`` or ``r2`` is not finite.
+        SimulationDiverged
+            As :meth:`step`.
+
+        Examples
+        --------
+        >>> from twolink.control import gravity_compensation
+        >>> loop = JointLoop(gravity_compensation(), q0=(0.0, 0.0), t_end=0.02)
+        >>> loop.step_period(0.0, 0.0); loop.k, loop.t
+        (1, 0.01)
         """
+        if not (math.isfinite(r1) and math.isfinite(r2)):
+            raise ShapeError(f"the velocity reference must be finite, got ({r1!r}, {r2!r})")
+        if self._bad >= 0:
+            raise ParameterError("cannot step: the run has diverged (see result())")
         if self.k >= self.n_periods:
             raise ParameterError(f"cannot step: all {self.n_periods} periods are done")
         buf = self._ref1
@@ -266,6 +335,7 @@ class JointLoop:
         )
         self._qd_ref_held[self.k : self.k + n] = ref
         if bad >= 0:
+            self._bad = int(bad)
             raise SimulationDiverged(
                 f"simulation diverged at t = {bad * self.dt:.4g} s (q = {self._q[bad]}, qd = {self._qd[bad]}): "
                 f"joint speed exceeded {_core.MAX_SPEED:g} rad/s or became non-finite; "
@@ -275,10 +345,16 @@ class JointLoop:
         self.k += n
 
     def result(self, q_ref=None, qd_ref=None) -> SimResult:
-        """The run so far as a :class:`SimResult` (references optional, sampled like ``t``)."""
-        m = self.k * self.n_sub + 1
+        """The run so far as a :class:`SimResult` (references optional, sampled like ``t``).
+
+        After a :class:`~twolink.errors.SimulationDiverged` the result ends at the first invalid
+        sample (a partial run), so the growth before the divergence can be plotted.
+        """
+        m = self._bad + 1 if self._bad >= 0 else self.k * self.n_sub + 1
         q, qd, tau = self._q[:m].copy(), self._qd[:m].copy(), self._out_tau[:m].copy()
-        x, y = fk(q, self.plant)
+        x, y = np.full(m, np.nan), np.full(m, np.nan)
+        ok = np.isfinite(q).all(axis=1)
+        x[ok], y[ok] = fk(q[ok], self.plant)
         t = np.arange(m) * self.dt
         cut = lambda a: None if a is None else np.array(a, dtype=float)[:m].copy()  # noqa: E731
         return SimResult(t, q, qd, tau, x, y, cut(q_ref), cut(qd_ref), self.plant, self.dt, self.hold)

@@ -669,10 +669,10 @@ def run_task_space(
     ix = iy = 0.0
     failure = None
     cos, sin = math.cos, math.sin
-    step = loop._step_one
+    step = loop.step_period
     n = 0
     for n in range(n_per):
-        q1, q2 = loop._x[0], loop._x[1]
+        q1, q2, _, _ = loop.state
         c1, s1, c12, s12 = cos(q1), sin(q1), cos(q1 + q2), sin(q1 + q2)
         ex, ey = pr[n, 0] - (L1 * c1 + L2 * c12), pr[n, 1] - (L1 * s1 + L2 * s12)
         ix += ex * period
@@ -909,15 +909,16 @@ def sweep_gains(
     kps = np.stack([KP.ravel(), y_scale * KP.ravel()], axis=1)
     kis = np.stack([KI.ravel(), y_scale * KI.ravel()], axis=1)
     out = np.zeros((kps.shape[0], 4))
+    arrays = loop.kernel_arrays()
     args = (
-        loop._P,
-        loop._M,
-        loop._gains,
-        loop._ff,
+        arrays["plant"],
+        arrays["model"],
+        arrays["gains"],
+        arrays["ff"],
         n_sub,
         loop.dt,
         loop.joint_limits,
-        loop._x[:2].copy(),
+        arrays["x"][:2].copy(),
         pr,
         vr,
         pos,

@@ -1,0 +1,133 @@
+"""Exercises of Chapter 2 (registered on import of :mod:`twolink.exercises`)."""
+
+from __future__ import annotations
+
+import functools
+
+import numpy as np
+
+from . import Exercise, register
+
+
+def _ch2_ku2_locked():
+    from ..control import effective_inertia, predicted_ultimate
+    from ..params import RobotParams
+
+    p = RobotParams()
+    return float(predicted_ultimate(effective_inertia((0.0, 0.0), 2, "locked", p), 0.01, friction=p.friction)[0])
+
+
+def _ch2_deadbeat():
+    from ..control import effective_inertia
+    from ..params import RobotParams
+
+    p, T = RobotParams(), 0.01
+    J = float(effective_inertia((0.0, 0.0), 1, "free", p))
+    if p.friction == 0.0:
+        return J / T
+    a = float(np.exp(-p.friction * T / J))  # z = a - (Kp/b)(1 - a) = 0
+    return p.friction * a / (1.0 - a)
+
+
+def _ch2_deadbeat_locked():
+    from ..control import effective_inertia
+
+    return float(effective_inertia((0.0, 0.0), 1, "locked")) / 0.01
+
+
+def _ch2_model_free_error(omega: float) -> float:
+    from ..batch import joint_tracking_metrics
+    from ..control import JointPID, pd_position_gains
+    from ..dynamics import mass_matrix
+    from ..errors import SimulationDiverged
+    from ..sim import simulate
+    from ..trajectory import JOINT_TRAJECTORY
+
+    A = mass_matrix(JOINT_TRAJECTORY(np.array([2.5]))[0][0])
+    gains = pd_position_gains((A[0, 0], A[1, 1]), omega=omega)
+    try:
+        res = simulate(
+            JOINT_TRAJECTORY(np.array([0.0]))[0][0],
+            5.0,
+            controller=JointPID(gains, gravity_compensation=False),
+            reference=JOINT_TRAJECTORY,
+        )
+    except SimulationDiverged:
+        return float("inf")
+    return float(joint_tracking_metrics(res)["max_error_deg"].max())
+
+
+@functools.lru_cache(maxsize=1)
+def _ch2_smallest_omega() -> float:
+    grid = np.arange(5.0, 60.01, 1.0)
+    ok = [_ch2_model_free_error(w) < 1.0 for w in grid]
+    if not any(ok):
+        return float("nan")
+    i = ok.index(True)
+    if i == 0:
+        return float(grid[0])
+    lo, hi = float(grid[i - 1]), float(grid[i])
+    for _ in range(30):  # bisection on "max error < 1 deg"
+        mid = 0.5 * (lo + hi)
+        lo, hi = (lo, mid) if _ch2_model_free_error(mid) < 1.0 else (mid, hi)
+    return hi
+
+
+def _ch2_pose_band():
+    from scipy.optimize import brentq
+
+    from ..control import effective_inertia, predicted_ultimate
+    from ..params import RobotParams
+
+    p = RobotParams()
+
+    def ku(deg):
+        J = float(effective_inertia((0.0, np.radians(deg)), 1, "free", p))
+        return predicted_ultimate(J, 0.01, friction=p.friction)[0]
+
+    f = lambda deg: ku(deg) - 0.95 * ku(90.0)  # noqa: E731
+    return 0.0 if f(0.0) >= 0 else float(brentq(f, 0.0, 90.0, xtol=1e-10))
+
+
+register(
+    Exercise(
+        "2.1",
+        "Ku2 with joint 1 locked at q = (0, 0), 10 ms hold, in N m s/rad",
+        _ch2_ku2_locked,
+        rtol=0.02,
+        hint="Use Ku = 2 J / T with J the inertia joint 2's torque sees when joint 1 cannot move: the entry a22 of A(q).",
+        wrong=lambda: 0.5 * _ch2_ku2_locked(),  # J/T: the deadbeat gain, not the ultimate one
+    )
+)
+register(
+    Exercise(
+        "2.2",
+        "deadbeat gain Kp1 (joint 2 free, q = (0, 0), 10 ms hold), in N m s/rad",
+        _ch2_deadbeat,
+        rtol=0.01,
+        hint="Deadbeat means z = 1 - Kp T / J = 0; with joint 2 free J is the Schur complement a11 - a12^2 / a22.",
+        wrong=_ch2_deadbeat_locked,  # a11 / T: joint 2 treated as locked
+    )
+)
+register(
+    Exercise(
+        "2.3",
+        "smallest omega_n (zeta = 1) with a model-free max joint error below 1 deg, in rad/s",
+        _ch2_smallest_omega,
+        atol=0.25,
+        rtol=0.0,
+        hint="The sag scales like G / Ki = G / (omega_n^2 J): raise omega_n until the model-free run stays within 1 deg.",
+        wrong=lambda: 20.0,  # the sound tuning of Section 3: about 1.2 deg model-free
+    )
+)
+register(
+    Exercise(
+        "2.4",
+        "smallest elbow angle q2 in [0, 90] deg where Ku1 (joint 2 free) is within 5 % of its maximum",
+        _ch2_pose_band,
+        atol=0.1,
+        rtol=0.0,
+        hint="Ku1 = 2 J1(q2) / T with J1 = a11 - a12^2 / a22; it is largest at q2 = 90 deg. Solve Ku1(q2) = 0.95 Ku1(90 deg).",
+        wrong=lambda: float(np.degrees(np.arccos(np.sqrt(0.95)))),  # 5 % of cos^2 q2 instead of 5 % of Ku
+    )
+)
