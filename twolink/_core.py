@@ -179,15 +179,15 @@ def run_periods(P, M, x, cs, tau, qd_ref, gains, ff, n_sub, dt, n_rk, limits_on,
 def run_batch(P, M, x0, qd_ref, gains, ff, n_sub, dt, n_rk, limits_on, lock1, lock2, out_q, out_qd, out_tau, status):
     """:func:`run_periods` for many gain settings in parallel (used by :func:`twolink.batch.batch_simulate`).
 
-    Run ``i`` starts from ``x0`` with a fresh PID state and uses ``gains[i]`` (3, 2) and ``ff[i]`` (2,);
+    Run ``i`` starts from ``x0[i]`` (4,) with a fresh PID state and uses ``gains[i]`` (3, 2) and ``ff[i]`` (2,);
     its outputs go to ``out_q[i]`` etc. (sample 0 included) and ``status[i]`` gets run_periods' return value.
     It lives in this module so that numba's cache is invalidated together with :func:`run_periods`.
     """
     for i in prange(gains.shape[0]):
-        x = x0.copy()
+        x = x0[i].copy()
         cs = np.zeros(CS_SIZE)
         tau = np.zeros(2)
-        out_q[i, 0, 0], out_q[i, 0, 1], out_qd[i, 0, 0], out_qd[i, 0, 1] = x0[0], x0[1], x0[2], x0[3]
+        out_q[i, 0, 0], out_q[i, 0, 1], out_qd[i, 0, 0], out_qd[i, 0, 1] = x[0], x[1], x[2], x[3]
         status[i] = run_periods(
             P,
             M,

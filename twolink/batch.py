@@ -111,8 +111,8 @@ def batch_simulate(
     ----------
     gains : (n, 3, 2) array or sequence of PIDGains
         Rows Kp, Ki, Kd; columns joints (a disabled joint has zero gains).
-    q0, qd0 : pair of float
-        Common initial state (rad, rad/s).
+    q0, qd0 : pair of float, or (n, 2) array
+        Initial state (rad, rad/s): common to all runs, or one row per run.
     qd_ref : (n_periods, 2) array
         Velocity reference of each robot period (rad/s), common to all runs.
     feedforward : pair or (n, 2) array
@@ -158,6 +158,8 @@ def batch_simulate(
     if not (isinstance(rk_substeps, (int, np.integer)) and rk_substeps >= 1):
         raise ParameterError(f"rk_substeps must be an integer >= 1, got {rk_substeps!r}")
     q0, qd0 = pair_array(q0, "q0"), pair_array(qd0, "qd0")
+    if q0.shape not in ((2,), (n, 2)) or qd0.shape not in ((2,), (n, 2)):
+        raise ShapeError(f"q0 and qd0 must have shape (2,) or ({n}, 2) (one row per run), got {q0.shape} and {qd0.shape}")
     lock = tuple(bool(v) for v in lock)
     if len(lock) != 2:
         raise ParameterError(f"lock must be a pair of bools, got {lock!r}")
@@ -165,7 +167,8 @@ def batch_simulate(
     out_q, out_qd = np.full((n, N + 1, 2), np.nan), np.full((n, N + 1, 2), np.nan)
     out_tau = np.full((n, N + 1, 2), np.nan)
     status = np.empty(n, dtype=np.int64)
-    x0 = np.array([q0[0], q0[1], qd0[0], qd0[1]], dtype=float)
+    x0 = np.ascontiguousarray(np.concatenate(np.broadcast_arrays(q0, qd0), axis=-1).reshape(-1, 4))
+    x0 = np.ascontiguousarray(np.broadcast_to(x0, (n, 4)))
     _core.run_batch(
         P.as_array(),
         M.as_array(),

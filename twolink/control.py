@@ -36,6 +36,15 @@ __all__ = [
     "tuning_table",
     "pd_position_gains",
     "hold_spectral_radius",
+    "gravity_stiffness",
+    "period_map",
+    "loop_eigenvalues",
+    "loop_spectral_radius",
+    "StabilityMap",
+    "stability_map",
+    "WorkspaceMap",
+    "workspace_map",
+    "design_gains",
 ]
 
 
@@ -634,16 +643,16 @@ def pd_position_gains(J, omega: float, zeta: float = 1.0) -> PIDGains:
 
 
 def hold_spectral_radius(q2, gains: PIDGains, p: RobotParams | None = None, hold: float = 1e-2) -> np.ndarray:
-    r"""Spectral radius of the sampled velocity loop of both joints together, at elbow angle ``q2``.
+    r"""The P-only special case of :func:`loop_spectral_radius`: K_P alone, no gravity, no friction.
 
-    With gravity compensated and the torque :math:`K_P(\dot q_{ref} - \dot q)` held for one robot
-    period :math:`T`, the joint velocities evolve (to first order, ignoring friction, the
-    velocity-product terms and the small I and D terms) as
-    :math:`\dot q_{k+1} = (I - T A(q)^{-1} K_P)\,\dot q_k + \dots`. The loop is stable when every
-    eigenvalue of :math:`I - T A^{-1} K_P` lies inside the unit circle, i.e. when the
-    eigenvalues :math:`\lambda` of :math:`A^{-1} K_P` (real and positive) satisfy
-    :math:`T \lambda < 2`. Because :math:`A` couples the joints, this can fail even though each
-    joint on its own (:math:`K_{P,i} < 2 J_{eff,i} / T`) is stable.
+    With gravity and friction left out and only :math:`K_P` kept, the torque
+    :math:`K_P(\dot q_{ref} - \dot q)` held for one robot period :math:`T` gives exactly
+    :math:`\dot q_{k+1} = (I - T A(q)^{-1} K_P)\,\dot q_k`, so the radius is
+    :math:`\max_i |1 - T\lambda_i|` over the eigenvalues of :math:`A^{-1}K_P`. This is what
+    :func:`loop_spectral_radius` returns for ``PIDGains(Kp=gains.Kp)`` on the arm with ``g = 0`` and
+    ``friction = 0`` (the controller period then does not matter). It ignores the I and D terms,
+    which the full loop does not: prefer :func:`loop_spectral_radius` (Chapter 2 shows the
+    difference). Kept for the chapters that still call it.
 
     Parameters
     ----------
@@ -652,32 +661,46 @@ def hold_spectral_radius(q2, gains: PIDGains, p: RobotParams | None = None, hold
     gains : PIDGains
         Only ``Kp`` is used.
     p : RobotParams, optional
-        Robot parameters (default: the course values).
+        Robot parameters (default: the course values); its gravity and friction are ignored.
     hold : float
         Robot period :math:`T` (s).
 
     Returns
     -------
     ndarray
-        :math:`\max_i |1 - T\lambda_i|`, same shape as ``q2``; below 1 means stable.
+        Same shape as ``q2``; below 1 means the P-only loop is stable.
 
     Examples
     --------
-    The report's gains are unstable with the arm stretched (q2 = 0) and stable at q2 = 90 deg:
-
     >>> hold_spectral_radius([0.0, np.pi / 2], REPORT_GAINS_WITH_G).round(3)
     array([1.278, 0.514])
     """
-    from .dynamics import mass_matrix
+    from dataclasses import replace
+
+    from ._validate import params_or_default
 
     if not isinstance(gains, PIDGains):
         raise ParameterError(f"gains must be a PIDGains, got {type(gains).__name__}")
-    if not (math.isfinite(hold) and hold > 0):
+    if not (isinstance(hold, (int, float, np.floating)) and math.isfinite(hold) and hold > 0):
         raise ParameterError(f"hold must be a finite time > 0 s, got {hold!r}")
     q2 = np.asarray(q2, dtype=float)
     if not np.all(np.isfinite(q2)):
         raise ParameterError(f"q2 must be finite, got {q2!r}")
-    A = mass_matrix(np.stack([np.zeros_like(q2), q2], -1), p)
-    M = np.linalg.solve(A, np.broadcast_to(np.diag(gains.Kp), A.shape))
-    lam = np.linalg.eigvals(M)
-    return np.abs(1.0 - hold * lam).max(axis=-1).real
+    p0 = replace(params_or_default(p), g=0.0, friction=0.0)
+    q = np.stack([np.zeros_like(q2), q2], -1).reshape(-1, 2)
+    rho = loop_spectral_radius(q, PIDGains(Kp=gains.Kp), p0, dt=float(hold), hold=float(hold))
+    return rho.reshape(q2.shape)
+
+
+# the complete sampled-loop model lives in its own module; its names are part of this one's surface
+from .stability import (  # noqa: E402
+    StabilityMap,
+    WorkspaceMap,
+    design_gains,
+    gravity_stiffness,
+    loop_eigenvalues,
+    loop_spectral_radius,
+    period_map,
+    stability_map,
+    workspace_map,
+)

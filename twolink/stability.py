@@ -1,0 +1,608 @@
+r"""The sampled joint loop as one linear map per robot period, and what its eigenvalues say (Chapter 2).
+
+The loop of :func:`twolink._core.run_periods`, linearised about a rest pose :math:`q^*`:
+
+* every controller step :math:`\Delta t` the PID reads :math:`e = -\delta\dot q`, updates the
+  rectangular integral :math:`E_k = E_{k-1} + e_{k-1}\Delta t` and the Euler difference
+  :math:`(e_k - e_{k-1})/\Delta t`;
+* only the PID output of the first controller step of each robot period :math:`T` reaches the
+  arm; it is held for the whole period (with the gravity feed-forward :math:`G` evaluated at the
+  sampled pose);
+* the arm :math:`A(q^*)\,\delta\ddot q = \delta\tau - K_g\,\delta q - b\,\delta\dot q`, with the
+  gravity stiffness :math:`K_g = \partial G/\partial q` and viscous friction :math:`b` (the
+  Coriolis terms are quadratic in the speeds and drop out), integrated with the same fixed-step RK4.
+
+RK4 applied to a linear system with a held input is itself a linear map, and linearising RK4 of
+the nonlinear plant gives RK4 of the linearised plant, so the map below is the derivative of the
+simulator's period map, not an approximation of it by a different integrator.
+
+The public names are also importable from :mod:`twolink.control`.
+"""
+
+from __future__ import annotations
+
+import functools
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from ._validate import params_or_default
+from .dynamics import mass_matrix
+from .errors import ParameterError, ShapeError
+from .params import RobotParams
+
+__all__ = [
+    "gravity_stiffness",
+    "period_map",
+    "loop_eigenvalues",
+    "loop_spectral_radius",
+    "StabilityMap",
+    "stability_map",
+    "WorkspaceMap",
+    "workspace_map",
+    "design_gains",
+]
+
+
+def _gain_matrix(gains, gravity_compensation) -> tuple[np.ndarray, np.ndarray]:
+    """(3, 2) gains and (2,) feed-forward flags from a PIDGains or a JointPID."""
+    from .control import JointPID, PIDGains
+
+    if isinstance(gains, JointPID):
+        if gains.model is not None:
+            raise ParameterError("loop_spectral_radius models model = plant; pass a JointPID without a separate model")
+        return gains.gain_array(), gains.feedforward_flags()
+    if not isinstance(gains, PIDGains):
+        raise ParameterError(f"gains must be a PIDGains or a JointPID, got {type(gains).__name__}")
+    gc = gravity_compensation
+    ff = np.broadcast_to(np.asarray(gc, dtype=bool), (2,)).astype(float)
+    return gains.as_array(), ff
+
+
+def _poses(q) -> np.ndarray:
+    try:
+        q = np.asarray(q, dtype=float)
+    except (TypeError, ValueError):
+        raise ShapeError(f"q must be numeric of shape (2,) or (n, 2), got {q!r}") from None
+    if q.ndim not in (1, 2) or q.shape[-1] != 2 or not np.all(np.isfinite(q)):
+        raise ShapeError(f"q must be finite of shape (2,) or (n, 2) (rad), got shape {q.shape}")
+    return q
+
+
+def _check_times(dt, hold, rk_substeps) -> int:
+    from .sim import steps_per_period
+
+    n_sub = steps_per_period(dt, hold)
+    if not (isinstance(rk_substeps, (int, np.integer)) and rk_substeps >= 1):
+        raise ParameterError(f"rk_substeps must be an integer >= 1, got {rk_substeps!r}")
+    return n_sub
+
+
+def gravity_stiffness(q, params: RobotParams | None = None) -> np.ndarray:
+    r"""The gravity stiffness :math:`K_g = \partial G/\partial q` (N m/rad), shape ``(..., 2, 2)``.
+
+    With :math:`s_1 = \sin q_1`, :math:`s_{12} = \sin(q_1+q_2)`:
+    :math:`K_g = -g\begin{pmatrix} (m_1r_{c1}+m_2L_1)s_1 + m_2r_{c2}s_{12} & m_2r_{c2}s_{12}\\
+    m_2r_{c2}s_{12} & m_2r_{c2}s_{12}\end{pmatrix}`.
+
+    Parameters
+    ----------
+    q : array_like, shape (..., 2)
+        Joint angles (rad).
+    params : RobotParams, optional
+        Robot parameters (course defaults).
+
+    Examples
+    --------
+    Compare with a central difference of :func:`twolink.dynamics.gravity`:
+
+    >>> from twolink.dynamics import gravity
+    >>> q, h = np.array([0.3, -0.7]), 1e-6
+    >>> fd = np.stack([(gravity(q + h * e) - gravity(q - h * e)) / (2 * h) for e in np.eye(2)], axis=1)
+    >>> bool(np.allclose(gravity_stiffness(q), fd, atol=1e-7))
+    True
+    """
+    p = params_or_default(params)
+    q = np.asarray(q, dtype=float)
+    s12 = p.g * p.m2 * p.rc2 * np.sin(q[..., 0] + q[..., 1])
+    s1 = p.g * (p.m1 * p.rc1 + p.m2 * p.L1) * np.sin(q[..., 0])
+    K = np.empty(q.shape[:-1] + (2, 2))
+    K[..., 0, 0], K[..., 0, 1], K[..., 1, 0], K[..., 1, 1] = -(s1 + s12), -s12, -s12, -s12
+    return K
+
+
+def _rk4_maps(F: np.ndarray, B: np.ndarray, h: float, n_rk: int) -> tuple[np.ndarray, np.ndarray]:
+    """RK4 with step ``h``, ``n_rk`` times, of ``z' = F z + B u`` (u held): ``z -> Pz z + Pu u``."""
+    eye = np.eye(F.shape[-1])
+    X = h * F
+    X2 = X @ X
+    X3 = X2 @ X
+    R = eye + X + X2 / 2 + X3 / 6 + X3 @ X / 24
+    S = h * (eye + X / 2 + X2 / 6 + X3 / 24) @ B
+    Pz, Pu = R, S
+    for _ in range(n_rk - 1):
+        Pz, Pu = R @ Pz, R @ Pu + S
+    return Pz, Pu
+
+
+def period_map(
+    q,
+    gains,
+    params: RobotParams | None = None,
+    *,
+    dt: float = 1e-3,
+    hold: float = 1e-2,
+    gravity_compensation=True,
+    rk_substeps: int = 1,
+) -> np.ndarray:
+    r"""The linearised one-robot-period map :math:`\Phi` of the sampled joint loop at the rest pose(s) ``q``.
+
+    The state at the start of a robot period is :math:`x = (\delta\dot q,\ E,\ e_{prev})`: the joint
+    velocities, the PID integrals (shifted so that the rest pose reads zero) and the errors of the
+    last controller step, two of each. :math:`x_{n+1} = \Phi\,x_n`. The joint angles themselves are
+    not part of :math:`x`; see :func:`loop_spectral_radius` for why.
+
+    Parameters
+    ----------
+    q : array_like, shape (2,) or (n, 2)
+        Rest pose(s) (rad).
+    gains : PIDGains or JointPID
+        The joint gains. A ``JointPID`` brings its own feed-forward flags and disabled joints.
+    params : RobotParams, optional
+        The arm (course defaults); the controller's model is the arm itself.
+    dt, hold : float
+        Controller and robot periods (s); ``hold`` a whole multiple of ``dt``.
+    gravity_compensation : bool or pair of bool
+        Whether each joint adds :math:`G(q)` (ignored for a ``JointPID``). A joint without it needs
+        :math:`K_I > 0`: only the integral can then hold the arm at rest.
+    rk_substeps : int
+        RK4 steps per controller step, as in the simulator.
+
+    Returns
+    -------
+    ndarray, shape (m, m) or (n, m, m)
+        :math:`m = 6`, less one for each joint with :math:`K_I = 0` (its integral then feeds
+        nothing back and is left out).
+
+    Examples
+    --------
+    P only on a weightless, frictionless arm: the velocity block is :math:`I - T A^{-1} K_P`
+    (eq. ``eq-sampled-pole`` of Chapter 2, both joints):
+
+    >>> from dataclasses import replace
+    >>> from twolink.control import PIDGains
+    >>> p = replace(RobotParams(), g=0.0, friction=0.0)
+    >>> Phi = period_map((0.0, 0.5), PIDGains(Kp=(100.0, 20.0)), p)
+    >>> A = mass_matrix((0.0, 0.5), p)
+    >>> bool(np.allclose(Phi[:2, :2], np.eye(2) - 0.01 * np.linalg.solve(A, np.diag([100.0, 20.0]))))
+    True
+    """
+    p = params_or_default(params)
+    n_sub = _check_times(dt, hold, rk_substeps)
+    G, ff = _gain_matrix(gains, gravity_compensation)
+    q = _poses(q)
+    qq = q.reshape(-1, 2)
+    Phi = _period_maps(qq, np.broadcast_to(G, (qq.shape[0], 3, 2)), ff, p, float(dt), n_sub, int(rk_substeps))
+    return Phi[0] if q.ndim == 1 else Phi
+
+
+def _period_maps(qq, G, ff, p: RobotParams, dt: float, n_sub: int, n_rk: int) -> np.ndarray:
+    """:func:`period_map` for poses ``qq`` (n, 2) with per-pose gains ``G`` (n, 3, 2) of one zero pattern of K_I."""
+    n = qq.shape[0]
+    Kp, Ki, Kd = G[:, 0], G[:, 1], G[:, 2]  # (n, 2) each
+    ki_on = Ki[0] > 0
+    if np.any((Ki > 0) != ki_on):
+        raise ParameterError("all gain rows must have K_I > 0 on the same joints")
+    A = mass_matrix(qq, p)
+    Ainv = np.linalg.inv(A)
+    Kg = gravity_stiffness(qq, p)
+    # without feed-forward the integral carries the weight: E* = G(q*)/Ki, so E is shifted by W dq
+    no_ff = ff == 0.0
+    stuck = no_ff & ~ki_on
+    if np.any(stuck) and np.any(np.abs(Kg[:, stuck, :]) > 0.0):
+        j = int(np.flatnonzero(stuck)[0]) + 1
+        raise ParameterError(
+            f"joint {j} has neither gravity feed-forward nor integral action (K_I = 0): it cannot rest at a pose; "
+            "switch gravity_compensation on or give it K_I > 0"
+        )
+    inv_ki = np.where(no_ff & ki_on, 1.0 / np.where(Ki > 0, Ki, 1.0), 0.0)  # (n, 2)
+    W = inv_ki[:, :, None] * Kg  # (n, 2, 2); rows of joints with feed-forward are zero
+    # the plant in (p, w), p = q - q_n the displacement since the period began: the held
+    # feed-forward cancels K_g q_n, the integral's shift cancels the rest
+    F = np.zeros((n, 4, 4))
+    F[:, 0:2, 2:4] = np.eye(2)
+    F[:, 2:4, 0:2] = -Ainv @ Kg
+    F[:, 2:4, 2:4] = -p.friction * Ainv
+    B = np.zeros((n, 4, 2))
+    B[:, 2:4, :] = Ainv
+    Pz, Pu = _rk4_maps(F, B, dt / n_rk, n_rk)
+    # full state Y = (p, w, E, e_prev, tau), 10 numbers; one controller step then one plant step
+    eye2 = np.eye(2)
+    K1 = np.zeros((10, 10))
+    K1[0:4, 0:4] = np.eye(4)
+    K1[4:6, 4:6], K1[4:6, 6:8] = eye2, dt * eye2  # E += e_prev dt
+    K1[6:8, 2:4] = -eye2  # e_prev = e = -w
+    K1[8:10, 8:10] = eye2  # the held torque
+    K0 = np.broadcast_to(K1, (n, 10, 10)).copy()  # the first step of the period also computes the torque
+    K0[:, 8:10, :] = 0.0
+    diag = lambda v: v[:, :, None] * eye2  # noqa: E731
+    K0[:, 8:10, 2:4] = -diag(Kp + Kd / dt)
+    K0[:, 8:10, 4:6] = diag(Ki)  # from the updated E
+    K0[:, 8:10, 6:8] = diag(Ki * dt - Kd / dt)
+    Pl = np.zeros((n, 10, 10))
+    Pl[:, 0:4, 0:4], Pl[:, 0:4, 8:10] = Pz, Pu
+    Pl[:, 4:10, 4:10] = np.eye(6)
+    M = np.linalg.matrix_power(Pl @ K1, n_sub - 1) @ (Pl @ K0) if n_sub > 1 else Pl @ K0
+    # in: (w, E, e_prev) with p = 0; out: (w, E - W p, e_prev)
+    keep = np.r_[0, 1, 2 + np.flatnonzero(ki_on), 4, 5]
+    Phi = M[:, 2:8, 2:8].copy()
+    Phi[:, 2:4, :] -= W @ M[:, 0:2, 2:8]
+    return Phi[:, keep][:, :, keep]
+
+
+def loop_eigenvalues(q, gains, params: RobotParams | None = None, **kwargs) -> np.ndarray:
+    """Eigenvalues of :func:`period_map`, sorted by decreasing modulus, shape ``(..., m)``.
+
+    Parameters
+    ----------
+    q : array_like, shape (2,) or (n, 2)
+        Rest pose(s) (rad).
+    gains : PIDGains or JointPID
+        The joint gains.
+    params : RobotParams, optional
+        The arm (course defaults).
+    **kwargs
+        ``dt``, ``hold``, ``gravity_compensation``, ``rk_substeps`` as in :func:`period_map`.
+
+    Examples
+    --------
+    >>> from twolink.control import REPORT_GAINS_WITH_G
+    >>> lam = loop_eigenvalues(np.radians([-15.0, 0.0]), REPORT_GAINS_WITH_G)
+    >>> lam.shape, round(float(abs(lam[0])), 2)
+    ((6,), 1.4)
+    """
+    lam = np.linalg.eigvals(period_map(q, gains, params, **kwargs))
+    order = np.argsort(-np.abs(lam), axis=-1, kind="stable")
+    return np.take_along_axis(lam, order, axis=-1)
+
+
+def loop_spectral_radius(
+    q,
+    gains,
+    params: RobotParams | None = None,
+    *,
+    dt: float = 1e-3,
+    hold: float = 1e-2,
+    gravity_compensation=True,
+    rk_substeps: int = 1,
+) -> np.ndarray:
+    r"""Largest :math:`|\lambda|` of the linearised one-robot-period map of the complete sampled joint loop.
+
+    The model is the simulator's own loop (:func:`twolink._core.run_periods`), linearised at the
+    rest pose ``q``: both joints coupled through :math:`A(q)`; P, I and D evaluated every ``dt``
+    (rectangular integral, Euler difference); only the first PID output of each robot period
+    applied and held for ``hold``; the gravity feed-forward at the sampled pose; the gravity
+    stiffness :math:`\partial G/\partial q`; viscous friction; the same RK4 steps (modelled
+    exactly: RK4 of a linear system with held input is a linear map). A small perturbation grows
+    by this factor per robot period: below 1 the loop is stable at ``q``, above 1 it is not.
+
+    **The two unit eigenvalues that are left out.** The closed loop has eight state variables per
+    period: :math:`q`, :math:`\dot q`, the integrals :math:`E` and the previous errors, two of
+    each. Every pose is a rest point (with :math:`G` fed forward the held torque cancels gravity
+    exactly; without it the integral holds the arm at :math:`E^* = G(q^*)/K_I`), so shifting
+    :math:`q` by any :math:`c` (and, without :math:`G`, :math:`E` by :math:`K_I^{-1}K_g c`) maps
+    a rest state to a rest state: two eigenvalues are exactly 1, with the rest-pose shifts as
+    their eigenvectors. Their left eigenvectors are the two conserved quantities, the discrete
+    form of :math:`E + q` (the integral of the velocity error is minus the displacement:
+    :math:`\tfrac{d}{dt}(E + q) = \dot q_{ref} = 0`). They say *where* the arm comes to rest,
+    not *whether*. They are removed structurally: the state is written relative to the pose at
+    the start of the period, :math:`p = q - q_n`, which restarts at 0 each period, so
+    :math:`q_n` never enters :func:`period_map` (a 6 by 6 map). A joint with :math:`K_I = 0`
+    also drops its integral, whose eigenvalue 1 is bookkeeping that feeds nothing back.
+
+    Parameters
+    ----------
+    q : array_like, shape (2,) or (n, 2)
+        Rest pose(s) (rad).
+    gains : PIDGains or JointPID
+        Joint gains (a ``JointPID`` brings its own feed-forward flags).
+    params : RobotParams, optional
+        The arm (course defaults).
+    dt, hold : float
+        Controller and robot periods (s).
+    gravity_compensation : bool or pair of bool
+        Gravity feed-forward on each joint (for ``PIDGains``).
+    rk_substeps : int
+        RK4 steps per controller step (the simulator's ``rk_substeps``).
+
+    Returns
+    -------
+    float or ndarray, shape (n,)
+
+    Examples
+    --------
+    The report's gains with :math:`G` at :math:`q_1 = -15°` (unstable with the arm stretched),
+    and with :math:`K_D = 0`:
+
+    >>> from twolink.control import REPORT_GAINS_WITH_G, PIDGains
+    >>> q = np.radians([[-15.0, 0.0], [-15.0, 45.0], [-15.0, 50.0]])
+    >>> loop_spectral_radius(q, REPORT_GAINS_WITH_G).round(3)
+    array([1.4  , 1.103, 1.048])
+
+    Without :math:`K_D` the oscillating mode is stable at 45°; the largest eigenvalue is then the
+    slow position loop of the report's tiny :math:`K_I` (about :math:`1 - K_I T/K_P`), just below 1:
+
+    >>> no_d = PIDGains(Kp=REPORT_GAINS_WITH_G.Kp, Ki=REPORT_GAINS_WITH_G.Ki)
+    >>> np.abs(loop_eigenvalues(q[1], no_d)[:3]).round(4)
+    array([1.    , 1.    , 0.9823])
+    """
+    lam = np.linalg.eigvals(
+        period_map(q, gains, params, dt=dt, hold=hold, gravity_compensation=gravity_compensation, rk_substeps=rk_substeps)
+    )
+    return np.abs(lam).max(axis=-1)
+
+
+# --------------------------------------------------------------------------------------------
+# maps over the elbow angle and gain scale, and over the workspace
+# --------------------------------------------------------------------------------------------
+
+
+def _scaled(gains, s: float):
+    from .control import JointPID, PIDGains
+
+    if isinstance(gains, JointPID):
+        g = gains.gains
+        return JointPID(PIDGains(*(np.array(g.as_array()) * s)), gains.gravity_compensation, gains.model, gains.enabled)
+    return PIDGains(*(gains.as_array() * s))
+
+
+@dataclass(frozen=True)
+class StabilityMap:
+    """:func:`loop_spectral_radius` over the elbow angle and a common scale of all gains.
+
+    Attributes
+    ----------
+    q2 : (n2,) elbow angles (rad)
+    scale : (ns,) factors multiplying K_P, K_I and K_D together
+    rho : (ns, n2) spectral radius
+    q1 : the shoulder angle of every pose (rad)
+
+    Examples
+    --------
+    >>> from twolink.control import REPORT_GAINS_WITH_G
+    >>> m = stability_map(REPORT_GAINS_WITH_G, q2=np.radians([0.0, 90.0]), scale=[0.5, 1.0])
+    >>> m.rho.shape, bool(m.rho[1, 0] > 1 > m.rho[0, 1])
+    ((2, 2), True)
+    """
+
+    q2: np.ndarray
+    scale: np.ndarray
+    rho: np.ndarray
+    q1: float
+
+    def stable_q2(self, scale_index: int) -> np.ndarray:
+        """The elbow angles where the loop is stable (rho < 1) at ``scale[scale_index]``."""
+        return self.q2[self.rho[scale_index] < 1.0]
+
+
+def stability_map(
+    gains,
+    params: RobotParams | None = None,
+    *,
+    q2=None,
+    scale=None,
+    q1: float = 0.0,
+    dt: float = 1e-3,
+    hold: float = 1e-2,
+    gravity_compensation=True,
+) -> StabilityMap:
+    """The spectral radius of the sampled loop over (elbow angle, gain scale).
+
+    Parameters
+    ----------
+    gains : PIDGains or JointPID
+        The gains at scale 1.
+    params : RobotParams, optional
+        The arm (course defaults).
+    q2 : array_like, optional
+        Elbow angles (rad); default 181 angles over the arm's q2 limits.
+    scale : array_like, optional
+        Factors for all gains together; default 0.05 to 1.5.
+    q1 : float
+        Shoulder angle (rad); it enters through the gravity stiffness only.
+    dt, hold, gravity_compensation
+        As in :func:`loop_spectral_radius`.
+
+    Returns
+    -------
+    StabilityMap
+
+    Examples
+    --------
+    Scaling the report's gains down makes the stretched arm stable:
+
+    >>> from twolink.control import REPORT_GAINS_WITH_G
+    >>> m = stability_map(REPORT_GAINS_WITH_G, q2=[0.0], scale=[0.5, 1.0])
+    >>> bool(m.rho[0, 0] < 1 < m.rho[1, 0])
+    True
+    """
+    p = params_or_default(params)
+    q2 = np.linspace(*p.q2_limits, 181) if q2 is None else np.asarray(q2, dtype=float).ravel()
+    scale = np.linspace(0.05, 1.5, 30) if scale is None else np.asarray(scale, dtype=float).ravel()
+    if np.any(~np.isfinite(scale)) or np.any(scale < 0):
+        raise ParameterError(f"scale must be finite and >= 0, got {scale!r}")
+    q = np.stack([np.full_like(q2, float(q1)), q2], axis=1)
+    kw = dict(dt=dt, hold=hold, gravity_compensation=gravity_compensation)
+    rho = np.array([loop_spectral_radius(q, _scaled(gains, s), p, **kw) for s in scale])
+    return StabilityMap(q2, scale, rho, float(q1))
+
+
+@dataclass(frozen=True)
+class WorkspaceMap:
+    """:func:`loop_spectral_radius` over a grid of the joint-limit box (the reachable workspace).
+
+    Attributes
+    ----------
+    q1, q2 : (n1,), (n2,) grid angles (rad)
+    rho : (n1, n2) spectral radius at each pose
+    worst : the largest radius on the grid
+    q_worst : (2,) the pose where it occurs (rad)
+
+    Examples
+    --------
+    >>> from twolink.control import REPORT_GAINS_WITH_G
+    >>> w = workspace_map(REPORT_GAINS_WITH_G, n=(5, 7))
+    >>> w.rho.shape, round(float(np.degrees(w.q_worst[1])), 1)
+    ((5, 7), 0.0)
+    """
+
+    q1: np.ndarray
+    q2: np.ndarray
+    rho: np.ndarray
+    worst: float
+    q_worst: np.ndarray
+
+
+def workspace_map(
+    gains,
+    params: RobotParams | None = None,
+    *,
+    n=(25, 73),
+    dt: float = 1e-3,
+    hold: float = 1e-2,
+    gravity_compensation=True,
+) -> WorkspaceMap:
+    """The spectral radius of the sampled loop at every pose of an ``n[0]`` by ``n[1]`` grid within the joint limits.
+
+    Parameters
+    ----------
+    gains : PIDGains or JointPID
+    params : RobotParams, optional
+        The arm; its ``q1_limits`` and ``q2_limits`` bound the grid.
+    n : pair of int
+        Grid points along q1 and q2 (limits included), each >= 2.
+    dt, hold, gravity_compensation
+        As in :func:`loop_spectral_radius`.
+
+    Returns
+    -------
+    WorkspaceMap
+
+    Examples
+    --------
+    >>> w = workspace_map(design_gains(), n=(5, 7))
+    >>> bool(w.worst <= 0.9)
+    True
+    """
+    p = params_or_default(params)
+    n1, n2 = (int(v) for v in n)
+    if n1 < 2 or n2 < 2:
+        raise ParameterError(f"n must be two grid sizes >= 2, got {n!r}")
+    q1, q2 = np.linspace(*p.q1_limits, n1), np.linspace(*p.q2_limits, n2)
+    Q = np.stack(np.meshgrid(q1, q2, indexing="ij"), axis=-1).reshape(-1, 2)
+    rho = loop_spectral_radius(Q, gains, p, dt=dt, hold=hold, gravity_compensation=gravity_compensation).reshape(n1, n2)
+    i = int(np.argmax(rho))
+    return WorkspaceMap(q1, q2, rho, float(rho.flat[i]), Q[i].copy())
+
+
+# --------------------------------------------------------------------------------------------
+# gains designed from the arm
+# --------------------------------------------------------------------------------------------
+
+
+def _worst_of_designs(J, omega, ratio, zeta, p: RobotParams, dt: float, hold: float, n=(5, 13)) -> np.ndarray:
+    """Largest radius over an ``n`` grid of the joint-limit box for each PI design (omega, ratio, zeta) (arrays)."""
+    w = np.stack([omega, omega * ratio], axis=-1)  # (k, 2)
+    J = np.asarray(J, dtype=float)
+    G = np.stack([2 * zeta[:, None] * w * J, w**2 * J, 0 * w], axis=1)  # (k, 3, 2)
+    q1, q2 = np.linspace(*p.q1_limits, n[0]), np.linspace(*p.q2_limits, n[1])
+    Q = np.stack(np.meshgrid(q1, q2, indexing="ij"), axis=-1).reshape(-1, 2)
+    k, m = G.shape[0], Q.shape[0]
+    out = np.empty(k)
+    n_sub = _check_times(dt, hold, 1)
+    for s in range(0, k, max(1, 20000 // m)):  # chunks of about 20000 matrices
+        g = G[s : s + max(1, 20000 // m)]
+        Phi = _period_maps(np.tile(Q, (g.shape[0], 1)), np.repeat(g, m, axis=0), np.ones(2), p, dt, n_sub, 1)
+        out[s : s + g.shape[0]] = np.abs(np.linalg.eigvals(Phi)).max(axis=-1).reshape(g.shape[0], m).max(axis=1)
+    return out
+
+
+def design_gains(
+    params: RobotParams | None = None,
+    *,
+    hold: float = 1e-2,
+    dt: float = 1e-3,
+    zeta: float | None = None,
+    rho_max: float = 0.9,
+):
+    r"""PI gains on the velocity error designed from the arm and checked with the sampled-loop model.
+
+    The design is Chapter 2's "sound tuning": with gravity fed forward, P and I on the velocity
+    error make each joint a mass-spring-damper in the position error, so
+    :math:`K_P = 2\zeta\omega_j J_j`, :math:`K_I = \omega_j^2 J_j` (as :func:`twolink.control.pd_position_gains`),
+    with :math:`J_j` the diagonal of :math:`A(q)` at the middle of the elbow's range. No D term:
+    computed on the 1 ms difference and held for a whole period, it feeds back last period's torque.
+    The natural frequencies and the damping are chosen by the model: first a common
+    :math:`\omega_n` (with :math:`\zeta = 1`), then, on a grid around it, :math:`\omega_1`, the
+    ratio :math:`\omega_2/\omega_1` and :math:`\zeta` together: the design whose largest spectral
+    radius over the joint-limit box (a 5 by 13 grid, corners included) is smallest. The result is
+    checked on a finer 25 by 73 grid (:func:`workspace_map`).
+
+    Parameters
+    ----------
+    params : RobotParams, optional
+        The arm (course defaults).
+    hold, dt : float
+        Robot and controller periods (s).
+    zeta : float, optional
+        Damping ratio of the position loop, > 0; default: chosen by the model between 0.6 and 1.4.
+    rho_max : float
+        The largest spectral radius allowed anywhere within the joint limits.
+
+    Returns
+    -------
+    PIDGains
+
+    Raises
+    ------
+    ParameterError
+        If no natural frequency keeps the radius below ``rho_max`` everywhere.
+
+    Examples
+    --------
+    >>> g = design_gains()
+    >>> bool(workspace_map(g, n=(25, 73)).worst <= 0.9), g.Kd
+    (True, (0.0, 0.0))
+    """
+    p = params_or_default(params)
+    if zeta is not None and not (isinstance(zeta, (int, float)) and math.isfinite(zeta) and zeta > 0):
+        raise ParameterError(f"zeta must be None (chosen by the model) or a finite number > 0, got {zeta!r}")
+    if not (isinstance(rho_max, (int, float)) and 0 < rho_max <= 1):
+        raise ParameterError(f"rho_max must lie in (0, 1], got {rho_max!r}")
+    _check_times(dt, hold, 1)
+    return _design(p, float(hold), float(dt), None if zeta is None else float(zeta), float(rho_max))
+
+
+@functools.lru_cache(maxsize=32)
+def _design(p: RobotParams, hold: float, dt: float, zeta: float | None, rho_max: float):
+    from .control import PIDGains
+
+    A = mass_matrix((0.0, 0.5 * sum(p.q2_limits)), p)
+    J = (float(A[0, 0]), float(A[1, 1]))
+    # 1. a common natural frequency with zeta = 1, omega_n T from 0.02 to 2
+    om = np.geomspace(0.02, 2.0, 41) / hold
+    omega = om[int(np.argmin(_worst_of_designs(J, om, np.ones_like(om), np.ones_like(om), p, dt, hold)))]
+    # 2. around it: frequency, joint 2's frequency relative to joint 1's, damping ratio, all at once
+    zs = np.linspace(0.6, 1.3, 6) if zeta is None else np.array([zeta])
+    W, R, Z = (a.ravel() for a in np.meshgrid(omega * np.geomspace(0.6, 1.5, 11), np.geomspace(0.6, 1.7, 9), zs))
+    k = int(np.argmin(_worst_of_designs(J, W, R, Z, p, dt, hold)))
+    w = np.array([W[k], W[k] * R[k]])
+    gains = PIDGains(Kp=tuple(2 * Z[k] * w * J), Ki=tuple(w**2 * np.asarray(J)))
+    check = workspace_map(gains, p, n=(25, 73), dt=dt, hold=hold)
+    if check.worst > rho_max:
+        raise ParameterError(
+            f"no PI design keeps the spectral radius <= {rho_max} within the joint limits at a {hold:g} s hold "
+            f"(best: {check.worst:.3f}); allow a larger rho_max or shorten the hold"
+        )
+    return gains
