@@ -176,3 +176,22 @@ def test_chapter2_exercise_solutions_agree_with_simulation():
     # 2.3: just below the answer the model-free run misses 1 deg, just above it meets it
     w = solution("2.3")
     assert _ch2_model_free_error(w - 0.3) > 1.0 > _ch2_model_free_error(w + 0.3)
+
+
+def test_fallback_agrees_at_the_joint_limits_and_with_one_start_per_run():
+    """Compiled and pure Python agree where the clamp and the anti-windup act, with one start per run."""
+    code = (
+        "import json, numpy as np; from twolink.batch import batch_simulate; "
+        "ref = np.r_[np.full((40, 2), 0.8), np.full((40, 2), -0.8)]; "
+        "b = batch_simulate(np.array([[[150, 30], [900, 150], [0, 0]]] * 2, float), [(0.9, 1.3), (-0.9, -1.3)], ref, "
+        "joint_limits=True); print(json.dumps(b.q.tolist()))"
+    )
+    env = dict(os.environ, TWOLINK_NO_NUMBA="1")
+    out = subprocess.run([sys.executable, "-c", code], env=env, capture_output=True, text=True, check=True).stdout
+    ref = np.r_[np.full((40, 2), 0.8), np.full((40, 2), -0.8)]
+    G = np.array([[[150, 30], [900, 150], [0, 0]]] * 2, float)
+    b = batch_simulate(G, [(0.9, 1.3), (-0.9, -1.3)], ref, joint_limits=True)
+    np.testing.assert_allclose(json.loads(out), b.q, rtol=0, atol=1e-12)
+    assert np.isclose(b.q[0, :, 0].max(), np.pi / 3)  # clamped
+    with pytest.raises(ShapeError, match="one row per run"):
+        batch_simulate(G, np.zeros((3, 2)), ref)

@@ -278,3 +278,30 @@ def test_pd_position_gains_give_a_critically_damped_position_loop():
     assert abs(m.steady_state_error) < 1e-3
     with pytest.raises(ParameterError):
         pd_position_gains((1, 1), omega=-1.0)
+
+
+def test_anti_windup_at_the_joint_limit():
+    """Driven onto its limit, a joint's integral stops; it leaves the limit as soon as the reference turns back."""
+    from twolink.sim import simulate
+
+    g = PIDGains(Kp=(150.0, 25.0), Ki=(1500.0, 250.0))
+    up, down = 0.6, -0.6  # rad/s on joint 2, from 75 deg: at the 90 deg limit after about 0.44 s
+
+    def ref(t):
+        qd = np.zeros((t.size, 2))
+        qd[:, 1] = np.where(t < 1.5, up, down)
+        q = np.zeros((t.size, 2))
+        q[:, 1] = np.radians(75.0) + np.where(t < 1.5, up * t, up * 1.5 + down * (t - 1.5))
+        return q, qd
+
+    res = simulate(np.radians([0.0, 75.0]), 2.5, controller=JointPID(g), reference=ref, joint_limits=True)
+    q2, hi = res.q[:, 1], np.pi / 2
+    at_limit = np.flatnonzero(np.isclose(q2, hi, atol=1e-12))
+    assert at_limit.size and res.t[at_limit[0]] < 0.6 and res.t[at_limit[-1]] >= 1.45
+    # while clamped the torque stays bounded: the integral does not grow (without anti-windup it would
+    # add Ki * up * (1.5 - 0.45) s = 250 * 0.63 = 157 N m by the end of the clamp)
+    clamped = (res.t > 0.7) & (res.t < 1.5)
+    assert np.ptp(res.tau[clamped, 1]) < 1.0
+    # the reference turns back at 1.5 s: the joint leaves the limit within two robot periods
+    left = res.t[(res.t > 1.5) & (q2 < hi - 1e-6)]
+    assert left.size and left[0] - 1.5 <= 0.02

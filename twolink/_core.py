@@ -105,7 +105,9 @@ def run_periods(P, M, x, cs, tau, qd_ref, gains, ff, n_sub, dt, n_rk, limits_on,
     its previous error); the torque applied to the plant is the PID output of the first
     step of the period, held for the whole period (zero-order hold); the plant is integrated
     with ``n_rk`` RK4 steps per controller step; with ``limits_on`` a joint beyond its limit
-    is clamped to it and its outward velocity zeroed (the course's dynamics functions).
+    is clamped to it and its outward velocity zeroed (the course's dynamics functions), and
+    while a joint sits at its limit with its velocity error pushing outward its integral does
+    not accumulate (anti-windup), so it leaves the limit as soon as the reference turns back.
 
     Parameters (all arrays are modified in place)
     ----------
@@ -131,9 +133,12 @@ def run_periods(P, M, x, cs, tau, qd_ref, gains, ff, n_sub, dt, n_rk, limits_on,
                 # first step: no previous error yet, so the integral starts at 0 and the difference at 0
                 cs[CS_EPREV1], cs[CS_EPREV2], cs[CS_STARTED] = e1, e2, 1.0
             else:
-                # rectangular integral of the velocity error (report eq. 19): E_k = E_{k-1} + e_{k-1} dt
-                cs[CS_INTEGRAL1] += cs[CS_EPREV1] * dt
-                cs[CS_INTEGRAL2] += cs[CS_EPREV2] * dt
+                # rectangular integral of the velocity error (report eq. 19): E_k = E_{k-1} + e_{k-1} dt,
+                # except while the joint sits clamped at a limit and the error pushes it outward (anti-windup)
+                if not (limits_on and ((q1 >= q1hi and cs[CS_EPREV1] > 0.0) or (q1 <= q1lo and cs[CS_EPREV1] < 0.0))):
+                    cs[CS_INTEGRAL1] += cs[CS_EPREV1] * dt
+                if not (limits_on and ((q2 >= q2hi and cs[CS_EPREV2] > 0.0) or (q2 <= q2lo and cs[CS_EPREV2] < 0.0))):
+                    cs[CS_INTEGRAL2] += cs[CS_EPREV2] * dt
             # Euler difference of the velocity error (report eq. 20, corrected)
             d1, d2 = (e1 - cs[CS_EPREV1]) / dt, (e2 - cs[CS_EPREV2]) / dt
             cs[CS_EPREV1], cs[CS_EPREV2] = e1, e2
