@@ -167,8 +167,9 @@ def test_chapter2_exercise_solutions_agree_with_simulation():
     from twolink.exercises import solution
     from twolink.exercises.ch2 import _ch2_model_free_error
 
-    # 2.1: the swept Ku of joint 2 with joint 1 locked matches 2 a22 / T
-    assert ku_sweep(np.linspace(60.0, 100.0, 81), 2, other="locked").Ku == pytest.approx(solution("2.1"), rel=0.01)
+    # 2.1: the swept Ku of joint 1 with joint 2 locked at q2 = 90 deg matches 2 a11 / T
+    sweep = ku_sweep(np.linspace(400.0, 560.0, 81), 1, other="locked", q0=(0.0, np.pi / 2))
+    assert sweep.Ku == pytest.approx(solution("2.1"), rel=0.01)
     # 2.2: the deadbeat gain is where the 1 deg step starts to overshoot
     kd = solution("2.2")
     assert step_experiment(0.98 * kd, joint=1)[1].overshoot == 0.0

@@ -195,3 +195,22 @@ def test_design_gains_bad_input():
         control.design_gains(rho_max=1.5)
     with pytest.raises(ParameterError, match="no PI design"):
         control.design_gains(rho_max=0.3)
+
+
+def test_joint_period_map_against_a_direct_loop():
+    """The closed-form single-joint map against the loop run step by step in plain Python."""
+    from twolink.control import joint_period_map, pid_step
+
+    Kp, Kd, J, dt, hold = 150.0, 0.08, 1.3, 1e-3, 1e-2
+    g = PIDGains(Kp=(Kp, 0.0), Kd=(Kd, 0.0))
+    x = np.array([0.3, -0.1])  # (w, e_prev)
+    w, ep, E = x[0], x[1], np.zeros(2)
+    for s in range(10):
+        u, E = pid_step([-w, 0.0], [ep, 0.0], E, g, dt)
+        tau = u[0] if s == 0 else tau
+        ep = -w
+        w = w + dt * tau / J
+    np.testing.assert_allclose(joint_period_map(Kp, Kd, J, dt, hold) @ x, [w, ep], rtol=1e-12)
+    # K_D = 0: eigenvalues 1 - Kp T / J and 0
+    lam = np.sort(np.linalg.eigvals(joint_period_map(Kp, 0.0, J, dt, hold)).real)
+    np.testing.assert_allclose(lam, np.sort([1 - Kp * hold / J, 0.0]), atol=1e-12)

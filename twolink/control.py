@@ -45,6 +45,8 @@ __all__ = [
     "WorkspaceMap",
     "workspace_map",
     "design_gains",
+    "pid_step",
+    "joint_period_map",
 ]
 
 
@@ -698,9 +700,11 @@ from .stability import (  # noqa: E402
     WorkspaceMap,
     design_gains,
     gravity_stiffness,
+    joint_period_map,
     loop_eigenvalues,
     loop_spectral_radius,
     period_map,
+    pid_step,
     stability_map,
     workspace_map,
 )

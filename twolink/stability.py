@@ -42,7 +42,76 @@ __all__ = [
     "WorkspaceMap",
     "workspace_map",
     "design_gains",
+    "pid_step",
+    "joint_period_map",
 ]
+
+
+def pid_step(e, e_prev, integral, gains, dt: float):
+    r"""One step of the course's discrete PID on the velocity error, both joints: ``(u, integral)``.
+
+    The rectangular integral and the Euler difference (Chapter 2, eq. ``eq-discrete``):
+    :math:`E_k = E_{k-1} + e_{k-1}\Delta t`, :math:`u_k = K_P e_k + K_I E_k + K_D (e_k - e_{k-1})/\Delta t`.
+    (The first step of a run, with no previous error, uses ``e_prev = e``: no integral, no difference.)
+
+    Parameters
+    ----------
+    e, e_prev : pair of float
+        This step's and the previous step's velocity error (rad/s).
+    integral : pair of float
+        The integral :math:`E_{k-1}` before this step (rad).
+    gains : PIDGains
+    dt : float
+        Controller period (s).
+
+    Returns
+    -------
+    (ndarray, ndarray)
+        The PID output :math:`u_k` (N m) and the updated integral :math:`E_k`, shape (2,) each.
+
+    Examples
+    --------
+    >>> from twolink.control import PIDGains
+    >>> u, E = pid_step([0.1, 0.0], [0.0, 0.0], [0.0, 0.0], PIDGains(Kp=100, Ki=10, Kd=0.1), 1e-3)
+    >>> u.round(6).tolist(), E.tolist()
+    ([20.0, 0.0], [0.0, 0.0])
+    """
+    e, e_prev, E = (np.asarray(v, dtype=float) for v in (e, e_prev, integral))
+    E = E + e_prev * dt
+    return gains.as_array()[0] * e + gains.as_array()[1] * E + gains.as_array()[2] * (e - e_prev) / dt, E
+
+
+def joint_period_map(Kp: float, Kd: float, J: float, dt: float, hold: float) -> np.ndarray:
+    r"""The one-period map of a single joint (inertia ``J``, no gravity, no friction) under P and D, torque held.
+
+    State :math:`(\omega_n, e_{prev})`: the joint speed at the start of the period and the error of
+    the last controller step. The first step's output
+    :math:`\tau = -(K_P + K_D/\Delta t)\,\omega_n - (K_D/\Delta t)\,e_{prev}` is held for
+    :math:`T`; with :math:`a = (K_P + K_D/\Delta t)/J` and :math:`c = K_D/(\Delta t\,J)`,
+
+    .. math:: \Phi = \begin{pmatrix} 1 - Ta & -Tc \\ -(1 - (T - \Delta t)a) & (T - \Delta t)c \end{pmatrix}.
+
+    With :math:`K_D = 0` its eigenvalues are :math:`1 - K_PT/J` (eq. ``eq-sampled-pole``) and 0.
+
+    Parameters
+    ----------
+    Kp, Kd : float
+        Gains on the velocity error and on its Euler difference.
+    J : float
+        Inertia (kg m^2), > 0.
+    dt, hold : float
+        Controller and robot periods (s).
+
+    Examples
+    --------
+    >>> (joint_period_map(100.0, 0.0, 2.0, 1e-3, 1e-2) + 0.0).round(4).tolist()
+    [[0.5, 0.0], [-0.55, 0.0]]
+    """
+    if not (math.isfinite(J) and J > 0):
+        raise ParameterError(f"J must be a finite inertia > 0 (kg m^2), got {J!r}")
+    _check_times(dt, hold, 1)
+    a, c = (Kp + Kd / dt) / J, Kd / (dt * J)
+    return np.array([[1 - hold * a, -hold * c], [-(1 - (hold - dt) * a), (hold - dt) * c]])
 
 
 def _gain_matrix(gains, gravity_compensation) -> tuple[np.ndarray, np.ndarray]:

@@ -9,12 +9,48 @@ import numpy as np
 from . import Exercise, register
 
 
-def _ch2_ku2_locked():
+def _ch2_ku1_locked_bent():
     from ..control import effective_inertia, predicted_ultimate
     from ..params import RobotParams
 
     p = RobotParams()
-    return float(predicted_ultimate(effective_inertia((0.0, 0.0), 2, "locked", p), 0.01, friction=p.friction)[0])
+    J = effective_inertia((0.0, np.pi / 2), 1, "locked", p)
+    return float(predicted_ultimate(J, 0.01, friction=p.friction)[0])
+
+
+def _ch2_ku1_free_bent():
+    from ..control import effective_inertia
+
+    return 2.0 * float(effective_inertia((0.0, np.pi / 2), 1, "free")) / 0.01
+
+
+def _pid_cases(rng):
+    from ..control import PIDGains
+
+    g = PIDGains(Kp=rng.uniform(1, 300, 2), Ki=rng.uniform(0, 50, 2), Kd=rng.uniform(0, 0.2, 2))
+    e, e_prev, E = rng.normal(size=(3, 2))
+    return e, e_prev, E, g, float(rng.choice([1e-3, 2e-3]))
+
+
+def _pid_wrong():
+    def current_error_in_integral(e, e_prev, integral, gains, dt):  # a plausible slip: E += e dt
+        e, e_prev = np.asarray(e, dtype=float), np.asarray(e_prev, dtype=float)
+        E = np.asarray(integral, dtype=float) + e * dt
+        K = gains.as_array()
+        return K[0] * e + K[1] * E + K[2] * (e - e_prev) / dt, E
+
+    return current_error_in_integral
+
+
+def _map_cases(rng):
+    hold = float(rng.choice([5e-3, 1e-2, 2e-2]))
+    return float(rng.uniform(10, 400)), float(rng.uniform(0, 0.3)), float(rng.uniform(0.2, 3.0)), 1e-3, hold
+
+
+def _map_wrong():
+    from ..control import joint_period_map
+
+    return lambda Kp, Kd, J, dt, hold: joint_period_map(Kp, Kd, J, dt, hold + dt)  # one controller step too many
 
 
 def _ch2_deadbeat():
@@ -92,11 +128,11 @@ def _ch2_pose_band():
 register(
     Exercise(
         "2.1",
-        "Ku2 with joint 1 locked at q = (0, 0), 10 ms hold, in N m s/rad",
-        _ch2_ku2_locked,
+        "Ku1 with joint 2 locked at q2 = 90 deg, 10 ms hold, in N m s/rad",
+        _ch2_ku1_locked_bent,
         rtol=0.02,
-        hint="Use Ku = 2 J / T with J the inertia joint 2's torque sees when joint 1 cannot move: the entry a22 of A(q).",
-        wrong=lambda: 0.5 * _ch2_ku2_locked(),  # J/T: the deadbeat gain, not the ultimate one
+        hint="Use Ku = 2 J / T with J the inertia joint 1's torque sees when joint 2 cannot move: the entry a11 of A(q) at q2 = 90 deg.",
+        wrong=_ch2_ku1_free_bent,  # the free-joint Schur complement instead of a11
     )
 )
 register(
@@ -129,5 +165,32 @@ register(
         rtol=0.0,
         hint="Ku1 = 2 J1(q2) / T with J1 = a11 - a12^2 / a22; it is largest at q2 = 90 deg. Solve Ku1(q2) = 0.95 Ku1(90 deg).",
         wrong=lambda: float(np.degrees(np.arccos(np.sqrt(0.95)))),  # 5 % of cos^2 q2 instead of 5 % of Ku
+    )
+)
+register(
+    Exercise(
+        "2.5",
+        "one step of the discrete PID: pid_step(e, e_prev, integral, gains, dt) -> (u, integral)",
+        lambda: __import__("twolink.control", fromlist=["pid_step"]).pid_step,
+        atol=1e-9,
+        rtol=1e-9,
+        hint="Update the integral with the previous error (E = E_prev + e_prev dt), then u = Kp e + Ki E + Kd (e - e_prev) / dt.",
+        wrong=_pid_wrong,
+        cases=_pid_cases,
+        signature="pid_step(e, e_prev, integral, gains, dt) -> (u, integral)",
+    )
+)
+register(
+    Exercise(
+        "2.6",
+        "the one-period map of one joint under P and D with the torque held",
+        lambda: __import__("twolink.control", fromlist=["joint_period_map"]).joint_period_map,
+        atol=1e-9,
+        rtol=1e-9,
+        hint="The first step's torque -(Kp + Kd/dt) w - (Kd/dt) e_prev is held for T; e_prev at the end is the error "
+        "of the last controller step, at T - dt.",
+        wrong=_map_wrong,
+        cases=_map_cases,
+        signature="joint_period_map(Kp, Kd, J, dt, hold) -> 2 x 2 array",
     )
 )
