@@ -204,7 +204,7 @@ def test_joint_period_map_against_a_direct_loop():
     Kp, Kd, J, dt, hold = 150.0, 0.08, 1.3, 1e-3, 1e-2
     g = PIDGains(Kp=(Kp, 0.0), Kd=(Kd, 0.0))
     x = np.array([0.3, -0.1])  # (w, e_prev)
-    w, ep, E = x[0], x[1], np.zeros(2)
+    w, ep, E, tau = x[0], x[1], np.zeros(2), 0.0
     for s in range(10):
         u, E = pid_step([-w, 0.0], [ep, 0.0], E, g, dt)
         tau = u[0] if s == 0 else tau
