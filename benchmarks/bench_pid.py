@@ -1,4 +1,4 @@
-"""Speed of the Chapter 2 joint PID: one 5 s run, and a 1000-gain Ku sweep.
+"""Speed of the Chapter 2 joint PID: one 5 s run, a 1000-gain Ku sweep, and the stability model over 10^4 poses.
 
 Each timing is compared with a baseline measured in the same run:
 
@@ -6,6 +6,8 @@ Each timing is compared with a baseline measured in the same run:
   called once per 1 ms step with the PID evaluated in Python (target: >= 500x faster);
 * ``ku_sweep_1000``: :func:`twolink.batch.ku_sweep` over 1000 gains (target: < 2 s on 2 cores) against
   1000 separate :func:`twolink.batch.step_experiment` calls (a Python loop over the compiled simulator).
+* ``loop_spectral_radius_1e4``: :func:`twolink.control.loop_spectral_radius` over 10^4 poses at once (target:
+  < 1 s) against one call per pose.
 
 Run ``python benchmarks/bench_pid.py [--quick]`` or all benchmarks with ``python benchmarks/run.py [--quick]``;
 ``--quick`` times the solve_ivp baseline on 0.5 s of simulated time and the loop baseline on 50 calls, and scales them.
@@ -20,7 +22,7 @@ from run import best_time, report
 from scipy.integrate import solve_ivp
 
 from twolink.batch import ku_sweep, step_experiment
-from twolink.control import REPORT_GAINS_WITH_G, JointPID
+from twolink.control import REPORT_GAINS_WITH_G, JointPID, loop_spectral_radius
 from twolink.dynamics import forward_dynamics, gravity
 from twolink.sim import simulate
 from twolink.trajectory import JOINT_TRAJECTORY
@@ -81,6 +83,14 @@ def main(quick: bool = False) -> dict:
     out["ku_sweep_1000"] = report("ku_sweep_1000 (baseline: 1000 step_experiment calls)", sweep, loop)
     out["ku_sweep_1000"].update(Ku=s.Ku, Tu=s.Tu)
     print(f"  Ku1 = {s.Ku:.1f}, Tu1 = {s.Tu * 1e3:.1f} ms; sweep target < 2 s: {'met' if sweep < 2.0 else 'NOT met'}")
+
+    # the stability model over 10^4 poses (vectorised) against one call per pose
+    poses = np.random.default_rng(0).uniform(-1.5, 1.5, size=(10_000, 2))
+    vec = best_time(lambda: loop_spectral_radius(poses, REPORT_GAINS_WITH_G), 1 if quick else 3)
+    n_one = 100 if quick else 1000
+    one = best_time(lambda: [loop_spectral_radius(q, REPORT_GAINS_WITH_G) for q in poses[:n_one]], 1) * poses.shape[0] / n_one
+    out["loop_spectral_radius_1e4"] = report("loop_spectral_radius over 1e4 poses (baseline: one call per pose)", vec, one)
+    print(f"  target < 1 s: {'met' if vec < 1.0 else 'NOT met'}")
     return out
 
 

@@ -24,6 +24,18 @@ def _ch2_ku1_free_bent():
     return 2.0 * float(effective_inertia((0.0, np.pi / 2), 1, "free")) / 0.01
 
 
+def _pid_reference():
+    from ..control import pid_step
+
+    return pid_step
+
+
+def _map_reference():
+    from ..control import joint_period_map
+
+    return joint_period_map
+
+
 def _pid_cases(rng):
     from ..control import PIDGains
 
@@ -171,7 +183,7 @@ register(
     Exercise(
         "2.5",
         "one step of the discrete PID: pid_step(e, e_prev, integral, gains, dt) -> (u, integral)",
-        lambda: __import__("twolink.control", fromlist=["pid_step"]).pid_step,
+        _pid_reference,
         atol=1e-9,
         rtol=1e-9,
         hint="Update the integral with the previous error (E = E_prev + e_prev dt), then u = Kp e + Ki E + Kd (e - e_prev) / dt.",
@@ -184,7 +196,7 @@ register(
     Exercise(
         "2.6",
         "the one-period map of one joint under P and D with the torque held",
-        lambda: __import__("twolink.control", fromlist=["joint_period_map"]).joint_period_map,
+        _map_reference,
         atol=1e-9,
         rtol=1e-9,
         hint="The first step's torque -(Kp + Kd/dt) w - (Kd/dt) e_prev is held for T; e_prev at the end is the error "
