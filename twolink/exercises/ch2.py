@@ -70,7 +70,7 @@ def _ch2_deadbeat():
     from ..params import RobotParams
 
     p, T = RobotParams(), 0.01
-    J = float(effective_inertia((0.0, 0.0), 1, "free", p))
+    J = float(effective_inertia((0.0, np.pi / 2), 2, "free", p))
     if p.friction == 0.0:
         return J / T
     a = float(np.exp(-p.friction * T / J))  # z = a - (Kp/b)(1 - a) = 0
@@ -80,7 +80,7 @@ def _ch2_deadbeat():
 def _ch2_deadbeat_locked():
     from ..control import effective_inertia
 
-    return float(effective_inertia((0.0, 0.0), 1, "locked")) / 0.01
+    return float(effective_inertia((0.0, np.pi / 2), 2, "locked")) / 0.01
 
 
 def _ch2_model_free_error(omega: float) -> float:
@@ -150,11 +150,11 @@ register(
 register(
     Exercise(
         "2.2",
-        "deadbeat gain Kp1 (joint 2 free, q = (0, 0), 10 ms hold), in N m s/rad",
+        "deadbeat gain Kp2 (joint 1 free, q2 = 90 deg, 10 ms hold), in N m s/rad",
         _ch2_deadbeat,
         rtol=0.01,
-        hint="Deadbeat means z = 1 - Kp T / J = 0; with joint 2 free J is the Schur complement a11 - a12^2 / a22.",
-        wrong=_ch2_deadbeat_locked,  # a11 / T: joint 2 treated as locked
+        hint="Deadbeat means z = 1 - Kp T / J = 0; with joint 1 free J is the Schur complement a22 - a12^2 / a11.",
+        wrong=_ch2_deadbeat_locked,  # a22 / T: joint 1 treated as locked
     )
 )
 register(
