@@ -9,6 +9,7 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
+from twolink._core import fk_jac, task_pi, task_to_joint
 from twolink.control import REPORT_GAINS_MODEL_FREE, REPORT_GAINS_WITH_G, JointPID, PIDGains
 from twolink.errors import ParameterError, ShapeError, TwolinkError, UnreachableError
 from twolink.kinematics import fk, ik, jacobian
@@ -23,7 +24,6 @@ from twolink.taskspace import (
     TaskPIGains,
     TaskSpacePI,
     TaskSpaceResult,
-    _convert,
     joint_velocity,
     run_task_space,
     singular_values,
@@ -48,7 +48,7 @@ def test_singular_values_match_numpy(q1, q2, vx, vy):
     J = jacobian([q1, q2])
     assert np.allclose(singular_values(J), np.linalg.svd(J, compute_uv=False), atol=1e-12)
     # the compiled conversion: plain inverse equals numpy's solve
-    r1, r2, lam, smin, det = _convert(J[0, 0], J[0, 1], J[1, 0], J[1, 1], vx, vy, 0, 0.0, 0.0)
+    r1, r2, lam, smin, det = task_to_joint(J[0, 0], J[0, 1], J[1, 0], J[1, 1], vx, vy, 0, 0.0, 0.0)
     assert lam == 0.0 and math.isclose(det, 0.6 * math.sin(q2), abs_tol=1e-12)
     assert np.allclose([r1, r2], np.linalg.solve(J, [vx, vy]), atol=1e-9)
 
@@ -59,7 +59,9 @@ def test_dls_equals_plain_inverse_far_from_singularity(q1, q2, vx, vy):
     J = jacobian([q1, q2])
     assert singular_values(J)[1] > DEFAULT_DAMPING.epsilon  # |q2| >= 0.3 rad is "far"
     plain = joint_velocity(J, [vx, vy])
-    r1, r2, lam, *_ = _convert(J[0, 0], J[0, 1], J[1, 0], J[1, 1], vx, vy, 2, DEFAULT_DAMPING.epsilon, DEFAULT_DAMPING.lambda_max)
+    r1, r2, lam, *_ = task_to_joint(
+        J[0, 0], J[0, 1], J[1, 0], J[1, 1], vx, vy, 2, DEFAULT_DAMPING.epsilon, DEFAULT_DAMPING.lambda_max
+    )
     assert lam == 0.0
     assert np.allclose([r1, r2], plain, atol=1e-12)
     # a tiny constant damping differs from the plain inverse only by O(lambda^2)
@@ -72,7 +74,7 @@ def test_dls_matches_its_definition_and_is_bounded_at_singularity():
     with pytest.raises(ParameterError, match="singular"):
         joint_velocity(J, [0.1, 0.0])
     for v in ([1.0, 0.0], [0.0, 1.0], [0.6, -0.8]):
-        r1, r2, lam, smin, det = _convert(J[0, 0], J[0, 1], J[1, 0], J[1, 1], v[0], v[1], 2, 0.05, 0.05)
+        r1, r2, lam, smin, det = task_to_joint(J[0, 0], J[0, 1], J[1, 0], J[1, 1], v[0], v[1], 2, 0.05, 0.05)
         assert lam == pytest.approx(0.05) and smin < 1e-15
         ref = J.T @ np.linalg.solve(J @ J.T + lam**2 * np.eye(2), v)
         assert np.allclose([r1, r2], ref, atol=1e-12)
@@ -80,7 +82,7 @@ def test_dls_matches_its_definition_and_is_bounded_at_singularity():
         # bound of the damped inverse: |qd| <= sigma_max |v| / (sigma_max^2 + 0) ... and <= |v| / (2 lambda) along sigma ~ lambda
         assert np.all(np.isfinite([r1, r2])) and math.hypot(r1, r2) <= 1.0 / (2 * 0.05) + 1.0 / singular_values(J)[0]
     # the plain inverse reports NaN (never a silent inf) exactly at det = 0
-    r1, r2, *_ = _convert(J[0, 0], J[0, 1], J[1, 0], J[1, 1], 1.0, 0.0, 0, 0.0, 0.0)
+    r1, r2, *_ = task_to_joint(J[0, 0], J[0, 1], J[1, 0], J[1, 1], 1.0, 0.0, 0, 0.0, 0.0)
     assert math.isnan(r1) and math.isnan(r2)
 
 
@@ -255,3 +257,33 @@ def test_sweep_marks_failures():
     assert sw.status[0, 0] == 1 and np.isnan(sw.rms_error[0, 0])
     sw = sweep_gains(still, WITH_G, [1.0], [0.0], q0=(0.0, 0.0), joint_limits=False, damping=DEFAULT_DAMPING)
     assert sw.status[0, 0] == 0
+
+
+# --- the compiled helpers of the fixed contract ------------------------------------------------
+
+
+@settings(max_examples=60, deadline=None)
+@given(st.floats(-3.2, 3.2), st.floats(-3.2, 3.2), st.floats(0.2, 2.0), st.floats(0.2, 2.0))
+def test_fk_jac_matches_kinematics(q1, q2, L1, L2):
+    from twolink.params import RobotParams
+
+    p = RobotParams(L1=L1, L2=L2, rc1=L1 / 2, rc2=L2 / 2)
+    x, y, *J = fk_jac(L1, L2, q1, q2)
+    assert np.allclose([x, y], fk([q1, q2], p), atol=1e-14)
+    assert np.allclose(np.reshape(J, (2, 2)), jacobian([q1, q2], p), atol=1e-14)
+    # and the Jacobian is the derivative of fk (central differences)
+    h = 1e-6
+    for k in range(2):
+        dq = np.zeros(2)
+        dq[k] = h
+        num = (np.array(fk_jac(L1, L2, q1 + dq[0], q2 + dq[1])[:2]) - fk_jac(L1, L2, q1 - dq[0], q2 - dq[1])[:2]) / (2 * h)
+        assert np.allclose(num, np.reshape(J, (2, 2))[:, k], atol=1e-8)
+
+
+def test_task_pi_integrates_first_and_matches_the_object():
+    vx, vy, ix, iy = task_pi(0.1, -0.2, 1.0, 2.0, 0.3, 0.4, 2.0, 3.0, 5.0, 7.0, 0.01)
+    assert (ix, iy) == (1.0 + 0.1 * 0.01, 2.0 - 0.2 * 0.01)
+    assert math.isclose(vx, 0.3 + 2.0 * 0.1 + 5.0 * ix) and math.isclose(vy, 0.4 - 3.0 * 0.2 + 7.0 * iy)
+    pi = TaskSpacePI(TaskPIGains(Kp=(2.0, 3.0), Ki=(5.0, 7.0)), period=0.01)
+    pi.integral = np.array([1.0, 2.0])
+    assert np.allclose(pi.command(p=(0.0, 0.0), p_ref=(0.1, -0.2), v_ref=(0.3, 0.4)), [vx, vy], rtol=0, atol=1e-15)

@@ -208,3 +208,75 @@ def run_batch(P, M, x0, qd_ref, gains, ff, n_sub, dt, n_rk, limits_on, lock1, lo
             out_tau[i],
             0,
         )
+
+
+# ---------------------------------------------------------------------------------------------
+# Task-space helpers on plain floats (Chapters 4-5): the one copy of fk/Jacobian, eq. 29 and the
+# task-to-joint conversion that every hot loop calls.
+# ---------------------------------------------------------------------------------------------
+
+#: Smallest ``|det J|`` (m^2/rad^2) the plain inverse accepts; below it a run reports a singular Jacobian.
+DET_TOL = 1e-9
+
+
+@njit(cache=True, nogil=True)
+def fk_jac(L1, L2, q1, q2):
+    """End-effector position and Jacobian of the planar two-link arm.
+
+    Returns ``(x, y, j00, j01, j10, j11)`` with ``x = L1 cos q1 + L2 cos(q1 + q2)``,
+    ``y = L1 sin q1 + L2 sin(q1 + q2)`` and ``J = d(x, y)/d(q1, q2)`` (the same numbers as
+    :func:`twolink.kinematics.fk` and :func:`twolink.kinematics.jacobian`).
+    """
+    c1, s1 = math.cos(q1), math.sin(q1)
+    c12, s12 = math.cos(q1 + q2), math.sin(q1 + q2)
+    x = L1 * c1 + L2 * c12
+    y = L1 * s1 + L2 * s12
+    return x, y, -L1 * s1 - L2 * s12, -L2 * s12, x, L2 * c12
+
+
+@njit(cache=True, nogil=True)
+def task_pi(ex, ey, ix, iy, vxr, vyr, kpx, kpy, kix, kiy, period):
+    """One step of the task-space PI (the report's eq. 29), per axis.
+
+    The error ``e * period`` is added to the running integral first, then
+    ``v = v_ref + K_P e + K_I * integral``. Returns ``(vx, vy, ix, iy)`` (the new integral).
+    """
+    ix = ix + ex * period
+    iy = iy + ey * period
+    return vxr + kpx * ex + kix * ix, vyr + kpy * ey + kiy * iy, ix, iy
+
+
+@njit(cache=True, nogil=True)
+def task_to_joint(j00, j01, j10, j11, vx, vy, mode, a, b):
+    """Joint velocity for the task velocity ``(vx, vy)``: the plain inverse or damped least squares.
+
+    ``mode`` 0: :math:`J^{-1} v`; 1: constant damping ``lambda = a``; 2: the damping rule
+    ``lambda = b sqrt(1 - (sigma_min / a)^2)`` for ``sigma_min < a``, else 0 (``a`` = epsilon,
+    ``b`` = lambda_max, :class:`twolink.taskspace.DampingRule`). With damping ``lambda > 0``:
+    :math:`\\dot q = J^T (J J^T + \\lambda^2 I)^{-1} v`.
+
+    Returns ``(qd1, qd2, lambda, sigma_min, det)``; with the plain inverse and ``det == 0`` the
+    joint velocity is NaN (the caller reports it; callers also treat ``|det| < DET_TOL`` as singular).
+    """
+    det = j00 * j11 - j01 * j10
+    t = j00 * j00 + j01 * j01 + j10 * j10 + j11 * j11
+    root = math.sqrt(max(t * t - 4.0 * det * det, 0.0))
+    smax = math.sqrt(0.5 * (t + root))
+    smin = abs(det) / smax if smax > 0.0 else 0.0
+    lam = 0.0
+    if mode == 1:
+        lam = a
+    elif mode == 2 and smin < a:
+        lam = b * math.sqrt(1.0 - (smin / a) ** 2)
+    if lam == 0.0:
+        if det == 0.0:
+            return math.nan, math.nan, 0.0, smin, det
+        return (j11 * vx - j01 * vy) / det, (j00 * vy - j10 * vx) / det, 0.0, smin, det
+    l2 = lam * lam
+    m00 = j00 * j00 + j01 * j01 + l2
+    m01 = j00 * j10 + j01 * j11
+    m11 = j10 * j10 + j11 * j11 + l2
+    dm = m00 * m11 - m01 * m01
+    w1 = (m11 * vx - m01 * vy) / dm
+    w2 = (m00 * vy - m01 * vx) / dm
+    return j00 * w1 + j10 * w2, j01 * w1 + j11 * w2, lam, smin, det

@@ -48,6 +48,7 @@ __all__ = [
     "singular_values",
     "DampingRule",
     "DEFAULT_DAMPING",
+    "damping_mode",
     "DET_TOL",
     "SingularJacobianError",
     "TrackingMetrics",
@@ -315,8 +316,31 @@ class DampingRule:
 DEFAULT_DAMPING = DampingRule()
 
 
-def _damping_mode(damping) -> tuple[int, float, float]:
-    """``damping`` as ``(mode, a, b)``: mode 0 plain inverse, 1 constant lambda = a, 2 rule (epsilon a, lambda_max b)."""
+def damping_mode(damping) -> tuple[int, float, float]:
+    """The conversion ``damping`` as the ``(mode, a, b)`` of the compiled :func:`twolink._core.task_to_joint`.
+
+    Parameters
+    ----------
+    damping : None, float or DampingRule
+        ``None`` or 0: the plain inverse; a number: constant damping :math:`\\lambda` (m);
+        a :class:`DampingRule`: variable damping.
+
+    Returns
+    -------
+    tuple of (int, float, float)
+        ``(0, 0, 0)`` plain inverse; ``(1, lambda, 0)`` constant damping;
+        ``(2, epsilon, lambda_max)`` the rule.
+
+    Raises
+    ------
+    ParameterError
+        For anything else (a negative or non-finite lambda, a string, ...).
+
+    Examples
+    --------
+    >>> damping_mode(None), damping_mode(0.01), damping_mode(DampingRule(0.05, 0.02))
+    ((0, 0.0, 0.0), (1, 0.01, 0.0), (2, 0.05, 0.02))
+    """
     if damping is None:
         return 0, 0.0, 0.0
     if isinstance(damping, DampingRule):
@@ -329,36 +353,10 @@ def _damping_mode(damping) -> tuple[int, float, float]:
     raise ParameterError(f"damping must be None (plain inverse), a DampingRule or a constant lambda >= 0 (m), got {damping!r}")
 
 
-@njit(cache=True, nogil=True)
-def _convert(j00, j01, j10, j11, v1, v2, mode, a, b):
-    """Joint velocity for task velocity ``v`` (the hot path of :func:`run_task_space`).
-
-    Returns ``(qd1, qd2, lambda, sigma_min, det)``; with the plain inverse and ``det == 0``
-    the joint velocity is NaN (the caller reports it).
-    """
-    det = j00 * j11 - j01 * j10
-    t = j00 * j00 + j01 * j01 + j10 * j10 + j11 * j11
-    root = math.sqrt(max(t * t - 4.0 * det * det, 0.0))
-    smax = math.sqrt(0.5 * (t + root))
-    smin = abs(det) / smax if smax > 0.0 else 0.0
-    lam = 0.0
-    if mode == 1:
-        lam = a
-    elif mode == 2 and smin < a:
-        lam = b * math.sqrt(1.0 - (smin / a) ** 2)
-    if lam == 0.0:
-        if det == 0.0:
-            return math.nan, math.nan, 0.0, smin, det
-        return (j11 * v1 - j01 * v2) / det, (j00 * v2 - j10 * v1) / det, 0.0, smin, det
-    # J^T (J J^T + lam^2 I)^-1 v
-    l2 = lam * lam
-    m00 = j00 * j00 + j01 * j01 + l2
-    m01 = j00 * j10 + j01 * j11
-    m11 = j10 * j10 + j11 * j11 + l2
-    dm = m00 * m11 - m01 * m01
-    w1 = (m11 * v1 - m01 * v2) / dm
-    w2 = (m00 * v2 - m01 * v1) / dm
-    return j00 * w1 + j10 * w2, j01 * w1 + j11 * w2, lam, smin, det
+# Old private names, kept only until twolink.obstacle moves to twolink.avoidance (which uses
+# damping_mode and _core.task_to_joint). Remove them then.
+_damping_mode = damping_mode
+_convert = _core.task_to_joint
 
 
 # ---------------------------------------------------------------------------------------------
@@ -366,7 +364,7 @@ def _convert(j00, j01, j10, j11, v1, v2, mode, a, b):
 # ---------------------------------------------------------------------------------------------
 
 #: Smallest ``|det J|`` (m^2/rad^2) the plain inverse accepts; below it the run reports a singular Jacobian.
-DET_TOL = 1e-9
+DET_TOL = _core.DET_TOL
 
 
 @dataclass(frozen=True)
@@ -656,7 +654,7 @@ def run_task_space(
         raise ParameterError(f"gains must be a TaskPIGains, got {type(gains).__name__}")
     if on_failure not in ("raise", "stop"):
         raise ParameterError(f"on_failure must be 'raise' or 'stop', got {on_failure!r}")
-    mode, da, db = _damping_mode(damping)
+    mode, da, db = damping_mode(damping)
     p, loop, t, pos, vel = _prepare_loop(
         reference, joint_controller, p=params, plant=plant, q0=q0, t_end=t_end, dt=dt, hold=hold, joint_limits=joint_limits
     )
@@ -668,17 +666,14 @@ def run_task_space(
     L1, L2, period = p.L1, p.L2, loop.hold
     ix = iy = 0.0
     failure = None
-    cos, sin = math.cos, math.sin
+    fk_jac, task_pi, task_to_joint = _core.fk_jac, _core.task_pi, _core.task_to_joint
     step = loop.step_period
     n = 0
     for n in range(n_per):
         q1, q2, _, _ = loop.state
-        c1, s1, c12, s12 = cos(q1), sin(q1), cos(q1 + q2), sin(q1 + q2)
-        ex, ey = pr[n, 0] - (L1 * c1 + L2 * c12), pr[n, 1] - (L1 * s1 + L2 * s12)
-        ix += ex * period
-        iy += ey * period
-        vx, vy = vr[n, 0] + kpx * ex + kix * ix, vr[n, 1] + kpy * ey + kiy * iy
-        r1, r2, lam, smin, det = _convert(-L1 * s1 - L2 * s12, -L2 * s12, L1 * c1 + L2 * c12, L2 * c12, vx, vy, mode, da, db)
+        x, y, j00, j01, j10, j11 = fk_jac(L1, L2, q1, q2)
+        vx, vy, ix, iy = task_pi(pr[n, 0] - x, pr[n, 1] - y, ix, iy, vr[n, 0], vr[n, 1], kpx, kpy, kix, kiy, period)
+        r1, r2, lam, smin, det = task_to_joint(j00, j01, j10, j11, vx, vy, mode, da, db)
         v_cmd[n, 0], v_cmd[n, 1], info[n, 0], info[n, 1] = vx, vy, lam, smin
         if lam == 0.0 and abs(det) < DET_TOL or not (math.isfinite(r1) and math.isfinite(r2)):
             failure = (
@@ -745,13 +740,11 @@ def _batch_kernel(P, M, jg, ff, n_sub, dt, limits_on, q0, pr, vr, pos, L1, L2, h
         iy = 0.0
         status = 0
         for n in range(n_per):
-            q1, q2 = x[0], x[1]
-            c1, s1, c12, s12 = math.cos(q1), math.sin(q1), math.cos(q1 + q2), math.sin(q1 + q2)
-            ex, ey = pr[n, 0] - (L1 * c1 + L2 * c12), pr[n, 1] - (L1 * s1 + L2 * s12)
-            ix += ex * hold
-            iy += ey * hold
-            vx, vy = vr[n, 0] + kps[i, 0] * ex + kis[i, 0] * ix, vr[n, 1] + kps[i, 1] * ey + kis[i, 1] * iy
-            r1, r2, lam, smin, det = _convert(-L1 * s1 - L2 * s12, -L2 * s12, L1 * c1 + L2 * c12, L2 * c12, vx, vy, mode, da, db)
+            px, py, j00, j01, j10, j11 = _core.fk_jac(L1, L2, x[0], x[1])
+            vx, vy, ix, iy = _core.task_pi(
+                pr[n, 0] - px, pr[n, 1] - py, ix, iy, vr[n, 0], vr[n, 1], kps[i, 0], kps[i, 1], kis[i, 0], kis[i, 1], hold
+            )
+            r1, r2, lam, smin, det = _core.task_to_joint(j00, j01, j10, j11, vx, vy, mode, da, db)
             if (lam == 0.0 and abs(det) < DET_TOL) or not (math.isfinite(r1) and math.isfinite(r2)):
                 status = 1
                 break
@@ -899,7 +892,7 @@ def sweep_gains(
         raise ParameterError(f"workers must be an integer >= 1, got {workers!r}")
     if not isinstance(joint_controller, JointPID):
         raise ShapeError(f"joint_controller must be a twolink.control.JointPID, got {type(joint_controller).__name__}")
-    mode, da, db = _damping_mode(damping)
+    mode, da, db = damping_mode(damping)
     p, loop, t, pos, vel = _prepare_loop(
         reference, joint_controller, p=params, plant=plant, q0=q0, t_end=t_end, dt=dt, hold=hold, joint_limits=joint_limits
     )
