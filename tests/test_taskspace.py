@@ -15,6 +15,7 @@ from twolink.errors import ParameterError, ShapeError, TwolinkError, Unreachable
 from twolink.kinematics import fk, ik, jacobian
 from twolink.reference import JointReference
 from twolink.sim import simulate
+from twolink.sweep import sweep_gains
 from twolink.taskspace import (
     DEFAULT_DAMPING,
     REPORT_TASK_GAINS_MODEL_FREE,
@@ -28,7 +29,6 @@ from twolink.taskspace import (
     run_task_space,
     singular_values,
     start_configuration,
-    sweep_gains,
 )
 from twolink.trajectory import TRAJECTORY_A, TRAJECTORY_B, CubicTrajectory
 
@@ -119,11 +119,12 @@ def test_zero_initial_error_stays_small(joint, gains, bound):
     m = res.metrics()
     assert m.max_error < bound
     assert res.sim.t[-1] == 5.0 and res.t_cmd.size == 500
-    # eq. 29 is what was commanded: recompute the commands with TaskSpacePI from the logged state
-    pi = TaskSpacePI(gains, period=0.01)
+    # eq. 29 is what was commanded: recompute the commands from the logged state, independently
+    # (numpy's cumulative sum for the rectangular integral; the integral includes the current error)
     idx = np.arange(0, 5000, 10)
     pos, vel = TRAJECTORY_A(res.t[idx])
-    cmds = np.array([pi.command((res.sim.x[i], res.sim.y[i]), pos[n], vel[n]) for n, i in enumerate(idx)])
+    e = pos - np.stack([res.sim.x[idx], res.sim.y[idx]], axis=1)
+    cmds = vel + np.array(gains.Kp) * e + np.array(gains.Ki) * np.cumsum(e, axis=0) * 0.01
     assert np.allclose(cmds, res.v_cmd, atol=1e-12)
     assert np.allclose(np.einsum("nij,nj->ni", jacobian(res.sim.q[idx]), res.qd_cmd), res.v_cmd, atol=1e-9)
 

@@ -280,3 +280,56 @@ def task_to_joint(j00, j01, j10, j11, vx, vy, mode, a, b):
     w1 = (m11 * vx - m01 * vy) / dm
     w2 = (m00 * vy - m01 * vx) / dm
     return j00 * w1 + j10 * w2, j01 * w1 + j11 * w2, lam, smin, det
+
+
+# ---------------------------------------------------------------------------------------------
+# The plant step for joint controllers written in Python (twolink.sim.JointLoop's other path)
+# ---------------------------------------------------------------------------------------------
+
+
+@njit(cache=True, nogil=True)
+def clamp_limits(P, q1, q2, w1, w2):
+    """The course's joint-limit clamp: a joint beyond its limit is put on it and its outward velocity zeroed."""
+    if q1 > P[11]:
+        q1 = P[11]
+        if w1 > 0.0:
+            w1 = 0.0
+    elif q1 < P[10]:
+        q1 = P[10]
+        if w1 < 0.0:
+            w1 = 0.0
+    if q2 > P[13]:
+        q2 = P[13]
+        if w2 > 0.0:
+            w2 = 0.0
+    elif q2 < P[12]:
+        q2 = P[12]
+        if w2 < 0.0:
+            w2 = 0.0
+    return q1, q2, w1, w2
+
+
+@njit(cache=True, nogil=True)
+def integrate_step(P, x, t1, t2, dt, n_rk, limits_on, lock1, lock2):
+    """Advance the plant state ``x`` (4,) in place over one controller step ``dt`` with the torque ``(t1, t2)`` held.
+
+    The same arithmetic as one controller step of :func:`run_periods`: ``n_rk`` RK4 steps, each
+    followed by the joint-limit clamp when ``limits_on``. Returns True while the state is valid
+    (finite, joint speeds below :data:`MAX_SPEED`).
+    """
+    q1, q2, w1, w2 = x[0], x[1], x[2], x[3]
+    h = dt / n_rk
+    for _ in range(n_rk):
+        q1, q2, w1, w2 = rk4(P, q1, q2, w1, w2, t1, t2, h, lock1, lock2)
+        if limits_on:
+            q1, q2, w1, w2 = clamp_limits(P, q1, q2, w1, w2)
+    x[0], x[1], x[2], x[3] = q1, q2, w1, w2
+    return abs(w1) < MAX_SPEED and abs(w2) < MAX_SPEED and abs(q1) < 1e6 and abs(q2) < 1e6
+
+
+@njit(cache=True, nogil=True)
+def task_to_joint_rows(J, v, mode, a, b, out):
+    """:func:`task_to_joint` for every row: ``J`` (n, 2, 2), ``v`` (n, 2); ``out`` (n, 5) gets ``qd1 qd2 lambda sigma_min det``."""
+    for i in range(J.shape[0]):
+        r1, r2, lam, smin, det = task_to_joint(J[i, 0, 0], J[i, 0, 1], J[i, 1, 0], J[i, 1, 1], v[i, 0], v[i, 1], mode, a, b)
+        out[i, 0], out[i, 1], out[i, 2], out[i, 3], out[i, 4] = r1, r2, lam, smin, det

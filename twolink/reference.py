@@ -30,8 +30,9 @@ of 20 000 intervals over the trajectory and refined by bisection (excursions sho
 one grid interval are not seen as crossings).
 
 Near the singular pose :math:`q_2 = 0` (arm straight, :math:`\det J = L_1 L_2 \sin q_2 = 0`)
-the inverse Jacobian is replaced by damped least squares with :math:`\lambda = 10^{-3}` m
-where :math:`|\sin q_2| < 10^{-3}`, so the velocity reference stays finite.
+the inverse Jacobian is replaced by damped least squares with the book's one damping rule,
+:data:`twolink.conversion.DEFAULT_DAMPING` (exactly :math:`J^{-1}` while
+:math:`\sigma_{min}(J) \ge 0.05` m/rad), so the velocity reference stays finite.
 """
 
 from __future__ import annotations
@@ -41,10 +42,10 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from ._validate import finite_array, params_or_default
+from .conversion import DEFAULT_DAMPING, joint_velocity
 from .errors import ShapeError, UnreachableError
 from .kinematics import ELBOW_BRANCHES, fk, ik_trajectory, jacobian, project_to_workspace
 from .params import RobotParams
-from .taskspace import joint_velocity
 from .trajectory import CubicTrajectory
 
 __all__ = ["POLICIES", "JointReference", "joint_reference", "tracking_metrics", "time_on_limits"]
@@ -52,22 +53,13 @@ __all__ = ["POLICIES", "JointReference", "joint_reference", "tracking_metrics", 
 #: Accepted values of ``policy``.
 POLICIES = ("hold", "project")
 
-_SING = 1e-3  # |sin q2| below which damped least squares replaces J^-1
-_DAMP = 1e-3  # damping (m)
 _GRID = 20000  # grid intervals for locating workspace crossings
 _BISECT = 60
 
 
 def _inverse_jacobian_velocity(q, v, p: RobotParams) -> np.ndarray:
-    J = jacobian(q, p)
-    sing = np.abs(np.sin(q[..., 1])) < _SING
-    det = J[..., 0, 0] * J[..., 1, 1] - J[..., 0, 1] * J[..., 1, 0]
-    det_safe = np.where(sing, 1.0, det)
-    inv = np.stack([np.stack([J[..., 1, 1], -J[..., 0, 1]], -1), np.stack([-J[..., 1, 0], J[..., 0, 0]], -1)], -2)
-    qd = np.einsum("...ij,...j->...i", inv, v) / det_safe[..., None]
-    if np.any(sing):
-        qd[sing] = joint_velocity(J[sing], v[sing], damping=_DAMP)
-    return qd
+    """:math:`J(q)^{-1} v`, damped near the singularity by the book's one rule (:data:`~twolink.conversion.DEFAULT_DAMPING`)."""
+    return joint_velocity(jacobian(q, p), v, damping=DEFAULT_DAMPING)
 
 
 @dataclass(frozen=True, eq=False)

@@ -9,6 +9,13 @@ multi-rate decisions use integer step counters, never float remainders.
 Use :func:`simulate` for a run whose references are known in advance (Chapters 1-3) and
 :class:`JointLoop` to step robot period by robot period when Python logic decides the next
 velocity reference (task-space feedback, sensing and re-planning in Chapters 4-5).
+
+Both take any joint controller that follows the :class:`JointController` protocol: an object
+with a method ``torque(t, q, qd, q_ref, qd_ref)``. The course's :class:`~twolink.control.JointPID`
+is one implementation of that protocol and runs in the compiled loop
+(:func:`twolink._core.run_periods`); any other controller, e.g. a computed-torque controller
+written in a notebook cell, runs in a Python loop around the same compiled plant step
+(:func:`twolink._core.integrate_step`).
 """
 
 from __future__ import annotations
@@ -16,6 +23,7 @@ from __future__ import annotations
 import math
 from collections.abc import Callable
 from dataclasses import dataclass, field
+from typing import Protocol, runtime_checkable
 
 import numpy as np
 
@@ -26,7 +34,75 @@ from .errors import ParameterError, ShapeError, SimulationDiverged
 from .kinematics import fk
 from .params import RobotParams
 
-__all__ = ["SimResult", "JointLoop", "simulate", "steps_per_period", "sample_reference"]
+__all__ = ["JointController", "SimResult", "JointLoop", "simulate", "steps_per_period", "sample_reference"]
+
+
+@runtime_checkable
+class JointController(Protocol):
+    r"""What a joint controller must provide: ``torque(t, q, qd, q_ref, qd_ref) -> (tau1, tau2)``.
+
+    **When it is called.** The loop calls :meth:`torque` once at every controller step
+    :math:`t_k = k\,dt` (default 1 ms), with the state at :math:`t_k` and the references of the
+    current robot period (sampled at its start :math:`t_n = n\,\text{hold}` and held). The torque
+    returned at the *first* step of each robot period is applied to the plant for the whole
+    period (the 10 ms zero-order hold of the course); the outputs of the other
+    ``hold/dt - 1`` calls are not applied. Those calls let a controller update its internal
+    state at the controller rate: the course's PID sums and differences its velocity error
+    every ``dt``. :func:`twolink._core.run_periods` is exactly this schedule for the
+    :class:`~twolink.control.JointPID` (its compiled implementation). If the controller also
+    has a method ``reset()``, the loop calls it once before the first step (so one object can
+    serve several runs).
+
+    A controller must return two finite torques (N m): a tuple, list or array of shape (2,).
+    Anything else raises :class:`~twolink.errors.ShapeError`, saying what came back and when.
+
+    Parameters
+    ----------
+    t : float
+        Time of the controller step (s).
+    q, qd : ndarray, shape (2,)
+        Joint angles (rad) and velocities (rad/s) at ``t`` (copies: changing them changes nothing).
+    q_ref : ndarray, shape (2,), or None
+        The joint position reference of the robot period; ``None`` when the loop has only a
+        velocity reference (the task-space loops of Chapters 4-5).
+    qd_ref : ndarray, shape (2,)
+        The joint velocity reference of the robot period (rad/s).
+
+    Examples
+    --------
+    A PD controller on position, with gravity compensation, written as a plain class:
+
+    >>> from twolink.dynamics import gravity
+    >>> class PD:
+    ...     def torque(self, t, q, qd, q_ref, qd_ref):
+    ...         return 400.0 * (q_ref - q) + 40.0 * (qd_ref - qd) + gravity(q)
+    >>> isinstance(PD(), JointController)
+    True
+    >>> res = simulate((0.0, 0.0), 1.0, controller=PD(), reference=lambda t: (np.full((t.size, 2), 0.1), np.zeros((t.size, 2))))
+    >>> bool(np.allclose(res.q[-1], 0.1, atol=1e-3))
+    True
+    """
+
+    def torque(self, t: float, q: np.ndarray, qd: np.ndarray, q_ref: np.ndarray | None, qd_ref: np.ndarray):
+        """The joint torques (N m) to apply: a pair ``(tau1, tau2)``."""
+        ...
+
+
+def _torque_pair(out, name: str, t: float) -> tuple[float, float]:
+    """Check a controller's output: two finite torques, else a ShapeError that says what came back."""
+    try:
+        u1, u2 = out
+        u1, u2 = float(u1), float(u2)
+    except (TypeError, ValueError):
+        raise ShapeError(
+            f"{name}.torque must return two torques (tau1, tau2) in N m, e.g. a tuple or an array of shape (2,); "
+            f"at t = {t:.4g} s it returned {out!r}"
+        ) from None
+    if not (math.isfinite(u1) and math.isfinite(u2)):
+        raise ShapeError(
+            f"{name}.torque returned a non-finite torque ({u1!r}, {u2!r}) at t = {t:.4g} s; torques must be finite (N m)"
+        )
+    return u1, u2
 
 
 def steps_per_period(dt: float, hold: float) -> int:
@@ -117,8 +193,10 @@ class JointLoop:
 
     Parameters
     ----------
-    controller : JointPID
-        The joint controller (its model defaults to ``params``).
+    controller : JointPID or JointController, optional
+        The joint controller: a :class:`~twolink.control.JointPID` (compiled; its model defaults
+        to ``params``), any object following the :class:`JointController` protocol (a Python
+        loop around the compiled plant step), or ``None`` (zero torque).
     q0, qd0 : pair of float
         Initial joint angles (rad) and velocities (rad/s).
     t_end : float
@@ -149,7 +227,7 @@ class JointLoop:
 
     def __init__(
         self,
-        controller: JointPID | None,
+        controller: JointPID | JointController | None,
         q0,
         qd0=(0.0, 0.0),
         *,
@@ -163,11 +241,15 @@ class JointLoop:
         rk_substeps: int = 1,
     ):
         controller = zero_torque() if controller is None else controller
-        if not isinstance(controller, JointPID):
-            raise ShapeError(f"controller must be a twolink.control.JointPID, got {type(controller).__name__}")
+        self.compiled = isinstance(controller, JointPID)
+        if not (self.compiled or callable(getattr(controller, "torque", None))):
+            raise ShapeError(
+                "controller must be a twolink.control.JointPID or an object with a method "
+                f"torque(t, q, qd, q_ref, qd_ref) (the twolink.sim.JointController protocol), got {type(controller).__name__}"
+            )
         self.params = params_or_default(params)
         self.plant = self.params if plant is None else params_or_default(plant)
-        model = controller.model if controller.model is not None else self.params
+        model = controller.model if self.compiled and controller.model is not None else self.params
         self.n_sub = steps_per_period(dt, hold)
         if not (math.isfinite(t_end) and t_end > 0):
             raise ParameterError(f"t_end must be a finite time > 0 s, got {t_end!r}")
@@ -191,7 +273,12 @@ class JointLoop:
         self.controller, self.dt, self.hold, self.n_periods = controller, float(dt), float(hold), int(n_periods)
         self.joint_limits, self.lock, self.rk_substeps = bool(joint_limits), lock, int(rk_substeps)
         self._P, self._M = self.plant.as_array(), model.as_array()
-        self._gains, self._ff = controller.gain_array(), controller.feedforward_flags()
+        if self.compiled:
+            self._gains, self._ff = controller.gain_array(), controller.feedforward_flags()
+        else:
+            self._gains, self._ff = np.zeros((3, 2)), np.zeros(2)
+            if callable(getattr(controller, "reset", None)):
+                controller.reset()
         self._x = np.array([q0[0], q0[1], qd0[0], qd0[1]], dtype=float)
         self._cs = np.zeros(_core.CS_SIZE)
         self._tau = np.zeros(2)
@@ -199,6 +286,7 @@ class JointLoop:
         self._q, self._qd, self._out_tau = np.empty((N + 1, 2)), np.empty((N + 1, 2)), np.zeros((N + 1, 2))
         self._q[0], self._qd[0] = q0, qd0
         self._qd_ref_held = np.zeros((self.n_periods, 2))
+        self._q_ref_held = None
         self._ref1 = np.zeros((1, 2))
         self.k = 0  # robot periods done
         self._bad = -1  # output index of the first invalid sample after a divergence
@@ -245,6 +333,11 @@ class JointLoop:
         Keys: ``plant`` and ``model`` (:meth:`RobotParams.as_array`), ``gains`` (3, 2) rows Kp, Ki, Kd,
         ``ff`` (2,) gravity feed-forward flags, ``x`` (4,) the current state.
 
+        Raises
+        ------
+        ParameterError
+            If the controller is not a :class:`~twolink.control.JointPID` (only the PID is compiled).
+
         Examples
         --------
         >>> from twolink.control import JointPID, PIDGains
@@ -252,6 +345,10 @@ class JointLoop:
         >>> sorted(loop.kernel_arrays()), loop.kernel_arrays()["gains"].shape
         (['ff', 'gains', 'model', 'plant', 'x'], (3, 2))
         """
+        if not self.compiled:
+            raise ParameterError(
+                f"only a JointPID runs in the compiled kernels; this loop's controller is a {type(self.controller).__name__}"
+            )
         return {
             "plant": self._P.copy(),
             "model": self._M.copy(),
@@ -260,8 +357,18 @@ class JointLoop:
             "x": self._x.copy(),
         }
 
-    def step(self, qd_ref, n: int = 1) -> None:
+    def step(self, qd_ref, n: int = 1, *, q_ref=None) -> None:
         """Advance ``n`` robot periods with the velocity reference(s) ``qd_ref``, shape (2,) or (n, 2).
+
+        Parameters
+        ----------
+        qd_ref : array_like, shape (2,) or (n, 2)
+            Joint velocity reference of each robot period (rad/s).
+        n : int
+            Number of robot periods.
+        q_ref : array_like, shape (2,) or (n, 2), optional
+            Joint position reference of each robot period (rad), handed to a
+            :class:`JointController` (the PID does not use it).
 
         Raises
         ------
@@ -274,11 +381,13 @@ class JointLoop:
                 raise ShapeError(f"qd_ref must be finite, got {qd_ref!r}")
         else:
             ref = np.ascontiguousarray(np.broadcast_to(pair_array(qd_ref, "qd_ref"), (n, 2)), dtype=float)
+        if q_ref is not None:
+            q_ref = np.broadcast_to(pair_array(q_ref, "q_ref"), (n, 2))
         if self._bad >= 0:
             raise ParameterError("cannot step: the run has diverged (see result())")
         if self.k + n > self.n_periods:
             raise ParameterError(f"cannot step {n} period(s): only {self.n_periods - self.k} of {self.n_periods} left")
-        self._run(ref)
+        self._run(ref, q_ref)
 
     def step_period(self, r1: float, r2: float) -> None:
         """Advance one robot period with the joint velocity reference ``(r1, r2)`` (rad/s), plain floats.
@@ -311,9 +420,45 @@ class JointLoop:
         buf[0, 0], buf[0, 1] = r1, r2
         self._run(buf)
 
-    def _run(self, ref: np.ndarray) -> None:
+    def _run(self, ref: np.ndarray, q_ref: np.ndarray | None = None) -> None:
         n = ref.shape[0]
-        bad = _core.run_periods(
+        bad = self._run_compiled(ref) if self.compiled else self._run_python(ref, q_ref)
+        self._qd_ref_held[self.k : self.k + n] = ref
+        if bad >= 0:
+            self._bad = int(bad)
+            raise SimulationDiverged(
+                f"simulation diverged at t = {bad * self.dt:.4g} s (q = {self._q[bad]}, qd = {self._qd[bad]}): "
+                f"joint speed exceeded {_core.MAX_SPEED:g} rad/s or became non-finite; "
+                "lower the gains, or shorten dt/hold",
+                time=bad * self.dt,
+            )
+        self.k += n
+
+    def _run_python(self, ref: np.ndarray, q_ref: np.ndarray | None) -> int:
+        """The :class:`JointController` schedule in Python around the compiled plant step; returns run_periods' status."""
+        torque, name = self.controller.torque, type(self.controller).__name__
+        x, P, tau, dt, n_sub = self._x, self._P, self._tau, self.dt, self.n_sub
+        n_rk, limits, (lock1, lock2) = self.rk_substeps, self.joint_limits, self.lock
+        idx = self.k * n_sub
+        for n in range(ref.shape[0]):
+            r = ref[n].copy()
+            qr = None if q_ref is None else np.array(q_ref[n], dtype=float)
+            for s in range(n_sub):
+                t = idx * dt
+                u1, u2 = _torque_pair(torque(t, x[:2].copy(), x[2:].copy(), qr, r), name, t)
+                if s == 0:
+                    tau[0], tau[1] = u1, u2
+                self._out_tau[idx] = tau
+                ok = _core.integrate_step(P, x, tau[0], tau[1], dt, n_rk, limits, lock1, lock2)
+                idx += 1
+                self._q[idx], self._qd[idx] = x[:2], x[2:]
+                if not ok:
+                    return idx
+        self._out_tau[idx] = tau
+        return -1
+
+    def _run_compiled(self, ref: np.ndarray) -> int:
+        return _core.run_periods(
             self._P,
             self._M,
             self._x,
@@ -333,16 +478,6 @@ class JointLoop:
             self._out_tau,
             self.k * self.n_sub,
         )
-        self._qd_ref_held[self.k : self.k + n] = ref
-        if bad >= 0:
-            self._bad = int(bad)
-            raise SimulationDiverged(
-                f"simulation diverged at t = {bad * self.dt:.4g} s (q = {self._q[bad]}, qd = {self._qd[bad]}): "
-                f"joint speed exceeded {_core.MAX_SPEED:g} rad/s or became non-finite; "
-                "lower the gains, or shorten dt/hold",
-                time=bad * self.dt,
-            )
-        self.k += n
 
     def result(self, q_ref=None, qd_ref=None) -> SimResult:
         """The run so far as a :class:`SimResult` (references optional, sampled like ``t``).
@@ -397,7 +532,7 @@ def simulate(
     q0,
     t_end: float = 5.0,
     *,
-    controller: JointPID | None = None,
+    controller: JointPID | JointController | None = None,
     reference: Callable | None = None,
     params: RobotParams | None = None,
     plant: RobotParams | None = None,
@@ -416,9 +551,11 @@ def simulate(
         Initial joint angles (rad).
     t_end : float
         Duration (s), a whole number of robot periods.
-    controller : JointPID, optional
+    controller : JointPID or JointController, optional
         ``None`` applies zero torque (Task 1); :func:`twolink.control.gravity_compensation`
-        applies :math:`\\tau = G(q)`; a :class:`~twolink.control.JointPID` tracks ``reference``.
+        applies :math:`\\tau = G(q)`; a :class:`~twolink.control.JointPID` tracks ``reference``
+        (compiled); any :class:`JointController` (an object with a method
+        ``torque(t, q, qd, q_ref, qd_ref)``) runs on the schedule that protocol defines.
     reference : callable, optional
         ``reference(t) -> (q_ref, qd_ref)`` vectorised over a time array (e.g. a
         :class:`~twolink.trajectory.CubicTrajectory`). The velocity reference is sampled at
@@ -460,9 +597,9 @@ def simulate(
     t = np.arange(loop.n_periods * loop.n_sub + 1) * loop.dt
     if reference is None:
         q_ref = qd_ref = None
-        held = np.zeros((loop.n_periods, 2))
+        held, held_q = np.zeros((loop.n_periods, 2)), loop.q
     else:
         q_ref, qd_ref = sample_reference(reference, t)
-        held = qd_ref[: loop.n_periods * loop.n_sub : loop.n_sub]
-    loop.step(held, n=loop.n_periods)
+        held, held_q = qd_ref[: loop.n_periods * loop.n_sub : loop.n_sub], q_ref[: loop.n_periods * loop.n_sub : loop.n_sub]
+    loop.step(held, n=loop.n_periods, q_ref=None if loop.compiled else held_q)
     return loop.result(q_ref, qd_ref)

@@ -5,18 +5,17 @@ kinematics gives the commanded task velocity
 
 .. math:: \dot p_C = \dot p_{ref} + K_P e + K_I \textstyle\int e\,dt \quad \text{(per axis)}
 
-which :func:`joint_velocity` turns into the joint velocity reference of the joint PID.
+which the conversion of :mod:`twolink.conversion` (:math:`J^{-1}` or damped least squares)
+turns into the joint velocity reference of the joint loop.
 
 Contents:
 
+* :class:`TaskSpacePI` - eq. 29 as an object (its arithmetic is :func:`twolink._core.task_pi`);
 * :func:`run_task_space` - the outer loop on :class:`twolink.sim.JointLoop`, one robot period
   at a time (plain Python at 10 ms around the compiled 1 ms inner loop), returning a
-  :class:`TaskSpaceResult` (joint run, references, task errors, commands, damping used);
-* :class:`DampingRule` / :data:`DEFAULT_DAMPING` - singularity-robust (damped least-squares)
-  conversion with damping that grows as the smallest singular value of :math:`J` falls below
-  a threshold; the plain inverse raises :class:`SingularJacobianError` instead of a NaN;
-* :func:`sweep_gains` - the same loop compiled, for a grid of task gains on several threads
-  (:class:`GainSweep`, :func:`plot_gain_map`);
+  :class:`TaskSpaceResult` (joint run, references, task errors, commands, damping used); the
+  plain inverse at a singular Jacobian raises :class:`SingularJacobianError`, never a NaN;
+* :mod:`twolink.sweep` runs the same loop compiled for a grid of task gains;
 * :meth:`TaskSpaceResult.from_joint_run` - a joint-space-only run (Chapter 3's
   :class:`twolink.reference.JointReference` tracked by :func:`twolink.sim.simulate`) in the
   same form, for side-by-side comparison with the task-space loop.
@@ -31,34 +30,33 @@ from dataclasses import dataclass
 import numpy as np
 
 from . import _core
-from ._core import njit
-from ._validate import finite_array, pair_array, params_or_default
-from .control import JointPID, _pair
+from ._validate import pair_array, params_or_default
+
+# The conversion lives in twolink.conversion; these names stay importable from here as well.
+from .conversion import DEFAULT_DAMPING, DET_TOL, DampingRule, damping_mode, joint_velocity, singular_values  # noqa: F401
 from .errors import ParameterError, ShapeError, SimulationDiverged, TwolinkError
 from .kinematics import ik, jacobian
 from .params import RobotParams
 from .sim import JointLoop, SimResult, sample_reference
+
+# Old private names, kept only until twolink.obstacle moves to twolink.avoidance (which uses
+# damping_mode and _core.task_to_joint). Remove them then.
+_damping_mode = damping_mode
+_convert = _core.task_to_joint
 
 __all__ = [
     "TaskPIGains",
     "REPORT_TASK_GAINS_WITH_G",
     "REPORT_TASK_GAINS_MODEL_FREE",
     "TaskSpacePI",
-    "joint_velocity",
-    "singular_values",
-    "DampingRule",
-    "DEFAULT_DAMPING",
-    "damping_mode",
-    "DET_TOL",
     "SingularJacobianError",
     "TrackingMetrics",
     "TaskSpaceResult",
     "start_configuration",
     "run_task_space",
-    "GainSweep",
-    "sweep_gains",
+    "TaskLoop",
+    "prepare_task_loop",
     "plot_task_error",
-    "plot_gain_map",
 ]
 
 
@@ -113,7 +111,18 @@ class TaskPIGains:
 
     def __post_init__(self) -> None:
         for name in ("Kp", "Ki"):
-            object.__setattr__(self, name, _pair(getattr(self, name), name))
+            object.__setattr__(self, name, _gain_pair(getattr(self, name), name))
+
+
+def _gain_pair(value, name: str) -> tuple[float, float]:
+    """A gain given as a number or a pair (x axis, y axis), as two finite floats >= 0."""
+    try:
+        a = tuple(float(v) for v in np.broadcast_to(np.asarray(value, dtype=float), (2,)))
+    except (TypeError, ValueError):
+        raise ParameterError(f"{name} must be a number or a pair (x axis, y axis), got {value!r}") from None
+    if not all(math.isfinite(v) and v >= 0 for v in a):
+        raise ParameterError(f"{name} must be finite and >= 0 on each axis, got {value!r}")
+    return a
 
 
 #: The report's task-space gains with gravity compensation in the joint loop (its eq. 30).
@@ -122,54 +131,12 @@ REPORT_TASK_GAINS_WITH_G = TaskPIGains(Kp=(1.0, 0.5), Ki=(0.02, 0.01))
 REPORT_TASK_GAINS_MODEL_FREE = TaskPIGains(Kp=(50.0, 25.0), Ki=(1.0, 0.5))
 
 
-def joint_velocity(J, v, damping: float = 0.0) -> np.ndarray:
-    r"""Joint velocity for a task velocity: :math:`J^{-1} v` or damped least squares.
-
-    With ``damping`` :math:`\lambda > 0`: :math:`\dot q = J^T (J J^T + \lambda^2 I)^{-1} v`, which
-    stays bounded at a singularity (where the plain inverse does not exist).
-
-    Parameters
-    ----------
-    J : array_like, shape (..., 2, 2)
-        Jacobians (m/rad), e.g. :func:`twolink.kinematics.jacobian`.
-    v : array_like, shape (..., 2)
-        Task velocities (m/s).
-    damping : float
-        :math:`\lambda` (m), >= 0; 0 gives the plain inverse (eq. 24).
-
-    Returns
-    -------
-    ndarray, shape (..., 2)
-        Joint velocities (rad/s).
-
-    Raises
-    ------
-    ParameterError
-        For ``damping < 0``, or for ``damping = 0`` at a singular Jacobian.
-
-    Examples
-    --------
-    >>> J = np.array([[-0.6, -0.6], [1.0, 0.0]])
-    >>> joint_velocity(J, [0.0, 1.0])
-    array([ 1., -1.])
-    >>> joint_velocity(J, [0.0, 1.0], damping=1e-6).round(6)
-    array([ 1., -1.])
-    """
-    J = np.asarray(J, dtype=float)
-    v = pair_array(v, "v")
-    if not (math.isfinite(damping) and damping >= 0):
-        raise ParameterError(f"damping must be finite and >= 0 m, got {damping!r}")
-    if damping == 0.0:
-        det = J[..., 0, 0] * J[..., 1, 1] - J[..., 0, 1] * J[..., 1, 0]
-        if np.any(np.abs(det) < 1e-12):
-            raise ParameterError("the Jacobian is singular (sin q2 = 0): use damping > 0")
-        return np.linalg.solve(J, v[..., None])[..., 0]
-    JJt = J @ np.swapaxes(J, -1, -2) + damping**2 * np.eye(2)
-    return (np.swapaxes(J, -1, -2) @ np.linalg.solve(JJt, v[..., None]))[..., 0]
-
-
 class TaskSpacePI:
     r"""Discrete task-space PI (eq. 29), evaluated once per robot period.
+
+    The arithmetic is :func:`twolink._core.task_pi`, the one copy of eq. 29 that every loop
+    calls: add :math:`e\,T` to the integral first, then
+    :math:`v = \dot p_{ref} + K_P e + K_I \sum e\,T`. :func:`run_task_space` runs this object.
 
     Parameters
     ----------
@@ -188,14 +155,45 @@ class TaskSpacePI:
     >>> pi = TaskSpacePI(TaskPIGains(Kp=(1.0, 1.0)), period=0.01)
     >>> pi.command(p=(1.0, 0.0), p_ref=(1.1, 0.0), v_ref=(0.0, 0.0)).round(6)
     array([0.1, 0. ])
+    >>> pi.integral.round(6)
+    array([0.001, 0.   ])
     """
 
     def __init__(self, gains: TaskPIGains, period: float = 1e-2):
         if not isinstance(gains, TaskPIGains):
             raise ParameterError(f"gains must be a TaskPIGains, got {type(gains).__name__}")
+        if not (isinstance(period, (int, float, np.floating)) and math.isfinite(period) and period > 0):
+            raise ParameterError(f"period must be a finite time > 0 s, got {period!r}")
         self.gains, self.period = gains, float(period)
-        self._kp, self._ki = np.array(gains.Kp), np.array(gains.Ki)
-        self.integral = np.zeros(2)
+        self._k = (*gains.Kp, *gains.Ki, self.period)
+        self._ix = self._iy = 0.0
+
+    @property
+    def integral(self) -> np.ndarray:
+        r"""The running sum :math:`\sum_k e_k T` (m s), a copy."""
+        return np.array([self._ix, self._iy])
+
+    @integral.setter
+    def integral(self, value) -> None:
+        self._ix, self._iy = (float(v) for v in pair_array(value, "integral").reshape(2))
+
+    def reset(self) -> None:
+        """Set the integral back to zero (:func:`run_task_space` calls this before a run)."""
+        self._ix = self._iy = 0.0
+
+    def step(self, ex: float, ey: float, vx_ref: float, vy_ref: float) -> tuple[float, float]:
+        """Commanded task velocity ``(vx, vy)`` (m/s) for the error ``(ex, ey)`` (m), on plain floats.
+
+        Parameters
+        ----------
+        ex, ey : float
+            Task error :math:`p_{ref} - p` at this robot instant (m).
+        vx_ref, vy_ref : float
+            Reference velocity (m/s), the feed-forward term.
+        """
+        kpx, kpy, kix, kiy, period = self._k
+        vx, vy, self._ix, self._iy = _core.task_pi(ex, ey, self._ix, self._iy, vx_ref, vy_ref, kpx, kpy, kix, kiy, period)
+        return vx, vy
 
     def command(self, p, p_ref, v_ref) -> np.ndarray:
         """Commanded task velocity (m/s) for one robot instant; adds ``e T`` to :attr:`integral` first.
@@ -209,162 +207,14 @@ class TaskSpacePI:
         v_ref : pair of float
             Its velocity (m/s), the feed-forward term.
         """
-        e = pair_array(p_ref, "p_ref") - pair_array(p, "p")
-        self.integral = self.integral + e * self.period
-        return pair_array(v_ref, "v_ref") + self._kp * e + self._ki * self.integral
-
-
-# ---------------------------------------------------------------------------------------------
-# Singularity-robust conversion: the damping rule
-# ---------------------------------------------------------------------------------------------
-
-
-def singular_values(J) -> np.ndarray:
-    r"""Singular values :math:`\sigma_{max} \ge \sigma_{min}` of 2x2 Jacobians, in closed form.
-
-    With :math:`t = \lVert J \rVert_F^2` and :math:`d = \det J`:
-    :math:`\sigma^2 = \tfrac12 \left(t \pm \sqrt{t^2 - 4 d^2}\right)`. For this arm
-    :math:`|\det J| = L_1 L_2 |\sin q_2|`, so :math:`\sigma_{min}` depends on :math:`q_2` only.
-
-    Parameters
-    ----------
-    J : array_like, shape (..., 2, 2)
-        Jacobians (m/rad).
-
-    Returns
-    -------
-    ndarray, shape (..., 2)
-        ``(sigma_max, sigma_min)`` (m/rad).
-
-    Examples
-    --------
-    >>> singular_values(np.diag([2.0, 0.5]))
-    array([2. , 0.5])
-    >>> from twolink.kinematics import jacobian
-    >>> round(float(singular_values(jacobian([0.3, 0.0]))[1]), 12)  # full stretch: singular
-    0.0
-    """
-    J = finite_array(J, "J")
-    if J.shape[-2:] != (2, 2):
-        raise ShapeError(f"J must have shape (..., 2, 2), got {J.shape}")
-    t = np.sum(J * J, axis=(-2, -1))
-    d = J[..., 0, 0] * J[..., 1, 1] - J[..., 0, 1] * J[..., 1, 0]
-    root = np.sqrt(np.maximum(t * t - 4 * d * d, 0.0))
-    smax = np.sqrt(0.5 * (t + root))
-    smin = np.where(smax > 0, np.abs(d) / np.where(smax > 0, smax, 1.0), 0.0)  # = sqrt((t - root) / 2), no cancellation
-    return np.stack([smax, smin], axis=-1)
-
-
-@dataclass(frozen=True)
-class DampingRule:
-    r"""Variable damping for the damped least-squares conversion (singularity-robust inverse).
-
-    The damping factor grows smoothly from zero as the smallest singular value
-    :math:`\sigma_{min}` of :math:`J` falls below a threshold :math:`\varepsilon`:
-
-    .. math::
-       \lambda^2 = \begin{cases} 0 & \sigma_{min} \ge \varepsilon \\
-       \left(1 - (\sigma_{min}/\varepsilon)^2\right) \lambda_{max}^2 & \sigma_{min} < \varepsilon \end{cases}
-
-    (Nakamura and Hanafusa 1986 introduced the damped, "singularity-robust" inverse; this
-    :math:`\sigma_{min}` rule is Chiaverini's, 1997, see also Deo and Walker 1995). Far from
-    singularities the conversion is then *exactly* the plain inverse :math:`J^{-1}`; at a
-    singularity the joint speed is bounded by :math:`\lVert v \rVert / (2 \lambda_{max})`, at the
-    price of not moving along the singular direction.
-
-    Parameters
-    ----------
-    epsilon : float
-        Threshold on :math:`\sigma_{min}` (m/rad), > 0. The default 0.05 m/rad is reached at
-        :math:`|q_2| \approx 8^\circ` with the course's link lengths.
-    lambda_max : float
-        Damping at the singularity (m), > 0.
-
-    Examples
-    --------
-    >>> rule = DampingRule(epsilon=0.05, lambda_max=0.05)
-    >>> rule(0.1), rule(0.0), round(rule(0.04), 4)
-    (0.0, 0.05, 0.03)
-    """
-
-    epsilon: float = 0.05
-    lambda_max: float = 0.05
-
-    def __post_init__(self) -> None:
-        for name in ("epsilon", "lambda_max"):
-            v = getattr(self, name)
-            number = isinstance(v, (int, float, np.floating, np.integer)) and not isinstance(v, bool)
-            if not (number and math.isfinite(v) and v > 0):
-                raise ParameterError(f"{name} must be a finite number > 0, got {v!r}")
-            object.__setattr__(self, name, float(v))
-
-    def __call__(self, sigma_min: float) -> float:
-        """Damping :math:`\\lambda` (m) for a smallest singular value ``sigma_min`` (m/rad).
-
-        Parameters
-        ----------
-        sigma_min : float
-            Smallest singular value of :math:`J` (m/rad), e.g. from :func:`singular_values`.
-        """
-        s = float(sigma_min)
-        if s >= self.epsilon:
-            return 0.0
-        return self.lambda_max * math.sqrt(1.0 - (s / self.epsilon) ** 2)
-
-
-#: The book's default singularity-robust conversion.
-DEFAULT_DAMPING = DampingRule()
-
-
-def damping_mode(damping) -> tuple[int, float, float]:
-    """The conversion ``damping`` as the ``(mode, a, b)`` of the compiled :func:`twolink._core.task_to_joint`.
-
-    Parameters
-    ----------
-    damping : None, float or DampingRule
-        ``None`` or 0: the plain inverse; a number: constant damping :math:`\\lambda` (m);
-        a :class:`DampingRule`: variable damping.
-
-    Returns
-    -------
-    tuple of (int, float, float)
-        ``(0, 0, 0)`` plain inverse; ``(1, lambda, 0)`` constant damping;
-        ``(2, epsilon, lambda_max)`` the rule.
-
-    Raises
-    ------
-    ParameterError
-        For anything else (a negative or non-finite lambda, a string, ...).
-
-    Examples
-    --------
-    >>> damping_mode(None), damping_mode(0.01), damping_mode(DampingRule(0.05, 0.02))
-    ((0, 0.0, 0.0), (1, 0.01, 0.0), (2, 0.05, 0.02))
-    """
-    if damping is None:
-        return 0, 0.0, 0.0
-    if isinstance(damping, DampingRule):
-        return 2, damping.epsilon, damping.lambda_max
-    if isinstance(damping, (int, float, np.floating, np.integer)) and not isinstance(damping, bool):
-        lam = float(damping)
-        if not (math.isfinite(lam) and lam >= 0):
-            raise ParameterError(f"damping must be None, a DampingRule or a finite lambda >= 0 m, got {damping!r}")
-        return (0, 0.0, 0.0) if lam == 0.0 else (1, lam, 0.0)
-    raise ParameterError(f"damping must be None (plain inverse), a DampingRule or a constant lambda >= 0 (m), got {damping!r}")
-
-
-# Old private names, kept only until twolink.obstacle moves to twolink.avoidance (which uses
-# damping_mode and _core.task_to_joint). Remove them then.
-_damping_mode = damping_mode
-_convert = _core.task_to_joint
+        e = pair_array(p_ref, "p_ref").reshape(2) - pair_array(p, "p").reshape(2)
+        v = pair_array(v_ref, "v_ref").reshape(2)
+        return np.array(self.step(float(e[0]), float(e[1]), float(v[0]), float(v[1])))
 
 
 # ---------------------------------------------------------------------------------------------
 # The outer loop
 # ---------------------------------------------------------------------------------------------
-
-#: Smallest ``|det J|`` (m^2/rad^2) the plain inverse accepts; below it the run reports a singular Jacobian.
-DET_TOL = _core.DET_TOL
 
 
 @dataclass(frozen=True)
@@ -537,14 +387,6 @@ class TaskSpaceResult:
         )
 
 
-def _t_end(reference, t_end) -> float:
-    if t_end is None:
-        t_end = getattr(reference, "t_end", None)
-        if t_end is None:
-            raise ParameterError("t_end is required when the reference has no t_end attribute")
-    return float(t_end)
-
-
 def start_configuration(reference, params: RobotParams | None = None, *, elbow: str = "down") -> np.ndarray:
     """Joint angles that put the end-effector on the reference's start point (closed-form IK).
 
@@ -573,22 +415,101 @@ def start_configuration(reference, params: RobotParams | None = None, *, elbow: 
     return ik(pos[0, 0], pos[0, 1], p, elbow=elbow)
 
 
-def _prepare_loop(reference, joint_controller, *, p, plant, q0, t_end, dt, hold, joint_limits):
-    """The set-up shared by :func:`run_task_space` and :func:`sweep_gains`: the joint loop and the sampled reference."""
-    p = params_or_default(p)
-    t_end = _t_end(reference, t_end)
+@dataclass(frozen=True)
+class TaskLoop:
+    """A joint loop set up for a task-space run, with the task reference sampled on its clock.
+
+    Attributes
+    ----------
+    params : RobotParams
+        The controller's model (its kinematics give fk and the Jacobian).
+    loop : JointLoop
+        The joint loop, not yet stepped.
+    pos, vel : ndarray, shape (N+1, 2)
+        Task reference position (m) and velocity (m/s) at every controller step.
+
+    Examples
+    --------
+    >>> from twolink.control import JointPID, REPORT_GAINS_WITH_G
+    >>> from twolink.trajectory import TRAJECTORY_A
+    >>> tl = prepare_task_loop(TRAJECTORY_A, JointPID(REPORT_GAINS_WITH_G), t_end=1.0)
+    >>> tl.loop.n_periods, tl.pos.shape, tl.robot_samples()[0].shape
+    (100, (1001, 2), (100, 2))
+    """
+
+    params: RobotParams
+    loop: JointLoop
+    pos: np.ndarray
+    vel: np.ndarray
+
+    def robot_samples(self) -> tuple[np.ndarray, np.ndarray]:
+        """The reference ``(pos, vel)`` at the robot instants ``t_n = n hold`` (one row per robot period)."""
+        n_sub, n = self.loop.n_sub, self.loop.n_periods
+        return np.ascontiguousarray(self.pos[::n_sub][:n]), np.ascontiguousarray(self.vel[::n_sub][:n])
+
+
+def prepare_task_loop(
+    reference,
+    joint_controller,
+    *,
+    params: RobotParams | None = None,
+    plant: RobotParams | None = None,
+    q0=None,
+    t_end: float | None = None,
+    dt: float = 1e-3,
+    hold: float = 1e-2,
+    joint_limits: bool = True,
+) -> TaskLoop:
+    """The set-up shared by :func:`run_task_space` and :func:`twolink.sweep.sweep_gains`.
+
+    Parameters
+    ----------
+    reference, joint_controller, params, plant, q0, t_end, dt, hold, joint_limits
+        As in :func:`run_task_space`.
+
+    Returns
+    -------
+    TaskLoop
+
+    Examples
+    --------
+    >>> from twolink.control import gravity_compensation
+    >>> from twolink.trajectory import TRAJECTORY_A
+    >>> tl = prepare_task_loop(TRAJECTORY_A, gravity_compensation())
+    >>> tl.loop.n_periods, tl.loop.k
+    (500, 0)
+    """
+    p = params_or_default(params)
+    if t_end is None:
+        t_end = getattr(reference, "t_end", None)
+        if t_end is None:
+            raise ParameterError("t_end is required when the reference has no t_end attribute")
     if q0 is None:
         q0 = start_configuration(reference, p)
-    loop = JointLoop(joint_controller, q0, t_end=t_end, params=p, plant=plant, dt=dt, hold=hold, joint_limits=joint_limits)
+    loop = JointLoop(joint_controller, q0, t_end=float(t_end), params=p, plant=plant, dt=dt, hold=hold, joint_limits=joint_limits)
     t = np.arange(loop.n_periods * loop.n_sub + 1) * loop.dt
     pos, vel = sample_reference(reference, t)
-    return p, loop, t, pos, vel
+    return TaskLoop(p, loop, pos, vel)
+
+
+def _task_controller(gains, period: float):
+    """``gains`` as a task controller: a TaskPIGains becomes a TaskSpacePI; an object with ``step`` is used as it is."""
+    if isinstance(gains, TaskPIGains):
+        return TaskSpacePI(gains, period=period)
+    if not callable(getattr(gains, "step", None)):
+        raise ParameterError(
+            "gains must be a TaskPIGains or a task controller with a method step(ex, ey, vx_ref, vy_ref) -> (vx, vy) "
+            f"(e.g. a TaskSpacePI), got {type(gains).__name__}"
+        )
+    if callable(getattr(gains, "reset", None)):
+        gains.reset()
+    return gains
 
 
 def run_task_space(
     reference,
-    joint_controller: JointPID,
-    gains: TaskPIGains,
+    joint_controller,
+    gains,
     *,
     params: RobotParams | None = None,
     plant: RobotParams | None = None,
@@ -600,23 +521,26 @@ def run_task_space(
     damping=None,
     on_failure: str = "raise",
 ) -> TaskSpaceResult:
-    r"""Run the task-space PI loop (eq. 29) around the joint PID.
+    r"""Run the task-space PI loop (eq. 29) around the joint controller.
 
-    At every robot instant :math:`t_n = n\,\text{hold}` (10 ms): the end-effector position
-    from forward kinematics gives :math:`e = p_{ref}(t_n) - p`; the commanded task velocity is
-    :math:`v_C = \dot p_{ref}(t_n) + K_P e + K_I \sum e\,\text{hold}` (the same arithmetic as
-    :meth:`TaskSpacePI.command`); :math:`\dot q_{ref} = J^{-1} v_C` (or damped least squares)
-    is handed to the joint loop for one robot period (:meth:`twolink.sim.JointLoop.step`).
+    At every robot instant :math:`t_n = n\,\text{hold}` (10 ms): forward kinematics gives the
+    end-effector position and the Jacobian (:func:`twolink._core.fk_jac`); the task controller
+    turns the error :math:`e = p_{ref}(t_n) - p` into the commanded task velocity
+    :math:`v_C = \dot p_{ref}(t_n) + K_P e + K_I \sum e\,\text{hold}` (:meth:`TaskSpacePI.step`);
+    :math:`\dot q_{ref} = J^{-1} v_C` or damped least squares (:func:`twolink._core.task_to_joint`)
+    is handed to the joint loop for one robot period (:meth:`twolink.sim.JointLoop.step_period`).
 
     Parameters
     ----------
     reference : callable
         ``reference(t) -> (p_ref, v_ref)`` in task space (m, m/s), vectorised over a time array,
         e.g. :data:`twolink.trajectory.TRAJECTORY_A`.
-    joint_controller : JointPID
-        The inner joint-velocity PID, e.g. ``JointPID(REPORT_GAINS_WITH_G)``.
-    gains : TaskPIGains
-        Task-space gains, e.g. :data:`REPORT_TASK_GAINS_WITH_G`.
+    joint_controller : JointPID or JointController
+        The inner joint-velocity loop, e.g. ``JointPID(REPORT_GAINS_WITH_G)``
+        (any :class:`twolink.sim.JointController` works too).
+    gains : TaskPIGains or task controller
+        Task-space gains, e.g. :data:`REPORT_TASK_GAINS_WITH_G` (run as a :class:`TaskSpacePI`),
+        or any object with ``step(ex, ey, vx_ref, vy_ref) -> (vx, vy)`` (and optionally ``reset()``).
     params, plant : RobotParams, optional
         Model and simulated robot, as in :class:`twolink.sim.JointLoop`. The controller's
         kinematics (forward kinematics and Jacobian) use ``params``.
@@ -650,52 +574,55 @@ def run_task_space(
     >>> float(res.sim.t[-1]), res.metrics().max_error < 0.01
     (5.0, True)
     """
-    if not isinstance(gains, TaskPIGains):
-        raise ParameterError(f"gains must be a TaskPIGains, got {type(gains).__name__}")
     if on_failure not in ("raise", "stop"):
         raise ParameterError(f"on_failure must be 'raise' or 'stop', got {on_failure!r}")
-    mode, da, db = damping_mode(damping)
-    p, loop, t, pos, vel = _prepare_loop(
-        reference, joint_controller, p=params, plant=plant, q0=q0, t_end=t_end, dt=dt, hold=hold, joint_limits=joint_limits
+    conversion = damping_mode(damping)
+    tl = prepare_task_loop(
+        reference, joint_controller, params=params, plant=plant, q0=q0, t_end=t_end, dt=dt, hold=hold, joint_limits=joint_limits
     )
-    n_sub, n_per = loop.n_sub, loop.n_periods
-    pr, vr = pos[::n_sub][:n_per], vel[::n_sub][:n_per]
-    v_cmd, qd_cmd, info = np.zeros((n_per, 2)), np.zeros((n_per, 2)), np.zeros((n_per, 2))
-    kpx, kpy = gains.Kp
-    kix, kiy = gains.Ki
-    L1, L2, period = p.L1, p.L2, loop.hold
-    ix = iy = 0.0
+    task, loop, L1, L2 = _task_controller(gains, tl.loop.hold), tl.loop, tl.params.L1, tl.params.L2
+    pr, vr = tl.robot_samples()
+    log = np.zeros((loop.n_periods, 6))  # vx, vy, qd1_ref, qd2_ref, lambda, sigma_min
     failure = None
-    fk_jac, task_pi, task_to_joint = _core.fk_jac, _core.task_pi, _core.task_to_joint
-    step = loop.step_period
-    n = 0
-    for n in range(n_per):
+    for n in range(loop.n_periods):
         q1, q2, _, _ = loop.state
-        x, y, j00, j01, j10, j11 = fk_jac(L1, L2, q1, q2)
-        vx, vy, ix, iy = task_pi(pr[n, 0] - x, pr[n, 1] - y, ix, iy, vr[n, 0], vr[n, 1], kpx, kpy, kix, kiy, period)
-        r1, r2, lam, smin, det = task_to_joint(j00, j01, j10, j11, vx, vy, mode, da, db)
-        v_cmd[n, 0], v_cmd[n, 1], info[n, 0], info[n, 1] = vx, vy, lam, smin
+        x, y, j00, j01, j10, j11 = _core.fk_jac(L1, L2, q1, q2)  # where the hand is, and J
+        vx, vy = task.step(pr[n, 0] - x, pr[n, 1] - y, vr[n, 0], vr[n, 1])  # eq. 29
+        r1, r2, lam, smin, det = _core.task_to_joint(j00, j01, j10, j11, vx, vy, *conversion)  # J^-1 v or DLS
+        log[n] = vx, vy, r1, r2, lam, smin
         if lam == 0.0 and abs(det) < DET_TOL or not (math.isfinite(r1) and math.isfinite(r2)):
-            failure = (
-                f"singular Jacobian at t = {n * period:.4g} s (q2 = {math.degrees(q2):.4g} deg, det J = {det:.3g}): "
-                "the plain inverse J^-1 does not exist there; use damping (a DampingRule)"
-            )
-            if on_failure == "raise":
-                raise SingularJacobianError(failure, time=n * period)
+            failure = _singular(n * loop.hold, q2, det, on_failure)
             break
-        qd_cmd[n, 0], qd_cmd[n, 1] = r1, r2
         try:
-            step(r1, r2)
+            loop.step_period(r1, r2)  # one robot period of the joint loop
         except SimulationDiverged as exc:
-            if on_failure == "raise":
-                raise
-            failure = str(exc)
+            failure = _diverged(exc, on_failure)
             break
-    else:
-        n = n_per
-    m = loop.k * n_sub + 1
+    return _task_result(tl, log, n if failure else loop.n_periods, getattr(task, "gains", None), failure)
+
+
+def _singular(t: float, q2: float, det: float, on_failure: str) -> str:
+    msg = (
+        f"singular Jacobian at t = {t:.4g} s (q2 = {math.degrees(q2):.4g} deg, det J = {det:.3g}): "
+        "the plain inverse J^-1 does not exist there; use damping (a DampingRule)"
+    )
+    if on_failure == "raise":
+        raise SingularJacobianError(msg, time=t)
+    return msg
+
+
+def _diverged(exc: SimulationDiverged, on_failure: str) -> str:
+    if on_failure == "raise":
+        raise exc
+    return str(exc)
+
+
+def _task_result(tl: TaskLoop, log: np.ndarray, n: int, gains, failure: str | None) -> TaskSpaceResult:
+    """The run so far as a TaskSpaceResult: ``n`` commands were computed (the last one not applied after a failure)."""
+    loop = tl.loop
     sim = loop.result()
-    x_ref, y_ref = pos[:m, 0].copy(), pos[:m, 1].copy()
+    m = sim.t.size
+    x_ref, y_ref = tl.pos[:m, 0].copy(), tl.pos[:m, 1].copy()
     k = max(n, loop.k)
     return TaskSpaceResult(
         sim,
@@ -703,247 +630,13 @@ def run_task_space(
         y_ref,
         x_ref - sim.x,
         y_ref - sim.y,
-        np.arange(k) * period,
-        v_cmd[:k].copy(),
-        qd_cmd[:k].copy(),
-        info[:k, 0].copy(),
-        info[:k, 1].copy(),
+        np.arange(k) * loop.hold,
+        log[:k, 0:2].copy(),
+        log[:k, 2:4].copy(),
+        log[:k, 4].copy(),
+        log[:k, 5].copy(),
         gains,
         failure,
-    )
-
-
-# ---------------------------------------------------------------------------------------------
-# Batch runs: a (Kp, Ki) gain sweep
-# ---------------------------------------------------------------------------------------------
-
-
-@njit(cache=True, nogil=True)
-def _batch_kernel(P, M, jg, ff, n_sub, dt, limits_on, q0, pr, vr, pos, L1, L2, hold, mode, da, db, kps, kis, out):
-    """The loop of :func:`run_task_space` for many task gains, compiled; ``out[i] = (rms, max, final, status)``.
-
-    ``status`` is 0 (completed), 1 (singular Jacobian with the plain inverse) or 2 (diverged).
-    The arithmetic is the same as the Python loop's, operation for operation.
-    """
-    n_per = pr.shape[0]
-    N = n_per * n_sub
-    q = np.empty((N + 1, 2))
-    qd = np.empty((N + 1, 2))
-    tq = np.zeros((N + 1, 2))
-    ref = np.zeros((1, 2))
-    for i in range(kps.shape[0]):
-        x = np.array([q0[0], q0[1], 0.0, 0.0])
-        cs = np.zeros(_core.CS_SIZE)
-        tau = np.zeros(2)
-        q[0, 0], q[0, 1], qd[0, 0], qd[0, 1] = q0[0], q0[1], 0.0, 0.0
-        ix = 0.0
-        iy = 0.0
-        status = 0
-        for n in range(n_per):
-            px, py, j00, j01, j10, j11 = _core.fk_jac(L1, L2, x[0], x[1])
-            vx, vy, ix, iy = _core.task_pi(
-                pr[n, 0] - px, pr[n, 1] - py, ix, iy, vr[n, 0], vr[n, 1], kps[i, 0], kps[i, 1], kis[i, 0], kis[i, 1], hold
-            )
-            r1, r2, lam, smin, det = _core.task_to_joint(j00, j01, j10, j11, vx, vy, mode, da, db)
-            if (lam == 0.0 and abs(det) < DET_TOL) or not (math.isfinite(r1) and math.isfinite(r2)):
-                status = 1
-                break
-            ref[0, 0], ref[0, 1] = r1, r2
-            bad = _core.run_periods(P, M, x, cs, tau, ref, jg, ff, n_sub, dt, 1, limits_on, False, False, q, qd, tq, n * n_sub)
-            if bad >= 0:
-                status = 2
-                break
-        if status != 0:
-            out[i, 0], out[i, 1], out[i, 2], out[i, 3] = math.nan, math.nan, math.nan, float(status)
-            continue
-        ss = 0.0
-        mx = 0.0
-        e = 0.0
-        for k in range(N + 1):
-            a, b = q[k, 0], q[k, 0] + q[k, 1]
-            ex = pos[k, 0] - (P[0] * math.cos(a) + P[1] * math.cos(b))
-            ey = pos[k, 1] - (P[0] * math.sin(a) + P[1] * math.sin(b))
-            e = math.sqrt(ex * ex + ey * ey)
-            ss += e * e
-            mx = max(mx, e)
-        out[i, 0], out[i, 1], out[i, 2], out[i, 3] = math.sqrt(ss / (N + 1)), mx, e, 0.0
-
-
-@dataclass(frozen=True)
-class GainSweep:
-    """Tracking error over a grid of task-space gains (:func:`sweep_gains`).
-
-    Attributes
-    ----------
-    Kp, Ki : ndarray, shapes (nKp,) and (nKi,)
-        The x-axis gains swept (1/s, 1/s^2); the y axis used ``y_scale`` times them.
-    rms_error, max_error, final_error : ndarray, shape (nKi, nKp)
-        Task error norms (m), row ``i`` for ``Ki[i]``, column ``j`` for ``Kp[j]``; NaN where the run failed.
-    status : ndarray of int, shape (nKi, nKp)
-        0 completed, 1 singular Jacobian (plain inverse), 2 diverged.
-    y_scale : float
-        Ratio of the y gains to the x gains.
-
-    Examples
-    --------
-    >>> sw = GainSweep(np.array([0.0, 1.0]), np.array([0.0]), np.array([[2e-3, 1e-3]]), np.ones((1, 2)),
-    ...                np.ones((1, 2)), np.zeros((1, 2), dtype=int), 0.5)
-    >>> sw.best()
-    (1.0, 0.0, 0.001)
-    """
-
-    Kp: np.ndarray
-    Ki: np.ndarray
-    rms_error: np.ndarray
-    max_error: np.ndarray
-    final_error: np.ndarray
-    status: np.ndarray
-    y_scale: float
-
-    def __post_init__(self) -> None:
-        for name in ("Kp", "Ki", "rms_error", "max_error", "final_error", "status"):
-            getattr(self, name).setflags(write=False)
-
-    def best(self, metric: str = "rms_error") -> tuple[float, float, float]:
-        """``(Kp, Ki, error)`` of the grid point with the smallest ``metric`` among completed runs.
-
-        Parameters
-        ----------
-        metric : {"rms_error", "max_error", "final_error"}
-            Which error to minimise.
-        """
-        vals = getattr(self, metric)
-        if np.all(np.isnan(vals)):
-            raise ParameterError("no run of the sweep completed")
-        i, j = np.unravel_index(int(np.nanargmin(vals)), vals.shape)
-        return float(self.Kp[j]), float(self.Ki[i]), float(vals[i, j])
-
-
-def sweep_gains(
-    reference,
-    joint_controller: JointPID,
-    Kp_values,
-    Ki_values,
-    *,
-    y_scale: float = 0.5,
-    params: RobotParams | None = None,
-    plant: RobotParams | None = None,
-    q0=None,
-    t_end: float | None = None,
-    dt: float = 1e-3,
-    hold: float = 1e-2,
-    joint_limits: bool = True,
-    damping=None,
-    workers: int = 2,
-) -> GainSweep:
-    """Task-space tracking error for every ``(Kp, Ki)`` pair of a grid, run in a compiled loop on ``workers`` threads.
-
-    Each grid point is the run :func:`run_task_space` would make with
-    ``TaskPIGains(Kp=(Kp, y_scale Kp), Ki=(Ki, y_scale Ki))`` (the report's y gains are half its
-    x gains, hence ``y_scale=0.5``). The runs are independent, so the result does not depend on
-    ``workers`` (the grid is cut into fixed chunks; each thread writes its own rows).
-
-    Parameters
-    ----------
-    reference : callable
-        ``reference(t) -> (p_ref, v_ref)`` in task space, as in :func:`run_task_space`.
-    joint_controller : JointPID
-        The inner joint-velocity PID.
-    Kp_values, Ki_values : 1-D array_like
-        Non-negative x-axis gains (1/s, 1/s^2).
-    y_scale : float
-        y gains = ``y_scale`` times the x gains, >= 0.
-    params, plant : RobotParams, optional
-        Model and simulated robot, as in :func:`run_task_space`.
-    q0 : pair of float, optional
-        Initial joint angles (rad); default :func:`start_configuration`.
-    t_end : float, optional
-        Run length (s); default ``reference.t_end``.
-    dt, hold : float
-        Controller and robot periods (s).
-    joint_limits : bool
-        The plant's joint-limit clamp.
-    damping : None, float or DampingRule
-        The conversion, as in :func:`run_task_space`.
-    workers : int
-        Threads (the compiled loop releases the GIL); 1 runs serially.
-
-    Returns
-    -------
-    GainSweep
-
-    Examples
-    --------
-    >>> from twolink.control import JointPID, REPORT_GAINS_WITH_G
-    >>> from twolink.trajectory import TRAJECTORY_A
-    >>> sw = sweep_gains(TRAJECTORY_A, JointPID(REPORT_GAINS_WITH_G), [0.0, 1.0], [0.0, 0.02], t_end=1.0)
-    >>> sw.rms_error.shape, bool(sw.rms_error[0, 1] < sw.rms_error[0, 0])
-    ((2, 2), True)
-    """
-    from concurrent.futures import ThreadPoolExecutor
-
-    kp = finite_array(Kp_values, "Kp_values").ravel()
-    ki = finite_array(Ki_values, "Ki_values").ravel()
-    if kp.size == 0 or ki.size == 0 or np.any(kp < 0) or np.any(ki < 0):
-        raise ParameterError(f"Kp_values and Ki_values must be non-empty and >= 0, got {kp} and {ki}")
-    if not (math.isfinite(y_scale) and y_scale >= 0):
-        raise ParameterError(f"y_scale must be finite and >= 0, got {y_scale!r}")
-    if not (isinstance(workers, (int, np.integer)) and workers >= 1):
-        raise ParameterError(f"workers must be an integer >= 1, got {workers!r}")
-    if not isinstance(joint_controller, JointPID):
-        raise ShapeError(f"joint_controller must be a twolink.control.JointPID, got {type(joint_controller).__name__}")
-    mode, da, db = damping_mode(damping)
-    p, loop, t, pos, vel = _prepare_loop(
-        reference, joint_controller, p=params, plant=plant, q0=q0, t_end=t_end, dt=dt, hold=hold, joint_limits=joint_limits
-    )
-    n_sub, n_per = loop.n_sub, loop.n_periods
-    pr, vr = np.ascontiguousarray(pos[::n_sub][:n_per]), np.ascontiguousarray(vel[::n_sub][:n_per])
-    KP, KI = np.meshgrid(kp, ki)  # (nKi, nKp)
-    kps = np.stack([KP.ravel(), y_scale * KP.ravel()], axis=1)
-    kis = np.stack([KI.ravel(), y_scale * KI.ravel()], axis=1)
-    out = np.zeros((kps.shape[0], 4))
-    arrays = loop.kernel_arrays()
-    args = (
-        arrays["plant"],
-        arrays["model"],
-        arrays["gains"],
-        arrays["ff"],
-        n_sub,
-        loop.dt,
-        loop.joint_limits,
-        arrays["x"][:2].copy(),
-        pr,
-        vr,
-        pos,
-        p.L1,
-        p.L2,
-        loop.hold,
-        mode,
-        da,
-        db,
-    )
-    chunks = np.array_split(np.arange(kps.shape[0]), min(kps.shape[0], 4 * int(workers)))
-
-    def work(idx):
-        res = np.zeros((idx.size, 4))
-        _batch_kernel(*args, np.ascontiguousarray(kps[idx]), np.ascontiguousarray(kis[idx]), res)
-        out[idx] = res
-
-    if workers == 1:
-        for c in chunks:
-            work(c)
-    else:
-        with ThreadPoolExecutor(max_workers=int(workers)) as ex:
-            list(ex.map(work, chunks))
-    shape = KP.shape
-    return GainSweep(
-        kp,
-        ki,
-        out[:, 0].reshape(shape).copy(),
-        out[:, 1].reshape(shape).copy(),
-        out[:, 2].reshape(shape).copy(),
-        out[:, 3].reshape(shape).astype(int),
-        float(y_scale),
     )
 
 
@@ -991,59 +684,6 @@ def plot_task_error(results: dict, *, ax=None, unit: str = "mm", title: str | No
     ax.set_xlabel("time (s)")
     ax.set_ylabel(f"task error |e| ({unit})")
     ax.legend(fontsize=8)
-    if title:
-        ax.set_title(title)
-    return ax
-
-
-def plot_gain_map(sweep: GainSweep, *, metric: str = "rms_error", ax=None, mark=None, unit: str = "mm", title: str | None = None):
-    """Heat map of a :class:`GainSweep` (log colour scale); failed runs are hatched grey.
-
-    Parameters
-    ----------
-    sweep : GainSweep
-        The grid of runs.
-    metric : {"rms_error", "max_error", "final_error"}
-        Which error to show.
-    ax : matplotlib Axes, optional
-        Where to draw (default: a new figure).
-    mark : dict, optional
-        ``{label: (Kp, Ki)}`` points to mark (e.g. the report's gains).
-    unit : {"mm", "m"}
-        Unit of the colour scale.
-    title : str, optional
-        Axes title.
-
-    Returns
-    -------
-    matplotlib Axes
-
-    Examples
-    --------
-    >>> sw = GainSweep(np.array([0.0, 1.0]), np.array([0.0, 0.1]), np.array([[2e-3, 1e-3], [1.5e-3, np.nan]]),
-    ...                np.ones((2, 2)), np.ones((2, 2)), np.array([[0, 0], [0, 2]]), 0.5)
-    >>> ax = plot_gain_map(sw)
-    >>> ax.get_xlabel()
-    '$K_{Px}$ (1/s)'
-    """
-    import matplotlib.pyplot as plt
-    from matplotlib.colors import LogNorm
-
-    if ax is None:
-        _, ax = plt.subplots(figsize=(5.5, 4))
-    s = {"m": 1.0, "mm": 1e3}[unit]
-    vals = getattr(sweep, metric) * s
-    ax.set_facecolor("#dddddd")
-    finite = vals[np.isfinite(vals)]
-    norm = LogNorm(vmin=finite.min(), vmax=finite.max()) if finite.size and finite.min() > 0 else None
-    mesh = ax.pcolormesh(sweep.Kp, sweep.Ki, np.ma.masked_invalid(vals), shading="nearest", cmap="viridis", norm=norm)
-    ax.figure.colorbar(mesh, ax=ax, label=f"{metric.replace('_', ' ')} ({unit})")
-    for label, (kp, ki) in (mark or {}).items():
-        ax.plot(kp, ki, "w*", ms=12, mec="k")
-        ax.annotate(label, (kp, ki), textcoords="offset points", xytext=(6, 6), fontsize=8, color="w")
-    ax.set_xlabel("$K_{Px}$ (1/s)")
-    ax.set_ylabel("$K_{Ix}$ (1/s$^2$)")
-    ax.grid(False)
     if title:
         ax.set_title(title)
     return ax
