@@ -14,7 +14,7 @@ from scipy.integrate import solve_ivp
 
 from twolink import RobotParams, SimulationDiverged
 from twolink.control import JointPID, PIDGains, gravity_compensation
-from twolink.dynamics import energy, forward_dynamics
+from twolink.dynamics import energy, forward_dynamics, gravity
 from twolink.errors import ParameterError, ShapeError
 from twolink.sim import JointLoop, simulate
 from twolink.trajectory import JOINT_TRAJECTORY
@@ -153,3 +153,122 @@ def test_pure_python_fallback_gives_identical_results():
     have, q_end = json.loads(out)
     assert have is False
     np.testing.assert_allclose(q_end, simulate((0.1, 0.2), 0.5).q[-1], rtol=0, atol=1e-13)
+
+
+# --- the JointController protocol -------------------------------------------------------------
+
+
+class PythonPID:
+    """The course's PID written again in Python through the protocol (an independent re-implementation)."""
+
+    def __init__(self, gains: PIDGains, dt: float, model: RobotParams | None = None, ff: bool = True):
+        self.G, self.dt, self.model, self.ff = gains.as_array(), dt, model or RobotParams(), ff
+        self.resets = 0
+
+    def reset(self):
+        self.integral, self.e_prev, self.resets = np.zeros(2), None, self.resets + 1
+
+    def torque(self, t, q, qd, q_ref, qd_ref):
+        e = qd_ref - qd
+        if self.e_prev is None:  # first call: no previous error, integral 0, difference 0
+            self.e_prev = e
+        else:
+            self.integral = self.integral + self.e_prev * self.dt
+        d = (e - self.e_prev) / self.dt
+        self.e_prev = e
+        u = self.G[0] * e + self.G[1] * self.integral + self.G[2] * d
+        return u + gravity(q, self.model) if self.ff else u
+
+
+@pytest.mark.parametrize(
+    "kw",
+    [
+        dict(),
+        dict(dt=2e-3, rk_substeps=2),
+        dict(joint_limits=True, q0=(0.9, 1.4)),  # starts near the limits: the clamp acts
+        dict(plant=replace(RobotParams(), L1=1.005)),  # model mismatch: feed-forward from the model
+    ],
+)
+def test_python_pid_through_the_protocol_reproduces_the_compiled_pid(kw):
+    gains = PIDGains(Kp=(150.0, 25.0), Ki=(3.0, 0.5), Kd=(0.02, 0.004))
+    q0 = kw.pop("q0", (0.2, 0.4))
+    dt = kw.get("dt", 1e-3)
+    a = simulate(q0, 2.0, controller=JointPID(gains), reference=JOINT_TRAJECTORY, **kw)
+    py = PythonPID(gains, dt)
+    b = simulate(q0, 2.0, controller=py, reference=JOINT_TRAJECTORY, **kw)
+    assert py.resets == 1  # reset() is called once, before the first step
+    assert np.abs(a.q - b.q).max() < 1e-12 and np.abs(a.qd - b.qd).max() < 1e-10
+    assert np.abs(a.tau - b.tau).max() < 1e-9
+    assert np.ptp(a.tau[:, 0]) > 1.0  # the run does something
+
+
+def test_protocol_schedule_every_dt_and_the_first_output_of_a_period_is_held():
+    calls = []
+
+    class Counter:
+        def torque(self, t, q, qd, q_ref, qd_ref):
+            calls.append(t)
+            return (len(calls), 0.0)  # a different torque at every call
+
+    res = simulate((0.0, 0.0), 0.05, controller=Counter(), params=NO_FRICTION)
+    assert np.allclose(calls, np.arange(50) * 1e-3)  # once per controller step
+    # the held torque is the output of the first call of each robot period: 1, 11, 21, ...
+    assert np.allclose(res.tau[:50, 0], np.repeat(np.arange(1, 50, 10), 10))
+
+
+def test_computed_torque_controller_tracks():
+    from twolink.dynamics import coriolis, friction, mass_matrix
+    from twolink.reference import JointReference
+    from twolink.trajectory import TRAJECTORY_A
+
+    p = RobotParams()
+
+    class ComputedTorque:
+        def torque(self, t, q, qd, q_ref, qd_ref):
+            a = 400.0 * (q_ref - q) + 40.0 * (qd_ref - qd)  # critically damped, omega = 20 rad/s
+            return mass_matrix(q, p) @ a + coriolis(q, qd, p) + gravity(q, p) + friction(qd, p)
+
+    ref = JointReference(TRAJECTORY_A, p)
+    res = simulate(ref.q0, 5.0, controller=ComputedTorque(), reference=ref, joint_limits=True)
+    err = np.abs(res.q - res.q_ref).max()
+    assert err < np.radians(0.5)  # tracks the joint reference of trajectory A within half a degree
+    free = simulate(ref.q0, 5.0, controller=gravity_compensation(), reference=ref, joint_limits=True)
+    assert np.abs(free.q - free.q_ref).max() > 20 * err  # and feedback is what does it
+
+
+def test_bad_python_controllers_give_clear_errors():
+    class Three:
+        def torque(self, t, q, qd, q_ref, qd_ref):
+            return (1.0, 2.0, 3.0)
+
+    class NaNAfter:
+        def torque(self, t, q, qd, q_ref, qd_ref):
+            return (0.0, np.nan if t >= 0.02 else 0.0)
+
+    class Text:
+        def torque(self, t, q, qd, q_ref, qd_ref):
+            return "tau"
+
+    with pytest.raises(ShapeError, match=r"Three.torque must return two torques.*\(1.0, 2.0, 3.0\)"):
+        simulate((0.0, 0.0), 0.1, controller=Three())
+    with pytest.raises(ShapeError, match=r"NaNAfter.torque returned a non-finite torque .* at t = 0.02 s"):
+        simulate((0.0, 0.0), 0.1, controller=NaNAfter())
+    with pytest.raises(ShapeError, match="two torques"):
+        simulate((0.0, 0.0), 0.1, controller=Text())
+    with pytest.raises(ShapeError, match="JointController protocol"):
+        simulate((0.0, 0.0), 0.1, controller=object())
+
+
+def test_python_controller_divergence_and_loop_api():
+    class Wild:
+        def torque(self, t, q, qd, q_ref, qd_ref):
+            return 5000.0 * (qd_ref - qd) - 1e3 * qd  # far beyond the sampled loop's limit
+
+    loop = JointLoop(Wild(), q0=(0.0, 0.0), t_end=2.0)
+    with pytest.raises(ParameterError, match="only a JointPID"):
+        loop.kernel_arrays()
+    with pytest.raises(SimulationDiverged):
+        for _ in range(loop.n_periods):
+            loop.step_period(0.5, 0.0)
+    part = loop.result()
+    assert loop.diverged and 1 < part.t.size < 2001 and not np.isfinite(part.qd[-1]).all() or np.abs(part.qd[-1]).max() >= 1e4

@@ -4,7 +4,8 @@ A commanded task velocity :math:`v` becomes a joint velocity reference by the re
 eq. 24, :math:`\dot q = J^{-1} v`, where :math:`J` exists and is invertible; near the
 straight-arm singularity (:math:`\det J = L_1 L_2 \sin q_2 = 0`) the book uses damped least
 squares, :math:`\dot q = J^T (J J^T + \lambda^2 I)^{-1} v`, with the one damping rule
-:class:`DampingRule` (:data:`DEFAULT_DAMPING`).
+:class:`DampingRule` (:data:`DEFAULT_DAMPING` in the feedback loops, :data:`REFERENCE_DAMPING`
+for a joint reference, which must stay the derivative of its inverse kinematics).
 
 The arithmetic exists once, compiled: :func:`twolink._core.task_to_joint`. Every loop calls
 it (the task-space loop, the gain sweep, avoidance); :func:`joint_velocity` is its vectorised
@@ -22,7 +23,7 @@ from . import _core
 from ._validate import finite_array, pair_array
 from .errors import ParameterError, ShapeError
 
-__all__ = ["joint_velocity", "singular_values", "DampingRule", "DEFAULT_DAMPING", "damping_mode", "DET_TOL"]
+__all__ = ["joint_velocity", "singular_values", "DampingRule", "DEFAULT_DAMPING", "REFERENCE_DAMPING", "damping_mode", "DET_TOL"]
 
 #: Smallest ``|det J|`` (m^2/rad^2) the plain inverse accepts; below it the run reports a singular Jacobian.
 DET_TOL = _core.DET_TOL
@@ -172,8 +173,12 @@ class DampingRule:
         return self.lambda_max * math.sqrt(1.0 - (s / self.epsilon) ** 2)
 
 
-#: The book's default singularity-robust conversion.
+#: The book's default singularity-robust conversion (the feedback loops of Chapters 4-5).
 DEFAULT_DAMPING = DampingRule()
+#: The same rule for a joint *reference* (:class:`twolink.reference.JointReference`): its velocity must be
+#: the derivative of its inverse kinematics wherever :math:`J^{-1}` exists, so it damps only at the
+#: singularity itself (:math:`\sigma_{min} < 10^{-3}` m/rad).
+REFERENCE_DAMPING = DampingRule(epsilon=1e-3, lambda_max=1e-3)
 
 
 def damping_mode(damping) -> tuple[int, float, float]:

@@ -30,9 +30,10 @@ of 20 000 intervals over the trajectory and refined by bisection (excursions sho
 one grid interval are not seen as crossings).
 
 Near the singular pose :math:`q_2 = 0` (arm straight, :math:`\det J = L_1 L_2 \sin q_2 = 0`)
-the inverse Jacobian is replaced by damped least squares with the book's one damping rule,
-:data:`twolink.conversion.DEFAULT_DAMPING` (exactly :math:`J^{-1}` while
-:math:`\sigma_{min}(J) \ge 0.05` m/rad), so the velocity reference stays finite.
+the inverse Jacobian is replaced by damped least squares with the book's one damping rule
+(:class:`twolink.conversion.DampingRule`) set to :data:`twolink.conversion.REFERENCE_DAMPING`:
+exactly :math:`J^{-1}` while :math:`\sigma_{min}(J) \ge 10^{-3}` m/rad, so the velocity
+reference is the derivative of the IK wherever that exists and stays finite at the singularity.
 """
 
 from __future__ import annotations
@@ -42,7 +43,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from ._validate import finite_array, params_or_default
-from .conversion import DEFAULT_DAMPING, joint_velocity
+from .conversion import REFERENCE_DAMPING, joint_velocity
 from .errors import ShapeError, UnreachableError
 from .kinematics import ELBOW_BRANCHES, fk, ik_trajectory, jacobian, project_to_workspace
 from .params import RobotParams
@@ -58,8 +59,8 @@ _BISECT = 60
 
 
 def _inverse_jacobian_velocity(q, v, p: RobotParams) -> np.ndarray:
-    """:math:`J(q)^{-1} v`, damped near the singularity by the book's one rule (:data:`~twolink.conversion.DEFAULT_DAMPING`)."""
-    return joint_velocity(jacobian(q, p), v, damping=DEFAULT_DAMPING)
+    """:math:`J(q)^{-1} v`, damped only at the singularity (the one rule, :data:`~twolink.conversion.REFERENCE_DAMPING`)."""
+    return joint_velocity(jacobian(q, p), v, damping=REFERENCE_DAMPING)
 
 
 @dataclass(frozen=True, eq=False)
