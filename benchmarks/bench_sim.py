@@ -49,10 +49,20 @@ def matlab_style(t_end: float = 5.0, p: RobotParams | None = None) -> np.ndarray
     return x
 
 
+class PythonGravity:
+    """tau = G(q) written as a Python JointController (the loop for student controllers)."""
+
+    def torque(self, t, q, qd, q_ref, qd_ref):
+        return gravity(q)
+
+
 def main(quick: bool = False) -> dict:
     base = best_time(lambda: matlab_style(1.0 if quick else 5.0), 1) * (5.0 if quick else 1.0)
     fast = best_time(lambda: simulate((0.3, -0.2), 5.0, controller=gravity_compensation()), 3 if quick else 20)
-    return {"ch1_5s_sim": report("Chapter 1, 5 s simulation with tau = G(q)", fast, base, target=500)}
+    out = {"ch1_5s_sim": report("Chapter 1, 5 s simulation with tau = G(q)", fast, base, target=500)}
+    py = best_time(lambda: simulate((0.3, -0.2), 5.0, controller=PythonGravity()), 1 if quick else 5)
+    out["python_controller"] = report("5 s simulation, tau = G(q) as a Python JointController", py, base, target=10)
+    return out
 
 
 if __name__ == "__main__":

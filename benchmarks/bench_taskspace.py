@@ -15,13 +15,13 @@ from run import best_time, report
 from twolink.control import REPORT_GAINS_WITH_G, JointPID
 from twolink.kinematics import fk, jacobian
 from twolink.sim import JointLoop
+from twolink.sweep import sweep_gains
 from twolink.taskspace import (
     REPORT_TASK_GAINS_WITH_G,
     TaskSpacePI,
     joint_velocity,
     run_task_space,
     start_configuration,
-    sweep_gains,
 )
 from twolink.trajectory import TRAJECTORY_A
 
