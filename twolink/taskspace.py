@@ -23,7 +23,6 @@ Contents:
 
 from __future__ import annotations
 
-import itertools
 import math
 from dataclasses import dataclass
 
@@ -34,10 +33,11 @@ from ._validate import pair_array, params_or_default
 
 # The conversion lives in twolink.conversion; these names stay importable from here as well.
 from .conversion import DEFAULT_DAMPING, DET_TOL, DampingRule, damping_mode, joint_velocity, singular_values  # noqa: F401
-from .errors import ParameterError, ShapeError, SimulationDiverged, TwolinkError
-from .kinematics import ik, jacobian
+from .errors import ParameterError, SimulationDiverged, TwolinkError
+from .kinematics import ik
 from .params import RobotParams
-from .sim import JointLoop, SimResult, sample_reference
+from .sim import JointLoop, sample_reference
+from .taskresult import TaskSpaceResult, TrackingMetrics, plot_task_error  # noqa: F401  (importable from here too)
 
 # Old private names, kept only until twolink.obstacle moves to twolink.avoidance (which uses
 # damping_mode and _core.task_to_joint). Remove them then.
@@ -50,13 +50,11 @@ __all__ = [
     "REPORT_TASK_GAINS_MODEL_FREE",
     "TaskSpacePI",
     "SingularJacobianError",
-    "TrackingMetrics",
-    "TaskSpaceResult",
     "start_configuration",
     "run_task_space",
+    "task_space_loop",
     "TaskLoop",
     "prepare_task_loop",
-    "plot_task_error",
 ]
 
 
@@ -210,181 +208,6 @@ class TaskSpacePI:
         e = pair_array(p_ref, "p_ref").reshape(2) - pair_array(p, "p").reshape(2)
         v = pair_array(v_ref, "v_ref").reshape(2)
         return np.array(self.step(float(e[0]), float(e[1]), float(v[0]), float(v[1])))
-
-
-# ---------------------------------------------------------------------------------------------
-# The outer loop
-# ---------------------------------------------------------------------------------------------
-
-
-@dataclass(frozen=True)
-class TrackingMetrics:
-    """Task-space tracking summary of a run (all errors are the norm of ``(e_x, e_y)``).
-
-    Attributes
-    ----------
-    max_error, rms_error, final_error : float
-        Maximum, root-mean-square (over all controller samples) and final task error (m).
-    peak_torque : float
-        Largest absolute joint torque applied (N m).
-
-    Examples
-    --------
-    >>> m = TrackingMetrics(max_error=3e-3, rms_error=1e-3, final_error=2e-3, peak_torque=21.7)
-    >>> m.as_dict()["max error (mm)"]
-    3.0
-    """
-
-    max_error: float
-    rms_error: float
-    final_error: float
-    peak_torque: float
-
-    def as_dict(self, unit: str = "mm") -> dict:
-        """The metrics as a dict, errors in ``unit``.
-
-        Parameters
-        ----------
-        unit : {"mm", "m"}
-            Unit of the three errors.
-        """
-        s = {"m": 1.0, "mm": 1e3}[unit]
-        return {
-            f"max error ({unit})": self.max_error * s,
-            f"RMS error ({unit})": self.rms_error * s,
-            f"final error ({unit})": self.final_error * s,
-            "peak torque (N m)": self.peak_torque,
-        }
-
-
-@dataclass(frozen=True)
-class TaskSpaceResult:
-    """A run of the task-space loop (or of a joint-space-only run, :meth:`from_joint_run`).
-
-    Attributes
-    ----------
-    sim : SimResult
-        The joint-level run (every controller step ``dt``).
-    x_ref, y_ref : ndarray, shape (N+1,)
-        Task reference at every controller step (m).
-    ex, ey : ndarray, shape (N+1,)
-        Task error ``x_ref - x``, ``y_ref - y`` (m).
-    t_cmd : ndarray, shape (n,)
-        The robot-period instants at which commands were computed (s).
-    v_cmd : ndarray, shape (n, 2)
-        Commanded task velocity (eq. 29, m/s); the reference velocity for a joint-space-only run.
-    qd_cmd : ndarray, shape (n, 2)
-        Joint velocity reference sent to the joint PID (rad/s).
-    lam : ndarray, shape (n,)
-        Damping used at each instant (m; 0 = plain inverse).
-    sigma_min : ndarray, shape (n,)
-        Smallest singular value of J at each instant (m/rad).
-    gains : TaskPIGains or None
-        The task gains; None for a joint-space-only run.
-    failure : str or None
-        Why the run stopped early (``on_failure="stop"``), else None.
-
-    Examples
-    --------
-    >>> from twolink.control import JointPID, REPORT_GAINS_WITH_G
-    >>> from twolink.trajectory import TRAJECTORY_A
-    >>> res = run_task_space(TRAJECTORY_A, JointPID(REPORT_GAINS_WITH_G), REPORT_TASK_GAINS_WITH_G, t_end=1.0)
-    >>> res.completed, res.t_cmd.size, res.error.shape
-    (True, 100, (1001,))
-    """
-
-    sim: SimResult
-    x_ref: np.ndarray
-    y_ref: np.ndarray
-    ex: np.ndarray
-    ey: np.ndarray
-    t_cmd: np.ndarray
-    v_cmd: np.ndarray
-    qd_cmd: np.ndarray
-    lam: np.ndarray
-    sigma_min: np.ndarray
-    gains: TaskPIGains | None = None
-    failure: str | None = None
-
-    def __post_init__(self) -> None:
-        for name in ("x_ref", "y_ref", "ex", "ey", "t_cmd", "v_cmd", "qd_cmd", "lam", "sigma_min"):
-            getattr(self, name).setflags(write=False)
-
-    @property
-    def t(self) -> np.ndarray:
-        """Times of the controller steps (s), ``sim.t``."""
-        return self.sim.t
-
-    @property
-    def error(self) -> np.ndarray:
-        """Norm of the task error at every controller step (m)."""
-        return np.hypot(self.ex, self.ey)
-
-    @property
-    def completed(self) -> bool:
-        """Whether the run reached its end (no :attr:`failure`)."""
-        return self.failure is None
-
-    def metrics(self) -> TrackingMetrics:
-        """Max / RMS / final task error and peak torque of the run."""
-        e = self.error
-        return TrackingMetrics(float(e.max()), float(np.sqrt(np.mean(e * e))), float(e[-1]), float(np.abs(self.sim.tau).max()))
-
-    @classmethod
-    def from_joint_run(cls, sim: SimResult, reference, params: RobotParams | None = None) -> TaskSpaceResult:
-        """A joint-space-only run in the form of a task-space run, to compare the two side by side.
-
-        Chapter 3 tracks a task-space trajectory without task feedback: a
-        :class:`twolink.reference.JointReference` (elbow-down IK and :math:`J^{-1}\\dot p_{ref}`)
-        is the ``reference=`` of :func:`twolink.sim.simulate`. This wraps such a run: the task
-        reference and error at every controller step, and at every robot instant the task
-        reference velocity (``v_cmd``), the joint velocity reference (``qd_cmd``) and
-        :math:`\\sigma_{min}` of :math:`J(q_{ref})`. ``gains`` is None and ``lam`` zero.
-
-        Parameters
-        ----------
-        sim : SimResult
-            The joint-level run; it must carry its references (``sim.q_ref``, ``sim.qd_ref``).
-        reference : JointReference or callable
-            The joint reference, or any ``reference(t) -> (p_ref, v_ref)`` in task space (a
-            :class:`~twolink.reference.JointReference` is replaced by its ``trajectory``).
-        params : RobotParams, optional
-            The model whose kinematics gives :math:`\\sigma_{min}` (default: the reference's, else the course's).
-
-        Examples
-        --------
-        >>> from twolink.control import JointPID, REPORT_GAINS_WITH_G
-        >>> from twolink.reference import JointReference
-        >>> from twolink.sim import simulate
-        >>> from twolink.trajectory import TRAJECTORY_A
-        >>> ref = JointReference(TRAJECTORY_A)
-        >>> run = simulate(ref.q0, 5.0, controller=JointPID(REPORT_GAINS_WITH_G), reference=ref, joint_limits=True)
-        >>> base = TaskSpaceResult.from_joint_run(run, ref)
-        >>> base.gains is None, base.t_cmd.size, base.metrics().max_error < 0.01
-        (True, 500, True)
-        """
-        if not isinstance(sim, SimResult) or sim.q_ref is None or sim.qd_ref is None:
-            raise ShapeError("sim must be a twolink.sim.SimResult of a run with a reference (sim.q_ref, sim.qd_ref)")
-        p = params_or_default(params if params is not None else getattr(reference, "params", None))
-        task = getattr(reference, "trajectory", reference)
-        pos, vel = sample_reference(task, sim.t)
-        idx = sim.robot_instants
-        idx = idx[idx < sim.t.size - 1]  # commands are computed at the start of each robot period
-        sv = singular_values(jacobian(sim.q_ref[idx], p))[:, 1]
-        return cls(
-            sim,
-            pos[:, 0].copy(),
-            pos[:, 1].copy(),
-            pos[:, 0] - sim.x,
-            pos[:, 1] - sim.y,
-            sim.t[idx].copy(),
-            vel[idx].copy(),
-            sim.qd_ref[idx].copy(),
-            np.zeros(idx.size),
-            sv,
-            None,
-            None,
-        )
 
 
 def start_configuration(reference, params: RobotParams | None = None, *, elbow: str = "down") -> np.ndarray:
@@ -580,7 +403,37 @@ def run_task_space(
     tl = prepare_task_loop(
         reference, joint_controller, params=params, plant=plant, q0=q0, t_end=t_end, dt=dt, hold=hold, joint_limits=joint_limits
     )
-    task, loop, L1, L2 = _task_controller(gains, tl.loop.hold), tl.loop, tl.params.L1, tl.params.L2
+    return task_space_loop(tl, _task_controller(gains, tl.loop.hold), conversion, on_failure)
+
+
+def task_space_loop(tl: TaskLoop, task, conversion: tuple[int, float, float], on_failure: str = "raise") -> TaskSpaceResult:
+    """The outer loop of :func:`run_task_space`, on a prepared :class:`TaskLoop` (Chapter 4 shows this code).
+
+    Parameters
+    ----------
+    tl : TaskLoop
+        The joint loop and the sampled task reference (:func:`prepare_task_loop`).
+    task : TaskSpacePI or task controller
+        Any object with ``step(ex, ey, vx_ref, vy_ref) -> (vx, vy)``, called once per robot period.
+    conversion : tuple of (int, float, float)
+        :func:`~twolink.conversion.damping_mode` of the ``damping`` argument.
+    on_failure : {"raise", "stop"}
+        As in :func:`run_task_space`.
+
+    Returns
+    -------
+    TaskSpaceResult
+
+    Examples
+    --------
+    >>> from twolink.control import gravity_compensation
+    >>> from twolink.trajectory import TRAJECTORY_A
+    >>> tl = prepare_task_loop(TRAJECTORY_A, gravity_compensation(), t_end=0.5)
+    >>> res = task_space_loop(tl, TaskSpacePI(REPORT_TASK_GAINS_WITH_G), damping_mode(None))
+    >>> res.t_cmd.size, res.completed
+    (50, True)
+    """
+    loop, L1, L2 = tl.loop, tl.params.L1, tl.params.L2
     pr, vr = tl.robot_samples()
     log = np.zeros((loop.n_periods, 6))  # vx, vy, qd1_ref, qd2_ref, lambda, sigma_min
     failure = None
@@ -594,7 +447,7 @@ def run_task_space(
             failure = _singular(n * loop.hold, q2, det, on_failure)
             break
         try:
-            loop.step_period(r1, r2)  # one robot period of the joint loop
+            loop.step_period(r1, r2)  # one robot period (10 ms) of the joint loop
         except SimulationDiverged as exc:
             failure = _diverged(exc, on_failure)
             break
@@ -638,52 +491,3 @@ def _task_result(tl: TaskLoop, log: np.ndarray, n: int, gains, failure: str | No
         gains,
         failure,
     )
-
-
-# ---------------------------------------------------------------------------------------------
-# Figures of the chapter
-# ---------------------------------------------------------------------------------------------
-
-
-def plot_task_error(results: dict, *, ax=None, unit: str = "mm", title: str | None = None):
-    """Task error norm against time for several runs.
-
-    Parameters
-    ----------
-    results : dict
-        ``{label: TaskSpaceResult}``, drawn in this order with the book's colours.
-    ax : matplotlib Axes, optional
-        Where to draw (default: a new figure).
-    unit : {"mm", "m"}
-        Unit of the error axis.
-    title : str, optional
-        Axes title.
-
-    Returns
-    -------
-    matplotlib Axes
-
-    Examples
-    --------
-    >>> from twolink.control import JointPID, REPORT_GAINS_WITH_G
-    >>> from twolink.trajectory import TRAJECTORY_A
-    >>> res = run_task_space(TRAJECTORY_A, JointPID(REPORT_GAINS_WITH_G), REPORT_TASK_GAINS_WITH_G, t_end=0.5)
-    >>> plot_task_error({"with G": res}).get_ylabel()
-    'task error |e| (mm)'
-    """
-    import matplotlib.pyplot as plt
-
-    from .plotting import COLORS
-
-    if ax is None:
-        _, ax = plt.subplots()
-    s = {"m": 1.0, "mm": 1e3}[unit]
-    palette = [COLORS["j1"], COLORS["j2"], COLORS["path"], COLORS["elbow"], COLORS["ref"], COLORS["obstacle"]]
-    for (label, r), c in zip(results.items(), itertools.cycle(palette)):
-        ax.plot(r.t, r.error * s, color=c, label=label)
-    ax.set_xlabel("time (s)")
-    ax.set_ylabel(f"task error |e| ({unit})")
-    ax.legend(fontsize=8)
-    if title:
-        ax.set_title(title)
-    return ax
