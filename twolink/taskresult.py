@@ -42,12 +42,21 @@ class TrackingMetrics:
     >>> m = TrackingMetrics(max_error=3e-3, rms_error=1e-3, final_error=2e-3, peak_torque=21.7)
     >>> m.as_dict()["max error (mm)"]
     3.0
+    >>> m.summary()
+    'max 3.00 mm, RMS 1.00 mm, final 2.00 mm, peak torque 21.7 N m'
     """
 
     max_error: float
     rms_error: float
     final_error: float
     peak_torque: float
+
+    def summary(self) -> str:
+        """One line: max, RMS and final error (mm) and peak torque (N m), e.g. for a slider's readout."""
+        return (
+            f"max {self.max_error * 1e3:.2f} mm, RMS {self.rms_error * 1e3:.2f} mm, "
+            f"final {self.final_error * 1e3:.2f} mm, peak torque {self.peak_torque:.1f} N m"
+        )
 
     def as_dict(self, unit: str = "mm") -> dict:
         """The metrics as a dict, errors in ``unit``.

@@ -1,0 +1,82 @@
+"""Chapter 4 in a real JupyterLab, driven by headless Chromium.
+
+Starts ``jupyter lab`` from this interpreter on a free loopback port over a temporary copy of
+the notebooks (the server fixture is Chapter 2's), opens Chapter 4, runs all cells, moves the
+task-gain slider ``Kp`` with the keyboard and checks that the figure and the printed tracking
+metrics change and agree with :func:`twolink.taskspace.run_task_space` computed here for the
+sliders' new values, within a few seconds even on a busy machine.
+"""
+
+from __future__ import annotations
+
+import re
+import time
+
+import pytest
+
+from tests.browser.test_lab_ch2 import lab_server  # noqa: F401  (the JupyterLab server fixture)
+
+NOTEBOOK = "04_task_space_pi.ipynb"
+pytestmark = [pytest.mark.browser, pytest.mark.xdist_group("jupyterlab")]
+
+
+def _kp_interact(page):
+    label = page.locator(".widget-label", has_text=re.compile(r"^\s*Kp\s*$"))
+    return page.locator(".widget-interact").filter(has=label).first
+
+
+def expected_summary(Kp: float, Ki: float) -> str:
+    from twolink.control import REPORT_GAINS_MODEL_FREE, JointPID
+    from twolink.taskspace import TaskPIGains, run_task_space
+    from twolink.trajectory import TRAJECTORY_A
+
+    inner = JointPID(REPORT_GAINS_MODEL_FREE, gravity_compensation=False)
+    return run_task_space(TRAJECTORY_A, inner, TaskPIGains(Kp=(Kp, 0.5 * Kp), Ki=(Ki, 0.5 * Ki))).metrics().summary()
+
+
+def test_task_gain_slider_resimulates_in_jupyterlab(browser, lab_server):  # noqa: F811
+    page = browser.new_page(viewport={"width": 1400, "height": 1000})
+    try:
+        page.goto(f"{lab_server}/lab/tree/{NOTEBOOK}", wait_until="domcontentloaded", timeout=120_000)
+        status = page.locator(".jp-StatusBar-Widget, #jp-main-statusbar").filter(has_text="Idle").first
+        status.wait_for(timeout=120_000)
+        page.locator(".jp-Notebook").first.click()
+        page.locator(".lm-MenuBar-itemLabel", has_text=re.compile(r"^Run$")).click()
+        page.locator(".lm-Menu-itemLabel", has_text=re.compile(r"^Run All Cells$")).click()
+        # the arena, the chapter's last code cell, prints this row once everything above it ran
+        page.get_by_text("computed torque, omega = 20 rad/s").first.wait_for(timeout=300_000)
+
+        box = _kp_interact(page)
+        box.scroll_into_view_if_needed()
+        img = box.locator("img").first
+        img.wait_for(timeout=60_000)
+        readouts = box.locator(".widget-readout")
+        kp0, ki0 = float(readouts.nth(0).text_content()), float(readouts.nth(1).text_content())
+        text0 = box.text_content()
+        src0 = img.get_attribute("src")
+        assert expected_summary(kp0, ki0) in text0
+
+        handle = box.locator(".widget-slider .noUi-handle").first
+        handle.focus()
+        t0 = time.time()
+        for _ in range(4):
+            handle.press("ArrowRight")
+        deadline = time.time() + 60
+        kp = kp0
+        while time.time() < deadline:
+            kp = float(readouts.nth(0).text_content())
+            if kp != kp0 and expected_summary(kp, ki0) in box.text_content():
+                break
+            time.sleep(0.1)
+        elapsed = time.time() - t0
+        assert kp > kp0, "the slider did not move"
+        text = box.text_content()
+        expected = expected_summary(kp, ki0)
+        assert expected in text, f"printed metrics {text!r} do not match Kp = {kp}: {expected!r}"
+        assert text != text0
+        src = img.get_attribute("src")
+        assert src and src != src0, "the figure was not redrawn"
+        # the redraw (simulation, figure, transfer) comes back quickly; the generous bound absorbs a busy machine
+        assert elapsed < 5.0, f"the redraw took {elapsed:.1f} s"
+    finally:
+        page.close()
