@@ -12,7 +12,7 @@ import numpy as np
 import pytest
 from scipy.integrate import solve_ivp
 
-from twolink import RobotParams, SimulationDiverged
+from twolink import RobotParams, SimulationDiverged, _core
 from twolink.control import JointPID, PIDGains, gravity_compensation
 from twolink.dynamics import energy, forward_dynamics, gravity
 from twolink.errors import ParameterError, ShapeError
@@ -158,11 +158,15 @@ def test_pure_python_fallback_gives_identical_results():
 # --- the JointController protocol -------------------------------------------------------------
 
 
+#: Whether the compiled PID stops integrating at a joint limit (the anti-windup of the stability work).
+ANTI_WINDUP = "anti-windup" in (_core.run_periods.__doc__ or "")
+
+
 class PythonPID:
     """The course's PID written again in Python through the protocol (an independent re-implementation)."""
 
-    def __init__(self, gains: PIDGains, dt: float, model: RobotParams | None = None, ff: bool = True):
-        self.G, self.dt, self.model, self.ff = gains.as_array(), dt, model or RobotParams(), ff
+    def __init__(self, gains: PIDGains, dt: float, model: RobotParams | None = None, ff: bool = True, limits=None):
+        self.G, self.dt, self.model, self.ff, self.limits = gains.as_array(), dt, model or RobotParams(), ff, limits
         self.resets = 0
 
     def reset(self):
@@ -173,7 +177,11 @@ class PythonPID:
         if self.e_prev is None:  # first call: no previous error, integral 0, difference 0
             self.e_prev = e
         else:
-            self.integral = self.integral + self.e_prev * self.dt
+            grow = np.ones(2, dtype=bool)
+            if self.limits is not None and ANTI_WINDUP:  # clamped at a limit with the error pushing outward
+                lo, hi = self.limits[:, 0], self.limits[:, 1]
+                grow = ~(((q >= hi) & (self.e_prev > 0)) | ((q <= lo) & (self.e_prev < 0)))
+            self.integral = self.integral + np.where(grow, self.e_prev * self.dt, 0.0)
         d = (e - self.e_prev) / self.dt
         self.e_prev = e
         u = self.G[0] * e + self.G[1] * self.integral + self.G[2] * d
@@ -194,7 +202,7 @@ def test_python_pid_through_the_protocol_reproduces_the_compiled_pid(kw):
     q0 = kw.pop("q0", (0.2, 0.4))
     dt = kw.get("dt", 1e-3)
     a = simulate(q0, 2.0, controller=JointPID(gains), reference=JOINT_TRAJECTORY, **kw)
-    py = PythonPID(gains, dt)
+    py = PythonPID(gains, dt, limits=RobotParams().limits if kw.get("joint_limits") else None)
     b = simulate(q0, 2.0, controller=py, reference=JOINT_TRAJECTORY, **kw)
     assert py.resets == 1  # reset() is called once, before the first step
     assert np.abs(a.q - b.q).max() < 1e-12 and np.abs(a.qd - b.qd).max() < 1e-10
