@@ -105,7 +105,9 @@ def run_periods(P, M, x, cs, tau, qd_ref, gains, ff, n_sub, dt, n_rk, limits_on,
     its previous error); the torque applied to the plant is the PID output of the first
     step of the period, held for the whole period (zero-order hold); the plant is integrated
     with ``n_rk`` RK4 steps per controller step; with ``limits_on`` a joint beyond its limit
-    is clamped to it and its outward velocity zeroed (the course's dynamics functions).
+    is clamped to it and its outward velocity zeroed (the course's dynamics functions), and
+    while a joint sits at its limit with its velocity error pushing outward its integral does
+    not accumulate (anti-windup), so it leaves the limit as soon as the reference turns back.
 
     Parameters (all arrays are modified in place)
     ----------
@@ -131,9 +133,12 @@ def run_periods(P, M, x, cs, tau, qd_ref, gains, ff, n_sub, dt, n_rk, limits_on,
                 # first step: no previous error yet, so the integral starts at 0 and the difference at 0
                 cs[CS_EPREV1], cs[CS_EPREV2], cs[CS_STARTED] = e1, e2, 1.0
             else:
-                # rectangular integral of the velocity error (report eq. 19): E_k = E_{k-1} + e_{k-1} dt
-                cs[CS_INTEGRAL1] += cs[CS_EPREV1] * dt
-                cs[CS_INTEGRAL2] += cs[CS_EPREV2] * dt
+                # rectangular integral of the velocity error (report eq. 19): E_k = E_{k-1} + e_{k-1} dt,
+                # except while the joint sits clamped at a limit and the error pushes it outward (anti-windup)
+                if not (limits_on and ((q1 >= q1hi and cs[CS_EPREV1] > 0.0) or (q1 <= q1lo and cs[CS_EPREV1] < 0.0))):
+                    cs[CS_INTEGRAL1] += cs[CS_EPREV1] * dt
+                if not (limits_on and ((q2 >= q2hi and cs[CS_EPREV2] > 0.0) or (q2 <= q2lo and cs[CS_EPREV2] < 0.0))):
+                    cs[CS_INTEGRAL2] += cs[CS_EPREV2] * dt
             # Euler difference of the velocity error (report eq. 20, corrected)
             d1, d2 = (e1 - cs[CS_EPREV1]) / dt, (e2 - cs[CS_EPREV2]) / dt
             cs[CS_EPREV1], cs[CS_EPREV2] = e1, e2
@@ -179,15 +184,15 @@ def run_periods(P, M, x, cs, tau, qd_ref, gains, ff, n_sub, dt, n_rk, limits_on,
 def run_batch(P, M, x0, qd_ref, gains, ff, n_sub, dt, n_rk, limits_on, lock1, lock2, out_q, out_qd, out_tau, status):
     """:func:`run_periods` for many gain settings in parallel (used by :func:`twolink.batch.batch_simulate`).
 
-    Run ``i`` starts from ``x0`` with a fresh PID state and uses ``gains[i]`` (3, 2) and ``ff[i]`` (2,);
+    Run ``i`` starts from ``x0[i]`` (4,) with a fresh PID state and uses ``gains[i]`` (3, 2) and ``ff[i]`` (2,);
     its outputs go to ``out_q[i]`` etc. (sample 0 included) and ``status[i]`` gets run_periods' return value.
     It lives in this module so that numba's cache is invalidated together with :func:`run_periods`.
     """
     for i in prange(gains.shape[0]):
-        x = x0.copy()
+        x = x0[i].copy()
         cs = np.zeros(CS_SIZE)
         tau = np.zeros(2)
-        out_q[i, 0, 0], out_q[i, 0, 1], out_qd[i, 0, 0], out_qd[i, 0, 1] = x0[0], x0[1], x0[2], x0[3]
+        out_q[i, 0, 0], out_q[i, 0, 1], out_qd[i, 0, 0], out_qd[i, 0, 1] = x[0], x[1], x[2], x[3]
         status[i] = run_periods(
             P,
             M,
