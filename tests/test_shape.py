@@ -35,6 +35,8 @@ KNOWN_VIOLATIONS: set[tuple[str, str, str]] = {
     ("private_import", "obstacle.py", "taskspace._damping_mode"),
     # obstacle.py: `consistency=` is documented but never read (issue 11)
     ("unused_parameter", "obstacle.py", "run_avoidance(consistency)"),
+    # control.py: 706 lines after the stability work (its re-exports of twolink.stability); owner: stab
+    ("module_lines", "control.py", ""),
 }
 
 # Not violations: a parameter that a fixed outside signature requires.
