@@ -288,3 +288,23 @@ def test_task_pi_integrates_first_and_matches_the_object():
     pi = TaskSpacePI(TaskPIGains(Kp=(2.0, 3.0), Ki=(5.0, 7.0)), period=0.01)
     pi.integral = np.array([1.0, 2.0])
     assert np.allclose(pi.command(p=(0.0, 0.0), p_ref=(0.1, -0.2), v_ref=(0.3, 0.4)), [vx, vy], rtol=0, atol=1e-15)
+
+
+def test_task_controller_protocol_and_python_inner_loop():
+    """run_task_space runs any object with step(ex, ey, vx_ref, vy_ref), and any JointController inside."""
+
+    class FeedForwardOnly:  # a plain class with step only: no feedback at all
+        def step(self, ex, ey, vx_ref, vy_ref):
+            return vx_ref, vy_ref
+
+    a = run_task_space(TRAJECTORY_A, WITH_G, FeedForwardOnly(), t_end=1.0)
+    b = run_task_space(TRAJECTORY_A, WITH_G, TaskPIGains(), t_end=1.0)
+    assert np.array_equal(a.sim.q, b.sim.q) and a.gains is None
+    with pytest.raises(ParameterError, match="step"):
+        run_task_space(TRAJECTORY_A, WITH_G, object(), t_end=1.0)
+
+    from tests.test_sim import PythonPID
+
+    py = run_task_space(TRAJECTORY_A, PythonPID(REPORT_GAINS_WITH_G, 1e-3, limits=None), REPORT_TASK_GAINS_WITH_G, t_end=1.0)
+    c = run_task_space(TRAJECTORY_A, WITH_G, REPORT_TASK_GAINS_WITH_G, t_end=1.0)
+    assert np.abs(py.sim.q - c.sim.q).max() < 1e-12
