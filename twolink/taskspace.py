@@ -435,14 +435,14 @@ def task_space_loop(tl: TaskLoop, task, conversion: tuple[int, float, float], on
     """
     loop, L1, L2 = tl.loop, tl.params.L1, tl.params.L2
     pr, vr = tl.robot_samples()
-    log = np.zeros((loop.n_periods, 6))  # vx, vy, qd1_ref, qd2_ref, lambda, sigma_min
+    log = []  # per robot period: vx, vy, qd1_ref, qd2_ref, lambda, sigma_min
     failure = None
     for n in range(loop.n_periods):
         q1, q2, _, _ = loop.state
         x, y, j00, j01, j10, j11 = _core.fk_jac(L1, L2, q1, q2)  # where the hand is, and J
         vx, vy = task.step(pr[n, 0] - x, pr[n, 1] - y, vr[n, 0], vr[n, 1])  # eq. 29
         r1, r2, lam, smin, det = _core.task_to_joint(j00, j01, j10, j11, vx, vy, *conversion)  # J^-1 v or DLS
-        log[n] = vx, vy, r1, r2, lam, smin
+        log.append((vx, vy, r1, r2, lam, smin))
         if lam == 0.0 and abs(det) < DET_TOL or not (math.isfinite(r1) and math.isfinite(r2)):
             failure = _singular(n * loop.hold, q2, det, on_failure)
             break
@@ -451,7 +451,7 @@ def task_space_loop(tl: TaskLoop, task, conversion: tuple[int, float, float], on
         except SimulationDiverged as exc:
             failure = _diverged(exc, on_failure)
             break
-    return _task_result(tl, log, n if failure else loop.n_periods, getattr(task, "gains", None), failure)
+    return _task_result(tl, np.array(log).reshape(-1, 6), n if failure else loop.n_periods, getattr(task, "gains", None), failure)
 
 
 def _singular(t: float, q2: float, det: float, on_failure: str) -> str:
