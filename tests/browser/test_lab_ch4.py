@@ -43,8 +43,8 @@ def test_task_gain_slider_resimulates_in_jupyterlab(browser, lab_server):  # noq
         page.locator(".jp-Notebook").first.click()
         page.locator(".lm-MenuBar-itemLabel", has_text=re.compile(r"^Run$")).click()
         page.locator(".lm-Menu-itemLabel", has_text=re.compile(r"^Run All Cells$")).click()
-        # the arena, the chapter's last code cell, prints this row once everything above it ran
-        page.get_by_text("computed torque, omega = 20 rad/s").first.wait_for(timeout=300_000)
+        # the arena, the chapter's last code cell, prints this row (in an output area, not the code) once all above ran
+        page.locator(".jp-OutputArea-output", has_text="computed torque, omega = 20 rad/s").first.wait_for(timeout=300_000)
 
         box = _kp_interact(page)
         box.scroll_into_view_if_needed()
@@ -59,8 +59,7 @@ def test_task_gain_slider_resimulates_in_jupyterlab(browser, lab_server):  # noq
         handle = box.locator(".widget-slider .noUi-handle").first
         handle.focus()
         t0 = time.time()
-        for _ in range(4):
-            handle.press("ArrowRight")
+        handle.press("ArrowRight")  # one step (0.5/s): one re-simulation and redraw
         deadline = time.time() + 60
         kp = kp0
         while time.time() < deadline:
@@ -77,6 +76,6 @@ def test_task_gain_slider_resimulates_in_jupyterlab(browser, lab_server):  # noq
         src = img.get_attribute("src")
         assert src and src != src0, "the figure was not redrawn"
         # the redraw (simulation, figure, transfer) comes back quickly; the generous bound absorbs a busy machine
-        assert elapsed < 5.0, f"the redraw took {elapsed:.1f} s"
+        assert elapsed < 3.0, f"the redraw took {elapsed:.1f} s"
     finally:
         page.close()
