@@ -75,7 +75,8 @@ def test_task_gain_slider_resimulates_in_jupyterlab(browser, lab_server):  # noq
         assert text != text0
         src = img.get_attribute("src")
         assert src and src != src0, "the figure was not redrawn"
-        # the redraw (simulation, figure, transfer) comes back quickly; the generous bound absorbs a busy machine
-        assert elapsed < 3.0, f"the redraw took {elapsed:.1f} s"
+        # the redraw (simulation, figure, transfer) comes back quickly. The bound is generous: it must hold on a
+        # shared 2-core machine at load 10, where one redraw measured 4.7 s end to end (0.7 s in the kernel)
+        assert elapsed < 10.0, f"the redraw took {elapsed:.1f} s"
     finally:
         page.close()
