@@ -21,7 +21,7 @@ from collections.abc import Callable, Sequence
 import matplotlib.pyplot as plt
 import numpy as np
 
-__all__ = ["static_build", "explore", "precomputed_player", "figure_png"]
+__all__ = ["static_build", "quick", "quick_grid", "explore", "precomputed_player", "figure_png", "compress_png"]
 
 
 def static_build() -> bool:
@@ -36,13 +36,92 @@ def static_build() -> bool:
     return os.environ.get("TWOLINK_STATIC_BUILD", "") not in ("", "0")
 
 
-def figure_png(fig, dpi: int = 80) -> str:
-    """A figure as a base64 PNG string (the figure is closed).
+def quick() -> bool:
+    """True when the reader (or a test) asked for short runs: ``TWOLINK_QUICK=1``.
+
+    The one switch the chapters read to shorten their expensive parts (fewer Monte Carlo
+    samples, fewer frames) when only "does every page still execute?" matters, as in the
+    rebuild test over several arms. The book itself is always built with it off.
+
+    Examples
+    --------
+    >>> import os
+    >>> quick() == (os.environ.get("TWOLINK_QUICK", "") not in ("", "0"))
+    True
+    >>> n_samples = 50 if quick() else 500  # how a chapter uses it
+    """
+    return os.environ.get("TWOLINK_QUICK", "") not in ("", "0")
+
+
+def quick_grid(grid: dict[str, Sequence[float]]) -> dict[str, list[float]]:
+    """The slider grid :func:`explore` precomputes: in :func:`quick` mode only each slider's two ends.
+
+    Parameters
+    ----------
+    grid : dict
+        Parameter name -> the values its slider steps through.
+
+    Examples
+    --------
+    >>> g = {"k": [1.0, 2.0, 3.0], "c": [0.5]}
+    >>> quick_grid(g) == ({"k": [1.0, 3.0], "c": [0.5]} if quick() else {"k": [1.0, 2.0, 3.0], "c": [0.5]})
+    True
+    """
+    if not quick():
+        return {k: list(v) for k, v in grid.items()}
+    return {k: list(v)[:1] + list(v)[-1:] if len(v) > 1 else list(v) for k, v in grid.items()}
+
+
+def compress_png(data: bytes, colors: int = 128) -> bytes:
+    """A smaller PNG of the same picture: ``colors`` palette colours, no dithering (plots look the same).
+
+    Returns the original bytes when the palette version is not smaller (or the image is not RGB(A)).
+
+    Parameters
+    ----------
+    data : bytes
+        A PNG file's bytes.
+    colors : int
+        Size of the palette (2 to 256); line plots need few, colour maps 128 or more.
+
+    Examples
+    --------
+    >>> fig, ax = plt.subplots(figsize=(2, 2))
+    >>> _ = ax.plot([0, 1], [0, 1])
+    >>> raw = base64.b64decode(figure_png(fig, compress=False))
+    >>> small = compress_png(raw)
+    >>> small[:4] == raw[:4] and len(small) < len(raw)
+    True
+    """
+    if not 2 <= colors <= 256:
+        raise ValueError(f"colors must be between 2 and 256, got {colors}")
+    from PIL import Image
+
+    try:
+        im = Image.open(io.BytesIO(data))
+        if im.mode not in ("RGB", "RGBA"):
+            return data
+        rgb = im.convert("RGB") if im.mode == "RGB" or im.getextrema()[3][0] == 255 else None
+    except Exception:  # not an image Pillow reads: leave it alone
+        return data
+    if rgb is None:  # real transparency: keep it (rare in plots)
+        return data
+    pal = rgb.quantize(colors=colors, method=Image.Quantize.MEDIANCUT, dither=Image.Dither.NONE)
+    out = io.BytesIO()
+    pal.save(out, format="PNG", optimize=True)
+    small = out.getvalue()
+    return small if len(small) < len(data) else data
+
+
+def figure_png(fig, dpi: int = 80, *, compress: bool = True) -> str:
+    """A figure as a base64 PNG string (the figure is closed); palette-compressed by default.
 
     Parameters
     ----------
     fig : matplotlib Figure
     dpi : int
+    compress : bool
+        Pass the PNG through :func:`compress_png` (about 3x smaller, same look).
 
     Examples
     --------
@@ -52,7 +131,8 @@ def figure_png(fig, dpi: int = 80) -> str:
     buf = io.BytesIO()
     fig.savefig(buf, format="png", dpi=dpi)
     plt.close(fig)
-    return base64.b64encode(buf.getvalue()).decode("ascii")
+    data = compress_png(buf.getvalue()) if compress else buf.getvalue()
+    return base64.b64encode(data).decode("ascii")
 
 
 def precomputed_player(
@@ -157,6 +237,7 @@ def explore(
         ``draw(**values) -> Figure``.
     grid : dict
         Parameter -> values for the precomputed player (and the live slider's default range).
+        In :func:`quick` mode the player holds only each slider's two ends (:func:`quick_grid`).
     alt : str
         Alt text template for the images, e.g. ``"step response for Kp = {Kp}"``.
     live_ranges : dict, optional
@@ -193,7 +274,7 @@ def explore(
                 fig.text(0.01, 0.005, report(**kw), fontsize=8, family="monospace", va="bottom")
             return fig
 
-        return HTML(precomputed_player(draw_with_report, grid, alt=alt, fmt=fmt, dpi=dpi))
+        return HTML(precomputed_player(draw_with_report, quick_grid(grid), alt=alt, fmt=fmt, dpi=dpi))
 
     import ipywidgets as w
 
