@@ -5,24 +5,40 @@ PYTHON ?= python3
 VENV := .venv
 PY := $(VENV)/bin/python
 STAMP := $(VENV)/.installed
-# The URL an adopter publishes the book's repository under (turns on repository, Binder and Colab buttons).
+# The URL an adopter publishes the book's repository under (turns on repository, Binder and Colab buttons;
+# run `make launch-cells REPO_URL=...` once so that the notebooks install the package from there).
 REPO_URL ?=
+# A JupyterHub to offer as a third launch button (e.g. https://hub.example.edu), with REPO_URL.
+JUPYTERHUB_URL ?=
 export TWOLINK_REPO_URL := $(REPO_URL)
+export TWOLINK_JUPYTERHUB_URL := $(JUPYTERHUB_URL)
 
-.PHONY: help setup assets book lab test lint format strip bench clean
+# The book is rebuilt only when something it is made from changed (`make test` after `make book` does not rebuild).
+BOOK := _build/html/.built
+BOOK_SOURCES := $(wildcard notebooks/*.ipynb book/*.md book/*.ipynb book/_images/* twolink/*.py twolink/*/*.py tools/*.py) \
+	_config.yml _toc.yml references.bib _assets/package-lock.json
+BUILD_VARS := _build/.build-vars
+$(shell mkdir -p _build; v='$(REPO_URL) $(JUPYTERHUB_URL)'; [ -f $(BUILD_VARS) ] && [ "$$(cat $(BUILD_VARS))" = "$$v" ] || echo "$$v" > $(BUILD_VARS))
+PDF := _build/pdf/twolink-book.pdf
+
+.PHONY: help setup assets book student pdf launch-cells lab test lint format strip bench clean
 
 help:
-	@echo "make book   - set up and build the whole book into _build/html"
-	@echo "make test   - set up and run every test (lint, unit, doctest, notebooks, browser)"
-	@echo "make lab    - JupyterLab on the notebooks"
-	@echo "make bench  - speed benchmarks (ratios against a baseline measured in the same run)"
-	@echo "make strip  - strip notebook outputs except the small checked ones"
+	@echo "make book          - set up and build the whole book into _build/html (size and time in _build/build-report.json)"
+	@echo "make test          - set up and run every test (lint, unit, doctest, notebooks, browser, student edition, PDF, launch)"
+	@echo "make student       - the student edition (solutions blanked) into _build/student/"
+	@echo "make pdf           - the whole book as one PDF: $(PDF)"
+	@echo "make launch-cells REPO_URL=...  - point every notebook's install cell at your repository"
+	@echo "make lab           - JupyterLab on the notebooks"
+	@echo "make bench         - speed benchmarks (ratios against a baseline measured in the same run) and the build report"
+	@echo "make strip         - strip notebook outputs except the small checked ones"
 
 $(STAMP): pyproject.toml requirements/constraints.txt
 	@$(PYTHON) -c 'import sys; assert sys.version_info >= (3, 11), "python3 >= 3.11 is required"'
 	test -x $(PY) || $(PYTHON) -m venv $(VENV)
 	$(PY) -m pip install --quiet --upgrade pip
 	$(PY) -m pip install --quiet -c requirements/constraints.txt -e ".[book,lab,test]"
+	$(PY) tools/jupyter_config.py >/dev/null
 	touch $@
 
 setup: $(STAMP) assets
@@ -30,8 +46,23 @@ setup: $(STAMP) assets
 assets: $(STAMP)
 	@$(PY) tools/offline_assets.py
 
-book: setup
+$(BOOK): $(STAMP) $(BOOK_SOURCES) $(BUILD_VARS)
+	@$(PY) tools/offline_assets.py
 	$(PY) tools/build_book.py
+	touch $@
+
+book: $(BOOK)
+
+student: $(STAMP)
+	$(PY) tools/student.py
+
+$(PDF): $(BOOK)
+	$(PY) tools/pdf.py --out $@
+
+pdf: $(PDF)
+
+launch-cells: $(STAMP)
+	$(PY) tools/launch_cell.py $(if $(REPO_URL),--repo-url $(REPO_URL))
 
 lab: setup
 	$(VENV)/bin/jupyter lab notebooks

@@ -12,6 +12,8 @@ dependencies:
   - ipywidgets
   - numba
   - ipykernel
+  - nbgrader
+  - pypdf
   - jupyterlab
   - pytest
   - pytest-xdist

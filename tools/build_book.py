@@ -132,6 +132,7 @@ def pre_execute(notebooks: list[Path], jobs: int = JOBS) -> dict[str, float]:
         print("the twolink package changed: emptying the execution cache")
         shutil.rmtree(CACHE)
     cache = get_cache(str(CACHE))
+    CACHE.mkdir(parents=True, exist_ok=True)
     stamp.write_text(digest)
     todo = []
     for nb_path in notebooks:

@@ -1,0 +1,108 @@
+"""Write the student edition: the chapter notebooks without their solutions (``make student``).
+
+Built from the same sources as the book, with nbgrader's own conventions and preprocessor:
+
+* every region between ``### BEGIN SOLUTION`` and ``### END SOLUTION`` in a code cell is
+  replaced by ``# YOUR CODE HERE`` (nbgrader's ``ClearSolutions`` with that ``code_stub``), so a
+  blank leaves ``None`` or a function that returns ``None`` and ``twolink.exercises.check`` says
+  "not yet" until the student fills it in;
+* markdown cells tagged ``solution`` (the ``:::{dropdown} Solution`` explanations) are removed
+  (nbconvert's ``TagRemovePreprocessor``);
+* outputs are cleared; the launch cell stays, so the edition runs on Binder/Colab/JupyterHub.
+
+Writes ``_build/student/<folder>/<notebook>.ipynb`` for every notebook of ``notebooks/`` and
+``book/`` (only those that have something to blank or drop are changed beyond their outputs).
+
+Usage: ``python tools/student.py [--out DIR] [NOTEBOOK ...]``.
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from pathlib import Path
+
+import nbformat
+
+ROOT = Path(__file__).resolve().parents[1]
+OUT = ROOT / "_build" / "student"
+BEGIN, END = "### BEGIN SOLUTION", "### END SOLUTION"
+STUB = "# YOUR CODE HERE"
+SOLUTION_TAG = "solution"
+
+
+def _preprocessors():
+    from nbconvert.preprocessors import ClearOutputPreprocessor, TagRemovePreprocessor
+    from nbgrader.preprocessors import ClearSolutions
+
+    return [
+        TagRemovePreprocessor(remove_cell_tags={SOLUTION_TAG}, enabled=True),
+        ClearSolutions(code_stub={"python": STUB}, enforce_metadata=False),
+        ClearOutputPreprocessor(),
+    ]
+
+
+def student_notebook(nb: nbformat.NotebookNode) -> nbformat.NotebookNode:
+    """The student edition of one notebook (a new object; ``nb`` is not changed)."""
+    out = nbformat.reads(nbformat.writes(nb), as_version=4)
+    out.metadata.setdefault("kernelspec", {"name": "python3", "display_name": "Python 3", "language": "python"})
+    resources: dict = {}
+    for pre in _preprocessors():
+        out, resources = pre.preprocess(out, resources)
+    for cell in out.cells:
+        cell.get("metadata", {}).pop("nbgrader", None)  # we do not use nbgrader's grade ids
+    return out
+
+
+def solution_regions(source: str) -> list[str]:
+    """The marked solution regions of a cell's source, markers included, in order."""
+    regions, current = [], None
+    for line in source.splitlines(keepends=True):
+        if BEGIN in line:
+            current = [line]
+        elif current is not None:
+            current.append(line)
+            if END in line:
+                regions.append("".join(current))
+                current = None
+    return regions
+
+
+def paste_back(student_source: str, teacher_source: str) -> str:
+    """The student's cell with each ``# YOUR CODE HERE`` stub replaced by the teacher's region, in order."""
+    regions = [r.rstrip("\n") for r in solution_regions(teacher_source)]
+    lines, k = [], 0
+    for line in student_source.splitlines():
+        if line.strip() == STUB and k < len(regions):
+            lines.extend(regions[k].splitlines())  # the region keeps its own indentation
+            k += 1
+        else:
+            lines.append(line)
+    return "\n".join(lines)
+
+
+def notebooks() -> list[Path]:
+    return sorted([*(ROOT / "notebooks").glob("*.ipynb"), *(ROOT / "book").glob("*.ipynb")])
+
+
+def main(argv: list[str]) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--out", type=Path, default=OUT)
+    ap.add_argument("paths", nargs="*", type=Path)
+    args = ap.parse_args(argv)
+    paths = args.paths or notebooks()
+    n_blank = n_drop = 0
+    for path in paths:
+        nb = nbformat.read(path, as_version=4)
+        n_blank += sum(len(solution_regions(c.source)) for c in nb.cells if c.cell_type == "code")
+        n_drop += sum(SOLUTION_TAG in c.get("metadata", {}).get("tags", []) for c in nb.cells)
+        rel = path.resolve().relative_to(ROOT) if path.resolve().is_relative_to(ROOT) else Path(path.name)
+        target = args.out / rel
+        target.parent.mkdir(parents=True, exist_ok=True)
+        nbformat.write(student_notebook(nb), target)
+    print(f"student edition: {len(paths)} notebooks in {args.out} ({n_blank} solution regions blanked, {n_drop} solution cells removed)")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main(sys.argv[1:]))
