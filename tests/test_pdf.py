@@ -1,0 +1,79 @@
+"""``make pdf``: the whole book in one PDF, with every chapter, typeset math and an outline.
+
+Reads ``_build/pdf/twolink-book.pdf`` (``make test`` makes it after the book) or makes it from the
+built site when it is missing or older than the site. Text comes from poppler's ``pdftotext``.
+"""
+
+from __future__ import annotations
+
+import shutil
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+from tests.browser.conftest import CHROMIUM, IN_CI
+
+ROOT = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(ROOT / "tools"))
+import pdf  # noqa: E402
+
+HTML = ROOT / "_build" / "html"
+PDF = ROOT / "_build" / "pdf" / "twolink-book.pdf"
+pytestmark = [pytest.mark.browser, pytest.mark.slow]
+
+
+def _need(what: bool, msg: str):
+    if not what:
+        if IN_CI:
+            pytest.fail(msg)
+        pytest.skip(msg)
+
+
+@pytest.fixture(scope="module")
+def book_pdf() -> Path:
+    _need((HTML / "index.html").exists(), "the book is not built: run `make book` first")
+    _need(Path(CHROMIUM).exists() or shutil.which(CHROMIUM) is not None, f"no Chromium at {CHROMIUM}")
+    _need(shutil.which("pdftotext") is not None, "pdftotext missing (apt-get install poppler-utils)")
+    if not PDF.exists() or PDF.stat().st_mtime < (HTML / "index.html").stat().st_mtime:
+        assert pdf.main(["--html", str(HTML), "--out", str(PDF)]) == 0
+    return PDF
+
+
+def text_of(path: Path) -> str:
+    return subprocess.run(["pdftotext", "-layout", str(path), "-"], capture_output=True, text=True, check=True).stdout
+
+
+def test_pdf_holds_every_chapter_with_typeset_math(book_pdf):
+    from pypdf import PdfReader
+
+    reader = PdfReader(book_pdf)
+    text = text_of(book_pdf)
+    outline = [getattr(o, "title", None) for o in reader.outline if not isinstance(o, list)]
+    pages = [rel for rel, _ in pdf.toc_pages() if rel not in pdf.SKIP]
+    assert len(outline) == len(pages) + 1, f"outline {outline} vs pages {pages}"  # + "Contents"
+    flat = " ".join(text.split())
+    for title in outline[1:]:
+        assert " ".join(title.split())[:30] in flat, f"chapter {title!r} is not in the PDF text"
+    for raw in ("$$", "\\begin", "\\frac"):
+        assert raw not in text, f"raw TeX {raw!r} in the PDF: math was not typeset"
+    assert len(reader.pages) > 5 * len(pages) // 2
+    assert "Contents" in text[:3000], "no table of contents page"
+
+
+def test_pdf_has_figures_and_equation_numbers(book_pdf):
+    from pypdf import PdfReader
+
+    reader = PdfReader(book_pdf)
+    images = sum(len(p.images) for p in reader.pages[: min(len(reader.pages), 80)])
+    assert images >= 10, f"only {images} images in the first pages"
+    text = text_of(book_pdf)
+    assert any(f"({n})" in text for n in range(1, 20)), "no numbered equation (n) in the text"
+
+
+def test_pdf_outline_has_sections(book_pdf):
+    from pypdf import PdfReader
+
+    nested = [o for o in PdfReader(book_pdf).outline if isinstance(o, list)]
+    assert nested and sum(len(n) for n in nested) >= 10, "the chapters' sections are not in the PDF outline"
