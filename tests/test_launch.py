@@ -64,7 +64,9 @@ def test_launch_cell_is_inserted_once_and_updated(tmp_path):
     assert launch_cell.install_source_of(nb_path) == f"git+{URL}"
     other = json.loads(src.read_text())["cells"]
     assert [c["source"] for c in nb["cells"][1:]] == [c["source"] for c in other if not launch_cell._is_launch_cell(c)]
-    strip = subprocess.run([sys.executable, str(ROOT / "tools" / "strip_outputs.py"), "--check", str(nb_path)], capture_output=True)
+    strip = subprocess.run(
+        [sys.executable, str(ROOT / "tools" / "strip_outputs.py"), "--check", str(nb_path)], capture_output=True
+    )
     assert strip.returncode == 0, "the tool must store the notebook stripped"
     assert launch_cell.main(["--repo-url", "https://github.com/fork/twolink-book", str(nb_path)]) == 0
     assert launch_cell.install_source_of(nb_path) == "git+https://github.com/fork/twolink-book"
@@ -84,7 +86,10 @@ def test_binder_installs_the_package_and_lists_the_runtime_dependencies():
 
     env = yaml.safe_load((ROOT / "binder" / "environment.yml").read_text())
     names = {re.split(r"[<>=!\[ ]", d, maxsplit=1)[0] for d in env["dependencies"] if isinstance(d, str)}
-    runtime = {re.split(r"[<>=!\[ ;]", d, maxsplit=1)[0] for d in tomllib.loads((ROOT / "pyproject.toml").read_text())["project"]["dependencies"]}
+    runtime = {
+        re.split(r"[<>=!\[ ;]", d, maxsplit=1)[0]
+        for d in tomllib.loads((ROOT / "pyproject.toml").read_text())["project"]["dependencies"]
+    }
     assert runtime <= names and "jupyterlab" in names
     post = (ROOT / "binder" / "postBuild").read_text()
     assert "pip install" in post and "--no-deps" in post and os.access(ROOT / "binder" / "postBuild", os.X_OK)
@@ -96,7 +101,11 @@ def test_a_launch_installs_twolink_and_runs_the_first_cells(tmp_path):
     venv = tmp_path / "venv"
     subprocess.run([sys.executable, "-m", "venv", "--without-pip", str(venv)], check=True)
     py = venv / "bin" / "python"
-    site = Path(subprocess.run([py, "-c", "import sysconfig; print(sysconfig.get_paths()['purelib'])"], capture_output=True, text=True, check=True).stdout.strip())
+    site = Path(
+        subprocess.run(
+            [py, "-c", "import sysconfig; print(sysconfig.get_paths()['purelib'])"], capture_output=True, text=True, check=True
+        ).stdout.strip()
+    )
     (site / "main-venv.pth").write_text(sysconfig.get_paths()["purelib"] + "\n")  # a path line: .pth files there do not run
     env = {k: v for k, v in os.environ.items() if k not in ("PYTHONPATH", "VIRTUAL_ENV")}
     env.update(TWOLINK_PIP_SOURCE=str(source), PIP_NO_INDEX="1", PIP_NO_BUILD_ISOLATION="0", PIP_DISABLE_PIP_VERSION_CHECK="1")
@@ -113,7 +122,18 @@ def test_a_launch_installs_twolink_and_runs_the_first_cells(tmp_path):
     run_dir.mkdir()
     nbformat.write(nb, run_dir / "chapter.ipynb")
     proc = subprocess.run(
-        [py, "-m", "nbconvert", "--to", "notebook", "--execute", "--ExecutePreprocessor.timeout=300", "--output", "out.ipynb", "chapter.ipynb"],
+        [
+            py,
+            "-m",
+            "nbconvert",
+            "--to",
+            "notebook",
+            "--execute",
+            "--ExecutePreprocessor.timeout=300",
+            "--output",
+            "out.ipynb",
+            "chapter.ipynb",
+        ],
         cwd=run_dir,
         env=env,
         capture_output=True,

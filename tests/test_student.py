@@ -106,8 +106,15 @@ def needed_cells(sources: list[str], targets: list[int]) -> list[int]:
     modules = set()  # np.sin(...) does not change np
     for src in sources:
         try:
-            modules |= {(a.asname or a.name).split(".")[0] for n in ast.walk(ast.parse(_code(src))) if isinstance(n, ast.Import) for a in n.names}
-            modules |= {a.asname or a.name for n in ast.walk(ast.parse(_code(src))) if isinstance(n, ast.ImportFrom) for a in n.names}
+            modules |= {
+                (a.asname or a.name).split(".")[0]
+                for n in ast.walk(ast.parse(_code(src)))
+                if isinstance(n, ast.Import)
+                for a in n.names
+            }
+            modules |= {
+                a.asname or a.name for n in ast.walk(ast.parse(_code(src))) if isinstance(n, ast.ImportFrom) for a in n.names
+            }
         except SyntaxError:
             pass
     for i in reversed(range(len(sources))):
@@ -139,7 +146,9 @@ def run_student_edition(teacher_path: Path) -> list[str]:
     def execute(indices: list[int]) -> None:
         cells = [nbformat.from_dict(dict(code[i])) for i in indices]
         run_nb = new_notebook(cells=cells, metadata=nb.metadata)
-        client = NotebookClient(run_nb, timeout=600, kernel_name="python3", resources={"metadata": {"path": str(teacher_path.parent)}})
+        client = NotebookClient(
+            run_nb, timeout=600, kernel_name="python3", resources={"metadata": {"path": str(teacher_path.parent)}}
+        )
         with client.setup_kernel():
             for k, i in enumerate(indices):
                 client.execute_cell(run_nb.cells[k], k)
@@ -155,7 +164,9 @@ def run_student_edition(teacher_path: Path) -> list[str]:
                 done = _text(pasted.outputs)
                 for ex_id in ids:
                     if not re.search(rf"Exercise {re.escape(ex_id)} \([^\n]*\): correct\.", done):
-                        problems.append(f"{teacher_path.name} exercise {ex_id}: the pasted-back solution is not 'correct': {done!r}")
+                        problems.append(
+                            f"{teacher_path.name} exercise {ex_id}: the pasted-back solution is not 'correct': {done!r}"
+                        )
 
     sources = [c.source for c in code]
     try:

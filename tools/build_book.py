@@ -16,8 +16,9 @@ jupyter-cache that jupyter-book's ``execute_notebooks: cache`` mode reads; Sphin
 from the cache. The cache is emptied whenever a file of the ``twolink`` package changes, so a
 changed parameter always re-executes every chapter; an unchanged notebook is not executed twice.
 
-After the build the site is slimmed (``slim_site``): inline and written PNGs get a palette
-(same look, about a third of the size), source maps and unused translations are removed.
+The PNGs of the executed outputs (figures, animation frames) get a palette before they are cached
+(same look, about a third of the size); after the build ``slim_site`` does the same for any
+PNG left (pages executed by Sphinx itself) and removes source maps and unused translations.
 ``_build/build-report.json`` records the execution times and the site's sizes.
 
 Extra ``jupyter-book build`` arguments may follow on the command line.
@@ -117,7 +118,26 @@ def _execute(path: str) -> tuple[str, object, float, str | None]:
     t0 = time.perf_counter()
     result = single_nb_execution(nb, cwd=str(Path(path).parent), timeout=TIMEOUT, allow_errors=False, meta_override=True)
     err = None if result.err is None else (result.exc_string or repr(result.err))
+    if err is None:
+        compress_outputs(nb)
     return path, nb, time.perf_counter() - t0, err
+
+
+def compress_outputs(nb) -> None:
+    """Palette-compress the PNGs of an executed notebook's outputs in place (figures, animation frames)."""
+    from twolink.widgets import compress_png
+
+    for cell in nb.cells:
+        for out in cell.get("outputs", []):
+            data = out.get("data", {})
+            if "image/png" in data:
+                raw = base64.b64decode("".join(data["image/png"]))
+                small = compress_png(raw)
+                if small is not raw:
+                    data["image/png"] = base64.b64encode(small).decode("ascii")
+            html = data.get("text/html")
+            if html and "data:image/png;base64," in "".join(html):
+                data["text/html"] = _INLINE_PNG.sub(_shrink_b64, "".join(html))
 
 
 def pre_execute(notebooks: list[Path], jobs: int = JOBS) -> dict[str, float]:
@@ -157,7 +177,9 @@ def pre_execute(notebooks: list[Path], jobs: int = JOBS) -> dict[str, float]:
                 errors.append(f"{path}:\n{err}")
                 print(f"  {name}: FAILED after {seconds:.1f} s", flush=True)
                 continue
-            cache.cache_notebook_bundle(CacheBundleIn(nb, path, data={"execution_seconds": seconds}), check_validity=False, overwrite=True)
+            cache.cache_notebook_bundle(
+                CacheBundleIn(nb, path, data={"execution_seconds": seconds}), check_validity=False, overwrite=True
+            )
             times[name] = round(seconds, 1)
             print(f"  {name}: {seconds:.1f} s", flush=True)
     times_file.write_text(json.dumps({**before, **times}, indent=1))

@@ -156,7 +156,7 @@ def build_pdf(html_dir: Path, out: Path) -> Path:
     n_front = 2
     for _ in range(2):
         start, entries = n_front + 1, []
-        for (rel, part), info, reader in zip(toc, printed, readers):
+        for (_rel, part), info, reader in zip(toc, printed, readers):
             entries.append((info["title"], part, start))
             start += len(reader.pages)
         front = PdfReader(io.BytesIO(_print_html(_front_matter(cfg.get("title", "The book"), entries))))

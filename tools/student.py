@@ -100,7 +100,9 @@ def main(argv: list[str]) -> int:
         target = args.out / rel
         target.parent.mkdir(parents=True, exist_ok=True)
         nbformat.write(student_notebook(nb), target)
-    print(f"student edition: {len(paths)} notebooks in {args.out} ({n_blank} solution regions blanked, {n_drop} solution cells removed)")
+    print(
+        f"student edition: {len(paths)} notebooks in {args.out} ({n_blank} solution regions blanked, {n_drop} solution cells removed)"
+    )
     return 0
 
 
