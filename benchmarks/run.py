@@ -44,7 +44,27 @@ def main(argv: list[str]) -> int:
         mod = importlib.import_module(path.stem)
         print(f"== {path.stem}")
         results[path.stem] = mod.main(quick=args.quick)
+    build_report()
     return 0
+
+
+def build_report(path: Path = HERE.parent / "_build" / "build-report.json") -> dict | None:
+    """Print the last book build's times and sizes (written by ``tools/build_book.py``)."""
+    import json
+
+    print("== book build (last `make book`)")
+    if not path.exists():
+        print("no build report: run `make book` first")
+        return None
+    rep = json.loads(path.read_text())
+    limits = rep.get("limits_bytes", {})
+    print(f"build {rep['build_wall_seconds']:.0f} s wall, of which executing notebooks {rep['execution_wall_seconds']:.0f} s")
+    for name, seconds in sorted((rep.get("last_execution_seconds") or rep.get("executed_seconds", {})).items()):
+        print(f"  {name}: {seconds:.1f} s (last execution{'' if name in rep.get('executed_seconds', {}) else ', cached since'})")
+    print(f"site {rep['site_bytes'] / 1e6:.1f} MB (limit {limits.get('site', 0) / 1e6:.0f} MB)")
+    for page, size in list(rep.get("heaviest_pages_bytes", {}).items())[:5]:
+        print(f"  {page}: {size / 1e6:.2f} MB (limit {limits.get('page', 0) / 1e6:.0f} MB)")
+    return rep
 
 
 if __name__ == "__main__":

@@ -299,8 +299,10 @@ def main(argv: list[str]) -> int:
     html = OUT / "html"
     slim_site(html)
     sizes = site_sizes(html)
+    times_file = CACHE / "execution-times.json"
     report = {
         "executed_seconds": exec_times,
+        "last_execution_seconds": json.loads(times_file.read_text()) if times_file.exists() else {},
         "execution_wall_seconds": round(t_exec, 1),
         "build_wall_seconds": round(time.perf_counter() - t_start, 1),
         "site_bytes": sizes["total_bytes"],
