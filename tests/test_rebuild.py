@@ -8,8 +8,9 @@ executes every notebook of the book against that copy, as the book build does
 
 This is the most expensive test of ``make test``, so it runs in quick mode (``TWOLINK_QUICK=1``,
 read by the chapters only through :func:`twolink.widgets.quick`: fewer Monte Carlo samples and
-frames, the sliders' two ends only) and executes the notebooks of all arms two at a time, the
-longest first. ``TWOLINK_REBUILD_ARMS=m2_2kg,light`` runs only some arms.
+frames, the sliders' two ends only), caps the animations at their first frames (a ``matplotlibrc``
+in the copy sets ``animation.embed_limit``) and executes the notebooks of all arms two at a time,
+the longest first. ``TWOLINK_REBUILD_ARMS=m2_2kg,light`` runs only some arms.
 """
 
 from __future__ import annotations
@@ -30,6 +31,9 @@ from tests.arms import ARMS
 ROOT = Path(__file__).resolve().parents[1]
 ALL_ARMS: dict[str, dict[str, float]] = {"m2_2kg": {"m2": 2.0}, **ARMS}
 JOBS = int(os.environ.get("TWOLINK_REBUILD_JOBS", "2"))
+# Animations are the slowest thing a chapter renders, and this test checks execution, not pictures:
+# past this many MB matplotlib's jshtml writer stops rendering frames (it logs that it stopped).
+ANIMATION_MB = 0.2
 # rough relative cost, to start the long notebooks first (any order is correct)
 COST = {"01": 3, "02": 2, "03": 3, "04": 3, "05": 4}
 
@@ -50,6 +54,8 @@ def copy_with_arm(dest: Path, arm: dict[str, float]) -> Path:
         src, n = re.subn(rf"^(    {name}: float = )[-+0-9.eE]+", rf"\g<1>{float(value)!r}", src, count=1, flags=re.M)
         assert n == 1, f"no default for {name} in twolink/params.py"
     params.write_text(src)
+    for folder in ("notebooks", "book"):  # matplotlib reads ./matplotlibrc: animations keep only their first frames
+        (dest / folder / "matplotlibrc").write_text(f"animation.embed_limit: {ANIMATION_MB}\n")
     return dest
 
 

@@ -168,7 +168,8 @@ def run_student_edition(teacher_path: Path) -> list[str]:
                             f"{teacher_path.name} exercise {ex_id}: the pasted-back solution is not 'correct': {done!r}"
                         )
 
-    sources = [c.source for c in code]
+    # the pasted-back solutions run too: their names count
+    sources = [teacher_code[i].source if i in exercises else c.source for i, c in enumerate(code)]
     try:
         execute(needed_cells(sources, exercises))
     except CellExecutionError as exc:
