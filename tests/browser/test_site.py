@@ -183,3 +183,21 @@ def test_site_has_logo_and_favicon(built_site):
     assert 'rel="icon"' in intro and "favicon.svg" in intro
     assert "logo.svg" in intro
     assert html
+
+
+def test_sidebar_shows_core_path_and_going_further(built_site):
+    """Every chapter with "Going further" sections lists them, after a "Core path" link, in the sidebar."""
+    bad = []
+    for rel in [p for p in PAGES if p.startswith("notebooks/")]:
+        html = (built_site / rel).read_text()
+        further = re.findall(r'<h2>(Going further[^<]*)<a class="headerlink" href="#([^"]+)"', html)
+        if not further:
+            continue
+        split = re.search(r'<ul class="twolink-split">(.*?)</ul>', html, re.S)
+        if not split or "Core path" not in split.group(1):
+            bad.append(f"{rel}: no core path / going further split in the sidebar")
+            continue
+        for _title, anchor in further:
+            if f"#{anchor}" not in split.group(1):
+                bad.append(f"{rel}: sidebar lacks the section #{anchor}")
+    assert not bad, "\n".join(bad)
