@@ -160,7 +160,7 @@ def pre_execute(notebooks: list[Path], jobs: int = JOBS) -> dict[str, float]:
             cache.match_cache_notebook(nbformat.read(nb_path, as_version=4))
         except KeyError:
             todo.append(nb_path)
-    times_file = CACHE / "execution-times.json"
+    times_file = OUT / "execution-times.json"  # outside the cache: it survives the cache being emptied
     before = json.loads(times_file.read_text()) if times_file.exists() else {}
     todo.sort(key=lambda p: -before.get(p.name, 60.0))
     times: dict[str, float] = {}
@@ -299,7 +299,7 @@ def main(argv: list[str]) -> int:
     html = OUT / "html"
     slim_site(html)
     sizes = site_sizes(html)
-    times_file = CACHE / "execution-times.json"
+    times_file = OUT / "execution-times.json"  # outside the cache: it survives the cache being emptied
     report = {
         "executed_seconds": exec_times,
         "last_execution_seconds": json.loads(times_file.read_text()) if times_file.exists() else {},
