@@ -1,9 +1,18 @@
-r"""Symbolic derivation of the equations of motion with sympy (Chapter 1).
+r"""Symbolic derivation of the equations of motion with sympy (Chapter 1), one function per step.
 
-The steps follow the course: DH table -> homogeneous transforms -> centre-of-mass positions ->
-centre-of-mass Jacobians -> inertia matrix :math:`A = \sum_i m_i J_{v_i}^T J_{v_i} + J_{\omega_i}^T I_i J_{\omega_i}`
--> Christoffel symbols :math:`b_{i,jk} = \tfrac12 (a_{ijk} + a_{ikj} - a_{jki})` -> :math:`B, C`
--> :math:`G = \sum_i J_{v_i}^T (-m_i g \hat Y_0)`.
+The steps follow the course, and Chapter 1 calls them one by one:
+
+1. :data:`DH_TABLE` and :func:`dh_transform` -> :func:`chain_transforms` (:math:`{}^0_iT`);
+2. :func:`com_positions` (centres of mass in frame {0});
+3. :func:`com_jacobians` (:math:`J_{v_i}` and :math:`J_{\omega_i}`);
+4. :func:`inertia_matrix`: :math:`A = \sum_i m_i J_{v_i}^T J_{v_i} + J_{\omega_i}^T I_i J_{\omega_i}`;
+5. :func:`christoffel_symbols`: :math:`b_{i,jk} = \tfrac12 (a_{ijk} + a_{ikj} - a_{jki})`;
+6. :func:`coriolis_centrifugal`: :math:`B` and :math:`C` from the symbols;
+7. :func:`potential_energy` and :func:`gravity_vector`: :math:`G = \partial V / \partial q`.
+
+:func:`derive` chains the same functions in one call (cached) and returns an
+:class:`EquationsOfMotion`. The tests compare it with the steps, with an independent
+``sympy.physics.mechanics`` Lagrangian derivation and with :mod:`twolink.dynamics`.
 
 Examples
 --------
@@ -19,11 +28,29 @@ from functools import lru_cache
 
 import sympy as sp
 
-__all__ = ["DH_TABLE", "dh_transform", "EquationsOfMotion", "derive", "lambdify_dynamics", "latex", "LATEX_NAMES"]
+__all__ = [
+    "DH_TABLE",
+    "dh_transform",
+    "chain_transforms",
+    "com_positions",
+    "com_jacobians",
+    "end_effector_jacobian",
+    "inertia_matrix",
+    "christoffel_symbols",
+    "coriolis_centrifugal",
+    "potential_energy",
+    "gravity_vector",
+    "EquationsOfMotion",
+    "derive",
+    "lambdify_dynamics",
+    "latex",
+    "LATEX_NAMES",
+]
 
 q1, q2, qd1, qd2 = sp.symbols("q1 q2 qd1 qd2", real=True)
 L1, L2, m1, m2, rc1, rc2, I1, I2, g = sp.symbols("L1 L2 m1 m2 rc1 rc2 I1 I2 g", positive=True)
 SYMBOLS = {s.name: s for s in (q1, q2, qd1, qd2, L1, L2, m1, m2, rc1, rc2, I1, I2, g)}
+Q = sp.Matrix([q1, q2])
 
 #: The report's DH table (Craig's modified convention): rows ``(a_{i-1}, alpha_{i-1}, d_i, theta_i)``
 #: for frames 1, 2, 3 and E (3 and E only align the end-effector frame).
@@ -63,6 +90,233 @@ def dh_transform(a, alpha, d, theta) -> sp.Matrix:
     )
 
 
+def chain_transforms(table=DH_TABLE) -> tuple:
+    r"""The transforms :math:`{}^0_iT = {}^0_1T\,{}^1_2T \cdots {}^{i-1}_iT` of every row of a DH table.
+
+    Parameters
+    ----------
+    table : sequence of 4-tuples
+        DH rows ``(a_{i-1}, alpha_{i-1}, d_i, theta_i)``; default :data:`DH_TABLE`.
+
+    Returns
+    -------
+    tuple of sympy.Matrix
+        One 4x4 transform from frame {0} per row (for the course: :math:`{}^0_1T, {}^0_2T, {}^0_3T, {}^0_ET`).
+
+    Examples
+    --------
+    >>> T01, T02, T03, T0E = chain_transforms()
+    >>> T02[:2, 3].T
+    Matrix([[L1*cos(q1), L1*sin(q1)]])
+    """
+    T, out = sp.eye(4), []
+    for row in table:
+        T = sp.simplify(T * dh_transform(*row))
+        out.append(T)
+    return tuple(out)
+
+
+def com_positions(transforms) -> tuple:
+    r"""Centre-of-mass positions in frame {0}: :math:`r_{ci} = {}^0_iT\,[r_{ci}, 0, 0, 1]^T` (on link i's X axis).
+
+    Parameters
+    ----------
+    transforms : sequence of sympy.Matrix
+        :math:`{}^0_1T, {}^0_2T, \ldots` from :func:`chain_transforms` (the first two are used).
+
+    Returns
+    -------
+    tuple of sympy.Matrix
+        ``(r_c1, r_c2)``, 3-vectors.
+
+    Examples
+    --------
+    >>> r1, r2 = com_positions(chain_transforms())
+    >>> r2[0]
+    L1*cos(q1) + rc2*cos(q1 + q2)
+    """
+    return tuple(sp.simplify((T * sp.Matrix([rc, 0, 0, 1]))[:3, 0]) for T, rc in zip(transforms[:2], (rc1, rc2)))
+
+
+def _angular_jacobian(transforms, link: int) -> sp.Matrix:
+    """3x2 angular-velocity Jacobian of link ``link`` (1-based): joint j <= link turns it about Z_j."""
+    cols = [transforms[j][:3, 2] if j < link else sp.zeros(3, 1) for j in range(2)]
+    return sp.Matrix.hstack(*cols)
+
+
+def com_jacobians(r_com, transforms) -> tuple:
+    r"""The 6x2 centre-of-mass Jacobians :math:`[J_{v_i}; J_{\omega_i}]` of both links.
+
+    :math:`J_{v_i} = \partial r_{ci} / \partial q`; column j of :math:`J_{\omega_i}` is the joint axis
+    :math:`\hat Z_j` (third column of :math:`{}^0_jT`) for the joints j <= i that move link i, else zero.
+
+    Parameters
+    ----------
+    r_com : pair of sympy.Matrix
+        Centre-of-mass positions from :func:`com_positions`.
+    transforms : sequence of sympy.Matrix
+        :math:`{}^0_1T, {}^0_2T, \ldots` from :func:`chain_transforms`.
+
+    Returns
+    -------
+    tuple of sympy.Matrix
+        ``(J_c1, J_c2)``, each 6x2 (linear rows 0-2, angular rows 3-5).
+
+    Examples
+    --------
+    >>> T = chain_transforms()
+    >>> J1, J2 = com_jacobians(com_positions(T), T)
+    >>> J1[:2, :]
+    Matrix([
+    [-rc1*sin(q1), 0],
+    [ rc1*cos(q1), 0]])
+    """
+    return tuple(sp.Matrix.vstack(r.jacobian(Q), _angular_jacobian(transforms, i + 1)) for i, r in enumerate(r_com))
+
+
+def end_effector_jacobian(transforms) -> sp.Matrix:
+    r"""The 6x2 end-effector Jacobian (linear rows: :math:`\partial p_E / \partial q`, :math:`p_E` the last column of :math:`{}^0_ET`).
+
+    Parameters
+    ----------
+    transforms : sequence of sympy.Matrix
+        From :func:`chain_transforms`; the last one is :math:`{}^0_ET`.
+
+    Examples
+    --------
+    >>> J = end_effector_jacobian(chain_transforms())
+    >>> sp.simplify(J[:2, :].det())
+    L1*L2*sin(q2)
+    """
+    p_end = sp.simplify(transforms[-1][:3, 3])
+    return sp.Matrix.vstack(p_end.jacobian(Q), _angular_jacobian(transforms, 2))
+
+
+def inertia_matrix(J_com) -> sp.Matrix:
+    r"""Inertia matrix :math:`A(q) = \sum_i m_i J_{v_i}^T J_{v_i} + J_{\omega_i}^T I_{ci} J_{\omega_i}`.
+
+    :math:`I_{ci} = \operatorname{diag}(0, 0, I_i)` about the centre of mass (the course sets
+    :math:`I_{xx} = I_{yy} = 0`).
+
+    Parameters
+    ----------
+    J_com : pair of sympy.Matrix
+        The 6x2 COM Jacobians from :func:`com_jacobians`.
+
+    Returns
+    -------
+    sympy.Matrix
+        2x2, symmetric; each entry collected in :math:`m_2`.
+
+    Examples
+    --------
+    >>> T = chain_transforms()
+    >>> A = inertia_matrix(com_jacobians(com_positions(T), T))
+    >>> A[1, 1]
+    I2 + m2*rc2**2
+    """
+    A = sp.zeros(2, 2)
+    for J, m, inertia in zip(J_com, (m1, m2), (I1, I2)):
+        Jv, Jw = J[:3, :], J[3:, :]
+        A += m * Jv.T * Jv + Jw.T * sp.diag(0, 0, inertia) * Jw
+    return sp.simplify(A).applyfunc(lambda e: sp.collect(sp.expand(e), m2))
+
+
+def christoffel_symbols(A) -> dict:
+    r"""Christoffel symbols of the first kind, :math:`b_{i,jk} = \tfrac12 (a_{ijk} + a_{ikj} - a_{jki})`, :math:`a_{ijk} = \partial a_{ij}/\partial q_k`.
+
+    Parameters
+    ----------
+    A : sympy.Matrix
+        The 2x2 inertia matrix (:func:`inertia_matrix`).
+
+    Returns
+    -------
+    dict
+        ``(i, j, k) -> b_{i,jk}`` with 1-based indices (eight entries).
+
+    Examples
+    --------
+    >>> b = christoffel_symbols(derive().A)
+    >>> b[(2, 1, 1)]
+    L1*m2*rc2*sin(q2)
+    """
+    b = {}
+    for i in range(2):
+        for j in range(2):
+            for k in range(2):
+                b[(i + 1, j + 1, k + 1)] = sp.simplify(
+                    sp.Rational(1, 2) * (sp.diff(A[i, j], Q[k]) + sp.diff(A[i, k], Q[j]) - sp.diff(A[j, k], Q[i]))
+                )
+    return b
+
+
+def coriolis_centrifugal(christoffel) -> tuple:
+    r"""The Coriolis vector :math:`B` and the centrifugal matrix :math:`C` (report eqs. 13-14) from the Christoffel symbols.
+
+    :math:`B = [2 b_{1,12}, 2 b_{2,12}]^T` multiplies :math:`\dot q_1 \dot q_2`;
+    :math:`C = \begin{pmatrix} b_{1,11} & b_{1,22} \\ b_{2,11} & b_{2,22} \end{pmatrix}` multiplies
+    :math:`[\dot q_1^2, \dot q_2^2]^T`.
+
+    Parameters
+    ----------
+    christoffel : dict
+        ``(i, j, k) -> b_{i,jk}`` from :func:`christoffel_symbols`.
+
+    Returns
+    -------
+    (sympy.Matrix, sympy.Matrix)
+        ``B`` (2x1) and ``C`` (2x2).
+
+    Examples
+    --------
+    >>> B, C = coriolis_centrifugal(christoffel_symbols(derive().A))
+    >>> B.T
+    Matrix([[-2*L1*m2*rc2*sin(q2), 0]])
+    """
+    b = christoffel
+    B = sp.Matrix([2 * b[(1, 1, 2)], 2 * b[(2, 1, 2)]])
+    C = sp.Matrix([[b[(1, 1, 1)], b[(1, 2, 2)]], [b[(2, 1, 1)], b[(2, 2, 2)]]])
+    return B, C
+
+
+def potential_energy(r_com) -> sp.Expr:
+    r"""Potential energy :math:`V = g \sum_i m_i\, y_{ci}` (gravity along :math:`-Y_0`; :math:`V = 0` on :math:`X_0`).
+
+    Parameters
+    ----------
+    r_com : pair of sympy.Matrix
+        Centre-of-mass positions from :func:`com_positions`.
+
+    Examples
+    --------
+    >>> potential_energy(com_positions(chain_transforms()))
+    g*(m1*rc1*sin(q1) + m2*(L1*sin(q1) + rc2*sin(q1 + q2)))
+    """
+    return g * (m1 * r_com[0][1] + m2 * r_com[1][1])
+
+
+def gravity_vector(V) -> sp.Matrix:
+    r"""Gravity torques :math:`G(q) = \partial V / \partial q` (report eq. 15).
+
+    Parameters
+    ----------
+    V : sympy expression
+        Potential energy as a function of :math:`q_1, q_2` (:func:`potential_energy`).
+
+    Returns
+    -------
+    sympy.Matrix
+        2x1.
+
+    Examples
+    --------
+    >>> gravity_vector(potential_energy(com_positions(chain_transforms())))[1]
+    g*m2*rc2*cos(q1 + q2)
+    """
+    return sp.simplify(sp.Matrix([V]).jacobian(Q).T)
+
+
 @dataclass(frozen=True)
 class EquationsOfMotion:
     """The symbolic pieces of :math:`\\tau = A\\ddot q + B\\dot q_1\\dot q_2 + C[\\dot q_1^2, \\dot q_2^2]^T + G`.
@@ -83,6 +337,8 @@ class EquationsOfMotion:
         ``(i, j, k) -> b_{i,jk}`` (1-based).
     symbols : dict
         Name -> sympy symbol.
+    V : sympy expression
+        Potential energy.
 
     Examples
     --------
@@ -100,56 +356,49 @@ class EquationsOfMotion:
     C: sp.Matrix  # 2x2
     G: sp.Matrix  # 2x1
     symbols: dict
+    V: sp.Expr = sp.S.Zero
 
     def tau(self) -> sp.Matrix:
-        """Joint torques as functions of ``q, qd, qdd`` (no friction)."""
+        """Joint torques as functions of ``q, qd, qdd`` (no friction).
+
+        Examples
+        --------
+        >>> derive().tau().shape
+        (2, 1)
+        """
         qdd1, qdd2 = sp.symbols("qdd1 qdd2", real=True)
         return sp.simplify(self.A * sp.Matrix([qdd1, qdd2]) + self.B * qd1 * qd2 + self.C * sp.Matrix([qd1**2, qd2**2]) + self.G)
 
 
 @lru_cache(maxsize=1)
 def derive() -> EquationsOfMotion:
-    """Derive the equations of motion step by step (cached: about a second the first time)."""
-    T = sp.eye(4)
-    transforms = []
-    for row in DH_TABLE:
-        T = sp.simplify(T * dh_transform(*row))
-        transforms.append(T)
-    T01, T02 = transforms[0], transforms[1]
-    # centres of mass on the links' x axes
-    r1 = (T01 * sp.Matrix([rc1, 0, 0, 1]))[:3, 0]
-    r2 = sp.simplify((T02 * sp.Matrix([rc2, 0, 0, 1]))[:3, 0])
-    r_end = sp.simplify(transforms[-1][:3, 3])
-    qs = sp.Matrix([q1, q2])
-    z = sp.Matrix([0, 0, 1])
-    Jw1 = sp.Matrix.hstack(z, sp.zeros(3, 1))
-    Jw2 = sp.Matrix.hstack(z, z)
-    Jv1, Jv2, Jve = r1.jacobian(qs), r2.jacobian(qs), r_end.jacobian(qs)
-    Ic1, Ic2 = sp.diag(0, 0, I1), sp.diag(0, 0, I2)
-    A = sp.simplify(m1 * Jv1.T * Jv1 + Jw1.T * Ic1 * Jw1 + m2 * Jv2.T * Jv2 + Jw2.T * Ic2 * Jw2)
-    A = A.applyfunc(lambda e: sp.collect(sp.expand(e), m2))
-    b = {}
-    for i in range(2):
-        for j in range(2):
-            for k in range(2):
-                b[(i + 1, j + 1, k + 1)] = sp.simplify(
-                    sp.Rational(1, 2) * (sp.diff(A[i, j], qs[k]) + sp.diff(A[i, k], qs[j]) - sp.diff(A[j, k], qs[i]))
-                )
-    B = sp.Matrix([2 * b[(1, 1, 2)], 2 * b[(2, 1, 2)]])
-    C = sp.Matrix([[b[(1, 1, 1)], b[(1, 2, 2)]], [b[(2, 1, 1)], b[(2, 2, 2)]]])
-    gvec = sp.Matrix([0, -g, 0])
-    G = sp.simplify(-(m1 * Jv1.T * gvec + m2 * Jv2.T * gvec))
+    """The whole derivation in one call: the step functions of this module chained (cached; about a second the first time).
+
+    Examples
+    --------
+    >>> eom = derive()
+    >>> eom.G[1]
+    g*m2*rc2*cos(q1 + q2)
+    """
+    transforms = chain_transforms(DH_TABLE)
+    r_com = com_positions(transforms)
+    J_com = com_jacobians(r_com, transforms)
+    A = inertia_matrix(J_com)
+    b = christoffel_symbols(A)
+    B, C = coriolis_centrifugal(b)
+    V = potential_energy(r_com)
     return EquationsOfMotion(
-        transforms=tuple(transforms),
-        r_com=(r1, r2),
-        J_com=(sp.Matrix.vstack(Jv1, Jw1), sp.Matrix.vstack(Jv2, Jw2)),
-        J_end=sp.Matrix.vstack(Jve, Jw2),
+        transforms=transforms,
+        r_com=r_com,
+        J_com=J_com,
+        J_end=end_effector_jacobian(transforms),
         A=A,
         christoffel=b,
         B=B,
         C=C,
-        G=G,
+        G=gravity_vector(V),
         symbols=SYMBOLS,
+        V=V,
     )
 
 
