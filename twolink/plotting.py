@@ -530,3 +530,92 @@ def plot_energy(res, *, ax=None):
     ax.set_ylabel("energy (J)")
     ax.legend(fontsize=8, ncol=2)
     return ax
+
+
+# ---- Chapter 1
+__all__ += ["plot_drift", "plot_separation", "drift_summary"]
+
+
+def plot_drift(res, prediction=None, *, ax=None, title: str | None = None):
+    """Joint angles (deg) of a run, with a predicted motion (dashed) drawn over them (Chapter 1, Task 1c).
+
+    Parameters
+    ----------
+    res : twolink.sim.SimResult
+    prediction : array_like, shape (len(res.t), 2), optional
+        Predicted joint angles (rad) at the run's times.
+    ax : matplotlib Axes, optional
+    title : str, optional
+        Axes title.
+
+    Returns
+    -------
+    matplotlib.axes.Axes
+
+    Examples
+    --------
+    >>> from twolink.sim import simulate
+    >>> res = simulate((0.0, 0.0), 0.1)
+    >>> len(plot_drift(res, res.q).lines)
+    4
+    """
+    ax = plot_joints(res, ax=ax, title=title)
+    if prediction is not None:
+        pred = _deg(prediction)
+        for j, c in ((0, COLORS["j1"]), (1, COLORS["j2"])):
+            ax.plot(res.t, pred[:, j], color=c, ls="--", lw=1.0, label=f"$q_{j + 1}$, constant torque")
+        ax.legend(ncol=2, fontsize=8)
+    return ax
+
+
+def plot_separation(a, b, *, ax=None):
+    """Separation :math:`\\max_j |q_j^a - q_j^b|` (rad, log scale) of two runs against time.
+
+    Parameters
+    ----------
+    a, b : twolink.sim.SimResult
+        Two runs on the same time grid.
+    ax : matplotlib Axes, optional
+
+    Returns
+    -------
+    matplotlib.axes.Axes
+
+    Examples
+    --------
+    >>> from twolink.sim import simulate
+    >>> ax = plot_separation(simulate((0.0, 0.0), 0.1), simulate((1e-9, 0.0), 0.1))
+    >>> ax.get_yscale()
+    'log'
+    """
+    if ax is None:
+        _, ax = plt.subplots()
+    ax.semilogy(a.t, np.abs(a.q - b.q).max(axis=1) + 1e-16, color=COLORS["j1"])
+    ax.set_xlabel("time (s)")
+    ax.set_ylabel(r"separation $\max_j |\Delta q_j|$ (rad)")
+    return ax
+
+
+def drift_summary(dL1_mm: float, res, leftover: float) -> str:
+    """One line for Chapter 1's mismatch slider: the length error, the leftover torque and the end pose.
+
+    Parameters
+    ----------
+    dL1_mm : float
+        How much longer the plant's first link is than the model's (mm).
+    res : twolink.sim.SimResult
+        The run under the model's gravity feed-forward.
+    leftover : float
+        Unbalanced torque on joint 1 at the start (N m), model's G1 minus the plant's.
+
+    Examples
+    --------
+    >>> from twolink.sim import simulate
+    >>> drift_summary(0.0, simulate((0.0, 0.0), 0.1), 0.0)[:12]
+    'ΔL1 = 0 mm: '
+    """
+    q = _deg(res.q[-1])
+    return (
+        f"ΔL1 = {dL1_mm:g} mm: leftover torque on joint 1 {leftover:+.4f} N m; "
+        f"after {res.t[-1]:g} s q1 = {q[0]:+.2f} deg, q2 = {q[1]:+.2f} deg"
+    )
