@@ -568,7 +568,7 @@ def plot_drift(res, prediction=None, *, ax=None, title: str | None = None):
     return ax
 
 
-def plot_separation(a, b, *, ax=None):
+def plot_separation(a, b, *, ax=None, label: str | None = None, color: str | None = None):
     """Separation :math:`\\max_j |q_j^a - q_j^b|` (rad, log scale) of two runs against time.
 
     Parameters
@@ -576,6 +576,10 @@ def plot_separation(a, b, *, ax=None):
     a, b : twolink.sim.SimResult
         Two runs on the same time grid.
     ax : matplotlib Axes, optional
+    label : str, optional
+        Legend entry of the curve (a legend is drawn when given).
+    color : str, optional
+        Line colour (default: joint 1's).
 
     Returns
     -------
@@ -590,7 +594,9 @@ def plot_separation(a, b, *, ax=None):
     """
     if ax is None:
         _, ax = plt.subplots()
-    ax.semilogy(a.t, np.abs(a.q - b.q).max(axis=1) + 1e-16, color=COLORS["j1"])
+    ax.semilogy(a.t, np.abs(a.q - b.q).max(axis=1) + 1e-16, color=color or COLORS["j1"], label=label)
+    if label:
+        ax.legend(fontsize=8)
     ax.set_xlabel("time (s)")
     ax.set_ylabel(r"separation $\max_j |\Delta q_j|$ (rad)")
     return ax

@@ -1,0 +1,86 @@
+"""Chapter 1's mismatch slider in a real JupyterLab, driven by headless Chromium.
+
+Opens Chapter 1 in JupyterLab (the server fixture of the Chapter 2 test), runs all cells, moves
+the ``dL1_mm`` slider with the keyboard and checks that the figure is redrawn and that the
+printed summary matches a run of Task 1c computed here for the slider's new value.
+"""
+
+from __future__ import annotations
+
+import re
+import time
+from dataclasses import replace
+
+import pytest
+
+from tests.browser.test_lab_ch2 import lab_server  # noqa: F401  (the JupyterLab server fixture)
+
+NOTEBOOK = "01_equations_of_motion.ipynb"
+pytestmark = [pytest.mark.browser, pytest.mark.xdist_group("jupyterlab")]
+
+
+def expected_summary(dL1_mm: float) -> str:
+    """What the notebook prints under the figure for ``dL1_mm``: Task 1c re-run here."""
+    from twolink import RobotParams, dynamics, plotting
+    from twolink.control import gravity_compensation
+    from twolink.sim import simulate
+
+    p = RobotParams()
+    plant = replace(p, L1=p.L1 + dL1_mm / 1e3)
+    res = simulate((0.0, 0.0), 5.0, controller=gravity_compensation(p), params=p, plant=plant)
+    tau_e = dynamics.gravity([0.0, 0.0], p) - dynamics.gravity([0.0, 0.0], plant)
+    return plotting.drift_summary(dL1_mm, res, tau_e[0])
+
+
+def _wait_for(box, readout, value0, timeout=60.0):
+    """Wait until the readout differs from ``value0`` and the printed summary matches it; return (value, seconds)."""
+    start = time.time()
+    value = value0
+    while time.time() - start < timeout:
+        value = float(readout.text_content())
+        if value != value0 and expected_summary(value) in (box.text_content() or ""):
+            break
+        time.sleep(0.05)
+    return value, time.time() - start
+
+
+def test_mismatch_slider_resimulates_in_jupyterlab(browser, lab_server):  # noqa: F811
+    page = browser.new_page(viewport={"width": 1400, "height": 1000})
+    try:
+        page.goto(f"{lab_server}/lab/tree/{NOTEBOOK}", wait_until="domcontentloaded", timeout=120_000)
+        status = page.locator(".jp-StatusBar-Widget, #jp-main-statusbar").filter(has_text="Idle").first
+        status.wait_for(timeout=120_000)
+        page.locator(".jp-Notebook").first.click()
+        page.locator(".lm-MenuBar-itemLabel", has_text=re.compile(r"^Run$")).click()
+        page.locator(".lm-Menu-itemLabel", has_text=re.compile(r"^Run All Cells$")).click()
+        # the last check cell (exercise 1.6) prints this verdict once everything above it ran
+        page.get_by_text("gradient of the potential energy): correct.").first.wait_for(timeout=300_000)
+
+        label = page.locator(".widget-label", has_text=re.compile(r"^\s*dL1_mm\s*$"))
+        box = page.locator(".widget-interact").filter(has=label).first
+        box.scroll_into_view_if_needed()
+        img = box.locator("img").first
+        img.wait_for(timeout=60_000)
+        readout = box.locator(".widget-readout").first
+        value0 = float(readout.text_content())
+        text0, src0 = box.text_content(), img.get_attribute("src")
+        assert expected_summary(value0) in text0
+
+        handle = box.locator(".widget-slider .noUi-handle").first
+        handle.focus()
+        handle.press("ArrowRight")
+        value1, seconds = _wait_for(box, readout, value0)
+        assert value1 > value0, "the slider did not move"
+        assert expected_summary(value1) in box.text_content(), f"summary does not match dL1_mm = {value1}"
+        assert seconds < 5.0, f"one redraw took {seconds:.2f} s in the browser"
+        for _ in range(2):
+            handle.press("ArrowRight")
+        value, _ = _wait_for(box, readout, value1)
+        text = box.text_content()
+        expected = expected_summary(value)
+        assert value > value1 and expected in text, f"printed {text!r} does not match dL1_mm = {value}: {expected!r}"
+        assert text != text0
+        src = img.get_attribute("src")
+        assert src and src != src0, "the figure was not redrawn"
+    finally:
+        page.close()
