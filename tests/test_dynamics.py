@@ -114,3 +114,15 @@ def test_bad_state_is_rejected(bad):
 
     with pytest.raises(ShapeError):
         mass_matrix(bad)
+
+
+def test_length_mismatch_leaves_only_the_elbow_weight_term(rng):
+    """Chapter 1, eq-leftover: a plant with a different L1 differs in G by -g m2 dL1 cos q1 on joint 1 only."""
+    from dataclasses import replace
+
+    for _ in range(100):
+        p = random_params(rng)
+        plant = replace(p, L1=p.L1 * rng.uniform(1.0, 1.1))  # longer: rc1 stays on the link
+        q = rng.uniform(-np.pi, np.pi, 2)
+        expected = [-p.g * p.m2 * (plant.L1 - p.L1) * np.cos(q[0]), 0.0]
+        np.testing.assert_allclose(gravity(q, p) - gravity(q, plant), expected, atol=1e-12)
