@@ -32,12 +32,17 @@ def expected_summary(dL1_mm: float) -> str:
     return plotting.drift_summary(dL1_mm, res, tau_e[0])
 
 
+def _number(readout) -> float:
+    """The slider's readout as a float (ipywidgets writes negative numbers with a Unicode minus)."""
+    return float(readout.text_content().replace("\u2212", "-"))
+
+
 def _wait_for(box, readout, value0, timeout=60.0):
     """Wait until the readout differs from ``value0`` and the printed summary matches it; return (value, seconds)."""
     start = time.time()
     value = value0
     while time.time() - start < timeout:
-        value = float(readout.text_content())
+        value = _number(readout)
         if value != value0 and expected_summary(value) in (box.text_content() or ""):
             break
         time.sleep(0.05)
@@ -62,7 +67,7 @@ def test_mismatch_slider_resimulates_in_jupyterlab(browser, lab_server):  # noqa
         img = box.locator("img").first
         img.wait_for(timeout=60_000)
         readout = box.locator(".widget-readout").first
-        value0 = float(readout.text_content())
+        value0 = _number(readout)
         text0, src0 = box.text_content(), img.get_attribute("src")
         assert expected_summary(value0) in text0
 
