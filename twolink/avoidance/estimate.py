@@ -1,0 +1,253 @@
+"""The obstacle estimate: a circle fit of the mapped points, accepted only when they span enough arc.
+
+Two circles come out of the map every robot period:
+
+* the **accepted fit** (:attr:`Estimate.fit`): a fit of all mapped points, accepted once at
+  least ``min_points`` readings span ``min_arc`` of reading directions (or the reading is closer
+  than ``d_decide`` and a decision is due), with a small residual and small standard errors, and
+  (optionally) a centre that lies ahead of the points along their reading directions. It is
+  dropped again when new points disagree with it (``refit``).
+* the **working estimate** (:attr:`Estimate.circle`), the one the fail-safes watch: the accepted
+  fit; before it, a running Taubin fit of the last points if it is plausible; before that the
+  *largest* obstacle the readings allow: tangent to the last reading at its mapped point, of
+  radius at most ``r_assumed``, and no larger than the free discs of all earlier readings allow
+  (no obstacle point lies closer to a past end-effector position than its reading said).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from ..errors import ParameterError
+from ..geometry import Circle, CircleFit, DegenerateFitError, arc_span, fit_circle
+from .sensor import ObstacleMap
+
+__all__ = ["EstimateOptions", "Estimate", "Estimator", "largest_consistent_disc"]
+
+
+@dataclass(frozen=True)
+class EstimateOptions:
+    """How the map becomes an obstacle estimate.
+
+    Parameters
+    ----------
+    fit_method : str
+        Fit of the accepted estimate (:func:`twolink.geometry.fit_circle`; ``"kasa"`` is the report's).
+    min_points : int
+        Points needed before a fit is tried.
+    min_arc : float
+        Arc of reading directions (rad) the points must span (0: the report's, no check).
+    fit_tol : float
+        Largest RMS residual (m) of an accepted fit, plus three times the sensor noise.
+    sigma_max : float
+        Largest sum of the fit's standard errors (radius plus centre, m); ``inf``: no check.
+    d_decide : float
+        Below this reading (m) a decision is due: the arc and standard-error checks are waived.
+    consistency : bool
+        Require the fitted centre to lie ahead of the points along their reading directions.
+    refit : bool
+        Drop the accepted fit when the last 10 points disagree with it (the report decided once).
+    r_assumed : float
+        Largest obstacle radius assumed before any fit (m).
+
+    Examples
+    --------
+    >>> EstimateOptions().fit_method, EstimateOptions(fit_method="kasa", min_arc=0.0).min_arc
+    ('geometric', 0.0)
+    """
+
+    fit_method: str = "geometric"
+    min_points: int = 10
+    min_arc: float = math.radians(15.0)
+    fit_tol: float = 0.002
+    sigma_max: float = 0.01
+    d_decide: float = 0.12
+    consistency: bool = True
+    refit: bool = True
+    r_assumed: float = 0.2
+
+    def __post_init__(self) -> None:
+        for name in ("min_arc", "fit_tol", "sigma_max", "d_decide", "r_assumed"):
+            v = getattr(self, name)
+            if not (isinstance(v, (int, float)) and not math.isnan(v) and v >= 0):
+                raise ParameterError(f"EstimateOptions.{name} must be a number >= 0, got {v!r}")
+        if not (isinstance(self.min_points, int) and self.min_points >= 3):
+            raise ParameterError(f"EstimateOptions.min_points must be an integer >= 3, got {self.min_points!r}")
+
+
+@dataclass(frozen=True)
+class Estimate:
+    """What is known of the obstacle at one instant.
+
+    Attributes
+    ----------
+    circle : Circle or None
+        The working estimate the fail-safes watch (None before the first reading).
+    fit : CircleFit or None
+        The accepted fit, if any.
+    t_fit : float or None
+        When the accepted fit was accepted (s).
+    accepted : int
+        How many fits have been accepted so far (more than one after a refit).
+
+    Examples
+    --------
+    >>> Estimate(None, None, None, 0).circle is None
+    True
+    """
+
+    circle: Circle | None
+    fit: CircleFit | None
+    t_fit: float | None
+    accepted: int
+
+
+def _consistent(c: Circle, pts: np.ndarray, normals: np.ndarray, max_angle: float = math.radians(25.0)) -> bool:
+    """Does the centre lie ahead of (at least 90 % of) the points along their reading directions?"""
+    v = c.center - pts
+    dist = np.hypot(v[:, 0], v[:, 1])
+    cosang = (v * normals).sum(axis=1) / np.where(dist > 0, dist, 1.0)
+    return bool(np.mean(cosang >= math.cos(max_angle)) >= 0.9)
+
+
+def largest_consistent_disc(point, normal, free, r_max: float, slack: float = 0.0) -> Circle:
+    r"""The largest disc tangent at ``point`` (centre ahead along ``normal``) that no free disc overlaps.
+
+    A free disc (centre P, radius b) holds no obstacle point. The disc of radius r centred at
+    :math:`N + r\mathbf n` keeps out of it while :math:`|N + r\mathbf n - P| \ge r + b`, i.e. for
+    :math:`r \le (|w|^2 - b^2) / (2 (b - \mathbf n \cdot w))` with :math:`w = N - P` (when
+    :math:`b > \mathbf n \cdot w`; otherwise that disc sets no bound).
+
+    Parameters
+    ----------
+    point, normal : pair of float
+        The mapped point N and its reading direction (unit).
+    free : sequence of (x, y, b)
+        Free discs.
+    r_max : float
+        Upper bound of the radius (m).
+    slack : float
+        Shrink every free disc by this much (m), e.g. three noise standard deviations.
+
+    Examples
+    --------
+    >>> largest_consistent_disc((1.0, 0.0), (1.0, 0.0), [], 0.2).r
+    0.2
+    >>> round(largest_consistent_disc((1.0, 0.0), (1.0, 0.0), [(1.2, 0.3, 0.2)], 0.2).r, 4)
+    0.125
+    """
+    N, n = np.asarray(point, dtype=float), np.asarray(normal, dtype=float)
+    r = float(r_max)
+    if len(free):
+        F = np.asarray(free, dtype=float)
+        b = np.maximum(F[:, 2] - slack, 0.0)
+        w = N - F[:, :2]
+        den = b - w @ n
+        ok = den > 1e-12
+        if np.any(ok):
+            rb = (np.einsum("ij,ij->i", w[ok], w[ok]) - b[ok] ** 2) / (2 * den[ok])
+            r = min(r, float(rb.min()))
+    r = max(r, 1e-4)
+    return Circle(float(N[0] + r * n[0]), float(N[1] + r * n[1]), r)
+
+
+class Estimator:
+    """Keeps the :class:`Estimate` up to date as readings come in (one :meth:`update` per robot period).
+
+    Parameters
+    ----------
+    options : EstimateOptions
+    noise : float
+        The sensor's noise standard deviation (m), known to the robot.
+
+    Examples
+    --------
+    >>> m, est = ObstacleMap(), Estimator(EstimateOptions())
+    >>> m.add(1.0, 0.3, 0.2, -np.pi / 2)
+    >>> est.update(0, 0.0, m, 0.2).circle.r  # one reading: the largest disc it allows
+    0.2
+    """
+
+    def __init__(self, options: EstimateOptions, noise: float = 0.0):
+        self.o, self.noise = options, float(noise)
+        self.fit: CircleFit | None = None
+        self.t_fit: float | None = None
+        self.accepted = 0
+        self._decided = False
+        self._circle: Circle | None = None
+        self._worst = True  # the working circle is the largest disc the readings allow
+
+    @property
+    def tol(self) -> float:
+        """Largest RMS residual (m) accepted with this noise."""
+        return self.o.fit_tol + 3 * self.noise
+
+    def update(self, k: int, t: float, m: ObstacleMap, d: float) -> Estimate:
+        """Take the map after the reading of robot period ``k`` (time ``t``, reading ``d``).
+
+        Parameters
+        ----------
+        k : int
+        t : float
+        m : ObstacleMap
+        d : float
+            This period's reading (1000: nothing).
+
+        Returns
+        -------
+        Estimate
+        """
+        seen = d < 1000.0
+        if seen and self._decided and self.o.refit and k % 5 == 0 and len(m) >= 10:
+            last, _ = m.last(10)
+            c = self.fit.circle
+            if float(np.sqrt(np.mean((np.hypot(last[:, 0] - c.x, last[:, 1] - c.y) - c.r) ** 2))) > self.tol:
+                self._decided = False
+        if seen and not self._decided and len(m) >= self.o.min_points and k % 4 == 0:
+            self._try_accept(t, m, d)
+        if self.fit is not None:
+            self._circle, self._worst = self.fit.circle, False
+        elif seen:
+            self._running(k, m)
+        return Estimate(self._circle, self.fit, self.t_fit, self.accepted)
+
+    def _try_accept(self, t: float, m: ObstacleMap, d: float) -> None:
+        o = self.o
+        due = d < o.d_decide
+        if not (arc_span(m.normals, (0.0, 0.0)) >= o.min_arc or due):
+            return
+        try:
+            f = fit_circle(m.points, o.fit_method)
+        except DegenerateFitError:
+            return
+        if f.residual > self.tol or not (f.sigma_r + f.sigma_center <= o.sigma_max or due):
+            return
+        if o.consistency and not _consistent(f.circle, m.points, m.normals):
+            return
+        self.fit, self.t_fit, self._decided = f, t, True
+        self.accepted += 1
+
+    def _running(self, k: int, m: ObstacleMap) -> None:
+        cand = None
+        if len(m) >= self.o.min_points and k % 10 == 0:
+            pts, nrm = m.last(150)
+            try:
+                f = fit_circle(pts, "taubin")
+                if (
+                    f.arc >= math.radians(5.0)
+                    and f.residual <= self.tol
+                    and f.circle.r <= 2 * self.o.r_assumed
+                    and _consistent(f.circle, pts, nrm)
+                ):
+                    cand = f.circle
+            except (DegenerateFitError, ParameterError):
+                cand = None
+        if cand is not None:
+            self._circle, self._worst = cand, False
+        elif self._circle is None or self._worst:
+            pts, nrm = m.last(1)
+            self._circle = largest_consistent_disc(pts[0], nrm[0], m.free[-300::3], self.o.r_assumed, 3 * self.noise + 1e-3)
+            self._worst = True

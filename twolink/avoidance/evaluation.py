@@ -1,0 +1,192 @@
+"""The statistical evaluation: every strategy on the same seeded random obstacles, and a summary table.
+
+:func:`evaluate` accepts the built-in strategies by name and any strategy object (a class with
+``command(obs)``); each run depends only on its seed, so the rows are the same on every machine
+and for any number of worker processes.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import json
+import math
+import os
+import pickle
+from concurrent.futures import ProcessPoolExecutor
+from pathlib import Path
+
+import numpy as np
+
+from .._validate import params_or_default
+from ..trajectory import TRAJECTORY_A
+from .protocol import as_strategy
+from .runner import BOOK_PROTOCOL, OUTCOMES, run_avoidance
+from .scenarios import CASES, nominal_clearance, random_obstacle
+
+__all__ = ["evaluate", "summarize", "FALSE_STOP_CLEARANCE"]
+
+#: Obstacles the undisturbed arm never comes within this distance of (m): stopping for them is a false stop.
+FALSE_STOP_CLEARANCE = 0.05
+
+
+def _one(args):
+    seed, strategies, noise, p, path, protocol = args
+    circle, case = random_obstacle(seed, p, path=path)
+    far = nominal_clearance(circle, p, path)
+    rows = []
+    for strategy in strategies:
+        r = run_avoidance(circle, p, strategy=strategy, seed=seed, path=path, noise=noise, protocol=protocol)
+        rows.append(
+            {
+                "seed": seed,
+                "case": case,
+                "strategy": r.strategy,
+                "outcome": r.outcome,
+                "stop_reason": r.stop_reason,
+                "min_clearance": r.min_clearance,
+                "min_tip_distance": r.min_tip_distance,
+                "nominal_clearance": far,
+                "t_goal": r.t_goal,
+                "x": circle.x,
+                "y": circle.y,
+                "r": circle.r,
+            }
+        )
+    return rows
+
+
+def _cache_file(folder, key: tuple) -> Path:
+    """Where :func:`evaluate` keeps these rows: the key hashes the arguments and every source file of twolink."""
+    h = hashlib.sha256(repr((key, np.__version__)).encode())
+    for f in sorted(Path(__file__).resolve().parents[1].rglob("*.py")):
+        h.update(str(f.relative_to(Path(__file__).resolve().parents[1])).encode() + b"\0" + f.read_bytes())
+    if folder is True:
+        folder = Path(os.environ.get("XDG_CACHE_HOME", Path.home() / ".cache")) / "twolink"
+    return Path(folder) / f"evaluate-{h.hexdigest()[:20]}.json"
+
+
+def evaluate(
+    n: int = 500,
+    strategies=("replan", "reactive"),
+    *,
+    seed0: int = 0,
+    noise: float = 0.001,
+    params=None,
+    path=TRAJECTORY_A,
+    protocol=BOOK_PROTOCOL,
+    workers: int = 2,
+    cache=None,
+) -> list[dict]:
+    """Run every strategy on ``n`` seeded random obstacles (seeds ``seed0 .. seed0 + n - 1``).
+
+    Parameters
+    ----------
+    n : int
+    strategies : sequence of str or strategy objects
+        ``"replan"``, ``"reactive"``, or objects with ``command(obs)`` (their optional ``reset``
+        is called before every run).
+    seed0 : int
+    noise : float
+        Sensor noise (m).
+    params : RobotParams, optional
+    path : callable with t_end
+    protocol : Protocol
+    workers : int
+        Worker processes (1, or strategies that cannot be pickled: run here).
+    cache : None, True or path, optional
+        A folder to keep the rows in (``True``: ``$XDG_CACHE_HOME/twolink``, else
+        ``~/.cache/twolink``); only when every strategy is given by name. The key hashes the
+        arguments, the parameters and every source file of twolink, so editing any module
+        recomputes.
+
+    Returns
+    -------
+    list of dict
+        One dict per run, in seed order: seed, case, strategy, outcome, stop_reason,
+        min_clearance, min_tip_distance, nominal_clearance (of the undisturbed arm), t_goal
+        and the obstacle (x, y, r).
+
+    Examples
+    --------
+    >>> import tempfile
+    >>> folder = tempfile.mkdtemp()
+    >>> rows = evaluate(2, workers=1, seed0=1, cache=folder)
+    >>> evaluate(2, workers=1, seed0=1, cache=folder) == rows  # read back from the cache
+    True
+    >>> [(r["case"], r["strategy"], r["outcome"]) for r in rows]  # doctest: +NORMALIZE_WHITESPACE
+    [('avoidable', 'replan', 'reached'), ('avoidable', 'reactive', 'reached'),
+     ('clear', 'replan', 'reached'), ('clear', 'reactive', 'reached')]
+    """
+    p = params_or_default(params)
+    strategies = tuple(strategies)
+    for s in strategies:
+        as_strategy(s, protocol)  # a clear error now rather than in a worker
+    named = all(isinstance(s, str) for s in strategies)
+    path_file = None
+    if cache not in (None, False) and named:
+        path_file = _cache_file(cache, (n, strategies, seed0, noise, p, pickle.dumps(path), repr(protocol)))
+        if path_file.is_file():
+            try:
+                return json.loads(path_file.read_text())
+            except (OSError, ValueError):  # unreadable or damaged: run again and overwrite it
+                pass
+    jobs = [(seed0 + i, strategies, noise, p, path, protocol) for i in range(n)]
+    try:
+        pickle.dumps(jobs[:1])
+    except (pickle.PicklingError, AttributeError, TypeError):
+        workers = 1
+    if workers <= 1 or n < 4:
+        rows = [row for j in jobs for row in _one(j)]
+    else:
+        with ProcessPoolExecutor(max_workers=workers) as ex:
+            rows = [row for rows in ex.map(_one, jobs, chunksize=max(1, len(jobs) // (8 * workers))) for row in rows]
+    if path_file is not None:
+        path_file.parent.mkdir(parents=True, exist_ok=True)
+        tmp = path_file.with_suffix(f".{os.getpid()}.tmp")
+        tmp.write_text(json.dumps(rows))
+        os.replace(tmp, path_file)  # atomic: a concurrent reader sees the old state or the whole file
+    return rows
+
+
+def summarize(rows: list[dict], *, by_case: bool = True) -> dict:
+    """Outcome rates per strategy (and case class) from :func:`evaluate` rows.
+
+    Parameters
+    ----------
+    rows : list of dict
+        As returned by :func:`evaluate`.
+    by_case : bool
+        Also one entry per case class (else only ``"all"``).
+
+    Returns
+    -------
+    dict
+        ``{(strategy, case): {"n", "reached", "stopped", "collided", "diverged", "false_stops",
+        "t_goal_median", "min_clearance_min"}}``; rates are fractions; ``case`` also takes the
+        value ``"all"``. ``false_stops`` is the fraction of the obstacles the undisturbed arm
+        never comes within :data:`FALSE_STOP_CLEARANCE` of on which the arm did not reach the goal.
+
+    Examples
+    --------
+    >>> rows = [{"strategy": "replan", "case": "clear", "outcome": "reached", "t_goal": 5.0, "min_clearance": 0.1,
+    ...          "nominal_clearance": 0.2}]
+    >>> summarize(rows)[("replan", "all")]["reached"]
+    1.0
+    """
+    out = {}
+    names = list(dict.fromkeys(r["strategy"] for r in rows))
+    for strat in names:
+        for case in (*CASES, "all") if by_case else ("all",):
+            sel = [r for r in rows if r["strategy"] == strat and (case == "all" or r["case"] == case)]
+            if not sel:
+                continue
+            far = [r for r in sel if r.get("nominal_clearance", -1.0) >= FALSE_STOP_CLEARANCE]
+            tg = [r["t_goal"] for r in sel if r["t_goal"] is not None and r["outcome"] == "reached"]
+            out[(strat, case)] = {
+                "n": len(sel),
+                **{o: sum(r["outcome"] == o for r in sel) / len(sel) for o in OUTCOMES},
+                "false_stops": sum(r["outcome"] != "reached" for r in far) / len(far) if far else math.nan,
+                "t_goal_median": float(np.median(tg)) if tg else math.nan,
+                "min_clearance_min": float(min(r["min_clearance"] for r in sel)),
+            }
+    return out

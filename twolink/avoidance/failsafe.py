@@ -1,0 +1,130 @@
+"""The fail-safes: a layer around every strategy that stops the arm before it touches what it has seen.
+
+Each robot period, before the strategy is asked, :meth:`FailsafeLayer.check` checks
+
+* the reading: stop when ``d`` drops below ``d_stop`` (the report's 5 mm) plus the distance the
+  end-effector covers in ``brake_time`` at its current speed (the arm needs a few tens of ms to
+  brake);
+* the links (the report watched only the end-effector): stop when either link comes within
+  ``link_margin`` (plus the braking distance) of the working obstacle estimate
+  (:class:`~twolink.avoidance.estimate.Estimate`).
+
+A stop holds the arm where it is (zero velocity reference; the joint PID holds it) to the end.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+from ..errors import ParameterError
+from ..geometry import Circle
+
+__all__ = ["FailsafeOptions", "FailsafeLayer", "arm_clearance_at"]
+
+
+@dataclass(frozen=True)
+class FailsafeOptions:
+    """The fail-safe layer's thresholds.
+
+    Parameters
+    ----------
+    d_stop : float
+        Reading below which the arm stops (m); the report's 5 mm.
+    brake_time : float
+        Braking allowance (s): the stop distance grows by speed times this (0: the report's rule).
+    link_margin : float
+        Distance (m) either link keeps from the obstacle estimate.
+    links : bool
+        Watch the links (False: the report's end-effector-only fail-safe).
+
+    Examples
+    --------
+    >>> FailsafeOptions().d_stop, FailsafeOptions(brake_time=0.0, links=False).links
+    (0.005, False)
+    """
+
+    d_stop: float = 0.005
+    brake_time: float = 0.06
+    link_margin: float = 0.01
+    links: bool = True
+
+    def __post_init__(self) -> None:
+        for name in ("d_stop", "brake_time", "link_margin"):
+            v = getattr(self, name)
+            if not (isinstance(v, (int, float)) and math.isfinite(v) and v >= 0):
+                raise ParameterError(f"FailsafeOptions.{name} must be a finite number >= 0, got {v!r}")
+
+
+def _seg_dist(px, py, ax, ay, bx, by) -> float:
+    ux, uy = bx - ax, by - ay
+    t = ((px - ax) * ux + (py - ay) * uy) / (ux * ux + uy * uy)
+    t = 0.0 if t < 0.0 else 1.0 if t > 1.0 else t
+    return math.hypot(px - ax - t * ux, py - ay - t * uy)
+
+
+def arm_clearance_at(elbow, tip, circle: Circle) -> float:
+    """Clearance (m) of both links (base-elbow, elbow-tip) to ``circle``, on plain floats.
+
+    The scalar form of :func:`twolink.geometry.arm_clearance` for one pose, for per-period loops.
+
+    Parameters
+    ----------
+    elbow, tip : pair of float
+        Elbow and end-effector positions (m).
+    circle : Circle
+
+    Examples
+    --------
+    >>> round(arm_clearance_at((1.0, 0.0), (1.6, 0.0), Circle(1.3, 0.3, 0.1)), 12)
+    0.2
+    """
+    ex, ey = elbow
+    x, y = tip
+    return min(_seg_dist(circle.x, circle.y, 0.0, 0.0, ex, ey), _seg_dist(circle.x, circle.y, ex, ey, x, y)) - circle.r
+
+
+class FailsafeLayer:
+    """The fail-safe layer of one run: :meth:`check` every robot period, before the strategy is asked.
+
+    The link check fires only while the link is closing in on the estimate (its clearance to the
+    current estimate is smaller than at the previous pose): an arm at rest, or moving away, next to
+    a pessimistic estimate is in no danger.
+
+    Parameters
+    ----------
+    options : FailsafeOptions
+
+    Examples
+    --------
+    >>> from types import SimpleNamespace
+    >>> layer = FailsafeLayer(FailsafeOptions(brake_time=0.0))
+    >>> layer.check(SimpleNamespace(d=0.004, speed=0.0, estimate=None, elbow=(1.0, 0.0), x=1.6, y=0.0))
+    'd < 5 mm'
+    """
+
+    def __init__(self, options: FailsafeOptions):
+        if not isinstance(options, FailsafeOptions):
+            raise ParameterError(f"options must be a FailsafeOptions, got {type(options).__name__}")
+        self.options = options
+        self._prev = None
+
+    def check(self, obs) -> str | None:
+        """Why the fail-safes stop the arm now, or None.
+
+        Parameters
+        ----------
+        obs : Observation
+        """
+        o = self.options
+        brake = o.brake_time * obs.speed
+        prev, self._prev = self._prev, (obs.elbow, (obs.x, obs.y))
+        if obs.d is not None and obs.d < o.d_stop + brake:
+            return f"d < {o.d_stop * 1000:g} mm" + (" + braking distance" if o.brake_time > 0 else "")
+        est = None if obs.estimate is None else obs.estimate.circle
+        if not o.links or est is None:
+            return None
+        clr = arm_clearance_at(obs.elbow, (obs.x, obs.y), est)
+        if clr < o.link_margin + brake and (prev is None or clr < arm_clearance_at(*prev, est) - 1e-9 or clr < 0):
+            return "link clearance"
+        return None

@@ -1,0 +1,425 @@
+"""The runner: one Task 5 run of any strategy around a hidden circle, on any task-space path.
+
+Every robot period (10 ms) :func:`run_avoidance` senses, maps and estimates, asks the fail-safes,
+then the strategy, and turns the answer into the joint velocity reference of the joint PID
+(eq. 29's command, damped least squares). The options are grouped per concern in a
+:class:`Protocol`; :data:`BOOK_PROTOCOL` is the book's, :data:`REPORT_PROTOCOL` the report's.
+"""
+
+from __future__ import annotations
+
+import functools
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from .. import _core
+from .._validate import params_or_default
+from ..control import REPORT_GAINS_WITH_G, JointPID, PIDGains, design_gains
+from ..errors import ParameterError, SimulationDiverged
+from ..geometry import Circle, CircleFit, arm_clearance, dead_zone_radius
+from ..params import RobotParams
+from ..sim import JointLoop, SimResult, sample_reference
+from ..taskspace import REPORT_TASK_GAINS_WITH_G, DampingRule, TaskPIGains, damping_mode, start_configuration
+from ..trajectory import TRAJECTORY_A
+from .estimate import EstimateOptions, Estimator
+from .failsafe import FailsafeLayer, FailsafeOptions
+from .protocol import NewReference, Observation, Setup, Stop, as_strategy, strategy_name, velocity_of
+from .reactive import ReactiveOptions
+from .replan import ReplanOptions
+from .sensor import NO_READING, ObstacleMap, Sensor
+
+__all__ = [
+    "ControlOptions",
+    "Protocol",
+    "BOOK_PROTOCOL",
+    "REPORT_PROTOCOL",
+    "OUTCOMES",
+    "AvoidanceResult",
+    "run_avoidance",
+    "designed_gains",
+]
+
+OUTCOMES = ("reached", "stopped", "collided", "diverged")
+
+
+@dataclass(frozen=True)
+class ControlOptions:
+    """The loops under the strategy.
+
+    Parameters
+    ----------
+    joint_gains : PIDGains or None
+        Joint PID gains (with gravity compensation); None: :func:`twolink.control.design_gains` of the arm.
+    task_gains : TaskPIGains
+        Task-space PI gains (eq. 29); the report's with G by default.
+    damping : float or DampingRule
+        Damped least squares: a constant lambda > 0 (m) or a rule.
+    settle : float
+        How long the run goes on after the path's end (s).
+    goal_tol : float
+        "Reached" means within this distance (m) of the goal at the end.
+
+    Examples
+    --------
+    >>> ControlOptions().settle, ControlOptions(joint_gains=REPORT_GAINS_WITH_G).joint_gains.Kp
+    (1.0, (200.0, 37.5))
+    """
+
+    joint_gains: PIDGains | None = None
+    task_gains: TaskPIGains = REPORT_TASK_GAINS_WITH_G
+    damping: float | DampingRule = 1e-2
+    settle: float = 1.0
+    goal_tol: float = 0.01
+
+    def __post_init__(self) -> None:
+        if self.joint_gains is not None and not isinstance(self.joint_gains, PIDGains):
+            raise ParameterError(f"joint_gains must be None or a PIDGains, got {type(self.joint_gains).__name__}")
+        if not isinstance(self.task_gains, TaskPIGains):
+            raise ParameterError(f"task_gains must be a TaskPIGains, got {type(self.task_gains).__name__}")
+        d = self.damping
+        if not isinstance(d, DampingRule) and not (
+            isinstance(d, (int, float)) and not isinstance(d, bool) and math.isfinite(d) and d > 0
+        ):
+            raise ParameterError(f"damping must be a DampingRule or a finite lambda > 0 (m), got {d!r}")
+        for name in ("settle", "goal_tol"):
+            v = getattr(self, name)
+            if not (isinstance(v, (int, float)) and math.isfinite(v) and v >= 0):
+                raise ParameterError(f"ControlOptions.{name} must be a finite number >= 0, got {v!r}")
+
+
+@dataclass(frozen=True)
+class Protocol:
+    """All options of a run, one frozen dataclass per concern.
+
+    Parameters
+    ----------
+    estimate : EstimateOptions
+    failsafe : FailsafeOptions
+    replan : ReplanOptions
+        Used when the strategy is ``"replan"``.
+    reactive : ReactiveOptions
+        Used when the strategy is ``"reactive"``.
+    control : ControlOptions
+
+    Examples
+    --------
+    >>> REPORT_PROTOCOL.estimate.fit_method, BOOK_PROTOCOL.estimate.fit_method
+    ('kasa', 'geometric')
+    """
+
+    estimate: EstimateOptions = EstimateOptions()
+    failsafe: FailsafeOptions = FailsafeOptions()
+    replan: ReplanOptions = ReplanOptions()
+    reactive: ReactiveOptions = ReactiveOptions()
+    control: ControlOptions = ControlOptions()
+
+
+#: The book's protocol: every check on, the designed joint gains, 1 s to settle after the path.
+BOOK_PROTOCOL = Protocol()
+
+#: The report's protocol, as the book reads the report: Kåsa fit of the first 50 points with no
+#: check of the arc or of the fit, one decision, the secant via point with the 0.025 m margin and
+#: the shift rule, no check of the new path, the dead-zone rule on every mapped point, only the
+#: end-effector's bare 5 mm fail-safe, the report's joint gains, and the run ends with the path (5 s).
+REPORT_PROTOCOL = Protocol(
+    estimate=EstimateOptions(fit_method="kasa", min_points=50, min_arc=0.0, sigma_max=math.inf, consistency=False, refit=False),
+    failsafe=FailsafeOptions(brake_time=0.0, links=False),
+    replan=ReplanOptions(
+        construction="secant", shift=True, check_plan=False, uncertainty=0.0, dead_zone_fit=False, dead_zone_points=True
+    ),
+    control=ControlOptions(joint_gains=REPORT_GAINS_WITH_G, settle=0.0),
+)
+
+
+@functools.lru_cache(maxsize=8)
+def designed_gains(p: RobotParams, hold: float = 1e-2) -> PIDGains:
+    """:func:`twolink.control.design_gains` of the arm, computed once per arm.
+
+    Parameters
+    ----------
+    p : RobotParams
+    hold : float
+
+    Examples
+    --------
+    >>> isinstance(designed_gains(RobotParams()), PIDGains)
+    True
+    """
+    return design_gains(p, hold=hold)
+
+
+@dataclass(frozen=True)
+class AvoidanceResult:
+    """One Task 5 run. Arrays are sampled at every robot period (10 ms) unless noted.
+
+    Attributes
+    ----------
+    t : (n,) time (s)
+    q : (n, 2) joint angles (rad)
+    x, y : (n,) end-effector position (m)
+    d, theta : (n,) sensor readings (1000 = nothing in range)
+    x_ref, y_ref : (n,) task-space reference actually used (the path, then any new reference)
+    clearance : (n,) true clearance of the whole arm to the obstacle (m)
+    outcome : {"reached", "stopped", "collided", "diverged"}
+    stop_reason : str or None
+    min_clearance : float
+        Smallest true distance between the obstacle and either link over the run at every 1 ms step (m).
+    min_tip_distance : float
+        Smallest true distance between the end-effector and the obstacle at every 1 ms step (m).
+    t_goal : float or None
+        First time the end-effector is within ``goal_tol`` of the goal and stays there.
+    t_stop, t_fit : float or None
+        When the arm was stopped; when the (last) fit was accepted.
+    case : str or None
+        The strategy's last decision, if it has a ``case`` attribute (``"replan"``).
+    fit : CircleFit or None
+    detour : object or None
+        What the last :class:`~twolink.avoidance.protocol.NewReference` carried.
+    decisions : int
+        Fits accepted.
+    mapped : (m, 2) the mapped obstacle points (eq. 33)
+    circle : Circle
+    strategy : str
+    sim : SimResult at 1 ms
+
+    Examples
+    --------
+    >>> res = run_avoidance(Circle(5.0, 5.0, 0.1))
+    >>> res.t.shape, res.outcome, res.stop_reason
+    ((601,), 'reached', None)
+    """
+
+    t: np.ndarray
+    q: np.ndarray
+    x: np.ndarray
+    y: np.ndarray
+    d: np.ndarray
+    theta: np.ndarray
+    x_ref: np.ndarray
+    y_ref: np.ndarray
+    clearance: np.ndarray
+    outcome: str
+    stop_reason: str | None
+    min_clearance: float
+    min_tip_distance: float
+    t_goal: float | None
+    t_stop: float | None
+    t_fit: float | None
+    case: str | None
+    fit: CircleFit | None
+    detour: object
+    decisions: int
+    mapped: np.ndarray
+    circle: Circle
+    strategy: str
+    sim: SimResult = field(repr=False)
+
+
+class _Episode:
+    """The state of one run: the joint loop, the reference, the map, the estimate and the PI's integral."""
+
+    def __init__(self, p: RobotParams, path, protocol: Protocol, sensor: Sensor, strategy):
+        c = protocol.control
+        t_path = getattr(path, "t_end", None)
+        if not (isinstance(t_path, (int, float)) and math.isfinite(t_path) and t_path > 0):
+            raise ParameterError(f"path must be a reference with a finite t_end > 0 (e.g. a CubicTrajectory), got {path!r:.80}")
+        self.p, self.c, self.sensor, self.name = p, c, sensor, strategy_name(strategy)
+        gains = c.joint_gains if c.joint_gains is not None else designed_gains(p)
+        t_end = round((t_path + c.settle) / 0.01) * 0.01
+        self.loop = JointLoop(
+            JointPID(gains, gravity_compensation=True), start_configuration(path, p), t_end=t_end, params=p, joint_limits=True
+        )
+        n, h = self.loop.n_periods, self.loop.hold
+        self.tk = np.arange(n + 1) * h
+        self.ref_pos, self.ref_vel = (np.array(a) for a in sample_reference(path, self.tk))
+        goal = np.array(sample_reference(path, np.array([float(t_path)]))[0][0])
+        self.setup = Setup(p, path, goal, float(t_path), h, dead_zone_radius(p))
+        self.reference, self.k, self.n = path, 0, n
+        self.mode, self.da, self.db = damping_mode(c.damping)
+        self.ix = self.iy = 0.0
+        self.map, self.estimator = ObstacleMap(sensor.range), Estimator(protocol.estimate, sensor.noise)
+        self.ds, self.ths = np.full(n + 1, NO_READING), np.full(n + 1, NO_READING)
+        self.stop_reason = self.t_stop = self.detour = None
+        self.diverged = self.finished = False
+        gamma = getattr(strategy, "joint_barrier", None)
+        lim = p.limits
+        self.barrier = None if gamma is None else (float(gamma), lim[:, 0] + 0.01, lim[:, 1] - 0.01)
+
+    def _pi(self, x: float, y: float):
+        """Eq. 29 for the current reference: ``(vx, vy, ix, iy)``, the integral not yet committed."""
+        k, g = self.k, self.c.task_gains
+        return _core.task_pi(
+            self.ref_pos[k, 0] - x, self.ref_pos[k, 1] - y, self.ix, self.iy, self.ref_vel[k, 0], self.ref_vel[k, 1],
+            g.Kp[0], g.Kp[1], g.Ki[0], g.Ki[1], self.loop.hold,
+        )  # fmt: skip
+
+    def observe(self) -> Observation:
+        """Sense, map (eq. 33), estimate, and the nominal command: this period's :class:`Observation`."""
+        k, p = self.k, self.p
+        q1, q2, qd1, qd2 = self.loop.state
+        x, y, j00, j01, j10, j11 = _core.fk_jac(p.L1, p.L2, q1, q2)
+        d, th = self.sensor.read(x, y)
+        self.ds[k], self.ths[k] = d, th
+        self.map.add(x, y, d, th)
+        t = k * self.loop.hold
+        est = self.estimator.update(k, t, self.map, d)
+        vx, vy, _, _ = self._pi(x, y)
+        seen = d < NO_READING
+        return Observation(
+            t, k, (q1, q2), (qd1, qd2), x, y, d if seen else None, th if seen else None,
+            (p.L1 * math.cos(q1), p.L1 * math.sin(q1)),
+            math.hypot(j00 * qd1 + j01 * qd2, j10 * qd1 + j11 * qd2), (j00, j01, j10, j11),
+            float(self.ref_pos[k, 0]), float(self.ref_pos[k, 1]), float(self.ref_vel[k, 0]), float(self.ref_vel[k, 1]),
+            (vx, vy), self.map, est, self.reference, self.setup,
+        )  # fmt: skip
+
+    def act(self, answer, obs: Observation) -> None:
+        """Carry out the answer: stop, switch to a new reference, or command a task velocity for one period."""
+        if isinstance(answer, Stop):
+            return self.hold(str(answer.reason), obs)
+        follow = isinstance(answer, NewReference)
+        if follow:
+            k = self.k
+            self.ref_pos[k:], self.ref_vel[k:] = sample_reference(answer.reference, self.tk[k:])
+            self.reference, self.detour = answer.reference, answer.detour
+        vx, vy, ix, iy = self._pi(obs.x, obs.y)  # for a new reference: its eq. 29 command
+        if not follow:
+            vx, vy = velocity_of(answer, self.name)
+        self.ix, self.iy = ix, iy
+        r1, r2, _, _, _ = _core.task_to_joint(*obs.jacobian, vx, vy, self.mode, self.da, self.db)
+        if self.barrier is not None:  # approach the joint limits no faster than gamma times the distance left
+            g, lo, hi = self.barrier
+            r1 = min(max(r1, g * (lo[0] - obs.q[0])), g * (hi[0] - obs.q[0]))
+            r2 = min(max(r2, g * (lo[1] - obs.q[1])), g * (hi[1] - obs.q[1]))
+        self._advance(r1, r2)
+        if not self.finished and self.k * self.loop.hold >= self.setup.t_path - 1e-9:
+            q1, q2, _, _ = self.loop.state
+            x, y, *_ = _core.fk_jac(self.p.L1, self.p.L2, q1, q2)
+            if math.hypot(x - self.setup.goal[0], y - self.setup.goal[1]) < self.c.goal_tol:
+                self.hold(None, None)  # arrived: hold at the goal to the end
+
+    def _advance(self, r1: float, r2: float) -> None:
+        try:
+            self.loop.step_period(r1, r2)
+        except SimulationDiverged:
+            self.diverged = self.finished = True
+            return
+        self.k += 1
+        self.finished = self.k >= self.n
+
+    def hold(self, reason: str | None, obs: Observation | None) -> None:
+        """Zero velocity reference to the end of the run (the joint PID holds the arm)."""
+        k = self.k
+        if reason is not None:
+            self.stop_reason, self.t_stop = reason, k * self.loop.hold
+            self.ref_pos[k:], self.ref_vel[k:] = (obs.x, obs.y), 0.0
+        try:
+            if self.n > k:
+                self.loop.step(np.zeros(2), n=self.n - k)
+        except SimulationDiverged:
+            self.diverged = True
+        self.finished = True
+
+
+def run_avoidance(
+    circle: Circle,
+    params: RobotParams | None = None,
+    strategy="replan",
+    seed: int | None = None,
+    *,
+    path=TRAJECTORY_A,
+    noise: float = 0.0,
+    sensor_range: float = 0.35,
+    protocol: Protocol = BOOK_PROTOCOL,
+) -> AvoidanceResult:
+    """Run Task 5 around a hidden ``circle`` with ``strategy`` along ``path``.
+
+    Each robot period: sense and map (eq. 33), update the estimate, check the fail-safes, ask the
+    strategy, command the joints. The run lasts the path plus ``protocol.control.settle``.
+
+    Parameters
+    ----------
+    circle : Circle
+        The true obstacle (only the :class:`~twolink.avoidance.sensor.Sensor` sees it).
+    params : RobotParams, optional
+    strategy : "replan", "reactive" or an object with ``command(obs)``
+        See :mod:`twolink.avoidance.protocol`.
+    seed : int, optional
+        Seed of the sensor noise.
+    path : callable
+        The task-space reference, with a ``t_end`` (trajectory A by default).
+    noise : float
+        Sensor noise (m, standard deviation on ``d``).
+    sensor_range : float
+        0.35 m as in the course.
+    protocol : Protocol
+        :data:`BOOK_PROTOCOL` or :data:`REPORT_PROTOCOL`, or your own.
+
+    Returns
+    -------
+    AvoidanceResult
+
+    Examples
+    --------
+    >>> c = Circle(1.41, 0.43, 0.15)  # across path A, outside the dead zone
+    >>> res = run_avoidance(c)
+    >>> res.outcome, res.case, bool(res.min_clearance > 0)
+    ('reached', 'avoidable', True)
+    >>> run_avoidance(c, strategy="reactive").outcome
+    'reached'
+    """
+    if not isinstance(protocol, Protocol):
+        raise ParameterError(f"protocol must be a Protocol (e.g. BOOK_PROTOCOL), got {type(protocol).__name__}")
+    p = params_or_default(params)
+    strat = as_strategy(strategy, protocol)
+    sensor = Sensor(circle, range=sensor_range, noise=noise, seed=seed)
+    run, failsafe = _Episode(p, path, protocol, sensor, strat), FailsafeLayer(protocol.failsafe)
+    if callable(getattr(strat, "reset", None)):
+        strat.reset(run.setup)
+    while not run.finished:
+        obs = run.observe()  # sense, map, estimate, nominal command
+        reason = failsafe.check(obs)
+        answer = Stop(reason) if reason is not None else strat.command(obs)
+        run.act(answer, obs)  # stop, new reference, or one period at a task velocity
+    return _result(run, circle, strat)
+
+
+def _result(run: _Episode, circle: Circle, strat) -> AvoidanceResult:
+    sim = run.loop.result()
+    step, c = run.loop.n_sub, run.c
+    m = (sim.t.size - 1) // step + 1  # robot instants available (fewer after a divergence)
+    ok = np.isfinite(sim.q).all(axis=1)
+    clr_all = np.full(sim.t.size, -np.inf)
+    clr_all[ok] = arm_clearance(sim.q[ok], circle, sim.params)
+    qs, xs, ys, tk = sim.q[::step], sim.x[::step], sim.y[::step], run.tk[:m]
+    ds, ths = run.ds[:m], run.ths[:m]
+    exact = Sensor(circle, range=run.sensor.range)  # the readings after a stop or arrival, for the plots
+    for kk in range(run.k + 1, m):
+        if np.isfinite(xs[kk]):
+            ds[kk], ths[kk] = exact.read(float(xs[kk]), float(ys[kk]))
+    goal = run.setup.goal
+    err = np.hypot(xs - goal[0], ys - goal[1])
+    t_goal = None
+    if not run.diverged and err[-1] < c.goal_tol:
+        out = np.nonzero(~(err < c.goal_tol))[0]
+        t_goal = float(tk[out[-1] + 1]) if out.size else 0.0
+    min_clr, stop_reason = float(clr_all.min()), run.stop_reason
+    if run.diverged:
+        outcome = "diverged"
+    elif min_clr < 0:
+        outcome = "collided"
+    elif stop_reason is not None:
+        outcome = "stopped"
+    elif t_goal is not None:
+        outcome = "reached"
+    else:
+        outcome, stop_reason = "stopped", f"goal not reached by t = {tk[-1]:g} s"
+    est = run.estimator
+    return AvoidanceResult(
+        tk, qs, xs, ys, ds, ths, run.ref_pos[:m, 0].copy(), run.ref_pos[:m, 1].copy(), clr_all[::step].copy(),
+        outcome, stop_reason, min_clr, float(np.nanmin(circle.distance(sim.x, sim.y))), t_goal, run.t_stop, est.t_fit,
+        getattr(strat, "case", None), est.fit, run.detour, est.accepted, run.map.points.copy(), circle,
+        strategy_name(strat), sim,
+    )  # fmt: skip

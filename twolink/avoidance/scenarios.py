@@ -1,0 +1,211 @@
+"""Obstacles for Task 5: the ground-truth case of a circle, and a seeded generator that adapts to the arm.
+
+The report's three cases: *clear* of the path (nothing to do), *avoidable* (in the way, but a
+detour exists) and *blocking* (no detour). How the course's sensor places its obstacle is not
+public; :func:`random_obstacle` is the book's documented, seeded stand-in.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from .._validate import params_or_default
+from ..errors import ParameterError
+from ..geometry import Circle, arm_clearance, dead_zone_radius
+from ..kinematics import fk, ik
+from ..params import RobotParams
+from ..sim import sample_reference
+from ..trajectory import TRAJECTORY_A
+from .replan import ReplanOptions, plan_detour
+
+__all__ = ["CASES", "nominal_poses", "nominal_clearance", "classify", "random_obstacle"]
+
+#: The report's three cases.
+CASES = ("clear", "avoidable", "blocking")
+
+_POSES: dict = {}
+
+
+def nominal_poses(params: RobotParams | None = None, path=TRAJECTORY_A, n: int = 101) -> np.ndarray:
+    """Elbow-down poses of the undisturbed arm along ``path`` at ``n`` equally spaced times (cached, read-only).
+
+    Parameters
+    ----------
+    params : RobotParams, optional
+    path : callable with t_end
+    n : int
+
+    Examples
+    --------
+    >>> nominal_poses().shape
+    (101, 2)
+    """
+    p = params_or_default(params)
+    key = (p, id(path), n)
+    if key not in _POSES or _POSES[key][0] is not path:
+        xy = sample_reference(path, np.linspace(float(getattr(path, "t_start", 0.0)), float(path.t_end), n))[0]
+        q = ik(xy[:, 0], xy[:, 1], p, elbow="down")
+        q.setflags(write=False)
+        _POSES[key] = (path, q)
+    return _POSES[key][1]
+
+
+def nominal_clearance(circle: Circle, params: RobotParams | None = None, path=TRAJECTORY_A) -> float:
+    """Smallest clearance (m) of the undisturbed arm (both links, so the end-effector too) to ``circle`` along ``path``.
+
+    Parameters
+    ----------
+    circle : Circle
+    params : RobotParams, optional
+    path : callable with t_end
+
+    Examples
+    --------
+    >>> round(nominal_clearance(Circle(1.6, 1.2, 0.1)), 3)
+    0.142
+    """
+    p = params_or_default(params)
+    return float(arm_clearance(nominal_poses(p, path), circle, p).min())
+
+
+def classify(
+    circle: Circle,
+    params: RobotParams | None = None,
+    *,
+    path=TRAJECTORY_A,
+    clear_margin: float = 0.03,
+    options: ReplanOptions = ReplanOptions(),
+) -> str:
+    """Ground-truth case of an obstacle for ``path`` (with the true circle, from the start).
+
+    * ``"clear"``: the arm following the path stays ``clear_margin`` away from the circle.
+    * ``"blocking"``: not clear, and the circle reaches into the dead zone (the report's rule),
+      or no via-point detour planned from the start (:func:`~twolink.avoidance.replan.plan_detour`,
+      both sides, every check) is reachable and collision-free.
+    * ``"avoidable"``: otherwise.
+
+    Parameters
+    ----------
+    circle : Circle
+    params : RobotParams, optional
+    path : callable with t_end
+    clear_margin : float
+        Clearance (m) that counts as clear, and that a detour must keep.
+    options : ReplanOptions
+        The planner's options (its ``plan_clearance`` is replaced by ``clear_margin``).
+
+    Examples
+    --------
+    >>> classify(Circle(1.6, 1.2, 0.1)), classify(Circle(1.41, 0.43, 0.15)), classify(Circle(1.1, 0.55, 0.08))
+    ('clear', 'avoidable', 'blocking')
+    """
+    from dataclasses import replace
+
+    p = params_or_default(params)
+    if nominal_clearance(circle, p, path) >= clear_margin:
+        return "clear"
+    if math.hypot(circle.x, circle.y) - circle.r < dead_zone_radius(p):
+        return "blocking"
+    t0, t1 = float(getattr(path, "t_start", 0.0)), float(path.t_end)
+    ends = sample_reference(path, np.array([t0, t1]))[0]
+    o = replace(options, plan_clearance=clear_margin, check_plan=True)
+    return "blocking" if plan_detour(t0, ends[0], (0.0, 0.0), circle, ends[1], t1, p, o) is None else "avoidable"
+
+
+def _frame(path, p: RobotParams):
+    """Arc-length parametrisation of the nominal end-effector path: points, cumulative length, left normals."""
+    xe, ye = fk(nominal_poses(p, path), p)
+    xy = np.column_stack([xe, ye])
+    seg = np.diff(xy, axis=0)
+    s = np.concatenate([[0.0], np.cumsum(np.hypot(seg[:, 0], seg[:, 1]))])
+    u = np.gradient(xy, axis=0)
+    u /= np.maximum(np.hypot(u[:, 0], u[:, 1]), 1e-12)[:, None]
+    return xy, s / s[-1], np.column_stack([-u[:, 1], u[:, 0]])
+
+
+def _seen_in_time(circle: Circle, qn: np.ndarray, xe, ye, p: RobotParams, lag: int, rng: float) -> bool:
+    """Does the sensor read the obstacle at least ``lag`` samples before the arm comes within 5 cm of it?"""
+    near = np.nonzero(arm_clearance(qn, circle, p) < 0.05)[0]
+    seen = np.nonzero(circle.distance(xe, ye) < rng)[0]
+    return not (near.size and (not seen.size or seen[0] + lag > near[0]))
+
+
+def random_obstacle(
+    seed: int,
+    params: RobotParams | None = None,
+    *,
+    path=TRAJECTORY_A,
+    p_cases=(0.3, 0.45, 0.25),
+    r_range=(0.04, 0.2),
+    budget: int = 3000,
+) -> tuple[Circle, str]:
+    """A seeded random obstacle "near the path", with its true case; never gives up.
+
+    The case is drawn first (clear, avoidable, blocking with probabilities ``p_cases``), then
+    candidate circles until one has that case (:func:`classify`): a radius uniform in
+    ``r_range``; a centre at a uniform fraction ``s`` of the path's length, moved along the path's
+    left normal by ``h``, with ``s`` in [0.1, 0.9] and ``h`` in :math:`[-(r + 0.2 c), r + 0.2 c]`
+    (``c = L2 / 0.6 m``: the box grows with the forearm), and for avoidable obstacles ``s`` in
+    [0.4, 0.9], ``h`` in [0, 0.25 c] (only there are they common on trajectory A). Candidates
+    are rejected if they leave the arm less than 5 cm at the start or goal pose, or if the arm
+    would come within 5 cm of them before the sensor has seen them for 0.3 s (no end-effector
+    sensor protects against those). If ``budget`` candidates bring none of the drawn case (an
+    arm or path for which it is rare), the first candidate of another case is returned, in the
+    order of ``p_cases``; so the case frequencies are ``p_cases`` whenever every case is common
+    enough, and the case returned is always the true one.
+
+    Parameters
+    ----------
+    seed : int
+    params : RobotParams, optional
+    path : callable with t_end
+    p_cases : three floats
+    r_range : pair of float
+        Radius range (m).
+    budget : int
+        Candidates drawn for the drawn case before another case is accepted.
+
+    Returns
+    -------
+    (Circle, str)
+
+    Examples
+    --------
+    >>> c, case = random_obstacle(0)
+    >>> case, c == random_obstacle(0)[0]
+    ('avoidable', True)
+    """
+    p = params_or_default(params)
+    pc = np.asarray(p_cases, dtype=float)
+    if pc.shape != (3,) or np.any(pc < 0) or not np.isclose(pc.sum(), 1.0):
+        raise ParameterError(f"p_cases must be three probabilities (clear, avoidable, blocking) summing to 1, got {p_cases!r}")
+    rng = np.random.default_rng(seed)
+    want = CASES[int(rng.choice(3, p=pc))]
+    qn = nominal_poses(p, path)
+    xe, ye = fk(qn, p)
+    xy, s_of, left = _frame(path, p)
+    lag = int(round(0.3 / (float(path.t_end) / (len(qn) - 1))))
+    c, found, tries = p.L2 / 0.6, {}, 0
+    while True:
+        tries += 1
+        r = rng.uniform(*r_range)
+        grow = 1.0 + max(0, tries - budget) / budget  # past the budget the box keeps growing
+        if want == "avoidable" and tries <= budget:
+            s, h = rng.uniform(0.4, 0.9), rng.uniform(0.0, 0.25 * c)
+        else:
+            s, h = rng.uniform(0.1, 0.9), grow * rng.uniform(-(r + 0.2 * c), r + 0.2 * c)
+        i = int(np.clip(np.searchsorted(s_of, s), 1, len(s_of) - 1))
+        w = (s - s_of[i - 1]) / max(s_of[i] - s_of[i - 1], 1e-12)
+        centre = (1 - w) * xy[i - 1] + w * xy[i] + h * left[i]
+        circle = Circle(float(centre[0]), float(centre[1]), float(r))
+        if float(arm_clearance(qn[[0, -1]], circle, p).min()) < 0.05 or not _seen_in_time(circle, qn, xe, ye, p, lag, 0.35):
+            continue
+        case = classify(circle, p, path=path)
+        if case == want:
+            return circle, case
+        found.setdefault(case, circle)
+        if tries >= budget:
+            for other in sorted(found, key=lambda k: -pc[CASES.index(k)]):
+                return found[other], other

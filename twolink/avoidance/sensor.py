@@ -1,0 +1,172 @@
+r"""The course's obstacle sensor ``sensor_t5`` and the map it gives (eq. 33).
+
+Every robot period the sensor reports the distance ``d`` from the end-effector to the nearest
+point of a hidden circle and the direction ``theta`` of that point (from +X0); beyond its range
+both are 1000. Eq. 33 maps each reading to a point of the boundary:
+
+.. math:: x_{obs} = x + d \cos\theta, \qquad y_{obs} = y + d \sin\theta
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from ..errors import ParameterError
+from ..geometry import Circle
+
+__all__ = ["NO_READING", "Sensor", "ObstacleMap"]
+
+#: What the sensor returns for ``d`` and ``theta`` when the obstacle is out of range.
+NO_READING = 1000.0
+
+
+class Sensor:
+    """The course's ``sensor_t5`` around a known (to us, not to the robot) circle.
+
+    Parameters
+    ----------
+    circle : Circle
+    range : float
+        Sensing range (m); beyond it :meth:`read` returns ``(1000, 1000)``.
+    noise : float
+        Standard deviation (m) of Gaussian noise added to ``d`` (0: the course's exact sensor).
+    seed : int, optional
+        Seed of the noise.
+
+    Examples
+    --------
+    >>> s = Sensor(Circle(1.0, 0.0, 0.1))
+    >>> d, theta = s.read(1.0, 0.3)
+    >>> round(d, 12), round(float(np.degrees(theta)), 9)
+    (0.2, -90.0)
+    >>> s.read(1.0, 0.6)
+    (1000.0, 1000.0)
+    """
+
+    def __init__(self, circle: Circle, range: float = 0.35, noise: float = 0.0, seed: int | None = None):  # noqa: A002
+        if not isinstance(circle, Circle):
+            raise ParameterError(f"circle must be a twolink.geometry.Circle, got {type(circle).__name__}")
+        for name, v in (("range", range), ("noise", noise)):
+            if not (isinstance(v, (int, float)) and math.isfinite(v) and v >= 0):
+                raise ParameterError(f"{name} must be a finite number >= 0 m, got {v!r}")
+        self.circle, self.range, self.noise = circle, float(range), float(noise)
+        self._rng = np.random.default_rng(seed)
+
+    def __repr__(self) -> str:
+        return f"Sensor({self.circle!r}, range={self.range:g}, noise={self.noise:g})"
+
+    def read(self, x: float, y: float) -> tuple[float, float]:
+        """``(d, theta)``: distance (m) from ``(x, y)`` to the nearest point of the circle and its direction (rad).
+
+        Inside the circle the nearest boundary point lies away from the centre; at the centre
+        itself ``theta`` is 0. Out of range: ``(1000.0, 1000.0)``.
+
+        Parameters
+        ----------
+        x, y : float
+            End-effector position (m).
+
+        Examples
+        --------
+        >>> Sensor(Circle(0.0, 0.0, 0.1)).read(0.0, 0.0)
+        (0.1, 0.0)
+        """
+        c = self.circle
+        vx, vy = x - c.x, y - c.y
+        rho = math.hypot(vx, vy)
+        d = abs(rho - c.r)
+        if self.noise > 0:
+            d = abs(d + self.noise * float(self._rng.standard_normal()))
+        if d > self.range:
+            return NO_READING, NO_READING
+        if rho == 0.0:
+            return d, 0.0
+        theta = math.atan2(-vy, -vx) if rho > c.r else math.atan2(vy, vx)
+        return d, theta
+
+
+class ObstacleMap:
+    """The points mapped so far (eq. 33), their reading directions, and where nothing was read.
+
+    A reading ``(d, theta)`` at ``(x, y)`` adds the boundary point ``(x + d cos theta, y + d sin
+    theta)`` and the unit normal ``(cos theta, sin theta)`` (the centre lies ahead along it). Every
+    reading, also an empty one, says that no obstacle point lies closer to ``(x, y)`` than ``d``
+    (or than the range); :attr:`free` keeps those discs, which bound the obstacle's size.
+
+    Parameters
+    ----------
+    range : float
+        The sensor's range (m): the radius of a free disc when nothing is read.
+
+    Examples
+    --------
+    >>> m = ObstacleMap()
+    >>> m.add(1.0, 0.3, 0.2, -np.pi / 2)
+    >>> m.add(1.0, 0.9, 1000.0, 1000.0)  # nothing in range
+    >>> m.points.round(6).tolist(), len(m.free)
+    ([[1.0, 0.1]], 2)
+    """
+
+    def __init__(self, range: float = 0.35):  # noqa: A002
+        self.range = float(range)
+        self._pts: list = []
+        self._nrm: list = []
+        self.free: list = []  # (x, y, radius of the disc known to be free of obstacle)
+        self._cache: dict = {}
+
+    def __len__(self) -> int:
+        return len(self._pts)
+
+    def add(self, x: float, y: float, d: float, theta: float) -> None:
+        """Add one reading taken at the end-effector position ``(x, y)``.
+
+        Parameters
+        ----------
+        x, y : float
+            End-effector position (m).
+        d, theta : float
+            The reading (1000 when nothing is in range).
+        """
+        if d >= NO_READING:
+            self.free.append((x, y, self.range))
+            return
+        c, s = math.cos(theta), math.sin(theta)
+        self._pts.append((x + d * c, y + d * s))
+        self._nrm.append((c, s))
+        self.free.append((x, y, d))
+        self._cache.clear()
+
+    def _array(self, key: str, rows: list, last: int | None) -> np.ndarray:
+        k = (key, last)
+        if k not in self._cache:
+            sel = rows if last is None else rows[-last:]
+            self._cache[k] = np.array(sel, dtype=float).reshape(-1, 2)
+        return self._cache[k]
+
+    @property
+    def points(self) -> np.ndarray:
+        """The mapped boundary points, shape (m, 2) (m)."""
+        return self._array("p", self._pts, None)
+
+    @property
+    def normals(self) -> np.ndarray:
+        """The reading directions as unit vectors, shape (m, 2)."""
+        return self._array("n", self._nrm, None)
+
+    def last(self, n: int) -> tuple[np.ndarray, np.ndarray]:
+        """The last ``n`` points and normals.
+
+        Parameters
+        ----------
+        n : int
+
+        Examples
+        --------
+        >>> m = ObstacleMap()
+        >>> m.add(0.0, 0.0, 0.1, 0.0); m.add(0.0, 0.0, 0.1, np.pi / 2)
+        >>> m.last(1)[0].round(6).tolist()
+        [[0.0, 0.1]]
+        """
+        return self._array("p", self._pts, n), self._array("n", self._nrm, n)
