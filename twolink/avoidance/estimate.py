@@ -8,7 +8,8 @@ Two circles come out of the map every robot period:
   (optionally) a centre that lies ahead of the points along their reading directions. It is
   dropped again when new points disagree with it (``refit``).
 * the **working estimate** (:attr:`Estimate.circle`), the one the fail-safes watch: the accepted
-  fit; before it, a running Taubin fit of the last points if it is plausible; before that the
+  fit inflated by two standard errors (at most 0.1 m), unless it was accepted only because a
+  decision was due (then it is not trusted for safety); before it, a running Taubin fit of the last points if it is plausible; before that the
   *largest* obstacle the readings allow: tangent to the last reading at its mapped point, of
   radius at most ``r_assumed``, and no larger than the free discs of all earlier readings allow
   (no obstacle point lies closer to a past end-effector position than its reading said).
@@ -179,6 +180,7 @@ class Estimator:
         self._decided = False
         self._circle: Circle | None = None
         self._worst = True  # the working circle is the largest disc the readings allow
+        self._forced = False  # the accepted fit was taken because a decision was due, not because it is well posed
 
     @property
     def tol(self) -> float:
@@ -208,26 +210,28 @@ class Estimator:
                 self._decided = False
         if seen and not self._decided and len(m) >= self.o.min_points and k % 4 == 0:
             self._try_accept(t, m, d)
-        if self.fit is not None:
-            self._circle, self._worst = self.fit.circle, False
+        if self.fit is not None and not self._forced:
+            f = self.fit
+            self._circle, self._worst = f.circle.inflated(min(2 * (f.sigma_r + f.sigma_center), 0.1)), False
         elif seen:
             self._running(k, m)
         return Estimate(self._circle, self.fit, self.t_fit, self.accepted)
 
     def _try_accept(self, t: float, m: ObstacleMap, d: float) -> None:
         o = self.o
-        due = d < o.d_decide
-        if not (arc_span(m.normals, (0.0, 0.0)) >= o.min_arc or due):
+        due, arc = d < o.d_decide, arc_span(m.normals, (0.0, 0.0))
+        if not (arc >= o.min_arc or due):
             return
         try:
             f = fit_circle(m.points, o.fit_method)
         except DegenerateFitError:
             return
-        if f.residual > self.tol or not (f.sigma_r + f.sigma_center <= o.sigma_max or due):
+        well_posed = arc >= o.min_arc and f.sigma_r + f.sigma_center <= o.sigma_max
+        if f.residual > self.tol or not (well_posed or due):
             return
         if o.consistency and not _consistent(f.circle, m.points, m.normals):
             return
-        self.fit, self.t_fit, self._decided = f, t, True
+        self.fit, self.t_fit, self._decided, self._forced = f, t, True, not well_posed
         self.accepted += 1
 
     def _running(self, k: int, m: ObstacleMap) -> None:

@@ -125,6 +125,7 @@ class FailsafeLayer:
         if not o.links or est is None:
             return None
         clr = arm_clearance_at(obs.elbow, (obs.x, obs.y), est)
-        if clr < o.link_margin + brake and (prev is None or clr < arm_clearance_at(*prev, est) - 1e-9 or clr < 0):
+        closing = prev is not None and clr < arm_clearance_at(*prev, est) - 1e-9
+        if clr < o.link_margin + brake and closing:
             return "link clearance"
         return None

@@ -187,7 +187,7 @@ class Reactive:
         ----------
         setup : Setup or None
         """
-        self.side, self.stuck = 0.0, 0
+        self.setup, self.side, self.stuck = setup, 0.0, 0
 
     def command(self, obs):
         """The filtered task velocity for this period.

@@ -259,7 +259,7 @@ class Replan:
         ----------
         setup : Setup or None
         """
-        self.case, self._decided = None, 0
+        self.setup, self.case, self._decided = setup, None, 0
 
     def command(self, obs):
         """Decide when a new fit has been accepted; otherwise follow the current reference.

@@ -1,4 +1,4 @@
-"""Chapter 5: sensor, circle fits, via point, clearance, and the avoidance protocol."""
+"""Plane geometry of Chapter 5: circles, circle fits, tangents, via points, arm clearance."""
 
 from __future__ import annotations
 
@@ -23,19 +23,6 @@ from twolink.geometry import (
     via_point,
 )
 from twolink.kinematics import joint_positions
-from twolink.obstacle import (
-    CASES,
-    NO_READING,
-    OUTCOMES,
-    Sensor,
-    _TaskPIFast,
-    classify,
-    evaluate,
-    plan_detour,
-    random_obstacle,
-    run_avoidance,
-)
-from twolink.taskspace import REPORT_TASK_GAINS_WITH_G, TaskSpacePI, joint_velocity
 
 
 def arc_points(c: Circle, a0: float, a1: float, n: int) -> np.ndarray:
@@ -52,37 +39,6 @@ def test_circle_rejects_bad_radius_and_nan():
             Circle(0.0, 0.0, bad)
     with pytest.raises(ParameterError):
         Circle(math.nan, 0.0, 1.0)
-
-
-def test_sensor_outside_inside_and_out_of_range():
-    c = Circle(1.2, 0.4, 0.1)
-    s = Sensor(c)
-    # outside: distance to the nearest point and its direction; eq. 33 lands on the circle
-    for P in [(1.2, 0.7), (1.45, 0.4), (1.0, 0.2), (1.3, 0.61)]:
-        d, th = s.read(*P)
-        rho = math.hypot(P[0] - c.x, P[1] - c.y)
-        assert d == pytest.approx(rho - c.r, abs=1e-15)
-        N = (P[0] + d * math.cos(th), P[1] + d * math.sin(th))
-        assert math.hypot(N[0] - c.x, N[1] - c.y) == pytest.approx(c.r, abs=1e-12)
-        # the nearest point lies on the segment from P to the centre
-        assert segment_distance(N, P, c.center) == pytest.approx(0.0, abs=1e-12)
-    # inside: the nearest boundary point is away from the centre
-    d, th = s.read(1.25, 0.4)
-    assert d == pytest.approx(0.05) and th == pytest.approx(0.0)
-    # beyond range: both 1000
-    assert s.read(1.2, 0.4 + 0.1 + 0.36) == (NO_READING, NO_READING)
-    assert s.read(1.2, 0.4 + 0.1 + 0.34)[0] == pytest.approx(0.34)
-
-
-def test_sensor_noise_is_seeded():
-    c = Circle(1.2, 0.4, 0.1)
-    a = [Sensor(c, noise=0.002, seed=5).read(1.2, 0.7) for _ in range(3)]
-    b = [Sensor(c, noise=0.002, seed=5).read(1.2, 0.7) for _ in range(3)]
-    assert a == b
-    s = Sensor(c, noise=0.002, seed=1)
-    ds = np.array([s.read(1.2, 0.7)[0] for _ in range(2000)])
-    assert abs(ds.mean() - 0.2) < 3 * 0.002 / math.sqrt(2000) * 1.5
-    assert ds.std() == pytest.approx(0.002, rel=0.1)
 
 
 # ---------------------------------------------------------------------------------- fits
@@ -256,131 +212,3 @@ def test_arm_clearance_matches_dense_sampling(q1, q2, x, y, r):
 
 def test_dead_zone_radius():
     assert dead_zone_radius() == pytest.approx(math.sqrt(1.0**2 + 0.6**2), abs=1e-12)
-
-
-# ---------------------------------------------------------------------------------- protocol
-
-
-def test_fast_task_pi_matches_taskspace_module():
-    rng = np.random.default_rng(2)
-    slow, fast = TaskSpacePI(REPORT_TASK_GAINS_WITH_G), _TaskPIFast(REPORT_TASK_GAINS_WITH_G, 0.01, 1e-2)
-    for _ in range(20):
-        p, pr, vr = rng.normal(size=(3, 2))
-        a = slow.command(p, pr, vr)
-        b = np.array(fast.command(*p, *pr, *vr))
-        assert b == pytest.approx(a, abs=1e-14)
-        J = rng.normal(size=(2, 2))
-        assert fast.joint_velocity(J, *a) == pytest.approx(joint_velocity(J, a, damping=1e-2), abs=1e-12)
-
-
-def test_fast_conversion_follows_a_damping_rule():
-    from twolink.kinematics import jacobian
-    from twolink.taskspace import DampingRule, singular_values
-
-    rule = DampingRule(epsilon=0.05, lambda_max=0.05)
-    fast = _TaskPIFast(REPORT_TASK_GAINS_WITH_G, 0.01, rule)
-    for q2 in np.radians([0.5, 3.0, 20.0, 80.0]):  # inside and outside the damped band
-        J = jacobian([0.3, q2])
-        lam = rule(singular_values(J)[1])
-        ref = joint_velocity(J, [0.1, -0.2], damping=lam) if lam > 0 else np.linalg.solve(J, [0.1, -0.2])
-        assert fast.joint_velocity(J, 0.1, -0.2) == pytest.approx(ref, abs=1e-12)
-
-
-def test_run_avoidance_starts_on_trajectory_a():
-    from twolink.taskspace import start_configuration
-    from twolink.trajectory import TRAJECTORY_A
-
-    res = run_avoidance(Circle(5.0, 5.0, 0.1))
-    assert res.q[0] == pytest.approx(start_configuration(TRAJECTORY_A), abs=1e-12)
-    with pytest.raises(ParameterError, match="damping"):
-        run_avoidance(Circle(5.0, 5.0, 0.1), damping=0.0)
-
-
-def test_generator_is_seeded_and_labels_are_ground_truth():
-    for seed in range(6):
-        c, case = random_obstacle(seed)
-        assert (c, case) == random_obstacle(seed)
-        assert classify(c) == case
-        assert Sensor.random(seed).circle == c
-
-
-def test_generator_case_frequencies():
-    cases = [random_obstacle(s, p_cases=(0.3, 0.45, 0.25))[1] for s in range(150)]
-    for want, p in zip(CASES, (0.3, 0.45, 0.25)):
-        n = cases.count(want)
-        assert abs(n - 150 * p) < 4 * math.sqrt(150 * p * (1 - p)), (want, n)
-
-
-def test_plan_detour_is_checked():
-    det = plan_detour(0.0, (0.71, 1.08), (0.0, 0.0), Circle(1.4, 0.42, 0.12))
-    assert det is not None
-    xy = det.trajectory.evaluate(np.linspace(0, 5, 200))[0]
-    assert np.hypot(xy[:, 0], xy[:, 1]).min() > dead_zone_radius()
-    assert det.clearance >= 0.03
-    assert det.trajectory.evaluate([5.0])[0][0] == pytest.approx([1.485, 0.041])
-
-
-def test_run_avoidance_result_fields_and_errors():
-    res = run_avoidance(Circle(1.4, 0.42, 0.12))
-    n = res.t.size
-    assert res.q.shape == (n, 2) and res.x.shape == res.y.shape == res.d.shape == (n,)
-    assert res.outcome in OUTCOMES
-    assert res.min_clearance == pytest.approx(float(arm_clearance(res.sim.q, res.circle).min()))
-    with pytest.raises(ParameterError, match="strategy"):
-        run_avoidance(Circle(1.4, 0.42, 0.12), strategy="teleport")
-
-
-def test_far_obstacle_is_ignored():
-    res = run_avoidance(Circle(3.0, 3.0, 0.1))
-    assert res.outcome == "reached" and res.stop_reason is None and res.fit is None
-    assert res.t_goal is not None and res.t_goal <= 5.2
-    assert np.all(res.d == NO_READING)
-
-
-@pytest.mark.parametrize("strategy", ["replan", "reactive"])
-def test_no_collision_over_many_random_obstacles(strategy):
-    outcomes = []
-    for seed in range(100, 130):
-        s = Sensor.random(seed)
-        res = run_avoidance(s.circle, strategy=strategy, seed=seed, noise=0.001)
-        assert res.min_clearance >= 0, (seed, s.circle, res.stop_reason)
-        assert res.outcome != "collided"
-        outcomes.append((s.case, res.outcome))
-    # clear obstacles are passed
-    clear = [o for c, o in outcomes if c == "clear"]
-    assert clear and clear.count("reached") >= len(clear) - 1
-
-
-def test_evaluate_is_deterministic_across_workers():
-    a = evaluate(3, workers=1)
-    b = evaluate(3, workers=2)
-    assert a == b
-
-
-def test_joint_loop_fast_path_matches_general_path():
-    """The per-period fast path added to JointLoop.step (a float array of shape (2,)) changes nothing."""
-    from twolink.control import REPORT_GAINS_WITH_G, JointPID
-    from twolink.errors import ShapeError
-    from twolink.sim import JointLoop
-
-    loops = [JointLoop(JointPID(REPORT_GAINS_WITH_G), (0.5, 1.2), t_end=0.2, joint_limits=True) for _ in range(2)]
-    for k in range(20):
-        ref = np.array([0.1 * math.sin(k), -0.2])
-        loops[0].step(ref)  # fast path
-        loops[1].step(ref.tolist())  # general path
-    assert np.array_equal(loops[0].result().q, loops[1].result().q)
-    with pytest.raises(ShapeError, match="finite"):
-        JointLoop(JointPID(REPORT_GAINS_WITH_G), (0.5, 1.2), t_end=0.2).step(np.array([np.nan, 0.0]))
-
-
-def test_evaluate_cache_reads_back_the_same_rows_and_keys_on_the_arguments(tmp_path):
-    from twolink.obstacle import _cache_file
-
-    rows = evaluate(2, strategies=["replan"], cache=tmp_path, workers=1)
-    path = _cache_file(tmp_path, 2, ["replan"], 0, 0.001, {})
-    assert path.is_file() and evaluate(2, strategies=["replan"], cache=tmp_path, workers=1) == rows
-    evaluate(2, strategies=["replan"], cache=tmp_path, workers=1, noise=0.0)  # other arguments: another file
-    assert len(list(tmp_path.glob("evaluate-*.json"))) == 2
-    path.write_text("{not json")  # a damaged file is recomputed and overwritten
-    assert evaluate(2, strategies=["replan"], cache=tmp_path, workers=1) == rows
-    assert evaluate(2, strategies=["replan"], cache=tmp_path, workers=1) == rows

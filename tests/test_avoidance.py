@@ -1,0 +1,362 @@
+"""Chapter 5: the avoidance package (sensor, estimate, fail-safes, strategy protocol, runner, generator, evaluation)."""
+
+from __future__ import annotations
+
+import ast
+import inspect
+import math
+from pathlib import Path
+
+import numpy as np
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+import twolink.avoidance as av
+from twolink.avoidance import (
+    BOOK_PROTOCOL,
+    CASES,
+    NO_READING,
+    OUTCOMES,
+    REPORT_PROTOCOL,
+    Circle,
+    ControlOptions,
+    EstimateOptions,
+    Estimator,
+    NewReference,
+    Nominal,
+    ObstacleMap,
+    Sensor,
+    Stop,
+    StrategyError,
+    classify,
+    evaluate,
+    nominal_clearance,
+    plan_detour,
+    random_obstacle,
+    run_avoidance,
+    summarize,
+)
+from twolink.avoidance.estimate import largest_consistent_disc
+from twolink.errors import ParameterError
+from twolink.geometry import arm_clearance, dead_zone_radius, segment_distance
+from twolink.params import RobotParams
+from twolink.trajectory import TRAJECTORY_A, CubicTrajectory
+
+from .arms import ARMS
+
+FAR = Circle(5.0, 5.0, 0.1)
+
+# ---------------------------------------------------------------------------------- sensor, map, estimate
+
+
+def test_sensor_outside_inside_and_out_of_range():
+    c = Circle(1.2, 0.4, 0.1)
+    s = Sensor(c)
+    # outside: distance to the nearest point and its direction; eq. 33 lands on the circle
+    for P in [(1.2, 0.7), (1.45, 0.4), (1.0, 0.2), (1.3, 0.61)]:
+        d, th = s.read(*P)
+        rho = math.hypot(P[0] - c.x, P[1] - c.y)
+        assert d == pytest.approx(rho - c.r, abs=1e-15)
+        N = (P[0] + d * math.cos(th), P[1] + d * math.sin(th))
+        assert math.hypot(N[0] - c.x, N[1] - c.y) == pytest.approx(c.r, abs=1e-12)
+        # the nearest point lies on the segment from P to the centre
+        assert segment_distance(N, P, c.center) == pytest.approx(0.0, abs=1e-12)
+    # inside: the nearest boundary point is away from the centre
+    d, th = s.read(1.25, 0.4)
+    assert d == pytest.approx(0.05) and th == pytest.approx(0.0)
+    # beyond range: both 1000
+    assert s.read(1.2, 0.4 + 0.1 + 0.36) == (NO_READING, NO_READING)
+    assert s.read(1.2, 0.4 + 0.1 + 0.34)[0] == pytest.approx(0.34)
+
+
+def test_sensor_noise_is_seeded():
+    c = Circle(1.2, 0.4, 0.1)
+    a = [Sensor(c, noise=0.002, seed=5).read(1.2, 0.7) for _ in range(3)]
+    b = [Sensor(c, noise=0.002, seed=5).read(1.2, 0.7) for _ in range(3)]
+    assert a == b
+    s = Sensor(c, noise=0.002, seed=1)
+    ds = np.array([s.read(1.2, 0.7)[0] for _ in range(2000)])
+    assert abs(ds.mean() - 0.2) < 3 * 0.002 / math.sqrt(2000) * 1.5
+    assert ds.std() == pytest.approx(0.002, rel=0.1)
+
+
+@settings(max_examples=60, deadline=None)
+@given(
+    st.floats(0.0, 2 * math.pi),
+    st.lists(st.tuples(st.floats(-1, 1), st.floats(-1, 1), st.floats(0.0, 0.5)), min_size=0, max_size=8),
+)
+def test_largest_consistent_disc_is_tangent_and_overlaps_no_free_disc(angle, free):
+    N, n = np.array([0.2, 0.1]), np.array([math.cos(angle), math.sin(angle)])
+    # keep only free discs that do not already contain N (a reading never maps a point inside a free disc)
+    free = [f for f in free if math.hypot(N[0] - f[0], N[1] - f[1]) >= f[2]]
+    c = largest_consistent_disc(N, n, free, 0.2)
+    assert c.r <= 0.2 + 1e-12
+    assert math.hypot(c.x - N[0], c.y - N[1]) == pytest.approx(c.r, abs=1e-9)  # tangent at N
+    for x, y, b in free:
+        assert math.hypot(c.x - x, c.y - y) >= c.r + b - 1e-9 or c.r <= 1e-4
+
+
+def _feed(points_angles, circle, estimator, m, d_far=0.3):
+    est = None
+    for k, a in enumerate(points_angles):
+        P = (circle.x + (circle.r + d_far) * math.cos(a), circle.y + (circle.r + d_far) * math.sin(a))
+        d, th = Sensor(circle).read(*P)
+        m.add(*P, d, th)
+        est = estimator.update(4 * k, 0.04 * k, m, d)
+    return est
+
+
+def test_fit_is_accepted_only_on_enough_arc():
+    c = Circle(1.3, 0.5, 0.15)
+    short = _feed(np.linspace(2.0, 2.0 + math.radians(8), 30), c, Estimator(EstimateOptions()), ObstacleMap())
+    assert short.fit is None and short.circle is not None  # the working estimate exists, the fit is not accepted
+    long = _feed(np.linspace(2.0, 2.0 + math.radians(40), 30), c, Estimator(EstimateOptions()), ObstacleMap())
+    assert long.fit is not None and long.fit.circle.r == pytest.approx(0.15, abs=1e-6)
+    # the report's options accept the short arc (no arc check) once 50 points are in
+    rep = _feed(np.linspace(2.0, 2.0 + math.radians(8), 60), c, Estimator(REPORT_PROTOCOL.estimate), ObstacleMap())
+    assert rep.fit is not None and rep.fit.method == "kasa"
+
+
+def test_options_reject_bad_values():
+    for bad in (dict(min_points=1), dict(fit_tol=-1.0)):
+        with pytest.raises(ParameterError):
+            EstimateOptions(**bad)
+    with pytest.raises(ParameterError, match="damping"):
+        ControlOptions(damping=0.0)
+    with pytest.raises(ParameterError, match="protocol"):
+        run_avoidance(FAR, protocol={"fit_method": "kasa"})
+
+
+# ---------------------------------------------------------------------------------- the runner and the protocol
+
+
+def test_run_starts_on_the_path_and_settles_without_a_time_cap():
+    from twolink.taskspace import start_configuration
+
+    res = run_avoidance(FAR)
+    assert res.q[0] == pytest.approx(start_configuration(TRAJECTORY_A), abs=1e-12)
+    assert res.t[-1] == pytest.approx(TRAJECTORY_A.t_end + BOOK_PROTOCOL.control.settle)
+    assert res.outcome == "reached" and res.stop_reason is None and res.fit is None
+    assert np.all(res.d == NO_READING)
+    err = np.hypot(res.x - 1.485, res.y - 0.041)
+    assert err[res.t >= res.t_goal].max() < BOOK_PROTOCOL.control.goal_tol  # it stays at the goal to the end
+
+
+def test_nominal_run_is_the_task_space_loop_of_chapter_4():
+    """With nothing in range, the runner is eq. 29 + DLS + the joint loop: the same numbers as run_task_space."""
+    from twolink.avoidance.runner import designed_gains
+    from twolink.control import JointPID
+    from twolink.taskspace import REPORT_TASK_GAINS_WITH_G, run_task_space
+
+    res = run_avoidance(FAR, strategy=Nominal(), protocol=BOOK_PROTOCOL)
+    k = int(round(TRAJECTORY_A.t_end / 0.01))  # before the arrival hold
+    ts = run_task_space(
+        TRAJECTORY_A, JointPID(designed_gains(RobotParams()), gravity_compensation=True), REPORT_TASK_GAINS_WITH_G, damping=1e-2
+    )
+    assert res.sim.q[: k * 10] == pytest.approx(ts.sim.q[: k * 10], abs=1e-12)
+
+
+def test_result_fields():
+    res = run_avoidance(Circle(1.4, 0.42, 0.12))
+    n = res.t.size
+    assert res.q.shape == (n, 2) and res.x.shape == res.y.shape == res.d.shape == (n,)
+    assert res.outcome in OUTCOMES
+    assert res.min_clearance == pytest.approx(float(arm_clearance(res.sim.q, res.circle).min()))
+    assert res.min_tip_distance == pytest.approx(float(res.circle.distance(res.sim.x, res.sim.y).min()))
+
+
+class _Bad:
+    def __init__(self, answer):
+        self.answer = answer
+
+    def command(self, obs):
+        return self.answer
+
+
+@pytest.mark.parametrize("answer", ["fast", None, (1.0, 2.0, 3.0), (math.nan, 0.0), {"vx": 1.0}])
+def test_bad_strategy_answers_give_clear_errors(answer):
+    with pytest.raises(StrategyError, match="command"):
+        run_avoidance(FAR, strategy=_Bad(answer))
+
+
+def test_bad_strategies_are_refused():
+    with pytest.raises(StrategyError, match="replan"):
+        run_avoidance(FAR, strategy="teleport")
+    with pytest.raises(StrategyError, match="command"):
+        run_avoidance(FAR, strategy=object())
+    with pytest.raises(StrategyError):
+        evaluate(1, strategies=[object()], workers=1)
+
+
+def test_a_plain_class_with_only_command_works_and_sees_the_observation():
+    seen = []
+
+    class Slow:  # no name, no reset
+        def command(self, obs):
+            seen.append((obs.t, obs.d, len(obs.points), obs.estimate is not None))
+            return 0.5 * obs.v_nominal[0], 0.5 * obs.v_nominal[1]
+
+    res = run_avoidance(Circle(1.6, 1.2, 0.1), strategy=Slow())
+    assert res.strategy == "Slow" and res.outcome in OUTCOMES
+    assert seen[0][0] == 0.0 and any(d is not None for _, d, _, _ in seen)
+    assert all((d is None) == (i == 0) or i > 0 for (_, d, i, _) in seen[:1])
+
+
+def test_stop_and_new_reference_answers():
+    class StopAtOne:
+        name = "stop at 1 s"
+
+        def command(self, obs):
+            return Stop("enough") if obs.t >= 1.0 else obs.v_nominal
+
+    res = run_avoidance(FAR, strategy=StopAtOne())
+    assert (res.outcome, res.stop_reason, res.t_stop) == ("stopped", "enough", pytest.approx(1.0))
+    i = int(round(1.0 / 0.01))
+    assert np.ptp(res.x[i + 20 :]) < 2e-3  # it holds still
+
+    other = CubicTrajectory(np.array([0.0, 5.0]), np.array([[1.2, 0.9], [1.485, 0.041]]))
+
+    class Elsewhere:
+        def command(self, obs):
+            return NewReference(other) if obs.k == 0 else obs.v_nominal
+
+    res = run_avoidance(FAR, strategy=Elsewhere())
+    assert res.x_ref[250] == pytest.approx(float(other(np.array([2.5]))[0][0, 0]))
+
+
+def test_any_other_path():
+    path = CubicTrajectory(np.array([0.0, 4.0]), np.array([[1.3, 0.9], [1.2, -0.3]]))
+    res = run_avoidance(FAR, path=path)
+    assert res.outcome == "reached" and res.t[-1] == pytest.approx(5.0)
+    assert (res.x[-1], res.y[-1]) == (pytest.approx(1.2, abs=0.01), pytest.approx(-0.3, abs=0.01))
+    c, case = random_obstacle(3, path=path)
+    assert case in CASES and classify(c, path=path) == case
+    with pytest.raises(ParameterError, match="t_end"):
+        run_avoidance(FAR, path=lambda t: (np.zeros((len(t), 2)), np.zeros((len(t), 2))))
+
+
+def test_the_report_protocol_ends_with_the_path_and_uses_the_reports_gains():
+    from twolink.control import REPORT_GAINS_WITH_G
+
+    res = run_avoidance(FAR, protocol=REPORT_PROTOCOL)
+    assert res.t[-1] == pytest.approx(TRAJECTORY_A.t_end)
+    assert REPORT_PROTOCOL.control.joint_gains == REPORT_GAINS_WITH_G
+
+
+# ---------------------------------------------------------------------------------- fail-safes and strategies
+
+
+def test_failsafes_protect_a_strategy_that_ignores_the_obstacle():
+    """Nominal returns obs.v_nominal: on every generated obstacle (all seen in time) it stops instead of colliding."""
+    for seed in range(200, 240):
+        circle, case = random_obstacle(seed)
+        res = run_avoidance(circle, strategy=Nominal(), seed=seed, noise=0.001)
+        assert res.outcome != "collided" and res.min_clearance >= 0, (seed, circle, res.stop_reason)
+        if nominal_clearance(circle) < 0:
+            assert res.outcome == "stopped", (seed, circle)
+
+
+@pytest.mark.parametrize("strategy", ["replan", "reactive"])
+def test_no_collision_over_many_random_obstacles(strategy):
+    outcomes = []
+    for seed in range(100, 130):
+        circle, case = random_obstacle(seed)
+        res = run_avoidance(circle, strategy=strategy, seed=seed, noise=0.001)
+        assert res.min_clearance >= 0 and res.outcome != "collided", (seed, circle, res.stop_reason)
+        outcomes.append((nominal_clearance(circle), res.outcome))
+    far = [o for c, o in outcomes if c >= 0.05]
+    assert far and far.count("reached") == len(far)  # no false stops here
+
+
+def test_plan_detour_is_checked():
+    det = plan_detour(0.0, (0.71, 1.08), (0.0, 0.0), Circle(1.4, 0.42, 0.12), (1.485, 0.041), 5.0)
+    assert det is not None
+    xy = det.trajectory.evaluate(np.linspace(0, 5, 200))[0]
+    assert np.hypot(xy[:, 0], xy[:, 1]).min() > dead_zone_radius()
+    assert det.clearance >= 0.03
+    assert det.trajectory.evaluate([5.0])[0][0] == pytest.approx([1.485, 0.041])
+
+
+# ---------------------------------------------------------------------------------- generator
+
+
+def test_generator_is_seeded_and_labels_are_ground_truth():
+    for seed in range(6):
+        c, case = random_obstacle(seed)
+        assert (c, case) == random_obstacle(seed)
+        assert classify(c) == case
+
+
+def test_generator_case_frequencies():
+    cases = [random_obstacle(s, p_cases=(0.3, 0.45, 0.25))[1] for s in range(150)]
+    for want, p in zip(CASES, (0.3, 0.45, 0.25)):
+        n = cases.count(want)
+        assert abs(n - 150 * p) < 4 * math.sqrt(150 * p * (1 - p)), (want, n)
+
+
+@pytest.mark.parametrize("arm", sorted(ARMS))
+def test_generator_never_gives_up_on_other_arms(arm):
+    p = RobotParams(**ARMS[arm])
+    for seed in range(4):
+        c, case = random_obstacle(seed, p)
+        assert case == classify(c, p)
+
+
+# ---------------------------------------------------------------------------------- evaluation
+
+
+def test_evaluate_is_deterministic_across_workers_and_takes_objects():
+    a = evaluate(4, strategies=["reactive", Nominal()], workers=1)
+    b = evaluate(4, strategies=["reactive", Nominal()], workers=2)
+    assert a == b and {r["strategy"] for r in a} == {"reactive", "nominal"}
+    table = summarize(a)
+    assert table[("nominal", "all")]["n"] == 4 and table[("nominal", "all")]["collided"] == 0.0
+
+
+def test_evaluate_cache_reads_back_the_same_rows_and_keys_on_the_arguments(tmp_path):
+    rows = evaluate(2, strategies=["replan"], cache=tmp_path, workers=1)
+    files = list(tmp_path.glob("evaluate-*.json"))
+    assert len(files) == 1 and evaluate(2, strategies=["replan"], cache=tmp_path, workers=1) == rows
+    evaluate(2, strategies=["replan"], cache=tmp_path, workers=1, noise=0.0)  # other arguments: another file
+    assert len(list(tmp_path.glob("evaluate-*.json"))) == 2
+    files[0].write_text("{not json")  # a damaged file is recomputed and overwritten
+    assert evaluate(2, strategies=["replan"], cache=tmp_path, workers=1) == rows
+    assert evaluate(2, strategies=["replan"], cache=tmp_path, workers=1) == rows
+
+
+# ---------------------------------------------------------------------------------- shape of the package
+
+
+def _functions():
+    root = Path(av.__file__).parent
+    for f in sorted(root.glob("*.py")):
+        tree = ast.parse(f.read_text())
+        for node in ast.walk(tree):
+            if isinstance(node, (ast.FunctionDef, ast.AsyncFunctionDef)):
+                yield f.name, node
+
+
+def test_every_parameter_is_read():
+    unread = []
+    for fname, fn in _functions():
+        names = {n.id for n in ast.walk(fn) if isinstance(n, ast.Name)}
+        args = fn.args
+        for a in [*args.posonlyargs, *args.args, *args.kwonlyargs]:
+            if a.arg not in ("self", "cls") and a.arg not in names:
+                unread.append(f"{fname}:{fn.name}({a.arg})")
+    assert not unread, unread
+
+
+def test_modules_and_functions_are_small():
+    root = Path(av.__file__).parent
+    for f in root.glob("*.py"):
+        assert len(f.read_text().splitlines()) <= 700, f.name
+    long = [f"{n}:{fn.name}" for n, fn in _functions() if fn.end_lineno - fn.lineno + 1 > 80]
+    assert not long, long
+
+
+def test_the_runner_loop_is_short():
+    src = inspect.getsource(av.runner.run_avoidance)
+    body = src[src.index('    """', src.index('"""') + 3) :]
+    assert len(body.splitlines()) <= 40
