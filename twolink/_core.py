@@ -208,3 +208,128 @@ def run_batch(P, M, x0, qd_ref, gains, ff, n_sub, dt, n_rk, limits_on, lock1, lo
             out_tau[i],
             0,
         )
+
+
+# ---------------------------------------------------------------------------------------------
+# Task-space helpers on plain floats (Chapters 4-5): the one copy of fk/Jacobian, eq. 29 and the
+# task-to-joint conversion that every hot loop calls.
+# ---------------------------------------------------------------------------------------------
+
+#: Smallest ``|det J|`` (m^2/rad^2) the plain inverse accepts; below it a run reports a singular Jacobian.
+DET_TOL = 1e-9
+
+
+@njit(cache=True, nogil=True)
+def fk_jac(L1, L2, q1, q2):
+    """End-effector position and Jacobian of the planar two-link arm.
+
+    Returns ``(x, y, j00, j01, j10, j11)`` with ``x = L1 cos q1 + L2 cos(q1 + q2)``,
+    ``y = L1 sin q1 + L2 sin(q1 + q2)`` and ``J = d(x, y)/d(q1, q2)`` (the same numbers as
+    :func:`twolink.kinematics.fk` and :func:`twolink.kinematics.jacobian`).
+    """
+    c1, s1 = math.cos(q1), math.sin(q1)
+    c12, s12 = math.cos(q1 + q2), math.sin(q1 + q2)
+    x = L1 * c1 + L2 * c12
+    y = L1 * s1 + L2 * s12
+    return x, y, -L1 * s1 - L2 * s12, -L2 * s12, x, L2 * c12
+
+
+@njit(cache=True, nogil=True)
+def task_pi(ex, ey, ix, iy, vxr, vyr, kpx, kpy, kix, kiy, period):
+    """One step of the task-space PI (the report's eq. 29), per axis.
+
+    The error ``e * period`` is added to the running integral first, then
+    ``v = v_ref + K_P e + K_I * integral``. Returns ``(vx, vy, ix, iy)`` (the new integral).
+    """
+    ix = ix + ex * period
+    iy = iy + ey * period
+    return vxr + kpx * ex + kix * ix, vyr + kpy * ey + kiy * iy, ix, iy
+
+
+@njit(cache=True, nogil=True)
+def task_to_joint(j00, j01, j10, j11, vx, vy, mode, a, b):
+    """Joint velocity for the task velocity ``(vx, vy)``: the plain inverse or damped least squares.
+
+    ``mode`` 0: :math:`J^{-1} v`; 1: constant damping ``lambda = a``; 2: the damping rule
+    ``lambda = b sqrt(1 - (sigma_min / a)^2)`` for ``sigma_min < a``, else 0 (``a`` = epsilon,
+    ``b`` = lambda_max, :class:`twolink.taskspace.DampingRule`). With damping ``lambda > 0``:
+    :math:`\\dot q = J^T (J J^T + \\lambda^2 I)^{-1} v`.
+
+    Returns ``(qd1, qd2, lambda, sigma_min, det)``; with the plain inverse and ``det == 0`` the
+    joint velocity is NaN (the caller reports it; callers also treat ``|det| < DET_TOL`` as singular).
+    """
+    det = j00 * j11 - j01 * j10
+    t = j00 * j00 + j01 * j01 + j10 * j10 + j11 * j11
+    root = math.sqrt(max(t * t - 4.0 * det * det, 0.0))
+    smax = math.sqrt(0.5 * (t + root))
+    smin = abs(det) / smax if smax > 0.0 else 0.0
+    lam = 0.0
+    if mode == 1:
+        lam = a
+    elif mode == 2 and smin < a:
+        lam = b * math.sqrt(1.0 - (smin / a) ** 2)
+    if lam == 0.0:
+        if det == 0.0:
+            return math.nan, math.nan, 0.0, smin, det
+        return (j11 * vx - j01 * vy) / det, (j00 * vy - j10 * vx) / det, 0.0, smin, det
+    l2 = lam * lam
+    m00 = j00 * j00 + j01 * j01 + l2
+    m01 = j00 * j10 + j01 * j11
+    m11 = j10 * j10 + j11 * j11 + l2
+    dm = m00 * m11 - m01 * m01
+    w1 = (m11 * vx - m01 * vy) / dm
+    w2 = (m00 * vy - m01 * vx) / dm
+    return j00 * w1 + j10 * w2, j01 * w1 + j11 * w2, lam, smin, det
+
+
+# ---------------------------------------------------------------------------------------------
+# The plant step for joint controllers written in Python (twolink.sim.JointLoop's other path)
+# ---------------------------------------------------------------------------------------------
+
+
+@njit(cache=True, nogil=True)
+def clamp_limits(P, q1, q2, w1, w2):
+    """The course's joint-limit clamp: a joint beyond its limit is put on it and its outward velocity zeroed."""
+    if q1 > P[11]:
+        q1 = P[11]
+        if w1 > 0.0:
+            w1 = 0.0
+    elif q1 < P[10]:
+        q1 = P[10]
+        if w1 < 0.0:
+            w1 = 0.0
+    if q2 > P[13]:
+        q2 = P[13]
+        if w2 > 0.0:
+            w2 = 0.0
+    elif q2 < P[12]:
+        q2 = P[12]
+        if w2 < 0.0:
+            w2 = 0.0
+    return q1, q2, w1, w2
+
+
+@njit(cache=True, nogil=True)
+def integrate_step(P, x, t1, t2, dt, n_rk, limits_on, lock1, lock2):
+    """Advance the plant state ``x`` (4,) in place over one controller step ``dt`` with the torque ``(t1, t2)`` held.
+
+    The same arithmetic as one controller step of :func:`run_periods`: ``n_rk`` RK4 steps, each
+    followed by the joint-limit clamp when ``limits_on``. Returns True while the state is valid
+    (finite, joint speeds below :data:`MAX_SPEED`).
+    """
+    q1, q2, w1, w2 = x[0], x[1], x[2], x[3]
+    h = dt / n_rk
+    for _ in range(n_rk):
+        q1, q2, w1, w2 = rk4(P, q1, q2, w1, w2, t1, t2, h, lock1, lock2)
+        if limits_on:
+            q1, q2, w1, w2 = clamp_limits(P, q1, q2, w1, w2)
+    x[0], x[1], x[2], x[3] = q1, q2, w1, w2
+    return abs(w1) < MAX_SPEED and abs(w2) < MAX_SPEED and abs(q1) < 1e6 and abs(q2) < 1e6
+
+
+@njit(cache=True, nogil=True)
+def task_to_joint_rows(J, v, mode, a, b, out):
+    """:func:`task_to_joint` for every row: ``J`` (n, 2, 2), ``v`` (n, 2); ``out`` (n, 5) gets ``qd1 qd2 lambda sigma_min det``."""
+    for i in range(J.shape[0]):
+        r1, r2, lam, smin, det = task_to_joint(J[i, 0, 0], J[i, 0, 1], J[i, 1, 0], J[i, 1, 1], v[i, 0], v[i, 1], mode, a, b)
+        out[i, 0], out[i, 1], out[i, 2], out[i, 3], out[i, 4] = r1, r2, lam, smin, det
