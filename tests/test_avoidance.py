@@ -145,14 +145,13 @@ def test_run_starts_on_the_path_and_settles_without_a_time_cap():
 
 def test_nominal_run_is_the_task_space_loop_of_chapter_4():
     """With nothing in range, the runner is eq. 29 + DLS + the joint loop: the same numbers as run_task_space."""
-    from twolink.avoidance.runner import designed_gains
-    from twolink.control import JointPID
+    from twolink.control import JointPID, design_gains
     from twolink.taskspace import REPORT_TASK_GAINS_WITH_G, run_task_space
 
     res = run_avoidance(FAR, strategy=Nominal(), protocol=BOOK_PROTOCOL)
     k = int(round(TRAJECTORY_A.t_end / 0.01))  # before the arrival hold
     ts = run_task_space(
-        TRAJECTORY_A, JointPID(designed_gains(RobotParams()), gravity_compensation=True), REPORT_TASK_GAINS_WITH_G, damping=1e-2
+        TRAJECTORY_A, JointPID(design_gains(RobotParams()), gravity_compensation=True), REPORT_TASK_GAINS_WITH_G, damping=1e-2
     )
     assert res.sim.q[: k * 10] == pytest.approx(ts.sim.q[: k * 10], abs=1e-12)
 
@@ -197,10 +196,10 @@ def test_a_plain_class_with_only_command_works_and_sees_the_observation():
             seen.append((obs.t, obs.d, len(obs.points), obs.estimate is not None))
             return 0.5 * obs.v_nominal[0], 0.5 * obs.v_nominal[1]
 
-    res = run_avoidance(Circle(1.6, 1.2, 0.1), strategy=Slow())
+    res = run_avoidance(Circle(1.41, 0.43, 0.15), strategy=Slow())
     assert res.strategy == "Slow" and res.outcome in OUTCOMES
     assert seen[0][0] == 0.0 and any(d is not None for _, d, _, _ in seen)
-    assert all((d is None) == (i == 0) or i > 0 for (_, d, i, _) in seen[:1])
+    assert all(est for *_, est in seen) and max(n for _, _, n, _ in seen) > 0
 
 
 def test_stop_and_new_reference_answers():

@@ -1,6 +1,6 @@
 r"""Plane geometry of Chapter 5: circles, circle fits, tangents, via points, arm clearance.
 
-Everything here is pure geometry (no simulation); :mod:`twolink.obstacle` builds the sensing
+Everything here is pure geometry (no simulation); :mod:`twolink.avoidance` builds the sensing
 and avoidance protocol on top of it.
 
 Circle fits (all return a :class:`CircleFit`):
@@ -423,12 +423,14 @@ def via_point(
         (heading down and right) ``"right"`` is the side toward the base, the report's choice
         ("the point under the obstacle").
     construction : {"tangent", "secant"}
-        ``"secant"``: the report's simpler construction as we reconstruct it (its code is not
-        public): D sits on the inflated circle itself, on the normal to BC through O, so the legs
-        BD and DC are secants that cut into the inflated circle, and only the margin keeps them
-        off the real one.
+        ``"secant"``: the book's model of the original code's via point (the report's MATLAB code is
+        public, and the reproduction page re-runs it; it intersects circles of the wrong radius and
+        relies on the safety offset). In the model, D sits on the inflated circle itself, on the
+        normal to BC through O, so the legs BD and DC are secants that cut into the inflated
+        circle, and only the margin keeps them off the real one. This construction is the book's
+        reading of the code, not a copy of it.
     shift : bool
-        The report's shift rule: if D's x exceeds :math:`x_O - r`, move it to
+        The report's shift rule (from its text): if D's x exceeds :math:`x_O - r`, move it to
         :math:`x_O - r - ` ``shift_offset`` (to keep the links away from the obstacle).
     shift_offset : float
         The report's 0.05 m.

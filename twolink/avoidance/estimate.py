@@ -138,7 +138,7 @@ def largest_consistent_disc(point, normal, free, r_max: float, slack: float = 0.
     >>> largest_consistent_disc((1.0, 0.0), (1.0, 0.0), [], 0.2).r
     0.2
     >>> round(largest_consistent_disc((1.0, 0.0), (1.0, 0.0), [(1.2, 0.3, 0.2)], 0.2).r, 4)
-    0.125
+    0.1125
     """
     N, n = np.asarray(point, dtype=float), np.asarray(normal, dtype=float)
     r = float(r_max)

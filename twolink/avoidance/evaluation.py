@@ -65,6 +65,21 @@ def _cache_file(folder, key: tuple) -> Path:
     return Path(folder) / f"evaluate-{h.hexdigest()[:20]}.json"
 
 
+def _read(path: Path) -> list | None:
+    """The cached rows, or None if there are none (an unreadable or damaged file counts as none)."""
+    try:
+        return json.loads(path.read_text()) if path.is_file() else None
+    except (OSError, ValueError):
+        return None
+
+
+def _write(path: Path, rows: list) -> None:
+    path.parent.mkdir(parents=True, exist_ok=True)
+    tmp = path.with_suffix(f".{os.getpid()}.tmp")
+    tmp.write_text(json.dumps(rows))
+    os.replace(tmp, path)  # atomic: a concurrent reader sees the old state or the whole file
+
+
 def evaluate(
     n: int = 500,
     strategies=("replan", "reactive"),
@@ -125,11 +140,9 @@ def evaluate(
     path_file = None
     if cache not in (None, False) and named:
         path_file = _cache_file(cache, (n, strategies, seed0, noise, p, pickle.dumps(path), repr(protocol)))
-        if path_file.is_file():
-            try:
-                return json.loads(path_file.read_text())
-            except (OSError, ValueError):  # unreadable or damaged: run again and overwrite it
-                pass
+        rows = _read(path_file)
+        if rows is not None:
+            return rows
     jobs = [(seed0 + i, strategies, noise, p, path, protocol) for i in range(n)]
     try:
         pickle.dumps(jobs[:1])
@@ -141,10 +154,7 @@ def evaluate(
         with ProcessPoolExecutor(max_workers=workers) as ex:
             rows = [row for rows in ex.map(_one, jobs, chunksize=max(1, len(jobs) // (8 * workers))) for row in rows]
     if path_file is not None:
-        path_file.parent.mkdir(parents=True, exist_ok=True)
-        tmp = path_file.with_suffix(f".{os.getpid()}.tmp")
-        tmp.write_text(json.dumps(rows))
-        os.replace(tmp, path_file)  # atomic: a concurrent reader sees the old state or the whole file
+        _write(path_file, rows)
     return rows
 
 

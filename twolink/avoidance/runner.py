@@ -8,7 +8,6 @@ then the strategy, and turns the answer into the joint velocity reference of the
 
 from __future__ import annotations
 
-import functools
 import math
 from dataclasses import dataclass, field
 
@@ -21,7 +20,8 @@ from ..errors import ParameterError, SimulationDiverged
 from ..geometry import Circle, CircleFit, arm_clearance, dead_zone_radius
 from ..params import RobotParams
 from ..sim import JointLoop, SimResult, sample_reference
-from ..taskspace import REPORT_TASK_GAINS_WITH_G, DampingRule, TaskPIGains, damping_mode, start_configuration
+from ..conversion import DampingRule, damping_mode
+from ..taskspace import REPORT_TASK_GAINS_WITH_G, TaskPIGains, start_configuration
 from ..trajectory import TRAJECTORY_A
 from .estimate import EstimateOptions, Estimator
 from .failsafe import FailsafeLayer, FailsafeOptions
@@ -38,7 +38,6 @@ __all__ = [
     "OUTCOMES",
     "AvoidanceResult",
     "run_avoidance",
-    "designed_gains",
 ]
 
 OUTCOMES = ("reached", "stopped", "collided", "diverged")
@@ -133,23 +132,6 @@ REPORT_PROTOCOL = Protocol(
 )
 
 
-@functools.lru_cache(maxsize=8)
-def designed_gains(p: RobotParams, hold: float = 1e-2) -> PIDGains:
-    """:func:`twolink.control.design_gains` of the arm, computed once per arm.
-
-    Parameters
-    ----------
-    p : RobotParams
-    hold : float
-
-    Examples
-    --------
-    >>> isinstance(designed_gains(RobotParams()), PIDGains)
-    True
-    """
-    return design_gains(p, hold=hold)
-
-
 @dataclass(frozen=True)
 class AvoidanceResult:
     """One Task 5 run. Arrays are sampled at every robot period (10 ms) unless noted.
@@ -226,7 +208,7 @@ class _Episode:
         if not (isinstance(t_path, (int, float)) and math.isfinite(t_path) and t_path > 0):
             raise ParameterError(f"path must be a reference with a finite t_end > 0 (e.g. a CubicTrajectory), got {path!r:.80}")
         self.p, self.c, self.sensor, self.name = p, c, sensor, strategy_name(strategy)
-        gains = c.joint_gains if c.joint_gains is not None else designed_gains(p)
+        gains = c.joint_gains if c.joint_gains is not None else design_gains(p)
         t_end = round((t_path + c.settle) / 0.01) * 0.01
         self.loop = JointLoop(
             JointPID(gains, gravity_compensation=True), start_configuration(path, p), t_end=t_end, params=p, joint_limits=True

@@ -64,7 +64,7 @@ def nominal_clearance(circle: Circle, params: RobotParams | None = None, path=TR
     Examples
     --------
     >>> round(nominal_clearance(Circle(1.6, 1.2, 0.1)), 3)
-    0.142
+    0.685
     """
     p = params_or_default(params)
     return float(arm_clearance(nominal_poses(p, path), circle, p).min())

@@ -1,15 +1,15 @@
-"""Speed of Chapter 5: one obstacle run, and the evaluation of both strategies over N obstacles.
+"""Speed of Chapter 5 (:mod:`twolink.avoidance`): one obstacle run, and the evaluation of both strategies over N obstacles.
 
 Baselines, measured in the same run:
 
-* one run: the same 5.5 s task-space loop written with the public per-call API
+* one run: the same 6 s task-space loop written with the public per-call API
   (:class:`~twolink.taskspace.TaskSpacePI`, :func:`~twolink.kinematics.jacobian`,
   :func:`~twolink.taskspace.joint_velocity`, :meth:`~twolink.sim.JointLoop.step`), without any
   sensing, i.e. what Chapter 4's loop costs written plainly; a ratio near 1 means sensing,
   mapping, fitting and the checks cost about as much as the public API's per-call checks save;
 * the evaluation: the same runs on one worker (the ratio is the parallel speed-up).
 
-Run ``python benchmarks/bench_obstacle.py [--quick]`` (N = 500; quick: N = 20) or all
+Run ``python benchmarks/bench_avoidance.py [--quick]`` (N = 500; quick: N = 20) or all
 benchmarks with ``python benchmarks/run.py``.
 """
 
@@ -20,18 +20,18 @@ import sys
 import numpy as np
 from run import best_time, report
 
-from twolink.control import REPORT_GAINS_WITH_G, JointPID
+from twolink.control import JointPID, design_gains
 from twolink.kinematics import fk, jacobian
-from twolink.obstacle import Circle, evaluate, random_obstacle, run_avoidance
+from twolink.avoidance import Circle, evaluate, random_obstacle, run_avoidance
 from twolink.sim import JointLoop
 from twolink.taskspace import REPORT_TASK_GAINS_WITH_G, TaskSpacePI, joint_velocity, start_configuration
 from twolink.trajectory import TRAJECTORY_A
 
 
-def plain_task_loop(t_end: float = 5.5) -> None:
+def plain_task_loop(t_end: float = 6.0) -> None:
     """The baseline: trajectory A under eq. 29 with the public per-call API, no sensing."""
     q0 = start_configuration(TRAJECTORY_A)
-    loop = JointLoop(JointPID(REPORT_GAINS_WITH_G, gravity_compensation=True), q0, t_end=t_end, joint_limits=True)
+    loop = JointLoop(JointPID(design_gains(), gravity_compensation=True), q0, t_end=t_end, joint_limits=True)
     pi = TaskSpacePI(REPORT_TASK_GAINS_WITH_G, period=loop.hold)
     t = np.arange(loop.n_periods) * loop.hold
     pos, vel = TRAJECTORY_A(t)
