@@ -137,7 +137,9 @@ def plot_avoidance(res, *, ax=None, every: float = 0.5, window=WINDOW, title: st
     det = res.detour
     if det is not None and hasattr(det, "trajectory"):
         tr = det.trajectory
-        ax.plot(*tr(np.linspace(tr.t_start, tr.t_end, 100))[0].T, color=COLORS["j2"], lw=1.0, ls="-.", label="re-planned reference")
+        ax.plot(
+            *tr(np.linspace(tr.t_start, tr.t_end, 100))[0].T, color=COLORS["j2"], lw=1.0, ls="-.", label="re-planned reference"
+        )
         ax.plot(*det.via, "*", color=COLORS["j2"], ms=10, label="via point D")
     if len(res.mapped):
         ax.plot(res.mapped[:, 0], res.mapped[:, 1], ".", color="k", ms=2.5, label="mapped points")

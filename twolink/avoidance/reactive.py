@@ -173,7 +173,8 @@ class Reactive:
 
     name = "reactive"
 
-    def __init__(self, options: ReactiveOptions = ReactiveOptions()):
+    def __init__(self, options: ReactiveOptions | None = None):
+        options = ReactiveOptions() if options is None else options
         if not isinstance(options, ReactiveOptions):
             raise ParameterError(f"options must be a ReactiveOptions, got {type(options).__name__}")
         self.options = options

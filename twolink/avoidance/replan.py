@@ -161,7 +161,7 @@ def plan_detour(
     goal,
     t_goal: float,
     params: RobotParams | None = None,
-    options: ReplanOptions = ReplanOptions(),
+    options: ReplanOptions | None = None,
     *,
     sides=("right", "left"),
     samples: int = 60,
@@ -200,7 +200,7 @@ def plan_detour(
     >>> det.side, bool(det.clearance >= 0.03)  # toward the base: the only way the links stay clear
     ('right', True)
     """
-    p, o = params_or_default(params), options
+    p, o = params_or_default(params), options or ReplanOptions()
     goal, p0, v0 = (np.asarray(a, dtype=float) for a in (goal, p0, v0))
     if t_goal - t0 < 0.2:
         return None
@@ -229,7 +229,7 @@ class Replan:
 
     Parameters
     ----------
-    options : ReplanOptions
+    options : ReplanOptions, optional
 
     Attributes
     ----------
@@ -246,7 +246,8 @@ class Replan:
 
     name = "replan"
 
-    def __init__(self, options: ReplanOptions = ReplanOptions()):
+    def __init__(self, options: ReplanOptions | None = None):
+        options = ReplanOptions() if options is None else options
         if not isinstance(options, ReplanOptions):
             raise ParameterError(f"options must be a ReplanOptions, got {type(options).__name__}")
         self.options = options

@@ -16,11 +16,11 @@ import numpy as np
 from .. import _core
 from .._validate import params_or_default
 from ..control import REPORT_GAINS_WITH_G, JointPID, PIDGains, design_gains
+from ..conversion import DampingRule, damping_mode
 from ..errors import ParameterError, SimulationDiverged
 from ..geometry import Circle, CircleFit, arm_clearance, dead_zone_radius
 from ..params import RobotParams
 from ..sim import JointLoop, SimResult, sample_reference
-from ..conversion import DampingRule, damping_mode
 from ..taskspace import REPORT_TASK_GAINS_WITH_G, TaskPIGains, start_configuration
 from ..trajectory import TRAJECTORY_A
 from .estimate import EstimateOptions, Estimator

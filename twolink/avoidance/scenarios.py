@@ -76,7 +76,7 @@ def classify(
     *,
     path=TRAJECTORY_A,
     clear_margin: float = 0.03,
-    options: ReplanOptions = ReplanOptions(),
+    options: ReplanOptions | None = None,
 ) -> str:
     """Ground-truth case of an obstacle for ``path`` (with the true circle, from the start).
 
@@ -110,7 +110,7 @@ def classify(
         return "blocking"
     t0, t1 = float(getattr(path, "t_start", 0.0)), float(path.t_end)
     ends = sample_reference(path, np.array([t0, t1]))[0]
-    o = replace(options, plan_clearance=clear_margin, check_plan=True)
+    o = replace(options or ReplanOptions(), plan_clearance=clear_margin, check_plan=True)
     return "blocking" if plan_detour(t0, ends[0], (0.0, 0.0), circle, ends[1], t1, p, o) is None else "avoidable"
 
 
@@ -139,7 +139,7 @@ def random_obstacle(
     path=TRAJECTORY_A,
     p_cases=(0.3, 0.45, 0.25),
     r_range=(0.04, 0.2),
-    budget: int = 3000,
+    budget: int = 400,
 ) -> tuple[Circle, str]:
     """A seeded random obstacle "near the path", with its true case; never gives up.
 

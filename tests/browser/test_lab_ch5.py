@@ -1,0 +1,72 @@
+"""Chapter 5 in a real JupyterLab, driven by headless Chromium: move the obstacle with a slider.
+
+Uses the JupyterLab server fixture of the Chapter 2 test (a copy of the notebooks, no token). Opens
+Chapter 5, runs all cells, moves the obstacle's x slider with the keyboard and checks that the arm's
+run is simulated again: the figure changes and the printed outcome is the one
+:func:`twolink.avoidance.run_avoidance` gives here for the slider's new values.
+"""
+
+from __future__ import annotations
+
+import re
+import time
+
+import pytest
+
+from tests.browser.test_lab_ch2 import lab_server  # noqa: F401  (the fixture)
+
+NOTEBOOK = "05_obstacle_avoidance.ipynb"
+pytestmark = [pytest.mark.browser, pytest.mark.xdist_group("jupyterlab")]
+
+
+def _interact(page, name: str):
+    label = page.locator(".widget-label", has_text=re.compile(rf"^\s*{name}\s*$"))
+    return page.locator(".widget-interact").filter(has=label).first
+
+
+def _expected(x: float, y: float, r: float) -> str:
+    from twolink.avoidance import Circle, run_avoidance
+
+    res = run_avoidance(Circle(x, y, r), noise=0.001, seed=0)
+    return f"{res.outcome} {res.stop_reason or ''}".strip()
+
+
+def test_obstacle_slider_resimulates_in_jupyterlab(browser, lab_server):  # noqa: F811
+    page = browser.new_page(viewport={"width": 1400, "height": 1000})
+    try:
+        page.goto(f"{lab_server}/lab/tree/{NOTEBOOK}", wait_until="domcontentloaded", timeout=120_000)
+        page.locator(".jp-StatusBar-Widget, #jp-main-statusbar").filter(has_text="Idle").first.wait_for(timeout=120_000)
+        page.locator(".jp-Notebook").first.click()
+        page.locator(".lm-MenuBar-itemLabel", has_text=re.compile(r"^Run$")).click()
+        page.locator(".lm-Menu-itemLabel", has_text=re.compile(r"^Run All Cells$")).click()
+        page.get_by_text("most negative h").first.wait_for(timeout=900_000)  # the last cell's output
+
+        box = _interact(page, "x")
+        box.scroll_into_view_if_needed()
+        img = box.locator("img").first
+        img.wait_for(timeout=60_000)
+        readouts = box.locator(".widget-readout")
+        values0 = [float(readouts.nth(i).text_content()) for i in range(3)]
+        src0 = img.get_attribute("src")
+        assert _expected(*values0) in box.text_content()
+
+        handle = box.locator(".widget-slider .noUi-handle").first
+        handle.focus()
+        for _ in range(5):
+            handle.press("ArrowRight")
+        deadline, values = time.time() + 90, values0
+        while time.time() < deadline:
+            values = [float(readouts.nth(i).text_content()) for i in range(3)]
+            src = img.get_attribute("src")
+            if values[0] != values0[0] and src != src0:
+                break
+            time.sleep(0.3)
+        assert values[0] > values0[0], "the slider did not move"
+        assert img.get_attribute("src") != src0, "the figure was not redrawn"
+        expected = _expected(*values)
+        deadline = time.time() + 30
+        while expected not in box.text_content() and time.time() < deadline:
+            time.sleep(0.3)
+        assert expected in box.text_content(), f"printed {box.text_content()!r}, expected {expected!r} for {values}"
+    finally:
+        page.close()
