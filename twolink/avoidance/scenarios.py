@@ -132,6 +132,53 @@ def _seen_in_time(circle: Circle, qn: np.ndarray, xe, ye, p: RobotParams, lag: i
     return not (near.size and (not seen.size or seen[0] + lag > near[0]))
 
 
+class _Generator:
+    """The candidate draws of :func:`random_obstacle` for one arm and path (frame and pilot cached)."""
+
+    _cache: dict = {}
+
+    def __new__(cls, p: RobotParams, path, r_range):
+        key = (p, id(path), r_range)
+        hit = cls._cache.get(key)
+        if hit is not None and hit.path is path:
+            return hit
+        self = super().__new__(cls)
+        self.p, self.path, self.r_range, self.pilot = p, path, r_range, {}
+        self.qn = nominal_poses(p, path)
+        self.xe, self.ye = fk(self.qn, p)
+        self.xy, self.s_of, self.left = _frame(path, p)
+        self.lag = int(round(0.3 / (float(path.t_end) / (len(self.qn) - 1))))
+        self.c = p.L2 / 0.6
+        cls._cache[key] = self
+        return self
+
+    def draw(self, rng, want: str, tries: int, budget: int):
+        """One candidate: ``(circle, its case)``, or ``(circle, None)`` if it is rejected."""
+        r, c = rng.uniform(*self.r_range), self.c
+        grow = 1.0 + max(0, tries - budget) / budget  # past the budget the box keeps growing
+        if want == "avoidable" and tries <= budget:
+            s, h = rng.uniform(0.4, 0.9), rng.uniform(0.0, 0.25 * c)
+        else:
+            s, h = rng.uniform(0.1, 0.9), grow * rng.uniform(-(r + 0.2 * c), r + 0.2 * c)
+        i = int(np.clip(np.searchsorted(self.s_of, s), 1, len(self.s_of) - 1))
+        w = (s - self.s_of[i - 1]) / max(self.s_of[i] - self.s_of[i - 1], 1e-12)
+        centre = (1 - w) * self.xy[i - 1] + w * self.xy[i] + h * self.left[i]
+        circle = Circle(float(centre[0]), float(centre[1]), float(r))
+        p = self.p
+        if float(arm_clearance(self.qn[[0, -1]], circle, p).min()) < 0.05:
+            return circle, None
+        if not _seen_in_time(circle, self.qn, self.xe, self.ye, p, self.lag, 0.35):
+            return circle, None
+        return circle, classify(circle, p, path=self.path)
+
+    def possible(self, case: str, budget: int) -> bool:
+        """Does a fixed, seed-independent pilot of ``budget`` draws find an obstacle of ``case``?"""
+        if case not in self.pilot:
+            rng = np.random.default_rng(20260101)
+            self.pilot[case] = any(self.draw(rng, case, k, budget)[1] == case for k in range(1, budget + 1))
+        return self.pilot[case]
+
+
 def random_obstacle(
     seed: int,
     params: RobotParams | None = None,
@@ -151,9 +198,10 @@ def random_obstacle(
     [0.4, 0.9], ``h`` in [0, 0.25 c] (only there are they common on trajectory A). Candidates
     are rejected if they leave the arm less than 5 cm at the start or goal pose, or if the arm
     would come within 5 cm of them before the sensor has seen them for 0.3 s (no end-effector
-    sensor protects against those). If ``budget`` candidates bring none of the drawn case (an
-    arm or path for which it is rare), the first candidate of another case is returned, in the
-    order of ``p_cases``; so the case frequencies are ``p_cases`` whenever every case is common
+    sensor protects against those). A case that a fixed pilot of ``budget`` draws never finds
+    (an arm or path on which it is very rare) gets probability 0, the others are renormalised; if
+    ``budget`` candidates still bring none of the drawn case, the first candidate of another
+    case is returned. So the case frequencies are ``p_cases`` whenever every case is common
     enough, and the case returned is always the true one.
 
     Parameters
@@ -165,7 +213,7 @@ def random_obstacle(
     r_range : pair of float
         Radius range (m).
     budget : int
-        Candidates drawn for the drawn case before another case is accepted.
+        Candidates of the pilot, and drawn for the drawn case before another case is accepted.
 
     Returns
     -------
@@ -181,31 +229,19 @@ def random_obstacle(
     pc = np.asarray(p_cases, dtype=float)
     if pc.shape != (3,) or np.any(pc < 0) or not np.isclose(pc.sum(), 1.0):
         raise ParameterError(f"p_cases must be three probabilities (clear, avoidable, blocking) summing to 1, got {p_cases!r}")
+    g = _Generator(p, path, tuple(r_range))
+    ok = np.array([pc[i] > 0 and g.possible(case, budget) for i, case in enumerate(CASES)])
+    weights = pc if ok[pc > 0].all() or not ok.any() else pc * ok / (pc * ok).sum()  # a case the pilot never finds: 0
     rng = np.random.default_rng(seed)
-    want = CASES[int(rng.choice(3, p=pc))]
-    qn = nominal_poses(p, path)
-    xe, ye = fk(qn, p)
-    xy, s_of, left = _frame(path, p)
-    lag = int(round(0.3 / (float(path.t_end) / (len(qn) - 1))))
-    c, found, tries = p.L2 / 0.6, {}, 0
+    want = CASES[int(rng.choice(3, p=weights))]
+    found, tries = {}, 0
     while True:
         tries += 1
-        r = rng.uniform(*r_range)
-        grow = 1.0 + max(0, tries - budget) / budget  # past the budget the box keeps growing
-        if want == "avoidable" and tries <= budget:
-            s, h = rng.uniform(0.4, 0.9), rng.uniform(0.0, 0.25 * c)
-        else:
-            s, h = rng.uniform(0.1, 0.9), grow * rng.uniform(-(r + 0.2 * c), r + 0.2 * c)
-        i = int(np.clip(np.searchsorted(s_of, s), 1, len(s_of) - 1))
-        w = (s - s_of[i - 1]) / max(s_of[i] - s_of[i - 1], 1e-12)
-        centre = (1 - w) * xy[i - 1] + w * xy[i] + h * left[i]
-        circle = Circle(float(centre[0]), float(centre[1]), float(r))
-        if float(arm_clearance(qn[[0, -1]], circle, p).min()) < 0.05 or not _seen_in_time(circle, qn, xe, ye, p, lag, 0.35):
-            continue
-        case = classify(circle, p, path=path)
+        circle, case = g.draw(rng, want, tries, budget)
         if case == want:
             return circle, case
-        found.setdefault(case, circle)
+        if case is not None:
+            found.setdefault(case, circle)
         if tries >= budget:
             for other in sorted(found, key=lambda k: -pc[CASES.index(k)]):
                 return found[other], other
