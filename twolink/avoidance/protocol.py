@@ -145,6 +145,11 @@ class Observation:
 class Stop:
     """A strategy's answer: stop and hold here, for ``reason``.
 
+    Attributes
+    ----------
+    reason : str
+        Kept in the result's ``stop_reason``.
+
     Examples
     --------
     >>> Stop("no feasible detour").reason
