@@ -9,8 +9,8 @@ Two circles come out of the map every robot period:
   dropped again when new points disagree with it (``refit``).
 * the **working estimate** (:attr:`Estimate.circle`), the one the fail-safes watch: the accepted
   fit inflated by two standard errors (at most 0.1 m), unless it was accepted only because a
-  decision was due (then it is not trusted for safety); before it, a running Taubin fit of the last points if it is plausible; before that the
-  *largest* obstacle the readings allow: tangent to the last reading at its mapped point, of
+  decision was due (then it is not trusted for safety); before it, the *largest* obstacle the
+  readings allow: tangent to the last reading at its mapped point, of
   radius at most ``r_assumed``, and no larger than the free discs of all earlier readings allow
   (no obstacle point lies closer to a past end-effector position than its reading said).
 """
@@ -179,7 +179,6 @@ class Estimator:
         self.accepted = 0
         self._decided = False
         self._circle: Circle | None = None
-        self._worst = True  # the working circle is the largest disc the readings allow
         self._forced = False  # the accepted fit was taken because a decision was due, not because it is well posed
 
     @property
@@ -212,9 +211,9 @@ class Estimator:
             self._try_accept(t, m, d)
         if self.fit is not None and not self._forced:
             f = self.fit
-            self._circle, self._worst = f.circle.inflated(min(2 * (f.sigma_r + f.sigma_center), 0.1)), False
+            self._circle = f.circle.inflated(min(2 * (f.sigma_r + f.sigma_center), 0.1))
         elif seen:
-            self._running(k, m)
+            self._running(m)
         return Estimate(self._circle, self.fit, self.t_fit, self.accepted)
 
     def _try_accept(self, t: float, m: ObstacleMap, d: float) -> None:
@@ -234,24 +233,7 @@ class Estimator:
         self.fit, self.t_fit, self._decided, self._forced = f, t, True, not well_posed
         self.accepted += 1
 
-    def _running(self, k: int, m: ObstacleMap) -> None:
-        cand = None
-        if len(m) >= self.o.min_points and k % 10 == 0:
-            pts, nrm = m.last(150)
-            try:
-                f = fit_circle(pts, "taubin")
-                if (
-                    f.arc >= math.radians(5.0)
-                    and f.residual <= self.tol
-                    and f.circle.r <= 2 * self.o.r_assumed
-                    and _consistent(f.circle, pts, nrm)
-                ):
-                    cand = f.circle
-            except (DegenerateFitError, ParameterError):
-                cand = None
-        if cand is not None:
-            self._circle, self._worst = cand, False
-        elif self._circle is None or self._worst:
-            pts, nrm = m.last(1)
-            self._circle = largest_consistent_disc(pts[0], nrm[0], m.free[-300::3], self.o.r_assumed, 3 * self.noise + 1e-3)
-            self._worst = True
+    def _running(self, m: ObstacleMap) -> None:
+        """The largest disc the readings allow, tangent at the newest mapped point (never too small)."""
+        pts, nrm = m.last(1)
+        self._circle = largest_consistent_disc(pts[0], nrm[0], m.free[-300::3], self.o.r_assumed, 3 * self.noise + 1e-3)
