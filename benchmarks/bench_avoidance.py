@@ -20,9 +20,9 @@ import sys
 import numpy as np
 from run import best_time, report
 
+from twolink.avoidance import Circle, evaluate, random_obstacle, run_avoidance
 from twolink.control import JointPID, design_gains
 from twolink.kinematics import fk, jacobian
-from twolink.avoidance import Circle, evaluate, random_obstacle, run_avoidance
 from twolink.sim import JointLoop
 from twolink.taskspace import REPORT_TASK_GAINS_WITH_G, TaskSpacePI, joint_velocity, start_configuration
 from twolink.trajectory import TRAJECTORY_A
