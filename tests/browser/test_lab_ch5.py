@@ -39,7 +39,8 @@ def test_obstacle_slider_resimulates_in_jupyterlab(browser, lab_server):  # noqa
         page.locator(".jp-Notebook").first.click()
         page.locator(".lm-MenuBar-itemLabel", has_text=re.compile(r"^Run$")).click()
         page.locator(".lm-Menu-itemLabel", has_text=re.compile(r"^Run All Cells$")).click()
-        page.get_by_text("most negative h").first.wait_for(timeout=900_000)  # the last cell's output
+        last = page.locator(".jp-OutputArea-output", has_text="gamma T = 1.00: most negative h")  # the last cell's output
+        last.first.wait_for(timeout=900_000)
 
         box = _interact(page, "x")
         box.scroll_into_view_if_needed()
