@@ -140,19 +140,19 @@ def largest_consistent_disc(point, normal, free, r_max: float, slack: float = 0.
     >>> round(largest_consistent_disc((1.0, 0.0), (1.0, 0.0), [(1.2, 0.3, 0.2)], 0.2).r, 4)
     0.1125
     """
-    N, n = np.asarray(point, dtype=float), np.asarray(normal, dtype=float)
+    N0, N1 = float(point[0]), float(point[1])
+    n0, n1 = float(normal[0]), float(normal[1])
     r = float(r_max)
     if len(free):
-        F = np.asarray(free, dtype=float)
+        F = np.asarray(free, dtype=float).reshape(-1, 3)
         b = np.maximum(F[:, 2] - slack, 0.0)
-        w = N - F[:, :2]
-        den = b - w @ n
+        w0, w1 = N0 - F[:, 0], N1 - F[:, 1]
+        den = b - (w0 * n0 + w1 * n1)
         ok = den > 1e-12
-        if np.any(ok):
-            rb = (np.einsum("ij,ij->i", w[ok], w[ok]) - b[ok] ** 2) / (2 * den[ok])
-            r = min(r, float(rb.min()))
+        if ok.any():
+            r = min(r, float(((w0[ok] ** 2 + w1[ok] ** 2 - b[ok] ** 2) / (2 * den[ok])).min()))
     r = max(r, 1e-4)
-    return Circle(float(N[0] + r * n[0]), float(N[1] + r * n[1]), r)
+    return Circle(N0 + r * n0, N1 + r * n1, r)
 
 
 class Estimator:

@@ -113,7 +113,8 @@ class ObstacleMap:
         self.range = float(range)
         self._pts: list = []
         self._nrm: list = []
-        self.free: list = []  # (x, y, radius of the disc known to be free of obstacle)
+        self._free = np.empty((64, 3))  # rows (x, y, radius of a disc known to hold no obstacle point)
+        self._n_free = 0
         self._cache: dict = {}
 
     def __len__(self) -> int:
@@ -129,14 +130,23 @@ class ObstacleMap:
         d, theta : float
             The reading (1000 when nothing is in range).
         """
+        if self._n_free == len(self._free):
+            self._free = np.concatenate([self._free, np.empty_like(self._free)])
+        self._free[self._n_free] = (x, y, self.range if d >= NO_READING else d)
+        self._n_free += 1
         if d >= NO_READING:
-            self.free.append((x, y, self.range))
             return
         c, s = math.cos(theta), math.sin(theta)
         self._pts.append((x + d * c, y + d * s))
         self._nrm.append((c, s))
-        self.free.append((x, y, d))
         self._cache.clear()
+
+    @property
+    def free(self) -> np.ndarray:
+        """The free discs, one row ``(x, y, radius)`` per reading (m), a read-only view."""
+        v = self._free[: self._n_free]
+        v.flags.writeable = False
+        return v
 
     def _array(self, key: str, rows: list, last: int | None) -> np.ndarray:
         k = (key, last)
