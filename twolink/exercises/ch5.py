@@ -47,11 +47,11 @@ def _via_reference(B, C, xc, yc, r):
 
 
 def _via_wrong(B, C, xc, yc, r):
-    """The tangent point seen from B, not where the two tangents meet."""
+    """A tangent point seen from B (the one nearer C), not where the two tangents meet."""
     from ..geometry import Circle, tangent_angles
 
-    a = tangent_angles(B, Circle(xc, yc, r))[0]
-    return np.array([xc + r * math.cos(a), yc + r * math.sin(a)])
+    pts = [np.array([xc + r * math.cos(a), yc + r * math.sin(a)]) for a in tangent_angles(B, Circle(xc, yc, r))]
+    return min(pts, key=lambda P: float(np.hypot(*(P - np.asarray(C)))))
 
 
 def _via_cases(rng):
