@@ -23,21 +23,9 @@ PACKAGE = ROOT / "twolink"
 MAX_MODULE_LINES = 700
 MAX_FUNCTION_LINES = 80
 
-# Entries: (check, "module path relative to twolink/", "qualified name or detail").
-# Modules being refactored in parallel (obstacle -> twolink/avoidance/, control, batch, plotting, widgets,
-# symbolic, exercises) keep their current violations here until that work lands; shrink it at merge time.
-KNOWN_VIOLATIONS: set[tuple[str, str, str]] = {
-    # obstacle.py: 1351 lines and the 215-line run_avoidance loop; being replaced by twolink/avoidance/
-    ("module_lines", "obstacle.py", ""),
-    ("function_lines", "obstacle.py", "run_avoidance"),
-    # obstacle.py reads the old private conversion names (twolink.taskspace keeps aliases until it moves)
-    ("private_import", "obstacle.py", "taskspace._convert"),
-    ("private_import", "obstacle.py", "taskspace._damping_mode"),
-    # obstacle.py: `consistency=` is documented but never read (issue 11)
-    ("unused_parameter", "obstacle.py", "run_avoidance(consistency)"),
-    # control.py: 706 lines after the stability work (its re-exports of twolink.stability); owner: stab
-    ("module_lines", "control.py", ""),
-}
+# Entries: (check, "module path relative to twolink/", "qualified name or detail"). Empty: the package has no
+# known violation; add one only with a comment saying why and who removes it.
+KNOWN_VIOLATIONS: set[tuple[str, str, str]] = set()
 
 # Not violations: a parameter that a fixed outside signature requires.
 SIGNATURE_FIXED = {

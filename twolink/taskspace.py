@@ -39,11 +39,6 @@ from .params import RobotParams
 from .sim import JointLoop, sample_reference
 from .taskresult import TaskSpaceResult, TrackingMetrics, plot_task_error  # noqa: F401  (importable from here too)
 
-# Old private names, kept only until twolink.obstacle moves to twolink.avoidance (which uses
-# damping_mode and _core.task_to_joint). Remove them then.
-_damping_mode = damping_mode
-_convert = _core.task_to_joint
-
 __all__ = [
     "TaskPIGains",
     "REPORT_TASK_GAINS_WITH_G",
