@@ -9,6 +9,64 @@ import numpy as np
 from . import Exercise, register
 
 
+def _course():
+    from ..params import RobotParams
+
+    return RobotParams()
+
+
+def _reachable_target(rng: np.random.Generator) -> tuple:
+    """A random target strictly inside the annulus of the current arm, all around the base, with the arm."""
+    p = _course()
+    lo, hi = abs(p.L1 - p.L2), p.L1 + p.L2
+    r = rng.uniform(lo + 0.02 * (hi - lo), hi - 0.02 * (hi - lo))
+    a = rng.uniform(-np.pi, np.pi)
+    return float(r * np.cos(a)), float(r * np.sin(a)), p
+
+
+def _ik_both_reference():
+    from ..kinematics import ik
+
+    def ik_both(x, y, p):
+        return ik(x, y, p, elbow="down"), ik(x, y, p, elbow="up")
+
+    return ik_both
+
+
+def _ik_both_report():
+    """The report's eq. 23 (arctan and arcsin): right for x > 0 only."""
+
+    def ik_both(x, y, p):
+        D = (x**2 + y**2 - p.L1**2 - p.L2**2) / (2 * p.L1 * p.L2)
+        q2 = np.arccos(np.clip(D, -1.0, 1.0))
+        alpha = np.arcsin(p.L2 * np.sin(abs(np.pi - q2)) / np.hypot(x, y))
+        beta = np.arctan(y / x)
+        return np.array([beta - alpha, q2]), np.array([beta + alpha, -q2])
+
+    return ik_both
+
+
+def _random_pose(rng: np.random.Generator) -> tuple:
+    return rng.uniform(-np.pi, np.pi, 2), _course()
+
+
+def _jacobian_reference():
+    from ..kinematics import jacobian
+
+    return lambda q, p: jacobian(q, p)
+
+
+def _jacobian_rc2():
+    """The report's eq. 26 slip: rc2 where L2 belongs."""
+
+    def jac(q, p):
+        q1, q2 = q
+        s1, c1, s12, c12 = np.sin(q1), np.cos(q1), np.sin(q1 + q2), np.cos(q1 + q2)
+        return np.array([[-p.L1 * s1 - p.rc2 * s12, -p.rc2 * s12], [p.L1 * c1 + p.rc2 * c12, p.rc2 * c12]])
+
+    return jac
+
+
 def _ch3_reachable():
     from ..kinematics import reachable
 
@@ -24,9 +82,8 @@ def _ch3_branch():
 
 def _ch3_dead_zone_wide():
     from ..kinematics import workspace_boundary
-    from ..params import RobotParams
 
-    wide = _replace(RobotParams(), q2_limits=(-np.radians(120.0), np.radians(120.0)))
+    wide = _replace(_course(), q2_limits=(-np.radians(120.0), np.radians(120.0)))
     return float(np.hypot(*workspace_boundary(wide).T).min())
 
 
@@ -47,18 +104,21 @@ def _ch3_time_out_of_reach():
     return float(out)
 
 
-def _ch3_stable_factor():
+def _stable_factor(scale_all: bool) -> float:
+    """Largest s with the report's gains times s (all three, or Kp only) keeping rho < 1 for q1 = 0, 0 <= q2 <= 90 deg."""
     from scipy.optimize import brentq
 
-    from ..control import REPORT_GAINS_WITH_G, PIDGains, hold_spectral_radius
+    from ..control import REPORT_GAINS_WITH_G, PIDGains, loop_spectral_radius
 
-    q2 = np.radians(np.linspace(0.0, 90.0, 901))
-    kp = np.asarray(REPORT_GAINS_WITH_G.Kp, dtype=float)
+    g = REPORT_GAINS_WITH_G
+    q = np.stack([np.zeros(181), np.radians(np.linspace(0.0, 90.0, 181))], -1)
 
     def worst(s):
-        return float(hold_spectral_radius(q2, PIDGains(Kp=tuple(s * kp)), hold=0.01).max()) - 1.0
+        k = s if scale_all else 1.0
+        gains = PIDGains(Kp=tuple(s * np.asarray(g.Kp)), Ki=tuple(k * np.asarray(g.Ki)), Kd=tuple(k * np.asarray(g.Kd)))
+        return float(loop_spectral_radius(q, gains, _course()).max()) - 1.0
 
-    return float(brentq(worst, 0.05, 5.0, xtol=1e-10))
+    return float(brentq(worst, 0.05, 1.0, xtol=1e-6))
 
 
 register(
@@ -67,7 +127,7 @@ register(
         "is (0.2, 1.3) m reachable under the joint limits?",
         _ch3_reachable,
         hint="A polar angle beyond 60 deg is not the end: the bent elbow lets link 2 reach past the q1 = 60 deg ray. Answer True or False.",
-        wrong=lambda: False,
+        wrong=lambda: not _ch3_reachable(),
     )
 )
 register(
@@ -87,7 +147,7 @@ register(
         atol=1e-3,
         rtol=0.0,
         hint="The end-effector is nearest the base at the largest |q2|: r = sqrt(L1^2 + L2^2 + 2 L1 L2 cos q2).",
-        wrong=lambda: 1.166,  # sqrt(L1^2 + L2^2): the dead zone of the course's 90 deg limit
+        wrong=lambda: float(np.hypot(_course().L1, _course().L2)),  # the dead zone of the 90 deg limit
     )
 )
 register(
@@ -104,11 +164,38 @@ register(
 register(
     Exercise(
         "3.5",
-        "largest factor s with K_P = s (200, 37.5) stable for all 0 <= q2 <= 90 deg (10 ms hold)",
-        _ch3_stable_factor,
+        "largest factor s on all of the report's gains keeping rho < 1 for q1 = 0, 0 <= q2 <= 90 deg",
+        lambda: _stable_factor(True),
         atol=2e-3,
         rtol=0.0,
-        hint="Stable means T lambda < 2 for every eigenvalue lambda of A(q)^-1 K_P; the worst pose is the stretched arm.",
-        wrong=lambda: 0.5 * _ch3_stable_factor(),  # T lambda < 1 instead of 2
+        hint="Scale Kp, Ki and Kd together; loop_spectral_radius is vectorised over poses; find where max rho - 1 changes sign.",
+        wrong=lambda: _stable_factor(False),  # scaling Kp only
+    )
+)
+register(
+    Exercise(
+        "3.6",
+        "ik_both(x, y, p): both elbow solutions",
+        _ik_both_reference,
+        atol=1e-9,
+        rtol=0.0,
+        hint="q2 = +-arccos D; q1 = atan2(y, x) - atan2(L2 sin q2, L1 + L2 cos q2), wrapped into (-pi, pi]. "
+        "arctan(y/x) loses the quadrant for x < 0.",
+        wrong=_ik_both_report,
+        cases=_reachable_target,
+        signature="ik_both(x, y, p) -> (q_down, q_up)",
+    )
+)
+register(
+    Exercise(
+        "3.7",
+        "jac(q, p): the 2x2 end-effector Jacobian",
+        _jacobian_reference,
+        atol=1e-9,
+        rtol=0.0,
+        hint="Column j is the derivative of (x, y) with respect to q_j; joint 2 moves only link 2, of length L2 (not rc2).",
+        wrong=_jacobian_rc2,
+        cases=_random_pose,
+        signature="jac(q, p) -> (2, 2) array",
     )
 )
