@@ -41,7 +41,7 @@ def _interact(page):
 
 
 def _readouts(box) -> tuple[float, float]:
-    values = [float(v) for v in box.locator(".widget-readout").all_text_contents()]
+    values = [float(v.replace("\u2212", "-")) for v in box.locator(".widget-readout").all_text_contents()]
     return values[0], values[1]
 
 
