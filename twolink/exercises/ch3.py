@@ -118,7 +118,10 @@ def _stable_factor(scale_all: bool) -> float:
         gains = PIDGains(Kp=tuple(s * np.asarray(g.Kp)), Ki=tuple(k * np.asarray(g.Ki)), Kd=tuple(k * np.asarray(g.Kd)))
         return float(loop_spectral_radius(q, gains, _course()).max()) - 1.0
 
-    return float(brentq(worst, 0.05, 1.0, xtol=1e-6))
+    hi = 1.0
+    while worst(hi) < 0.0:  # stable at the report's gains (another arm): widen the bracket
+        hi *= 2.0
+    return float(brentq(worst, 0.05, hi, xtol=1e-6))
 
 
 register(
