@@ -54,8 +54,9 @@ def test_ik_slider_recomputes_in_jupyterlab(browser, lab_server):  # noqa: F811
         page.locator(".jp-Notebook").first.click()
         page.locator(".lm-MenuBar-itemLabel", has_text=re.compile(r"^Run$")).click()
         page.locator(".lm-Menu-itemLabel", has_text=re.compile(r"^Run All Cells$")).click()
-        # the last cell prints this once everything above it ran (the kernel answers the slider only then)
-        page.get_by_text('"hold": final error').first.wait_for(timeout=600_000)
+        # the last cell prints this once everything above it ran (the kernel answers the slider only then);
+        # the digits make it the output, not the cell's source
+        page.get_by_text(re.compile(r'"hold": final error \d+ mm')).first.wait_for(timeout=600_000)
         box = _interact(page)
         box.wait_for(timeout=60_000)
         box.scroll_into_view_if_needed()
