@@ -176,7 +176,6 @@ def test_chapter3_data_has_no_nan():
 
 def test_chapter3_exercise_solutions_match_independent_derivations():
     """The registry's answers to exercises 3.3-3.5 against closed forms and a second method."""
-    from twolink.dynamics import mass_matrix
     from twolink.exercises import solution
 
     p = RobotParams()
@@ -186,9 +185,8 @@ def test_chapter3_exercise_solutions_match_independent_derivations():
     ref = JointReference(TRAJECTORY_B)
     t = np.linspace(0.0, 5.0, 500001)
     assert solution("3.4") == pytest.approx(5.0 * (1.0 - ref.valid(t).mean()), abs=1e-4)
-    # 3.5: the stretched arm is the worst pose; there T lambda_max(A^-1 K_P) = 2 fixes the factor
-    lam = np.linalg.eigvals(np.linalg.solve(mass_matrix([0.0, 0.0], p), np.diag(REPORT_GAINS_WITH_G.Kp))).real.max()
-    assert solution("3.5") == pytest.approx(2.0 / (0.01 * lam), rel=1e-6)
+    # 3.5 (the stable gain factor, now from loop_spectral_radius) is tested against the simulated loop in
+    # tests/test_exercises_ch3.py::test_stable_factor_is_where_the_simulated_loop_starts_to_grow
 
 
 def test_chapter3_claims_hold_for_a_heavier_second_link():
