@@ -13,8 +13,6 @@ from dataclasses import replace
 
 import pytest
 
-from tests.browser.test_lab_ch2 import lab_server  # noqa: F401  (the JupyterLab server fixture)
-
 NOTEBOOK = "01_equations_of_motion.ipynb"
 pytestmark = [pytest.mark.browser, pytest.mark.xdist_group("jupyterlab")]
 
@@ -49,7 +47,7 @@ def _wait_for(box, readout, value0, timeout=60.0):
     return value, time.time() - start
 
 
-def test_mismatch_slider_resimulates_in_jupyterlab(browser, lab_server):  # noqa: F811
+def test_mismatch_slider_resimulates_in_jupyterlab(browser, lab_server):
     page = browser.new_page(viewport={"width": 1400, "height": 1000})
     try:
         page.goto(f"{lab_server}/lab/tree/{NOTEBOOK}", wait_until="domcontentloaded", timeout=120_000)

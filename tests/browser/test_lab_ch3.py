@@ -14,8 +14,6 @@ import time
 import numpy as np
 import pytest
 
-from tests.browser.test_lab_ch2 import lab_server  # noqa: F401  (the shared JupyterLab fixture)
-
 NOTEBOOK = "03_task_space_trajectories.ipynb"
 pytestmark = [pytest.mark.browser, pytest.mark.xdist_group("jupyterlab")]
 
@@ -45,7 +43,7 @@ def _readouts(box) -> tuple[float, float]:
     return values[0], values[1]
 
 
-def test_ik_slider_recomputes_in_jupyterlab(browser, lab_server):  # noqa: F811
+def test_ik_slider_recomputes_in_jupyterlab(browser, lab_server):
     page = browser.new_page(viewport={"width": 1400, "height": 1000})
     try:
         page.goto(f"{lab_server}/lab/tree/{NOTEBOOK}", wait_until="domcontentloaded", timeout=120_000)

@@ -14,8 +14,6 @@ import time
 
 import pytest
 
-from tests.browser.test_lab_ch2 import lab_server  # noqa: F401  (the JupyterLab server fixture)
-
 NOTEBOOK = "04_task_space_pi.ipynb"
 pytestmark = [pytest.mark.browser, pytest.mark.xdist_group("jupyterlab")]
 
@@ -34,7 +32,7 @@ def expected_summary(Kp: float, Ki: float) -> str:
     return run_task_space(TRAJECTORY_A, inner, TaskPIGains(Kp=(Kp, 0.5 * Kp), Ki=(Ki, 0.5 * Ki))).metrics().summary()
 
 
-def test_task_gain_slider_resimulates_in_jupyterlab(browser, lab_server):  # noqa: F811
+def test_task_gain_slider_resimulates_in_jupyterlab(browser, lab_server):
     page = browser.new_page(viewport={"width": 1400, "height": 1000})
     try:
         page.goto(f"{lab_server}/lab/tree/{NOTEBOOK}", wait_until="domcontentloaded", timeout=120_000)

@@ -13,8 +13,6 @@ import time
 
 import pytest
 
-from tests.browser.test_lab_ch2 import lab_server  # noqa: F401  (the fixture)
-
 NOTEBOOK = "05_obstacle_avoidance.ipynb"
 pytestmark = [pytest.mark.browser, pytest.mark.xdist_group("jupyterlab")]
 
@@ -31,7 +29,7 @@ def _expected(x: float, y: float, r: float) -> str:
     return f"{res.outcome} {res.stop_reason or ''}".strip()
 
 
-def test_obstacle_slider_resimulates_in_jupyterlab(browser, lab_server):  # noqa: F811
+def test_obstacle_slider_resimulates_in_jupyterlab(browser, lab_server):
     page = browser.new_page(viewport={"width": 1400, "height": 1000})
     try:
         page.goto(f"{lab_server}/lab/tree/{NOTEBOOK}", wait_until="domcontentloaded", timeout=120_000)
