@@ -138,10 +138,7 @@ class TaskSpacePI:
     period : float
         Robot period :math:`T` (s) for the rectangular integral :math:`\sum e\,T`.
 
-    Attributes
-    ----------
-    integral : ndarray, shape (2,)
-        The running sum :math:`\sum_k e_k T` (m s); starts at zero, may be set.
+    Its property :attr:`integral` is the running sum (m s); it starts at zero and may be set.
 
     Examples
     --------
@@ -163,7 +160,7 @@ class TaskSpacePI:
 
     @property
     def integral(self) -> np.ndarray:
-        r"""The running sum :math:`\sum_k e_k T` (m s), a copy."""
+        r"""The running sum :math:`\sum_k e_k T` (m s), a copy; starts at zero, may be set."""
         return np.array([self._ix, self._iy])
 
     @integral.setter

@@ -70,7 +70,7 @@ class ReactiveOptions:
 
 
 def project_onto_constraints(v, rows) -> tuple[float, float]:
-    """argmin |u - v|^2 subject to ``a0 u0 + a1 u1 <= b`` for each row ``(a0, a1, b)``, in 2-D.
+    """``argmin |u - v|^2`` subject to ``a0 u0 + a1 u1 <= b`` for each row ``(a0, a1, b)``, in 2-D.
 
     Enumerates the active sets (none, one, two rows), as the problem is tiny; plain floats.
 
