@@ -130,6 +130,7 @@ class TaskSpacePI:
     The arithmetic is :func:`twolink._core.task_pi`, the one copy of eq. 29 that every loop
     calls: add :math:`e\,T` to the integral first, then
     :math:`v = \dot p_{ref} + K_P e + K_I \sum e\,T`. :func:`run_task_space` runs this object.
+    Its property :attr:`integral` is the running sum (m s); it starts at zero and may be set.
 
     Parameters
     ----------
@@ -137,8 +138,6 @@ class TaskSpacePI:
         The per-axis gains :math:`K_P`, :math:`K_I`.
     period : float
         Robot period :math:`T` (s) for the rectangular integral :math:`\sum e\,T`.
-
-    Its property :attr:`integral` is the running sum (m s); it starts at zero and may be set.
 
     Examples
     --------
