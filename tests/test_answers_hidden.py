@@ -133,13 +133,13 @@ def built():
 @pytest.mark.parametrize("ex_id", numeric_exercises())
 def test_answer_is_not_shown_before_its_exercise(built, ex_id):
     ex = EXERCISES[ex_id]
-    value = ex.solution()
-    if isinstance(value, (bool, np.bool_, str)):
-        pytest.skip(f"exercise {ex_id}'s answer is a {type(value).__name__}: not searched")
     page = chapter_page(ex_id)
     assert page is not None, f"no chapter page for exercise {ex_id}"
     before = page_text_before_checks(page)
     assert ex_id in before, f"{page.name} never calls check({ex_id!r}, ...)"
+    value = ex.solution()
+    if isinstance(value, (bool, np.bool_, str)):
+        return  # a yes/no or one-word answer cannot be searched for; the page must still ask it (above)
     text = before[ex_id]
     found = []
     for v in np.ravel(np.asarray(value, dtype=float))[:12]:
