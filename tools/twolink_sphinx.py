@@ -84,6 +84,8 @@ def _sidebar_split(app, pagename, templatename, context, doctree):
             entries = chapters.get(page) if href != "#" else chapters.get(pathto(pagename))
             if not entries:
                 continue
+            if href.startswith("#"):  # this page's own entry: its sections are anchors on the page itself
+                page = ""
             ul = soup.new_tag("ul", attrs={"class": "twolink-split"})
             for css, label, anchor in entries:
                 li = soup.new_tag("li", attrs={"class": css})

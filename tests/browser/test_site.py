@@ -193,11 +193,12 @@ def test_sidebar_shows_core_path_and_going_further(built_site):
         further = re.findall(r'<h2>(Going further[^<]*)<a class="headerlink" href="#([^"]+)"', html)
         if not further:
             continue
-        split = re.search(r'<ul class="twolink-split">(.*?)</ul>', html, re.S)
-        if not split or "Core path" not in split.group(1):
-            bad.append(f"{rel}: no core path / going further split in the sidebar")
+        # the split under this page's own sidebar entry: its links are bare anchors ("#...")
+        own = [u for u in re.findall(r'<ul class="twolink-split">(.*?)</ul>', html, re.S) if 'href="#' in u]
+        if len(own) != 1 or "Core path" not in own[0]:
+            bad.append(f"{rel}: no core path / going further split under its own sidebar entry")
             continue
         for _title, anchor in further:
-            if f"#{anchor}" not in split.group(1):
+            if f'href="#{anchor}"' not in own[0]:
                 bad.append(f"{rel}: sidebar lacks the section #{anchor}")
     assert not bad, "\n".join(bad)
