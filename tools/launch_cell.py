@@ -118,11 +118,11 @@ def main(argv: list[str]) -> int:
     changed = []
     for path in paths:
         text = path.read_text()
-        new = dumps(apply(json.loads(text), url))
-        if new != text:
+        updated = apply(json.loads(text), url)
+        if updated != json.loads(text):  # compare contents, not key order (nbformat's writer orders keys its own way)
             changed.append(path)
             if not args.check:
-                path.write_text(new)
+                path.write_text(dumps(updated))
     for p in changed:
         print(("would update " if args.check else "updated ") + str(p))
     return 1 if (args.check and changed) else 0
