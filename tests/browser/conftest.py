@@ -7,6 +7,7 @@ from __future__ import annotations
 
 import json
 import os
+import re
 import shutil
 import socket
 import subprocess
@@ -145,3 +146,15 @@ def lab_server(tmp_path):
             except subprocess.TimeoutExpired:
                 proc.kill()
         log.close()
+
+
+def run_all_cells(page, lab_server: str, notebook: str) -> None:
+    """Open ``notebook`` in the JupyterLab at ``lab_server``, wait for the kernel to be idle, and run all cells.
+
+    The caller then waits for the chapter's last output before it touches a slider.
+    """
+    page.goto(f"{lab_server}/lab/tree/{notebook}", wait_until="domcontentloaded", timeout=120_000)
+    page.locator(".jp-StatusBar-Widget, #jp-main-statusbar").filter(has_text="Idle").first.wait_for(timeout=120_000)
+    page.locator(".jp-Notebook").first.click()
+    page.locator(".lm-MenuBar-itemLabel", has_text=re.compile(r"^Run$")).click()
+    page.locator(".lm-Menu-itemLabel", has_text=re.compile(r"^Run All Cells$")).click()

@@ -13,6 +13,8 @@ from dataclasses import replace
 
 import pytest
 
+from tests.browser.conftest import run_all_cells
+
 NOTEBOOK = "01_equations_of_motion.ipynb"
 pytestmark = [pytest.mark.browser, pytest.mark.xdist_group("jupyterlab")]
 
@@ -50,12 +52,7 @@ def _wait_for(box, readout, value0, timeout=60.0):
 def test_mismatch_slider_resimulates_in_jupyterlab(browser, lab_server):
     page = browser.new_page(viewport={"width": 1400, "height": 1000})
     try:
-        page.goto(f"{lab_server}/lab/tree/{NOTEBOOK}", wait_until="domcontentloaded", timeout=120_000)
-        status = page.locator(".jp-StatusBar-Widget, #jp-main-statusbar").filter(has_text="Idle").first
-        status.wait_for(timeout=120_000)
-        page.locator(".jp-Notebook").first.click()
-        page.locator(".lm-MenuBar-itemLabel", has_text=re.compile(r"^Run$")).click()
-        page.locator(".lm-Menu-itemLabel", has_text=re.compile(r"^Run All Cells$")).click()
+        run_all_cells(page, lab_server, NOTEBOOK)
         # the last check cell (exercise 1.6) prints this verdict once everything above it ran
         page.get_by_text("gradient of the potential energy): correct.").first.wait_for(timeout=300_000)
 

@@ -14,6 +14,8 @@ from pathlib import Path
 
 import pytest
 
+from tests.browser.conftest import run_all_cells
+
 ROOT = Path(__file__).resolve().parents[2]
 
 NOTEBOOK = "02_joint_pid.ipynb"
@@ -30,12 +32,7 @@ def test_kp_slider_resimulates_in_jupyterlab(browser, lab_server):
 
     page = browser.new_page(viewport={"width": 1400, "height": 1000})
     try:
-        page.goto(f"{lab_server}/lab/tree/{NOTEBOOK}", wait_until="domcontentloaded", timeout=120_000)
-        status = page.locator(".jp-StatusBar-Widget, #jp-main-statusbar").filter(has_text="Idle").first
-        status.wait_for(timeout=120_000)
-        page.locator(".jp-Notebook").first.click()
-        page.locator(".lm-MenuBar-itemLabel", has_text=re.compile(r"^Run$")).click()
-        page.locator(".lm-Menu-itemLabel", has_text=re.compile(r"^Run All Cells$")).click()
+        run_all_cells(page, lab_server, NOTEBOOK)
         # the last check cell (exercise 2.4) prints this verdict once everything above it ran
         page.get_by_text("within 5 % of its maximum): correct.").first.wait_for(timeout=240_000)
 

@@ -14,6 +14,8 @@ import time
 import numpy as np
 import pytest
 
+from tests.browser.conftest import run_all_cells
+
 NOTEBOOK = "03_task_space_trajectories.ipynb"
 pytestmark = [pytest.mark.browser, pytest.mark.xdist_group("jupyterlab")]
 
@@ -46,12 +48,7 @@ def _readouts(box) -> tuple[float, float]:
 def test_ik_slider_recomputes_in_jupyterlab(browser, lab_server):
     page = browser.new_page(viewport={"width": 1400, "height": 1000})
     try:
-        page.goto(f"{lab_server}/lab/tree/{NOTEBOOK}", wait_until="domcontentloaded", timeout=120_000)
-        status = page.locator(".jp-StatusBar-Widget, #jp-main-statusbar").filter(has_text="Idle").first
-        status.wait_for(timeout=120_000)
-        page.locator(".jp-Notebook").first.click()
-        page.locator(".lm-MenuBar-itemLabel", has_text=re.compile(r"^Run$")).click()
-        page.locator(".lm-Menu-itemLabel", has_text=re.compile(r"^Run All Cells$")).click()
+        run_all_cells(page, lab_server, NOTEBOOK)
         # the last cell prints this once everything above it ran (the kernel answers the slider only then);
         # the digits make it the output, not the cell's source
         page.get_by_text(re.compile(r'"hold": final error \d+ mm')).first.wait_for(timeout=600_000)

@@ -14,6 +14,8 @@ import time
 
 import pytest
 
+from tests.browser.conftest import run_all_cells
+
 NOTEBOOK = "04_task_space_pi.ipynb"
 pytestmark = [pytest.mark.browser, pytest.mark.xdist_group("jupyterlab")]
 
@@ -35,12 +37,7 @@ def expected_summary(Kp: float, Ki: float) -> str:
 def test_task_gain_slider_resimulates_in_jupyterlab(browser, lab_server):
     page = browser.new_page(viewport={"width": 1400, "height": 1000})
     try:
-        page.goto(f"{lab_server}/lab/tree/{NOTEBOOK}", wait_until="domcontentloaded", timeout=120_000)
-        status = page.locator(".jp-StatusBar-Widget, #jp-main-statusbar").filter(has_text="Idle").first
-        status.wait_for(timeout=120_000)
-        page.locator(".jp-Notebook").first.click()
-        page.locator(".lm-MenuBar-itemLabel", has_text=re.compile(r"^Run$")).click()
-        page.locator(".lm-Menu-itemLabel", has_text=re.compile(r"^Run All Cells$")).click()
+        run_all_cells(page, lab_server, NOTEBOOK)
         # the arena, the chapter's last code cell, prints this row (in an output area, not the code) once all above ran
         page.locator(".jp-OutputArea-output", has_text="computed torque, omega = 20 rad/s").first.wait_for(timeout=300_000)
 

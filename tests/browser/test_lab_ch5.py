@@ -13,6 +13,8 @@ import time
 
 import pytest
 
+from tests.browser.conftest import run_all_cells
+
 NOTEBOOK = "05_obstacle_avoidance.ipynb"
 pytestmark = [pytest.mark.browser, pytest.mark.xdist_group("jupyterlab")]
 
@@ -32,11 +34,7 @@ def _expected(x: float, y: float, r: float) -> str:
 def test_obstacle_slider_resimulates_in_jupyterlab(browser, lab_server):
     page = browser.new_page(viewport={"width": 1400, "height": 1000})
     try:
-        page.goto(f"{lab_server}/lab/tree/{NOTEBOOK}", wait_until="domcontentloaded", timeout=120_000)
-        page.locator(".jp-StatusBar-Widget, #jp-main-statusbar").filter(has_text="Idle").first.wait_for(timeout=120_000)
-        page.locator(".jp-Notebook").first.click()
-        page.locator(".lm-MenuBar-itemLabel", has_text=re.compile(r"^Run$")).click()
-        page.locator(".lm-Menu-itemLabel", has_text=re.compile(r"^Run All Cells$")).click()
+        run_all_cells(page, lab_server, NOTEBOOK)
         last = page.locator(".jp-OutputArea-output", has_text="gamma T = 1.00: most negative h")  # the last cell's output
         last.first.wait_for(timeout=900_000)
 
