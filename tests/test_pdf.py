@@ -1,7 +1,9 @@
 """``make pdf``: the whole book in one PDF, with every chapter, typeset math and an outline.
 
-Reads ``_build/pdf/twolink-book.pdf`` (``make test`` makes it after the book) or makes it from the
-built site when it is missing or older than the site. Text comes from poppler's ``pdftotext``.
+Reads ``_build/pdf/twolink-book.pdf`` (``make pdf``) or makes it from the built site when it is
+missing or older than the site, in a subprocess: Playwright's sync API allows one instance per
+process, and the browser tests' session fixture may hold it already. Text comes from poppler's
+``pdftotext``.
 """
 
 from __future__ import annotations
@@ -37,7 +39,9 @@ def book_pdf() -> Path:
     _need(Path(CHROMIUM).exists() or shutil.which(CHROMIUM) is not None, f"no Chromium at {CHROMIUM}")
     _need(shutil.which("pdftotext") is not None, "pdftotext missing (apt-get install poppler-utils)")
     if not PDF.exists() or PDF.stat().st_mtime < (HTML / "index.html").stat().st_mtime:
-        assert pdf.main(["--html", str(HTML), "--out", str(PDF)]) == 0
+        cmd = [sys.executable, str(ROOT / "tools" / "pdf.py"), "--html", str(HTML), "--out", str(PDF)]
+        proc = subprocess.run(cmd, capture_output=True, text=True)
+        assert proc.returncode == 0, proc.stdout[-2000:] + proc.stderr[-2000:]
     return PDF
 
 

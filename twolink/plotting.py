@@ -1,25 +1,24 @@
 """One consistent figure style for the whole book.
 
 Every helper labels its axes with units and returns the matplotlib objects so a chapter can
-add to them. Animations render to self-contained HTML (:func:`animation_html`) that needs no
-CDN: matplotlib's player icons (normally fetched from a font CDN) are replaced by text.
+add to them. Animations render to self-contained HTML (:func:`animation_html`, frames drawn by
+blitting in :mod:`twolink.player`) that needs no CDN.
 """
 
 from __future__ import annotations
 
-import re
-from collections.abc import Sequence
-from html import escape as _html_escape
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass
 
 import matplotlib
 
 matplotlib.use("Agg") if matplotlib.get_backend().lower() in ("", "agg") else None
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
-from matplotlib import animation  # noqa: E402
 
 from .kinematics import joint_positions, workspace_arcs, workspace_boundary  # noqa: E402
 from .params import RobotParams  # noqa: E402
+from .player import animation_player, render_frames  # noqa: E402
 
 __all__ = [
     "COLORS",
@@ -30,6 +29,7 @@ __all__ = [
     "plot_task",
     "draw_arm",
     "plot_snapshots",
+    "ArmAnimation",
     "animate",
     "animation_html",
     "plot_frames",
@@ -285,13 +285,17 @@ def draw_workspace(
     return patch
 
 
-def _xy_axes(ax, p: RobotParams, background=None):
+def _xy_axes(ax, p: RobotParams, background=None, q=None):
+    """The plane of the arm; the left edge moves out far enough for every pose of ``q`` (if given)."""
     if background is not None:
         background(ax)
     reach = p.L1 + p.L2
     ax.plot(0, 0, "ks", ms=6)
     ax.set_aspect("equal")
-    ax.set_xlim(-0.4, reach + 0.1)
+    left = -0.4
+    if q is not None:
+        left = min(left, float(np.min(joint_positions(q, p)[..., 0])) - 0.1)
+    ax.set_xlim(left, reach + 0.1)
     ax.set_ylim(-reach - 0.1, reach + 0.1)
     ax.set_xlabel("$x_0$ (m)")
     ax.set_ylabel("$y_0$ (m)")
@@ -323,7 +327,7 @@ def plot_snapshots(
     """
     if ax is None:
         _, ax = plt.subplots(figsize=(5, 5))
-    _xy_axes(ax, res.params, background)
+    _xy_axes(ax, res.params, background, q=res.q)
     idx = res.indices_every(every)
     for n, i in enumerate(idx):
         draw_arm(ax, res.q[i], res.params, alpha=0.25 + 0.75 * n / max(1, len(idx) - 1))
@@ -336,46 +340,63 @@ def plot_snapshots(
     return ax
 
 
-_ICONS = {
-    "fa-minus": "&minus;",
-    "fa-fast-backward": "&#9198;",
-    "fa-step-backward": "&#9664;&#10073;",
-    "fa-play fa-flip-horizontal": "&#9664;",
-    "fa-pause": "&#10073;&#10073;",
-    "fa-play": "&#9654;",
-    "fa-step-forward": "&#10073;&#9654;",
-    "fa-fast-forward": "&#9197;",
-    "fa-plus": "+",
-}
+@dataclass(frozen=True, eq=False)
+class ArmAnimation:
+    """A run ready to play (:func:`animate`): the figure, the artists that move, and the frames.
+
+    Display it in a notebook (``_repr_html_``) or pass it to :func:`animation_html`.
+
+    Attributes
+    ----------
+    figure : matplotlib Figure
+    artists : tuple of Artist
+        What ``update`` changes; everything else is drawn once.
+    update : callable
+        ``update(i)`` sets the artists for sample ``i`` of the run.
+    frames : ndarray of int
+        The samples shown, one per frame.
+    times : ndarray
+        Simulated time of each frame (s).
+    fps : float
+        Frames per simulated second, also the playback rate.
+    """
+
+    figure: object
+    artists: tuple
+    update: Callable[[int], object]
+    frames: np.ndarray
+    times: np.ndarray
+    fps: float
+
+    def _repr_html_(self) -> str:
+        return animation_html(self)
 
 
-def animation_html(anim: animation.Animation, *, alt: str = "animation of the arm's motion", default_mode: str = "once") -> str:
-    """Self-contained HTML (jshtml) of a matplotlib animation, with no request to any other host.
+def animation_html(anim: ArmAnimation, *, alt: str = "animation of the arm's motion") -> str:
+    """Self-contained HTML of an animation (play, pause, a time slider), with no request to any other host.
+
+    The frames are rendered by blitting (:func:`twolink.player.render_frames`) and the figure is
+    closed.
 
     Parameters
     ----------
-    anim : matplotlib.animation.Animation
+    anim : ArmAnimation
+        From :func:`animate`.
     alt : str
         Alt text of the frame image (describe what the motion shows).
-    default_mode : {"once", "loop", "reflect"}
-        Playback mode the player starts in.
 
     Examples
     --------
     >>> from twolink.sim import simulate
     >>> html = animation_html(animate(simulate((0.0, 0.0), 0.2), fps=10))
-    >>> "http" in html, "<img" in html
-    (False, True)
+    >>> "http" in html, "<img" in html, html.count("iVBOR") - 1  # 3 frames; the first is also the image's source
+    (False, True, 3)
     >>> 'alt="the arm at rest"' in animation_html(animate(simulate((0.0, 0.0), 0.2), fps=10), alt="the arm at rest")
     True
     """
-    html = anim.to_jshtml(default_mode=default_mode)
-    html = html.replace("<img id=", f'<img alt="{_html_escape(alt)}" id=', 1)
-    html = re.sub(r'<link rel="stylesheet"\s+href="https?://[^"]*font-awesome[^"]*">', "", html)
-    for cls, text in sorted(_ICONS.items(), key=lambda kv: -len(kv[0])):
-        html = html.replace(f'<i class="fa {cls}"></i>', f'<span aria-hidden="true">{text}</span>')
-    plt.close(anim._fig)
-    return html
+    frames = render_frames(anim.figure, anim.artists, anim.update, anim.frames)
+    plt.close(anim.figure)
+    return animation_player(frames, fps=anim.fps, alt=alt, labels=[f"t = {t:.2f} s" for t in anim.times])
 
 
 def animate(
@@ -389,7 +410,7 @@ def animate(
     title: str | None = None,
     figsize=(4.2, 4.2),
     dpi: int = 72,
-) -> animation.FuncAnimation:
+) -> ArmAnimation:
     """Animate a run: the arm and the end-effector trace, ``fps`` frames per simulated second.
 
     Parameters
@@ -408,18 +429,20 @@ def animate(
 
     Returns
     -------
-    matplotlib.animation.FuncAnimation
-        Pass it to :func:`animation_html` and display the result with ``IPython.display.HTML``.
+    ArmAnimation
+        Display it, or pass it to :func:`animation_html` and display the result with ``IPython.display.HTML``.
 
     Examples
     --------
     >>> from twolink.sim import simulate
     >>> anim = animate(simulate((0.0, 0.0), 0.5), fps=10)
-    >>> len(list(anim.new_frame_seq()))
-    6
+    >>> len(anim.frames), float(anim.times[-1])
+    (6, 0.5)
     """
+    if not fps > 0:
+        raise ValueError(f"fps must be positive, got {fps!r}")
     fig, ax = plt.subplots(figsize=figsize, dpi=dpi)
-    _xy_axes(ax, res.params, background)
+    _xy_axes(ax, res.params, background, q=res.q)
     if extra is not None:
         extra(ax)
     if ref_path is not None:
@@ -437,9 +460,8 @@ def animate(
         arm.set_data(pts[:, 0], pts[:, 1])
         trace.set_data(res.x[: i + 1], res.y[: i + 1])
         label.set_text(f"t = {res.t[i]:.2f} s")
-        return arm, trace, label
 
-    return animation.FuncAnimation(fig, update, frames=frames, interval=1000 / fps, blit=True)
+    return ArmAnimation(fig, (arm, trace, label), update, frames, res.t[frames], float(fps))
 
 
 def plot_frames(q, p: RobotParams | None = None, *, ax=None):

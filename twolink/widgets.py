@@ -11,15 +11,15 @@ dead slider.
 from __future__ import annotations
 
 import base64
-import html as _html
 import io
 import itertools
 import os
-import uuid
 from collections.abc import Callable, Sequence
 
 import matplotlib.pyplot as plt
 import numpy as np
+
+from .player import palette_png, slider_player
 
 __all__ = ["static_build", "quick", "quick_grid", "explore", "precomputed_player", "figure_png", "compress_png"]
 
@@ -93,10 +93,10 @@ def compress_png(data: bytes, colors: int = 128) -> bytes:
     >>> small[:4] == raw[:4] and len(small) < len(raw)
     True
     """
-    if not 2 <= colors <= 256:
-        raise ValueError(f"colors must be between 2 and 256, got {colors}")
     from PIL import Image
 
+    if not 2 <= colors <= 256:
+        raise ValueError(f"colors must be between 2 and 256, got {colors}")
     try:
         im = Image.open(io.BytesIO(data))
         if im.mode not in ("RGB", "RGBA"):
@@ -106,10 +106,7 @@ def compress_png(data: bytes, colors: int = 128) -> bytes:
         return data
     if rgb is None:  # real transparency: keep it (rare in plots)
         return data
-    pal = rgb.quantize(colors=colors, method=Image.Quantize.MEDIANCUT, dither=Image.Dither.NONE)
-    out = io.BytesIO()
-    pal.save(out, format="PNG", optimize=True)
-    small = out.getvalue()
+    small = palette_png(rgb, colors)
     return small if len(small) < len(data) else data
 
 
@@ -183,40 +180,13 @@ def precomputed_player(
     for combo in itertools.product(*[range(len(v)) for v in values]):
         kwargs = {n: values[i][c] for i, (n, c) in enumerate(zip(names, combo))}
         fig = draw(**kwargs)
-        frames[",".join(map(str, combo))] = figure_png(fig if fig is not None else plt.gcf(), dpi=dpi)
-    uid = "tl" + uuid.uuid5(uuid.NAMESPACE_OID, repr((names, values, alt))).hex[:10]
+        frames[combo] = figure_png(fig if fig is not None else plt.gcf(), dpi=dpi)
     note = note or (
         "Computed when the book was built: drag the slider to step through the precomputed results. "
         "Open the notebook in JupyterLab to recompute for any value."
     )
-    first = ",".join("0" for _ in names)
-    rows = []
-    for i, n in enumerate(names):
-        labels = [fmt.format(v) for v in values[i]]
-        rows.append(
-            f'<label style="display:block;margin:.2em 0">{_html.escape(n)} = <output id="{uid}-o{i}">{labels[0]}</output><br>'
-            f'<input type="range" id="{uid}-s{i}" min="0" max="{len(labels) - 1}" step="1" value="0" '
-            f'aria-label="{_html.escape(n)}" data-labels="{_html.escape("|".join(labels))}" style="width:60%"></label>'
-        )
-    import json
-
-    script = (
-        f"(function(){{var F={json.dumps(frames)};var n={len(names)};var A={json.dumps(alt)};var N={json.dumps(names)};"
-        f"function up(){{var k=[];var a=A;for(var i=0;i<n;i++){{var s=document.getElementById('{uid}-s'+i);"
-        f"var L=s.dataset.labels.split('|');k.push(s.value);document.getElementById('{uid}-o'+i).textContent=L[s.value];"
-        f"a=a.split('{{'+N[i]+'}}').join(L[s.value]);}}var im=document.getElementById('{uid}-img');"
-        f"im.src='data:image/png;base64,'+F[k.join(',')];im.alt=a;}}"
-        f"for(var i=0;i<n;i++){{document.getElementById('{uid}-s'+i).addEventListener('input',up);}}up();}})();"
-    )
-    first_alt = alt
-    for i, n in enumerate(names):
-        first_alt = first_alt.replace("{" + n + "}", fmt.format(values[i][0]))
-    return (
-        f'<div class="twolink-player" id="{uid}"><p style="font-size:90%;margin:0 0 .3em 0"><em>{_html.escape(note)}</em></p>'
-        + "".join(rows)
-        + f'<img id="{uid}-img" src="data:image/png;base64,{frames[first]}" alt="{_html.escape(first_alt)}" style="max-width:100%">'
-        + f"<script>{script}</script></div>"
-    )
+    labels = {n: [fmt.format(v) for v in values[i]] for i, n in enumerate(names)}
+    return slider_player(frames, labels, alt=alt, note=note)
 
 
 def explore(

@@ -55,6 +55,21 @@ def _one(args):
     return rows
 
 
+def _strategy_key(s) -> str | None:
+    """What identifies a strategy in the cache key: its name, or the class and state of a twolink strategy object.
+
+    None for objects defined outside the package (a notebook's class may change without any file
+    of twolink changing), which are therefore never cached.
+    """
+    if isinstance(s, str):
+        return s
+    cls = type(s)
+    if not cls.__module__.startswith("twolink."):
+        return None
+    state = repr(sorted(vars(s).items())) if hasattr(s, "__dict__") else repr(s)
+    return None if " at 0x" in state else f"{cls.__module__}.{cls.__qualname__}{state}"
+
+
 def _cache_file(folder, key: tuple) -> Path:
     """Where :func:`evaluate` keeps these rows: the key hashes the arguments and every source file of twolink."""
     h = hashlib.sha256(repr((key, np.__version__)).encode())
@@ -110,7 +125,8 @@ def evaluate(
         Worker processes (1, or strategies that cannot be pickled: run here).
     cache : None, True or path, optional
         A folder to keep the rows in (``True``: ``$XDG_CACHE_HOME/twolink``, else
-        ``~/.cache/twolink``); only when every strategy is given by name. The key hashes the
+        ``~/.cache/twolink``); only when every strategy is given by name or is an object of a
+        twolink class (such as :class:`~twolink.avoidance.protocol.Nominal`). The key hashes the
         arguments, the parameters and every source file of twolink, so editing any module
         recomputes.
 
@@ -136,10 +152,10 @@ def evaluate(
     strategies = tuple(strategies)
     for s in strategies:
         as_strategy(s, protocol)  # a clear error now rather than in a worker
-    named = all(isinstance(s, str) for s in strategies)
+    keys = [_strategy_key(s) for s in strategies]
     path_file = None
-    if cache not in (None, False) and named:
-        path_file = _cache_file(cache, (n, strategies, seed0, noise, p, pickle.dumps(path), repr(protocol)))
+    if cache not in (None, False) and None not in keys:
+        path_file = _cache_file(cache, (n, keys, seed0, noise, p, pickle.dumps(path), repr(protocol)))
         rows = _read(path_file)
         if rows is not None:
             return rows
