@@ -12,7 +12,6 @@
 
 from __future__ import annotations
 
-import ast
 import os
 import re
 import sys
@@ -26,6 +25,8 @@ from nbformat.v4 import new_code_cell, new_markdown_cell, new_notebook
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT / "tools"))
 import student  # noqa: E402
+
+from tests.nbdeps import needed_cells  # noqa: E402
 
 CHECK = re.compile(r"""\bcheck\(\s*["']([\d.]+)["']""")
 
@@ -66,64 +67,6 @@ def test_make_student_writes_every_notebook(tmp_path):
 
 
 # ------------------------------------------------------------------ executing the student edition
-
-
-def _code(source: str) -> str:
-    """Cell source as plain Python (IPython magics and shell escapes dropped)."""
-    return "\n".join("" if line.lstrip().startswith(("%", "!")) else line for line in source.splitlines())
-
-
-def names_of(source: str) -> tuple[set[str], set[str], set[str]]:
-    """(defined, used, changed-in-place) names of a cell; ``"*"`` in defined for a star import."""
-    try:
-        tree = ast.parse(_code(source))
-    except SyntaxError:
-        return {"*"}, set(), set()
-    defined, used, changed = set(), set(), set()
-    for node in ast.walk(tree):
-        if isinstance(node, ast.Name):
-            (defined if isinstance(node.ctx, ast.Store | ast.Del) else used).add(node.id)
-        elif isinstance(node, ast.FunctionDef | ast.AsyncFunctionDef | ast.ClassDef):
-            defined.add(node.name)
-        elif isinstance(node, ast.Import | ast.ImportFrom):
-            for alias in node.names:
-                defined.add("*" if alias.name == "*" else (alias.asname or alias.name).split(".")[0])
-        elif isinstance(node, ast.Attribute | ast.Subscript) and isinstance(node.ctx, ast.Store):
-            base = node.value
-            while isinstance(base, ast.Attribute | ast.Subscript):
-                base = base.value
-            if isinstance(base, ast.Name):
-                changed.add(base.id)
-        elif isinstance(node, ast.Call) and isinstance(node.func, ast.Attribute) and isinstance(node.func.value, ast.Name):
-            changed.add(node.func.value.id)  # x.append(...), x.update(...): may change x
-    return defined, used, changed
-
-
-def needed_cells(sources: list[str], targets: list[int]) -> list[int]:
-    """Indices of the cells the ``targets`` depend on (and the targets), in order."""
-    needed: set[str] = set()
-    keep = set(targets)
-    modules = set()  # np.sin(...) does not change np
-    for src in sources:
-        try:
-            modules |= {
-                (a.asname or a.name).split(".")[0]
-                for n in ast.walk(ast.parse(_code(src)))
-                if isinstance(n, ast.Import)
-                for a in n.names
-            }
-            modules |= {
-                a.asname or a.name for n in ast.walk(ast.parse(_code(src))) if isinstance(n, ast.ImportFrom) for a in n.names
-            }
-        except SyntaxError:
-            pass
-    for i in reversed(range(len(sources))):
-        defined, used, changed = names_of(sources[i])
-        changed -= modules
-        if i in keep or "*" in defined or (defined | changed) & needed:
-            keep.add(i)
-            needed |= used
-    return sorted(keep)
 
 
 def _text(outputs) -> str:

@@ -1,6 +1,9 @@
 """Shared fixtures of the real-browser tests (Playwright driving Debian's Chromium).
 
 Outside CI a missing browser skips these tests with a message; with ``CI=true`` it is a failure.
+The JupyterLab tests share one server per test process (``lab_server``) and run only a chapter's
+slider cell and the cells it depends on (``slider_notebook``): the whole chapter is executed by
+nbval already, and running it again in the browser cost a minute per chapter.
 """
 
 from __future__ import annotations
@@ -14,9 +17,12 @@ import subprocess
 import sys
 import time
 import urllib.request
+from dataclasses import dataclass
 from pathlib import Path
 
 import pytest
+
+from tests.nbdeps import needed_cells
 
 ROOT = Path(__file__).resolve().parents[2]
 CHROMIUM = os.environ.get("TWOLINK_CHROMIUM", "/usr/bin/chromium")
@@ -93,9 +99,18 @@ def site_server(built_site):
         proc.wait(10)
 
 
-@pytest.fixture()
-def lab_server(tmp_path):
-    """A JupyterLab server over a copy of the notebooks; yields its base URL and shuts it down afterwards."""
+@dataclass(frozen=True)
+class Lab:
+    """A running JupyterLab: its base URL and the folder it serves (a copy of ``notebooks/``)."""
+
+    url: str
+    root: Path
+
+
+@pytest.fixture(scope="session")
+def lab_server(tmp_path_factory):
+    """A JupyterLab server over a copy of the notebooks (one per test process); yields a :class:`Lab`."""
+    tmp_path = tmp_path_factory.mktemp("lab")
     nb_dir = tmp_path / "notebooks"
     shutil.copytree(ROOT / "notebooks", nb_dir, ignore=shutil.ignore_patterns(".ipynb_checkpoints", "_build"))
     settings = tmp_path / "settings"
@@ -133,11 +148,10 @@ def lab_server(tmp_path):
     )
     try:
         wait_for_port(port, timeout=90)
-        yield f"http://127.0.0.1:{port}"
+        yield Lab(f"http://127.0.0.1:{port}", nb_dir)
     finally:
         try:  # shut the kernels and the server down cleanly, then make sure
-            req = urllib.request.Request(f"http://127.0.0.1:{port}/api/shutdown", method="POST", data=b"")
-            urllib.request.urlopen(req, timeout=10)
+            _api(f"http://127.0.0.1:{port}", "/api/shutdown", "POST")
             proc.wait(20)
         except Exception:
             proc.terminate()
@@ -148,13 +162,50 @@ def lab_server(tmp_path):
         log.close()
 
 
-def run_all_cells(page, lab_server: str, notebook: str) -> None:
-    """Open ``notebook`` in the JupyterLab at ``lab_server``, wait for the kernel to be idle, and run all cells.
+def _api(url: str, path: str, method: str = "GET"):
+    req = urllib.request.Request(url + path, method=method, data=b"" if method == "POST" else None)
+    with urllib.request.urlopen(req, timeout=10) as r:
+        body = r.read()
+    return json.loads(body) if body else None
 
-    The caller then waits for the chapter's last output before it touches a slider.
+
+@pytest.fixture()
+def lab(lab_server):
+    """The session's JupyterLab for one test; the test's kernels are shut down after it."""
+    yield lab_server
+    for kernel in _api(lab_server.url, "/api/kernels") or []:
+        try:
+            _api(lab_server.url, f"/api/kernels/{kernel['id']}", "DELETE")
+        except Exception:
+            pass
+
+
+def slider_notebook(lab: Lab, notebook: str, marker: str) -> str:
+    """Write a notebook of the chapter's slider cell (the code cell containing ``marker``) and what it needs.
+
+    The cells the slider cell depends on are found by :func:`tests.nbdeps.needed_cells`; the
+    slider cell is the last one, so the kernel is idle once its widget shows. Returns the new
+    notebook's name, next to the chapter in ``lab.root``.
     """
-    page.goto(f"{lab_server}/lab/tree/{notebook}", wait_until="domcontentloaded", timeout=120_000)
+    nb = json.loads((lab.root / notebook).read_text())
+    code = [c for c in nb["cells"] if c["cell_type"] == "code"]
+    sources = ["".join(c["source"]) for c in code]
+    hits = [i for i, src in enumerate(sources) if marker in src]
+    assert len(hits) == 1, f"{notebook}: {len(hits)} code cells contain {marker!r}, expected exactly one"
+    nb["cells"] = [code[i] for i in needed_cells(sources[: hits[0] + 1], [hits[0]])]
+    name = notebook.replace(".ipynb", "-slider.ipynb")
+    (lab.root / name).write_text(json.dumps(nb))
+    return name
+
+
+def run_all_cells(page, lab: Lab, notebook: str) -> None:
+    """Open ``notebook`` in the JupyterLab ``lab``, wait for the kernel to be idle, and run all cells.
+
+    The caller then waits for the output it needs before it touches a slider.
+    """
+    # ?reset: a fresh workspace, without the tabs of the tests before (the server is shared)
+    page.goto(f"{lab.url}/lab/tree/{notebook}?reset", wait_until="domcontentloaded", timeout=120_000)
     page.locator(".jp-StatusBar-Widget, #jp-main-statusbar").filter(has_text="Idle").first.wait_for(timeout=120_000)
-    page.locator(".jp-Notebook").first.click()
+    page.locator(".jp-Notebook >> visible=true").first.click()
     page.locator(".lm-MenuBar-itemLabel", has_text=re.compile(r"^Run$")).click()
     page.locator(".lm-Menu-itemLabel", has_text=re.compile(r"^Run All Cells$")).click()

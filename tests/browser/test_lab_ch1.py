@@ -1,6 +1,7 @@
 """Chapter 1's mismatch slider in a real JupyterLab, driven by headless Chromium.
 
-Opens Chapter 1 in JupyterLab (the server fixture of the Chapter 2 test), runs all cells, moves
+Opens Chapter 1 in JupyterLab (the shared ``lab_server``), runs the slider's
+cell and the cells it needs (``slider_notebook``), moves
 the ``dL1_mm`` slider with the keyboard and checks that the figure is redrawn and that the
 printed summary matches a run of Task 1c computed here for the slider's new value.
 """
@@ -13,9 +14,10 @@ from dataclasses import replace
 
 import pytest
 
-from tests.browser.conftest import run_all_cells
+from tests.browser.conftest import run_all_cells, slider_notebook
 
 NOTEBOOK = "01_equations_of_motion.ipynb"
+MARKER = "def draw_drift(dL1_mm)"  # the slider's cell (it and what it needs run)
 pytestmark = [pytest.mark.browser, pytest.mark.xdist_group("jupyterlab")]
 
 
@@ -49,15 +51,14 @@ def _wait_for(box, readout, value0, timeout=60.0):
     return value, time.time() - start
 
 
-def test_mismatch_slider_resimulates_in_jupyterlab(browser, lab_server):
+def test_mismatch_slider_resimulates_in_jupyterlab(browser, lab):
     page = browser.new_page(viewport={"width": 1400, "height": 1000})
     try:
-        run_all_cells(page, lab_server, NOTEBOOK)
-        # the last check cell (exercise 1.6) prints this verdict once everything above it ran
-        page.get_by_text("gradient of the potential energy): correct.").first.wait_for(timeout=300_000)
+        run_all_cells(page, lab, slider_notebook(lab, NOTEBOOK, MARKER))
 
         label = page.locator(".widget-label", has_text=re.compile(r"^\s*dL1_mm\s*$"))
         box = page.locator(".widget-interact").filter(has=label).first
+        box.wait_for(timeout=300_000)
         box.scroll_into_view_if_needed()
         img = box.locator("img").first
         img.wait_for(timeout=60_000)

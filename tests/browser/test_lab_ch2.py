@@ -1,7 +1,8 @@
 """Chapter 2 in a real JupyterLab, driven by headless Chromium.
 
 Starts ``jupyter lab`` from this interpreter on a free loopback port (no token, no browser,
-news pop-up off) over a temporary copy of the notebooks, opens Chapter 2, runs all cells, moves
+news pop-up off) over a temporary copy of the notebooks, opens Chapter 2, runs the slider's
+cell and the cells it needs (``slider_notebook``), moves
 the Kp slider with the keyboard and checks that the figure and the printed step metrics change
 and agree with :func:`twolink.batch.step_summary` computed here for the slider's new value.
 """
@@ -14,11 +15,12 @@ from pathlib import Path
 
 import pytest
 
-from tests.browser.conftest import run_all_cells
+from tests.browser.conftest import run_all_cells, slider_notebook
 
 ROOT = Path(__file__).resolve().parents[2]
 
 NOTEBOOK = "02_joint_pid.ipynb"
+MARKER = '"Kp1": [100'  # the slider's cell (it and what it needs run)
 pytestmark = [pytest.mark.browser, pytest.mark.xdist_group("jupyterlab")]
 
 
@@ -27,16 +29,14 @@ def _kp_interact(page):
     return page.locator(".widget-interact").filter(has=label).first
 
 
-def test_kp_slider_resimulates_in_jupyterlab(browser, lab_server):
+def test_kp_slider_resimulates_in_jupyterlab(browser, lab):
     from twolink.batch import step_summary
 
     page = browser.new_page(viewport={"width": 1400, "height": 1000})
     try:
-        run_all_cells(page, lab_server, NOTEBOOK)
-        # the last check cell (exercise 2.4) prints this verdict once everything above it ran
-        page.get_by_text("within 5 % of its maximum): correct.").first.wait_for(timeout=240_000)
-
+        run_all_cells(page, lab, slider_notebook(lab, NOTEBOOK, MARKER))
         box = _kp_interact(page)
+        box.wait_for(timeout=300_000)
         box.scroll_into_view_if_needed()
         out = box  # the interact's text: slider label, readout and the printed metrics
         img = box.locator("img").first

@@ -1,7 +1,7 @@
 """Chapter 3 in a real JupyterLab, driven by headless Chromium.
 
-Opens Chapter 3 over a temporary copy of the notebooks (the ``lab_server`` fixture of the Chapter 2
-test), runs all cells, moves the polar-angle slider of the IK explorer with the keyboard and checks
+Opens Chapter 3 over a temporary copy of the notebooks (the shared ``lab_server``), runs the slider's
+cell and the cells it needs (``slider_notebook``), moves the polar-angle slider of the IK explorer with the keyboard and checks
 that the figure is redrawn and that the printed poses of both branches are those
 :func:`twolink.kinematics.ik_trajectory` gives here for the slider's new target.
 """
@@ -14,9 +14,10 @@ import time
 import numpy as np
 import pytest
 
-from tests.browser.conftest import run_all_cells
+from tests.browser.conftest import run_all_cells, slider_notebook
 
 NOTEBOOK = "03_task_space_trajectories.ipynb"
+MARKER = "def target_report(theta_deg"  # the slider's cell (it and what it needs run)
 pytestmark = [pytest.mark.browser, pytest.mark.xdist_group("jupyterlab")]
 
 
@@ -45,15 +46,12 @@ def _readouts(box) -> tuple[float, float]:
     return values[0], values[1]
 
 
-def test_ik_slider_recomputes_in_jupyterlab(browser, lab_server):
+def test_ik_slider_recomputes_in_jupyterlab(browser, lab):
     page = browser.new_page(viewport={"width": 1400, "height": 1000})
     try:
-        run_all_cells(page, lab_server, NOTEBOOK)
-        # the last cell prints this once everything above it ran (the kernel answers the slider only then);
-        # the digits make it the output, not the cell's source
-        page.get_by_text(re.compile(r'"hold": final error \d+ mm')).first.wait_for(timeout=600_000)
+        run_all_cells(page, lab, slider_notebook(lab, NOTEBOOK, MARKER))
         box = _interact(page)
-        box.wait_for(timeout=60_000)
+        box.wait_for(timeout=300_000)
         box.scroll_into_view_if_needed()
         img = box.locator("img").first
         img.wait_for(timeout=120_000)

@@ -1,7 +1,8 @@
 """Chapter 4 in a real JupyterLab, driven by headless Chromium.
 
 Starts ``jupyter lab`` from this interpreter on a free loopback port over a temporary copy of
-the notebooks (the server fixture is Chapter 2's), opens Chapter 4, runs all cells, moves the
+the notebooks (the shared ``lab_server``), opens Chapter 4, runs the slider's
+cell and the cells it needs (``slider_notebook``), moves the
 task-gain slider ``Kp`` with the keyboard and checks that the figure and the printed tracking
 metrics change and agree with :func:`twolink.taskspace.run_task_space` computed here for the
 sliders' new values, within a few seconds even on a busy machine.
@@ -14,9 +15,10 @@ import time
 
 import pytest
 
-from tests.browser.conftest import run_all_cells
+from tests.browser.conftest import run_all_cells, slider_notebook
 
 NOTEBOOK = "04_task_space_pi.ipynb"
+MARKER = "def run_for(Kp, Ki)"  # the slider's cell (it and what it needs run)
 pytestmark = [pytest.mark.browser, pytest.mark.xdist_group("jupyterlab")]
 
 
@@ -34,14 +36,12 @@ def expected_summary(Kp: float, Ki: float) -> str:
     return run_task_space(TRAJECTORY_A, inner, TaskPIGains(Kp=(Kp, 0.5 * Kp), Ki=(Ki, 0.5 * Ki))).metrics().summary()
 
 
-def test_task_gain_slider_resimulates_in_jupyterlab(browser, lab_server):
+def test_task_gain_slider_resimulates_in_jupyterlab(browser, lab):
     page = browser.new_page(viewport={"width": 1400, "height": 1000})
     try:
-        run_all_cells(page, lab_server, NOTEBOOK)
-        # the arena, the chapter's last code cell, prints this row (in an output area, not the code) once all above ran
-        page.locator(".jp-OutputArea-output", has_text="computed torque, omega = 20 rad/s").first.wait_for(timeout=300_000)
-
+        run_all_cells(page, lab, slider_notebook(lab, NOTEBOOK, MARKER))
         box = _kp_interact(page)
+        box.wait_for(timeout=300_000)
         box.scroll_into_view_if_needed()
         img = box.locator("img").first
         img.wait_for(timeout=60_000)

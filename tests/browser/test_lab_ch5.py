@@ -1,7 +1,8 @@
 """Chapter 5 in a real JupyterLab, driven by headless Chromium: move the obstacle with a slider.
 
-Uses the JupyterLab server fixture of the Chapter 2 test (a copy of the notebooks, no token). Opens
-Chapter 5, runs all cells, moves the obstacle's x slider with the keyboard and checks that the arm's
+Uses the shared JupyterLab server fixture (a copy of the notebooks, no token). Opens
+Chapter 5, runs the slider's
+cell and the cells it needs (``slider_notebook``), moves the obstacle's x slider with the keyboard and checks that the arm's
 run is simulated again: the figure changes and the printed outcome is the one
 :func:`twolink.avoidance.run_avoidance` gives here for the slider's new values.
 """
@@ -13,9 +14,10 @@ import time
 
 import pytest
 
-from tests.browser.conftest import run_all_cells
+from tests.browser.conftest import run_all_cells, slider_notebook
 
 NOTEBOOK = "05_obstacle_avoidance.ipynb"
+MARKER = "def draw_run(x, y, r)"  # the slider's cell (it and what it needs run)
 pytestmark = [pytest.mark.browser, pytest.mark.xdist_group("jupyterlab")]
 
 
@@ -31,14 +33,12 @@ def _expected(x: float, y: float, r: float) -> str:
     return f"{res.outcome} {res.stop_reason or ''}".strip()
 
 
-def test_obstacle_slider_resimulates_in_jupyterlab(browser, lab_server):
+def test_obstacle_slider_resimulates_in_jupyterlab(browser, lab):
     page = browser.new_page(viewport={"width": 1400, "height": 1000})
     try:
-        run_all_cells(page, lab_server, NOTEBOOK)
-        last = page.locator(".jp-OutputArea-output", has_text="gamma T = 1.00: most negative h")  # the last cell's output
-        last.first.wait_for(timeout=900_000)
-
+        run_all_cells(page, lab, slider_notebook(lab, NOTEBOOK, MARKER))
         box = _interact(page, "x")
+        box.wait_for(timeout=300_000)
         box.scroll_into_view_if_needed()
         img = box.locator("img").first
         img.wait_for(timeout=60_000)
