@@ -147,10 +147,13 @@ def test_a_launch_installs_twolink_and_runs_the_first_cells(tmp_path):
 
 
 def _reduced_build(tmp_path: Path) -> Path:
-    """Build the book with REPO_URL and a JupyterHub, execution off, from a copy (seconds, not minutes)."""
+    """Build the chapters with REPO_URL and a JupyterHub, execution off, from a copy (seconds, not minutes)."""
     src = copy_repo(tmp_path / "repo")
     for nb in [*(src / "notebooks").glob("*.ipynb"), *(src / "book").glob("*.ipynb")]:
         nb.write_text(launch_cell.dumps(launch_cell.apply(json.loads(nb.read_text()), URL)))
+    toc = yaml.safe_load((src / "_toc.yml").read_text())  # the chapters only: the buttons are theirs to check
+    toc["parts"] = [part for part in toc["parts"] if any("notebooks/" in ch["file"] for ch in part["chapters"])]
+    (src / "_toc.yml").write_text(yaml.safe_dump(toc, sort_keys=False))
     cfg = build_book.effective_config(URL, offline=False, jupyterhub_url=HUB)
     cfg["execute"] = {"execute_notebooks": "off"}
     cfg["sphinx"]["local_extensions"] = {"twolink_sphinx": str(src / "tools")}

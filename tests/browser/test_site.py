@@ -48,8 +48,10 @@ def fetch(url: str) -> tuple[int, str]:
         return e.code, ""
 
 
-def ids_of(html: str) -> set[str]:
-    return set(re.findall(r'\bid="([^"]+)"', html))
+@cache
+def ids_at(url: str) -> frozenset[str]:
+    """The element ids of the page at ``url`` (pages are large: read each once)."""
+    return frozenset(re.findall(r'\bid="([^"]+)"', fetch(url)[1]))
 
 
 @pytest.fixture
@@ -85,16 +87,7 @@ def test_toc_pages_exist(built_site):
     assert not missing and len(PAGES) >= 3
 
 
-@pytest.mark.parametrize("rel", PAGES)
-def test_page_loads_clean_and_offline(page, site_server, rel):
-    open_page(page, site_server, rel)
-    assert not page.errors, f"{rel}: {page.errors}"
-    assert not page.foreign, f"{rel} requested other hosts: {sorted(set(page.foreign))}"
-
-
-@pytest.mark.parametrize("rel", PAGES)
-def test_math_is_typeset(page, site_server, rel):
-    open_page(page, site_server, rel)
+def check_math_typeset(page, rel: str) -> None:
     stats = page.evaluate("""() => {
         const math = [...document.querySelectorAll('div.math, span.math')];
         const untypeset = math.filter(e => !e.querySelector('mjx-container')).map(e => e.textContent.slice(0, 80));
@@ -114,9 +107,7 @@ def test_math_is_typeset(page, site_server, rel):
         assert stats["typeset"] > 5, f"{rel}: expected typeset equations, found {stats}"
 
 
-@pytest.mark.parametrize("rel", PAGES)
-def test_images_loaded_with_alt_text(page, site_server, rel):
-    open_page(page, site_server, rel)
+def check_images_loaded_with_alt_text(page, rel: str) -> None:
     page.evaluate("() => Promise.all([...document.images].map(i => i.decode().catch(() => null)))")
     imgs = page.evaluate("""() => [...document.images].filter(i => i.offsetParent !== null || i.closest('figure, .cell_output')).map(i => ({
         src: i.currentSrc.slice(0, 60), ok: i.complete && i.naturalWidth > 0, alt: (i.getAttribute('alt') || '').trim()}))""")
@@ -126,9 +117,7 @@ def test_images_loaded_with_alt_text(page, site_server, rel):
     assert not no_alt, f"{rel}: images without alt text: {no_alt}"
 
 
-@pytest.mark.parametrize("rel", [p for p in PAGES if p.startswith("notebooks/")])
-def test_animations_play(page, site_server, rel):
-    open_page(page, site_server, rel)
+def check_animations_play(page, rel: str) -> None:
     anims = page.locator("div.animation")
     n = anims.count()
     if "01_" in rel:
@@ -142,6 +131,18 @@ def test_animations_play(page, site_server, rel):
         page.wait_for_timeout(700)
         after = img.get_attribute("src")
         assert after != before, f"{rel}: animation {k} did not advance after pressing play"
+
+
+@pytest.mark.parametrize("rel", PAGES)
+def test_page_is_clean_offline_typeset_and_plays(page, site_server, rel):
+    """One load per page: no console error, no other host, math typeset, images with alt text, animations play."""
+    open_page(page, site_server, rel)
+    check_math_typeset(page, rel)
+    check_images_loaded_with_alt_text(page, rel)
+    if rel.startswith("notebooks/"):
+        check_animations_play(page, rel)
+    assert not page.errors, f"{rel}: {page.errors}"
+    assert not page.foreign, f"{rel} requested other hosts: {sorted(set(page.foreign))}"
 
 
 def test_internal_links_and_anchors_resolve(site_server, built_site):
@@ -158,10 +159,10 @@ def test_internal_links_and_anchors_resolve(site_server, built_site):
             ):
                 continue
             target, frag = urldefrag(urljoin(base, href))
-            t_status, t_html = fetch(target)
+            t_status, _ = fetch(target)
             if t_status != 200:
                 bad.append(f"{rel}: {href} -> HTTP {t_status}")
-            elif frag and target.endswith(".html") and frag not in ids_of(t_html):
+            elif frag and target.endswith(".html") and frag not in ids_at(target):
                 bad.append(f"{rel}: {href} -> no #{frag}")
     assert not bad, "\n".join(bad[:20])
 
