@@ -359,6 +359,15 @@ class ArmAnimation:
         Simulated time of each frame (s).
     fps : float
         Frames per simulated second, also the playback rate.
+
+    Examples
+    --------
+    >>> from twolink.sim import simulate
+    >>> anim = animate(simulate((0.0, 0.0), 1.0), fps=4)
+    >>> [float(t) for t in anim.times], len(anim.artists)
+    ([0.0, 0.25, 0.5, 0.75, 1.0], 3)
+    >>> "<img" in anim._repr_html_()  # how a notebook shows it
+    True
     """
 
     figure: object
