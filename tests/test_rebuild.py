@@ -10,7 +10,8 @@ executes notebooks of the book against that copy, as the book build does
 mode, under one other arm: :data:`ROTATION` gives each notebook its arm, so that every arm
 serves. Quick mode (``TWOLINK_QUICK=1``, read by the chapters only through
 :func:`twolink.widgets.quick`) means fewer Monte Carlo samples and only each precomputed
-slider's two ends. ``make test-arms`` (``TWOLINK_REBUILD=all``) executes every notebook under
+slider's two ends, and figures are not rasterized (:func:`tests.kernels.no_figures_ipythondir`;
+the precomputed sliders' frames are). ``make test-arms`` (``TWOLINK_REBUILD=all``) executes every notebook under
 every arm: 24 executions, for a change to the chapters' asserts or to an arm-dependent part of
 the package. ``TWOLINK_REBUILD_ARMS=m2_2kg,light`` with ``TWOLINK_REBUILD=all`` runs only some
 arms. The copies get the numba cache of this repository (same sources, so numba reuses it).
@@ -30,6 +31,7 @@ from pathlib import Path
 import pytest
 
 from tests.arms import ARMS
+from tests.kernels import no_figures_ipythondir
 
 ROOT = Path(__file__).resolve().parents[1]
 ALL_ARMS: dict[str, dict[str, float]] = {"m2_2kg": {"m2": 2.0}, **ARMS}
@@ -66,7 +68,7 @@ def copy_with_arm(dest: Path, arm: dict[str, float]) -> Path:
 
 
 def run_notebook(copy: Path, nb: Path, out_dir: Path) -> tuple[str, int, str, float]:
-    env = dict(os.environ, PYTHONPATH=str(copy), TWOLINK_STATIC_BUILD="1", TWOLINK_QUICK="1")
+    env = dict(os.environ, PYTHONPATH=str(copy), TWOLINK_STATIC_BUILD="1", TWOLINK_QUICK="1", IPYTHONDIR=no_figures_ipythondir())
     target = copy / nb.relative_to(ROOT)
     cmd = [
         sys.executable,
