@@ -21,11 +21,12 @@ BUILD_VARS := _build/.build-vars
 $(shell mkdir -p _build; v='$(REPO_URL) $(JUPYTERHUB_URL)'; [ -f $(BUILD_VARS) ] && [ "$$(cat $(BUILD_VARS))" = "$$v" ] || echo "$$v" > $(BUILD_VARS))
 PDF := _build/pdf/twolink-book.pdf
 
-.PHONY: help setup assets book student pdf launch-cells lab test lint format strip bench clean
+.PHONY: help setup assets book student pdf launch-cells lab test test-arms lint format strip bench clean
 
 help:
 	@echo "make book          - set up and build the whole book into _build/html (size and time in _build/build-report.json)"
 	@echo "make test          - set up and run every test (lint, unit, doctest, notebooks, browser, student edition, PDF, launch)"
+	@echo "make test-arms     - every chapter executed under every arm of tests/arms.py (quick mode, a few minutes)"
 	@echo "make student       - the student edition (solutions blanked) into _build/student/"
 	@echo "make pdf           - the whole book as one PDF: $(PDF)"
 	@echo "make launch-cells REPO_URL=...  - point every notebook's install cell at your repository"
@@ -80,6 +81,9 @@ strip: $(STAMP)
 
 test: book lint
 	$(PY) -m pytest -n 2 --dist loadfile --nbval-lax -q
+
+test-arms: $(STAMP)
+	TWOLINK_REBUILD=all $(PY) -m pytest -q -s tests/test_rebuild.py
 
 bench: setup
 	$(PY) benchmarks/run.py
