@@ -218,7 +218,7 @@ class _Episode:
         self.ref_pos, self.ref_vel = (np.array(a) for a in sample_reference(path, self.tk))
         goal = np.array(sample_reference(path, np.array([float(t_path)]))[0][0])
         self.setup = Setup(p, path, goal, float(t_path), h, dead_zone_radius(p))
-        self.reference, self.k, self.n = path, 0, n
+        self.reference, self.k, self.n, self.row0 = path, 0, n, 0
         self.mode, self.da, self.db = damping_mode(c.damping)
         self.ix = self.iy = 0.0
         self.map, self.estimator = ObstacleMap(sensor.range), Estimator(protocol.estimate, sensor.noise)
@@ -226,60 +226,74 @@ class _Episode:
         self.stop_reason = self.t_stop = self.detour = None
         self.diverged = self.finished = False
         gamma = getattr(strategy, "joint_barrier", None)
-        lim = p.limits
-        self.barrier = None if gamma is None else (float(gamma), lim[:, 0] + 0.01, lim[:, 1] - 0.01)
+        lim = p.limits.tolist()
+        self.barrier = (
+            None if gamma is None else (float(gamma), lim[0][0] + 0.01, lim[1][0] + 0.01, lim[0][1] - 0.01, lim[1][1] - 0.01)
+        )
+        # per-period constants and the reference as plain floats: numpy scalars cost more than they compute here
+        g = c.task_gains
+        self.consts = (p.L1, p.L2, h, g.Kp[0], g.Kp[1], g.Ki[0], g.Ki[1])
+        self.goal_xy, self.t_arrive = (float(goal[0]), float(goal[1])), float(t_path) - 1e-9
+        self.ref_rows = self._rows(0)
+        self.pi = (0.0, 0.0, 0.0, 0.0)  # this period's eq. 29 command (vx, vy, ix, iy), set by observe
+
+    def _rows(self, k: int) -> list:
+        """The reference from period ``k`` on as rows ``[x, y, vx, vy]`` of plain floats (index ``i - k``)."""
+        return np.column_stack([self.ref_pos[k:], self.ref_vel[k:]]).tolist()
 
     def _pi(self, x: float, y: float):
         """Eq. 29 for the current reference: ``(vx, vy, ix, iy)``, the integral not yet committed."""
-        k, g = self.k, self.c.task_gains
-        return _core.task_pi(
-            self.ref_pos[k, 0] - x, self.ref_pos[k, 1] - y, self.ix, self.iy, self.ref_vel[k, 0], self.ref_vel[k, 1],
-            g.Kp[0], g.Kp[1], g.Ki[0], g.Ki[1], self.loop.hold,
-        )  # fmt: skip
+        xr, yr, vxr, vyr = self.ref_rows[self.k - self.row0]
+        _, _, h, kpx, kpy, kix, kiy = self.consts
+        return _core.task_pi(xr - x, yr - y, self.ix, self.iy, vxr, vyr, kpx, kpy, kix, kiy, h)
 
     def observe(self) -> Observation:
         """Sense, map (eq. 33), estimate, and the nominal command: this period's :class:`Observation`."""
-        k, p = self.k, self.p
+        k, (L1, L2, h, *_) = self.k, self.consts
         q1, q2, qd1, qd2 = self.loop.state
-        x, y, j00, j01, j10, j11 = _core.fk_jac(p.L1, p.L2, q1, q2)
+        x, y, j00, j01, j10, j11 = _core.fk_jac(L1, L2, q1, q2)
         d, th = self.sensor.read(x, y)
         self.ds[k], self.ths[k] = d, th
         self.map.add(x, y, d, th)
-        t = k * self.loop.hold
+        t = k * h
         est = self.estimator.update(k, t, self.map, d)
-        vx, vy, _, _ = self._pi(x, y)
+        self.pi = self._pi(x, y)
+        xr, yr, vxr, vyr = self.ref_rows[k - self.row0]
         seen = d < NO_READING
         return Observation(
             t, k, (q1, q2), (qd1, qd2), x, y, d if seen else None, th if seen else None,
-            (p.L1 * math.cos(q1), p.L1 * math.sin(q1)),
+            (L1 * math.cos(q1), L1 * math.sin(q1)),
             math.hypot(j00 * qd1 + j01 * qd2, j10 * qd1 + j11 * qd2), (j00, j01, j10, j11),
-            float(self.ref_pos[k, 0]), float(self.ref_pos[k, 1]), float(self.ref_vel[k, 0]), float(self.ref_vel[k, 1]),
-            (vx, vy), self.map, est, self.reference, self.setup,
+            xr, yr, vxr, vyr, self.pi[:2], self.map, est, self.reference, self.setup,
         )  # fmt: skip
 
     def act(self, answer, obs: Observation) -> None:
         """Carry out the answer: stop, switch to a new reference, or command a task velocity for one period."""
         if isinstance(answer, Stop):
             return self.hold(str(answer.reason), obs)
-        follow = isinstance(answer, NewReference)
-        if follow:
+        if isinstance(answer, NewReference):
             k = self.k
             self.ref_pos[k:], self.ref_vel[k:] = sample_reference(answer.reference, self.tk[k:])
+            self.ref_rows, self.row0 = self._rows(k), k
             self.reference, self.detour = answer.reference, answer.detour
-        vx, vy, ix, iy = self._pi(obs.x, obs.y)  # for a new reference: its eq. 29 command
-        if not follow:
+            vx, vy, ix, iy = self._pi(obs.x, obs.y)  # the new reference's eq. 29 command
+        else:  # observe's eq. 29 step (same reference, same state): commit its integral
+            _, _, ix, iy = self.pi
             vx, vy = velocity_of(answer, self.name)
         self.ix, self.iy = ix, iy
-        r1, r2, _, _, _ = _core.task_to_joint(*obs.jacobian, vx, vy, self.mode, self.da, self.db)
+        j00, j01, j10, j11 = obs.jacobian
+        r1, r2, _, _, _ = _core.task_to_joint(j00, j01, j10, j11, vx, vy, self.mode, self.da, self.db)
         if self.barrier is not None:  # approach the joint limits no faster than gamma times the distance left
-            g, lo, hi = self.barrier
-            r1 = min(max(r1, g * (lo[0] - obs.q[0])), g * (hi[0] - obs.q[0]))
-            r2 = min(max(r2, g * (lo[1] - obs.q[1])), g * (hi[1] - obs.q[1]))
+            g, lo1, lo2, hi1, hi2 = self.barrier
+            q1, q2 = obs.q
+            r1 = min(max(r1, g * (lo1 - q1)), g * (hi1 - q1))
+            r2 = min(max(r2, g * (lo2 - q2)), g * (hi2 - q2))
         self._advance(r1, r2)
-        if not self.finished and self.k * self.loop.hold >= self.setup.t_path - 1e-9:
+        if not self.finished and self.k * self.consts[2] >= self.t_arrive:
+            L1, L2 = self.consts[:2]
             q1, q2, _, _ = self.loop.state
-            x, y, *_ = _core.fk_jac(self.p.L1, self.p.L2, q1, q2)
-            if math.hypot(x - self.setup.goal[0], y - self.setup.goal[1]) < self.c.goal_tol:
+            x, y, *_ = _core.fk_jac(L1, L2, q1, q2)
+            if math.hypot(x - self.goal_xy[0], y - self.goal_xy[1]) < self.c.goal_tol:
                 self.hold(None, None)  # arrived: hold at the goal to the end
 
     def _advance(self, r1: float, r2: float) -> None:
