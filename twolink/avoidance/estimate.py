@@ -22,6 +22,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from .._core import njit
 from ..errors import ParameterError
 from ..geometry import Circle, CircleFit, DegenerateFitError, arc_span, fit_circle
 from .sensor import ObstacleMap
@@ -144,15 +145,24 @@ def largest_consistent_disc(point, normal, free, r_max: float, slack: float = 0.
     n0, n1 = float(normal[0]), float(normal[1])
     r = float(r_max)
     if len(free):
-        F = np.asarray(free, dtype=float).reshape(-1, 3)
-        b = np.maximum(F[:, 2] - slack, 0.0)
-        w0, w1 = N0 - F[:, 0], N1 - F[:, 1]
-        den = b - (w0 * n0 + w1 * n1)
-        ok = den > 1e-12
-        if ok.any():
-            r = min(r, float(((w0[ok] ** 2 + w1[ok] ** 2 - b[ok] ** 2) / (2 * den[ok])).min()))
+        F = free if type(free) is np.ndarray and free.ndim == 2 and free.dtype == float else np.asarray(free, dtype=float)
+        r = float(_disc_bound(N0, N1, n0, n1, F.reshape(-1, 3), r, float(slack)))
     r = max(r, 1e-4)
     return Circle(N0 + r * n0, N1 + r * n1, r)
+
+
+@njit(cache=True, nogil=True)
+def _disc_bound(N0, N1, n0, n1, F, r, slack):
+    """``min(r, (|w|^2 - b^2) / (2 (b - n.w)))`` over the free discs (rows of ``F``) that set a bound."""
+    for i in range(F.shape[0]):
+        b = max(F[i, 2] - slack, 0.0)
+        w0, w1 = N0 - F[i, 0], N1 - F[i, 1]
+        den = b - (w0 * n0 + w1 * n1)
+        if den > 1e-12:
+            v = (w0 * w0 + w1 * w1 - b * b) / (2 * den)
+            if v < r:
+                r = v
+    return r
 
 
 class Estimator:
@@ -180,6 +190,8 @@ class Estimator:
         self._decided = False
         self._circle: Circle | None = None
         self._forced = False  # the accepted fit was taken because a decision was due, not because it is well posed
+        self._inflated: tuple = (None, None)  # (fit, its inflated circle): made once per accepted fit
+        self._last: Estimate | None = None
 
     @property
     def tol(self) -> float:
@@ -211,10 +223,15 @@ class Estimator:
             self._try_accept(t, m, d)
         if self.fit is not None and not self._forced:
             f = self.fit
-            self._circle = f.circle.inflated(min(2 * (f.sigma_r + f.sigma_center), 0.1))
+            if self._inflated[0] is not f:
+                self._inflated = (f, f.circle.inflated(min(2 * (f.sigma_r + f.sigma_center), 0.1)))
+            self._circle = self._inflated[1]
         elif seen:
             self._running(m)
-        return Estimate(self._circle, self.fit, self.t_fit, self.accepted)
+        e = self._last
+        if e is None or e.circle is not self._circle or e.fit is not self.fit or e.accepted != self.accepted:
+            e = self._last = Estimate(self._circle, self.fit, self.t_fit, self.accepted)
+        return e
 
     def _try_accept(self, t: float, m: ObstacleMap, d: float) -> None:
         o = self.o
@@ -235,5 +252,5 @@ class Estimator:
 
     def _running(self, m: ObstacleMap) -> None:
         """The largest disc the readings allow, tangent at the newest mapped point (never too small)."""
-        pts, nrm = m.last(1)
-        self._circle = largest_consistent_disc(pts[0], nrm[0], m.free[-300::3], self.o.r_assumed, 3 * self.noise + 1e-3)
+        x, y, nx, ny = m.newest()
+        self._circle = largest_consistent_disc((x, y), (nx, ny), m.free[-300::3], self.o.r_assumed, 3 * self.noise + 1e-3)

@@ -53,6 +53,7 @@ class Sensor:
                 raise ParameterError(f"{name} must be a finite number >= 0 m, got {v!r}")
         self.circle, self.range, self.noise = circle, float(range), float(noise)
         self._rng = np.random.default_rng(seed)
+        self._z: list = []  # standard normal draws not used yet, drawn in blocks (the same stream as one at a time)
 
     def __repr__(self) -> str:
         return f"Sensor({self.circle!r}, range={self.range:g}, noise={self.noise:g})"
@@ -78,7 +79,9 @@ class Sensor:
         rho = math.hypot(vx, vy)
         d = abs(rho - c.r)
         if self.noise > 0:
-            d = abs(d + self.noise * float(self._rng.standard_normal()))
+            if not self._z:
+                self._z = self._rng.standard_normal(256).tolist()[::-1]
+            d = abs(d + self.noise * self._z.pop())
         if d > self.range:
             return NO_READING, NO_READING
         if rho == 0.0:
@@ -111,14 +114,15 @@ class ObstacleMap:
 
     def __init__(self, range: float = 0.35):  # noqa: A002
         self.range = float(range)
-        self._pts: list = []
-        self._nrm: list = []
+        self._pts = np.empty((64, 2))  # rows [: self._n]: the mapped points
+        self._nrm = np.empty((64, 2))  # and their reading directions
+        self._n = 0
+        self._newest = None
         self._free = np.empty((64, 3))  # rows (x, y, radius of a disc known to hold no obstacle point)
         self._n_free = 0
-        self._cache: dict = {}
 
     def __len__(self) -> int:
-        return len(self._pts)
+        return self._n
 
     def add(self, x: float, y: float, d: float, theta: float) -> None:
         """Add one reading taken at the end-effector position ``(x, y)``.
@@ -131,15 +135,30 @@ class ObstacleMap:
             The reading (1000 when nothing is in range).
         """
         if self._n_free == len(self._free):
-            self._free = np.concatenate([self._free, np.empty_like(self._free)])
+            self._free = _grown(self._free)
         self._free[self._n_free] = (x, y, self.range if d >= NO_READING else d)
         self._n_free += 1
         if d >= NO_READING:
             return
         c, s = math.cos(theta), math.sin(theta)
-        self._pts.append((x + d * c, y + d * s))
-        self._nrm.append((c, s))
-        self._cache.clear()
+        n = self._n
+        if n == len(self._pts):
+            self._pts, self._nrm = _grown(self._pts), _grown(self._nrm)
+        self._newest = (x + d * c, y + d * s, c, s)
+        self._pts[n], self._nrm[n] = self._newest[:2], (c, s)
+        self._n = n + 1
+
+    def newest(self) -> tuple[float, float, float, float] | None:
+        """The last mapped point and its reading direction ``(x, y, nx, ny)`` as plain floats, or None.
+
+        Examples
+        --------
+        >>> m = ObstacleMap()
+        >>> m.add(1.0, 0.3, 0.2, 0.0)
+        >>> m.newest()
+        (1.2, 0.3, 1.0, 0.0)
+        """
+        return self._newest
 
     @property
     def free(self) -> np.ndarray:
@@ -148,25 +167,18 @@ class ObstacleMap:
         v.flags.writeable = False
         return v
 
-    def _array(self, key: str, rows: list, last: int | None) -> np.ndarray:
-        k = (key, last)
-        if k not in self._cache:
-            sel = rows if last is None else rows[-last:]
-            self._cache[k] = np.array(sel, dtype=float).reshape(-1, 2)
-        return self._cache[k]
-
     @property
     def points(self) -> np.ndarray:
-        """The mapped boundary points, shape (m, 2) (m)."""
-        return self._array("p", self._pts, None)
+        """The mapped boundary points, shape (m, 2) (m), a read-only view."""
+        return _view(self._pts, 0, self._n)
 
     @property
     def normals(self) -> np.ndarray:
-        """The reading directions as unit vectors, shape (m, 2)."""
-        return self._array("n", self._nrm, None)
+        """The reading directions as unit vectors, shape (m, 2), a read-only view."""
+        return _view(self._nrm, 0, self._n)
 
     def last(self, n: int) -> tuple[np.ndarray, np.ndarray]:
-        """The last ``n`` points and normals.
+        """The last ``n`` points and normals (read-only views).
 
         Parameters
         ----------
@@ -179,4 +191,16 @@ class ObstacleMap:
         >>> m.last(1)[0].round(6).tolist()
         [[0.0, 0.1]]
         """
-        return self._array("p", self._pts, n), self._array("n", self._nrm, n)
+        start = max(self._n - n, 0) if n > 0 else 0
+        return _view(self._pts, start, self._n), _view(self._nrm, start, self._n)
+
+
+def _grown(a: np.ndarray) -> np.ndarray:
+    """``a`` with twice the rows (the new ones uninitialised)."""
+    return np.concatenate([a, np.empty_like(a)])
+
+
+def _view(a: np.ndarray, start: int, stop: int) -> np.ndarray:
+    v = a[start:stop]
+    v.flags.writeable = False
+    return v
