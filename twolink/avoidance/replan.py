@@ -27,7 +27,7 @@ from ..errors import ParameterError, TwolinkError, UnreachableError
 from ..geometry import Circle, arm_clearance, via_point
 from ..kinematics import ik
 from ..params import RobotParams
-from ..trajectory import CubicTrajectory
+from ..trajectory import CubicTrajectory, cubic_coefficients
 from .protocol import NewReference, Stop
 
 __all__ = ["ReplanOptions", "Detour", "plan_detour", "path_poses", "Replan"]
@@ -144,13 +144,32 @@ def path_poses(path_xy: np.ndarray, p: RobotParams, joint_margin: float = 0.0) -
     return q
 
 
-def _candidate(t0, p0, v0, D, goal, t_goal) -> CubicTrajectory:
-    """The cubic p0 -> D -> goal; via time in proportion to the legs, via velocity by Craig's heuristic."""
+def _candidate(t0, p0, v0, D, goal, t_goal) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Knots ``(times, positions, velocities)`` of the cubic p0 -> D -> goal; via time in proportion to the legs, via velocity by Craig's heuristic."""
     l1, l2 = float(np.hypot(*(D - p0))), float(np.hypot(*(goal - D)))
     tv = t0 + (t_goal - t0) * l1 / (l1 + l2)
     s1, s2 = (D - p0) / (tv - t0), (goal - D) / (t_goal - tv)
     vD = np.where(np.sign(s1) == np.sign(s2), 0.5 * (s1 + s2), 0.0)
-    return CubicTrajectory(np.array([t0, tv, t_goal]), np.array([p0, D, goal]), np.array([v0, vD, np.zeros(2)]))
+    knots = np.array([t0, tv, t_goal]), np.array([p0, D, goal]), np.array([v0, vD, np.zeros(2)])
+    t, pos, vel = knots
+    if not (np.all(np.isfinite(t)) and t[0] < t[1] < t[2] and np.all(np.isfinite(pos)) and np.all(np.isfinite(vel))):
+        CubicTrajectory(*knots)  # raises the trajectory's own error
+    return knots
+
+
+def _cubic_positions(knots, t: np.ndarray) -> np.ndarray:
+    """Positions at times ``t`` within the knots of the two-segment cubic :class:`CubicTrajectory` would build.
+
+    The same arithmetic as its ``evaluate`` (hence the same numbers), without building the
+    trajectory: the planner checks several candidates and keeps at most one.
+    """
+    times, pos, vel = knots
+    coeffs = np.stack([cubic_coefficients(pos[i], pos[i + 1], vel[i], vel[i + 1], times[i + 1] - times[i]) for i in range(2)])
+    tc = np.clip(t, times[0], times[-1])
+    seg = np.clip(np.searchsorted(times, tc, side="right") - 1, 0, times.size - 2)
+    tau = (tc - times[seg])[..., None]
+    a = coeffs[seg]
+    return a[..., 0, :] + tau * (a[..., 1, :] + tau * (a[..., 2, :] + tau * a[..., 3, :]))
 
 
 def plan_detour(
@@ -211,15 +230,15 @@ def plan_detour(
                 D = via_point(p0, goal, circle, o.margin * k, side, construction=o.construction, shift=o.shift)
             except TwolinkError:
                 continue
-            traj = _candidate(t0, p0, v0, D, goal, t_goal)
-            q = path_poses(traj.evaluate(np.linspace(t0, t_goal, samples))[0], p, o.joint_margin)
+            knots = _candidate(t0, p0, v0, D, goal, t_goal)
+            q = path_poses(_cubic_positions(knots, np.linspace(t0, t_goal, samples)), p, o.joint_margin)
             clr = float(arm_clearance(q, circle, p).min()) if q is not None else -np.inf
             if not o.check_plan:
-                return Detour(traj, D, side, o.margin * k, clr)
+                return Detour(CubicTrajectory(*knots), D, side, o.margin * k, clr)
             if clr >= o.plan_clearance:
                 length = float(np.hypot(*(D - p0)) + np.hypot(*(goal - D)))
                 if best is None or length < best[0]:
-                    best = (length, Detour(traj, D, side, o.margin * k, clr))
+                    best = (length, Detour(CubicTrajectory(*knots), D, side, o.margin * k, clr))
                 break  # the smallest passing margin on this side
     return None if best is None else best[1]
 
