@@ -101,10 +101,15 @@ def classify(
     >>> classify(Circle(1.6, 1.2, 0.1)), classify(Circle(1.41, 0.43, 0.15)), classify(Circle(1.1, 0.55, 0.08))
     ('clear', 'avoidable', 'blocking')
     """
+    p = params_or_default(params)
+    return _classify(circle, p, path, nominal_clearance(circle, p, path), clear_margin, options)
+
+
+def _classify(circle: Circle, p: RobotParams, path, clearance: float, clear_margin: float = 0.03, options=None) -> str:
+    """:func:`classify` given the undisturbed arm's ``clearance`` (:func:`nominal_clearance`)."""
     from dataclasses import replace
 
-    p = params_or_default(params)
-    if nominal_clearance(circle, p, path) >= clear_margin:
+    if clearance >= clear_margin:
         return "clear"
     if math.hypot(circle.x, circle.y) - circle.r < dead_zone_radius(p):
         return "blocking"
@@ -125,9 +130,12 @@ def _frame(path, p: RobotParams):
     return xy, s / s[-1], np.column_stack([-u[:, 1], u[:, 0]])
 
 
-def _seen_in_time(circle: Circle, qn: np.ndarray, xe, ye, p: RobotParams, lag: int, rng: float) -> bool:
-    """Does the sensor read the obstacle at least ``lag`` samples before the arm comes within 5 cm of it?"""
-    near = np.nonzero(arm_clearance(qn, circle, p) < 0.05)[0]
+def _seen_in_time(circle: Circle, clearance: np.ndarray, xe, ye, lag: int, rng: float) -> bool:
+    """Does the sensor read the obstacle at least ``lag`` samples before the arm comes within 5 cm of it?
+
+    ``clearance`` is the arm's clearance to the circle at each sample (poses ``xe``, ``ye``).
+    """
+    near = np.nonzero(clearance < 0.05)[0]
     seen = np.nonzero(circle.distance(xe, ye) < rng)[0]
     return not (near.size and (not seen.size or seen[0] + lag > near[0]))
 
@@ -167,9 +175,10 @@ class _Generator:
         p = self.p
         if float(arm_clearance(self.qn[[0, -1]], circle, p).min()) < 0.05:
             return circle, None
-        if not _seen_in_time(circle, self.qn, self.xe, self.ye, p, self.lag, 0.35):
+        clr = arm_clearance(self.qn, circle, p)  # along the undisturbed path: nominal_clearance is its minimum
+        if not _seen_in_time(circle, clr, self.xe, self.ye, self.lag, 0.35):
             return circle, None
-        return circle, classify(circle, p, path=self.path)
+        return circle, _classify(circle, p, self.path, float(clr.min()))
 
     def possible(self, case: str, budget: int) -> bool:
         """Does a fixed, seed-independent pilot of ``budget`` draws find an obstacle of ``case``?"""
