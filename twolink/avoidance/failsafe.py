@@ -17,10 +17,14 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
+import numpy as np
+
 from ..errors import ParameterError
 from ..geometry import Circle
+from ..kinematics import joint_positions
+from ..params import RobotParams
 
-__all__ = ["FailsafeOptions", "FailsafeLayer", "arm_clearance_at"]
+__all__ = ["FailsafeOptions", "FailsafeLayer", "arm_clearance_at", "arm_clearances"]
 
 
 @dataclass(frozen=True)
@@ -79,9 +83,40 @@ def arm_clearance_at(elbow, tip, circle: Circle) -> float:
     >>> round(arm_clearance_at((1.0, 0.0), (1.6, 0.0), Circle(1.3, 0.3, 0.1)), 12)
     0.2
     """
-    ex, ey = elbow
-    x, y = tip
-    return min(_seg_dist(circle.x, circle.y, 0.0, 0.0, ex, ey), _seg_dist(circle.x, circle.y, ex, ey, x, y)) - circle.r
+    (ex, ey), (x, y), cx, cy = elbow, tip, circle.x, circle.y
+    return min(_seg_dist(cx, cy, 0.0, 0.0, ex, ey), _seg_dist(cx, cy, ex, ey, x, y)) - circle.r
+
+
+def arm_clearances(q, circle: Circle, p: RobotParams) -> np.ndarray:
+    """:func:`twolink.geometry.arm_clearance` (the smallest over both links) of many poses, in fewer array passes.
+
+    The same arithmetic element by element, so the same numbers; for the planner's and the
+    runner's checks of whole paths.
+
+    Parameters
+    ----------
+    q : array_like, shape (..., 2)
+    circle : Circle
+    p : RobotParams
+
+    Examples
+    --------
+    >>> from twolink.geometry import arm_clearance
+    >>> q, c = np.array([[0.0, 0.0], [0.3, 1.2]]), Circle(1.0, 0.5, 0.2)
+    >>> bool(np.array_equal(arm_clearances(q, c, RobotParams()), arm_clearance(q, c, RobotParams())))
+    True
+    """
+    pts = joint_positions(q, p)
+    ex, ey, tx, ty = pts[..., 1, 0], pts[..., 1, 1], pts[..., 2, 0], pts[..., 2, 1]
+    cx, cy = circle.x, circle.y
+    n2 = ex * ex + ey * ey  # link 1, from the base (0, 0) to the elbow
+    s = np.clip((cx * ex + cy * ey) / np.where(n2 > 0, n2, 1.0), 0.0, 1.0)
+    d1 = np.hypot(cx - s * ex, cy - s * ey)
+    ux, uy = tx - ex, ty - ey  # link 2
+    n2 = ux * ux + uy * uy
+    s = np.clip(((cx - ex) * ux + (cy - ey) * uy) / np.where(n2 > 0, n2, 1.0), 0.0, 1.0)
+    d2 = np.hypot(cx - (ex + s * ux), cy - (ey + s * uy))
+    return np.minimum(d1 - circle.r, d2 - circle.r)
 
 
 class FailsafeLayer:

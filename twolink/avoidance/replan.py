@@ -24,10 +24,11 @@ import numpy as np
 
 from .._validate import params_or_default
 from ..errors import ParameterError, TwolinkError, UnreachableError
-from ..geometry import Circle, arm_clearance, via_point
+from ..geometry import Circle, via_point
 from ..kinematics import ik
 from ..params import RobotParams
 from ..trajectory import CubicTrajectory, cubic_coefficients
+from .failsafe import arm_clearances
 from .protocol import NewReference, Stop
 
 __all__ = ["ReplanOptions", "Detour", "plan_detour", "path_poses", "Replan"]
@@ -232,7 +233,7 @@ def plan_detour(
                 continue
             knots = _candidate(t0, p0, v0, D, goal, t_goal)
             q = path_poses(_cubic_positions(knots, np.linspace(t0, t_goal, samples)), p, o.joint_margin)
-            clr = float(arm_clearance(q, circle, p).min()) if q is not None else -np.inf
+            clr = float(arm_clearances(q, circle, p).min()) if q is not None else -np.inf
             if not o.check_plan:
                 return Detour(CubicTrajectory(*knots), D, side, o.margin * k, clr)
             if clr >= o.plan_clearance:
@@ -313,7 +314,7 @@ class Replan:
         in_dead_zone = o.dead_zone_fit and math.hypot(fc.x, fc.y) - fc.r < s.dead_zone
         levels = list(dict.fromkeys((unsure, unsure / 2, 0.0)))
         circles = [fc.inflated(u) if u > 0 else fc for u in levels]
-        clear = [q_rest is not None and float(arm_clearance(q_rest, c, s.params).min()) >= o.plan_clearance for c in circles]
+        clear = [q_rest is not None and float(arm_clearances(q_rest, c, s.params).min()) >= o.plan_clearance for c in circles]
         if clear[0]:
             return "clear", obs.v_nominal
         for c in [] if in_dead_zone else circles:  # plan around the widest circle that allows a detour

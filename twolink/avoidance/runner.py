@@ -18,13 +18,13 @@ from .._validate import params_or_default
 from ..control import REPORT_GAINS_WITH_G, JointPID, PIDGains, design_gains
 from ..conversion import DampingRule, damping_mode
 from ..errors import ParameterError, SimulationDiverged
-from ..geometry import Circle, CircleFit, arm_clearance, dead_zone_radius
+from ..geometry import Circle, CircleFit, dead_zone_radius
 from ..params import RobotParams
 from ..sim import JointLoop, SimResult, sample_reference
 from ..taskspace import REPORT_TASK_GAINS_WITH_G, TaskPIGains, start_configuration
 from ..trajectory import TRAJECTORY_A
 from .estimate import EstimateOptions, Estimator
-from .failsafe import FailsafeLayer, FailsafeOptions
+from .failsafe import FailsafeLayer, FailsafeOptions, arm_clearances
 from .protocol import NewReference, Observation, Setup, Stop, as_strategy, strategy_name, velocity_of
 from .reactive import ReactiveOptions
 from .replan import ReplanOptions
@@ -388,7 +388,7 @@ def _result(run: _Episode, circle: Circle, strat) -> AvoidanceResult:
     m = (sim.t.size - 1) // step + 1  # robot instants available (fewer after a divergence)
     ok = np.isfinite(sim.q).all(axis=1)
     clr_all = np.full(sim.t.size, -np.inf)
-    clr_all[ok] = arm_clearance(sim.q[ok], circle, sim.params)
+    clr_all[ok] = arm_clearances(sim.q[ok], circle, sim.params)
     qs, xs, ys, tk = sim.q[::step], sim.x[::step], sim.y[::step], run.tk[:m]
     ds, ths = run.ds[:m], run.ths[:m]
     exact = Sensor(circle, range=run.sensor.range)  # the readings after a stop or arrival, for the plots
