@@ -85,7 +85,7 @@ def project_onto_constraints(v, rows) -> tuple[float, float]:
     (0.5, 1.0)
     """
     v0, v1 = float(v[0]), float(v[1])
-    if all(a0 * v0 + a1 * v1 <= bi + 1e-12 for a0, a1, bi in rows):
+    if _feasible(v0, v1, rows, 1e-12):
         return v0, v1
     cands = []
     for a0, a1, bi in rows:
@@ -94,18 +94,26 @@ def project_onto_constraints(v, rows) -> tuple[float, float]:
             t = (a0 * v0 + a1 * v1 - bi) / nn
             cands.append((v0 - t * a0, v1 - t * a1))
     for i in range(len(rows)):
-        for j in range(i + 1, len(rows)):
-            (a0, a1, bi), (c0, c1, bj) = rows[i], rows[j]
+        a0, a1, bi = rows[i]
+        for c0, c1, bj in rows[i + 1 :]:
             det = a0 * c1 - a1 * c0
             if abs(det) > 1e-12:
                 cands.append(((bi * c1 - a1 * bj) / det, (a0 * bj - bi * c0) / det))
     best, best_cost = (0.0, 0.0), math.inf
     for u0, u1 in cands:
-        if all(a0 * u0 + a1 * u1 <= bi + 1e-9 for a0, a1, bi in rows):
+        if _feasible(u0, u1, rows, 1e-9):
             cost = (u0 - v0) ** 2 + (u1 - v1) ** 2
             if cost < best_cost:
                 best, best_cost = (u0, u1), cost
     return best
+
+
+def _feasible(u0: float, u1: float, rows, tol: float) -> bool:
+    """Does ``(u0, u1)`` keep every row ``a0 u0 + a1 u1 <= b`` (within ``tol``)?"""
+    for a0, a1, bi in rows:
+        if not a0 * u0 + a1 * u1 <= bi + tol:
+            return False
+    return True
 
 
 def link_barriers(obs, circle: Circle, gamma: float, keep: float, active: float = 0.15) -> list:

@@ -27,7 +27,7 @@ from ..errors import ParameterError, TwolinkError, UnreachableError
 from ..geometry import Circle, via_point
 from ..kinematics import ik
 from ..params import RobotParams
-from ..trajectory import CubicTrajectory, cubic_coefficients
+from ..trajectory import CubicTrajectory
 from .failsafe import arm_clearances
 from .protocol import NewReference, Stop
 
@@ -158,6 +158,12 @@ def _candidate(t0, p0, v0, D, goal, t_goal) -> tuple[np.ndarray, np.ndarray, np.
     return knots
 
 
+def _coefficients(p0: np.ndarray, pf: np.ndarray, v0: np.ndarray, vf: np.ndarray, T) -> np.ndarray:
+    """:func:`twolink.trajectory.cubic_coefficients` of finite arrays (checked by :func:`_candidate`), unchecked."""
+    d = pf - p0
+    return np.stack([p0, v0, 3 * d / T**2 - (2 * v0 + vf) / T, -2 * d / T**3 + (v0 + vf) / T**2])
+
+
 def _cubic_positions(knots, t: np.ndarray) -> np.ndarray:
     """Positions at times ``t`` within the knots of the two-segment cubic :class:`CubicTrajectory` would build.
 
@@ -165,7 +171,7 @@ def _cubic_positions(knots, t: np.ndarray) -> np.ndarray:
     trajectory: the planner checks several candidates and keeps at most one.
     """
     times, pos, vel = knots
-    coeffs = np.stack([cubic_coefficients(pos[i], pos[i + 1], vel[i], vel[i + 1], times[i + 1] - times[i]) for i in range(2)])
+    coeffs = np.stack([_coefficients(pos[i], pos[i + 1], vel[i], vel[i + 1], times[i + 1] - times[i]) for i in range(2)])
     tc = np.clip(t, times[0], times[-1])
     seg = np.clip(np.searchsorted(times, tc, side="right") - 1, 0, times.size - 2)
     tau = (tc - times[seg])[..., None]
