@@ -110,11 +110,11 @@ def arm_clearances(q, circle: Circle, p: RobotParams) -> np.ndarray:
     ex, ey, tx, ty = pts[..., 1, 0], pts[..., 1, 1], pts[..., 2, 0], pts[..., 2, 1]
     cx, cy = circle.x, circle.y
     n2 = ex * ex + ey * ey  # link 1, from the base (0, 0) to the elbow
-    s = np.clip((cx * ex + cy * ey) / np.where(n2 > 0, n2, 1.0), 0.0, 1.0)
+    s = np.minimum(np.maximum((cx * ex + cy * ey) / np.where(n2 > 0, n2, 1.0), 0.0), 1.0)  # np.clip, without its wrapper
     d1 = np.hypot(cx - s * ex, cy - s * ey)
     ux, uy = tx - ex, ty - ey  # link 2
     n2 = ux * ux + uy * uy
-    s = np.clip(((cx - ex) * ux + (cy - ey) * uy) / np.where(n2 > 0, n2, 1.0), 0.0, 1.0)
+    s = np.minimum(np.maximum(((cx - ex) * ux + (cy - ey) * uy) / np.where(n2 > 0, n2, 1.0), 0.0), 1.0)
     d2 = np.hypot(cx - (ex + s * ux), cy - (ey + s * uy))
     return np.minimum(d1 - circle.r, d2 - circle.r)
 

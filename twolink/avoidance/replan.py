@@ -153,7 +153,7 @@ def _candidate(t0, p0, v0, D, goal, t_goal) -> tuple[np.ndarray, np.ndarray, np.
     vD = np.where(np.sign(s1) == np.sign(s2), 0.5 * (s1 + s2), 0.0)
     knots = np.array([t0, tv, t_goal]), np.array([p0, D, goal]), np.array([v0, vD, np.zeros(2)])
     t, pos, vel = knots
-    if not (np.all(np.isfinite(t)) and t[0] < t[1] < t[2] and np.all(np.isfinite(pos)) and np.all(np.isfinite(vel))):
+    if not (np.isfinite(t).all() and t[0] < t[1] < t[2] and np.isfinite(pos).all() and np.isfinite(vel).all()):
         CubicTrajectory(*knots)  # raises the trajectory's own error
     return knots
 
@@ -172,8 +172,8 @@ def _cubic_positions(knots, t: np.ndarray) -> np.ndarray:
     """
     times, pos, vel = knots
     coeffs = np.stack([_coefficients(pos[i], pos[i + 1], vel[i], vel[i + 1], times[i + 1] - times[i]) for i in range(2)])
-    tc = np.clip(t, times[0], times[-1])
-    seg = np.clip(np.searchsorted(times, tc, side="right") - 1, 0, times.size - 2)
+    tc = np.minimum(np.maximum(t, times[0]), times[-1])  # np.clip, without its wrapper
+    seg = np.minimum(np.maximum(np.searchsorted(times, tc, side="right") - 1, 0), times.size - 2)
     tau = (tc - times[seg])[..., None]
     a = coeffs[seg]
     return a[..., 0, :] + tau * (a[..., 1, :] + tau * (a[..., 2, :] + tau * a[..., 3, :]))
