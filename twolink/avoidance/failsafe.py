@@ -160,7 +160,7 @@ class FailsafeLayer:
         if not o.links or est is None:
             return None
         clr = arm_clearance_at(obs.elbow, (obs.x, obs.y), est)
+        if clr >= o.link_margin + brake:
+            return None
         closing = prev is not None and clr < arm_clearance_at(*prev, est) - 1e-9
-        if clr < o.link_margin + brake and closing:
-            return "link clearance"
-        return None
+        return "link clearance" if closing else None
