@@ -22,7 +22,7 @@ from ..geometry import Circle, CircleFit, dead_zone_radius
 from ..params import RobotParams
 from ..sim import JointLoop, SimResult, sample_reference
 from ..taskspace import REPORT_TASK_GAINS_WITH_G, TaskPIGains, start_configuration
-from ..trajectory import TRAJECTORY_A
+from ..trajectory import TRAJECTORY_A, CubicTrajectory
 from .estimate import EstimateOptions, Estimator
 from .failsafe import FailsafeLayer, FailsafeOptions, arm_clearances
 from .protocol import NewReference, Observation, Setup, Stop, as_strategy, strategy_name, velocity_of
@@ -210,13 +210,11 @@ class _Episode:
         self.p, self.c, self.sensor, self.name = p, c, sensor, strategy_name(strategy)
         gains = c.joint_gains if c.joint_gains is not None else design_gains(p)
         t_end = round((t_path + c.settle) / 0.01) * 0.01
-        self.loop = JointLoop(
-            JointPID(gains, gravity_compensation=True), start_configuration(path, p), t_end=t_end, params=p, joint_limits=True
-        )
+        q0, sample = _sampled(path, p)
+        self.loop = JointLoop(JointPID(gains, gravity_compensation=True), q0, t_end=t_end, params=p, joint_limits=True)
         n, h = self.loop.n_periods, self.loop.hold
         self.tk = np.arange(n + 1) * h
-        self.ref_pos, self.ref_vel = (np.array(a) for a in sample_reference(path, self.tk))
-        goal = np.array(sample_reference(path, np.array([float(t_path)]))[0][0])
+        self.ref_pos, self.ref_vel, goal = sample(n, h)
         self.setup = Setup(p, path, goal, float(t_path), h, dead_zone_radius(p))
         self.reference, self.k, self.n, self.row0 = path, 0, n, 0
         self.mode, self.da, self.db = damping_mode(c.damping)
@@ -317,6 +315,34 @@ class _Episode:
         except SimulationDiverged:
             self.diverged = True
         self.finished = True
+
+
+_SAMPLED: dict = {}
+
+
+def _sampled(path, p: RobotParams):
+    """The start pose on ``path`` and ``sample(n, h)``: the path on the robot clock ``k h`` (``k = 0..n``) and its goal.
+
+    Both are computed once per path and arm when the path is a :class:`CubicTrajectory` (immutable)
+    and handed out as copies (the runner writes new references into its own).
+    """
+    key = (id(path), p)
+    hit = _SAMPLED.get(key)
+    if hit is None or hit[0] is not path:
+        hit = (path, start_configuration(path, p), {})
+        if isinstance(path, CubicTrajectory):
+            if len(_SAMPLED) >= 32:
+                _SAMPLED.clear()
+            _SAMPLED[key] = hit
+    _, q0, refs = hit
+
+    def sample(n: int, h: float):
+        if (n, h) not in refs:
+            pos, vel = (np.array(a) for a in sample_reference(path, np.arange(n + 1) * h))
+            refs[(n, h)] = (pos, vel, np.array(sample_reference(path, np.array([float(path.t_end)]))[0][0]))
+        return tuple(a.copy() for a in refs[(n, h)])
+
+    return q0.copy(), sample
 
 
 def run_avoidance(
