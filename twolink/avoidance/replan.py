@@ -31,7 +31,7 @@ from ..trajectory import CubicTrajectory
 from .failsafe import arm_clearances
 from .protocol import NewReference, Stop
 
-__all__ = ["ReplanOptions", "Detour", "plan_detour", "path_poses", "Replan"]
+__all__ = ["ReplanOptions", "Detour", "plan_detour", "has_detour", "path_poses", "Replan"]
 
 
 @dataclass(frozen=True)
@@ -228,9 +228,54 @@ def plan_detour(
     """
     p, o = params_or_default(params), options or ReplanOptions()
     goal, p0, v0 = (np.asarray(a, dtype=float) for a in (goal, p0, v0))
-    if t_goal - t0 < 0.2:
-        return None
     best = None
+    for side, margin, D, knots, clr in _passing(t0, p0, v0, circle, goal, t_goal, p, o, sides, samples):
+        det = Detour(CubicTrajectory(*knots), D, side, margin, clr)
+        if not o.check_plan:
+            return det
+        length = float(np.hypot(*(D - p0)) + np.hypot(*(goal - D)))
+        if best is None or length < best[0]:
+            best = (length, det)
+    return None if best is None else best[1]
+
+
+def has_detour(
+    t0: float,
+    p0,
+    v0,
+    circle: Circle,
+    goal,
+    t_goal: float,
+    params: RobotParams | None = None,
+    options: ReplanOptions | None = None,
+    *,
+    sides=("right", "left"),
+    samples: int = 60,
+) -> bool:
+    """Whether :func:`plan_detour` (same arguments) finds a detour; stops at the first candidate that passes.
+
+    Parameters
+    ----------
+    t0, p0, v0, circle, goal, t_goal, params, options, sides, samples
+        As :func:`plan_detour`.
+
+    Examples
+    --------
+    >>> has_detour(0.0, (0.71, 1.08), (0.0, 0.0), Circle(1.41, 0.43, 0.15), (1.485, 0.041), 5.0)
+    True
+    """
+    p, o = params_or_default(params), options or ReplanOptions()
+    return next(_passing(t0, p0, v0, circle, goal, t_goal, p, o, sides, samples), None) is not None
+
+
+def _passing(t0, p0, v0, circle: Circle, goal, t_goal: float, p: RobotParams, o: ReplanOptions, sides, samples: int):
+    """:func:`plan_detour`'s candidates that pass: per side the smallest margin, ``(side, margin, D, knots, clearance)``.
+
+    With ``check_plan=False`` only the first candidate, unchecked.
+    """
+    goal, p0, v0 = (np.asarray(a, dtype=float) for a in (goal, p0, v0))
+    if t_goal - t0 < 0.2:
+        return
     for side in sides:
         for k in o.margins:
             try:
@@ -241,13 +286,11 @@ def plan_detour(
             q = path_poses(_cubic_positions(knots, np.linspace(t0, t_goal, samples)), p, o.joint_margin)
             clr = float(arm_clearances(q, circle, p).min()) if q is not None else -np.inf
             if not o.check_plan:
-                return Detour(CubicTrajectory(*knots), D, side, o.margin * k, clr)
+                yield side, o.margin * k, D, knots, clr
+                return
             if clr >= o.plan_clearance:
-                length = float(np.hypot(*(D - p0)) + np.hypot(*(goal - D)))
-                if best is None or length < best[0]:
-                    best = (length, Detour(CubicTrajectory(*knots), D, side, o.margin * k, clr))
+                yield side, o.margin * k, D, knots, clr
                 break  # the smallest passing margin on this side
-    return None if best is None else best[1]
 
 
 class Replan:

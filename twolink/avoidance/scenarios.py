@@ -19,7 +19,7 @@ from ..params import RobotParams
 from ..sim import sample_reference
 from ..trajectory import TRAJECTORY_A
 from .failsafe import arm_clearances
-from .replan import ReplanOptions, plan_detour
+from .replan import ReplanOptions, has_detour
 
 __all__ = ["CASES", "nominal_poses", "nominal_clearance", "classify", "random_obstacle"]
 
@@ -117,7 +117,7 @@ def _classify(circle: Circle, p: RobotParams, path, clearance: float, clear_marg
     t0, t1 = float(getattr(path, "t_start", 0.0)), float(path.t_end)
     ends = sample_reference(path, np.array([t0, t1]))[0]
     o = replace(options or ReplanOptions(), plan_clearance=clear_margin, check_plan=True)
-    return "blocking" if plan_detour(t0, ends[0], (0.0, 0.0), circle, ends[1], t1, p, o) is None else "avoidable"
+    return "avoidable" if has_detour(t0, ends[0], (0.0, 0.0), circle, ends[1], t1, p, o) else "blocking"
 
 
 def _frame(path, p: RobotParams):
