@@ -418,9 +418,10 @@ def _result(run: _Episode, circle: Circle, strat) -> AvoidanceResult:
     qs, xs, ys, tk = sim.q[::step], sim.x[::step], sim.y[::step], run.tk[:m]
     ds, ths = run.ds[:m], run.ths[:m]
     exact = Sensor(circle, range=run.sensor.range)  # the readings after a stop or arrival, for the plots
+    xl, yl = xs.tolist(), ys.tolist()
     for kk in range(run.k + 1, m):
-        if np.isfinite(xs[kk]):
-            ds[kk], ths[kk] = exact.read(float(xs[kk]), float(ys[kk]))
+        if math.isfinite(xl[kk]):
+            ds[kk], ths[kk] = exact.read(xl[kk], yl[kk])
     goal = run.setup.goal
     err = np.hypot(xs - goal[0], ys - goal[1])
     t_goal = None
