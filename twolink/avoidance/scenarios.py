@@ -103,21 +103,28 @@ def classify(
     ('clear', 'avoidable', 'blocking')
     """
     p = params_or_default(params)
-    return _classify(circle, p, path, nominal_clearance(circle, p, path), clear_margin, options)
+    return _classify(circle, p, nominal_clearance(circle, p, path), _planning(path, p, clear_margin, options))
 
 
-def _classify(circle: Circle, p: RobotParams, path, clearance: float, clear_margin: float = 0.03, options=None) -> str:
-    """:func:`classify` given the undisturbed arm's ``clearance`` (:func:`nominal_clearance`)."""
+def _planning(path, p: RobotParams, clear_margin: float = 0.03, options: ReplanOptions | None = None) -> tuple:
+    """What :func:`classify` needs besides the circle: ``(clear_margin, dead-zone radius, t0, p0, goal, t1, options)``."""
     from dataclasses import replace
 
+    t0, t1 = float(getattr(path, "t_start", 0.0)), float(path.t_end)
+    ends = sample_reference(path, np.array([t0, t1]))[0].copy()
+    ends.setflags(write=False)  # shared by every candidate of a generator
+    o = replace(options or ReplanOptions(), plan_clearance=clear_margin, check_plan=True)
+    return clear_margin, dead_zone_radius(p), t0, ends[0], ends[1], t1, o
+
+
+def _classify(circle: Circle, p: RobotParams, clearance: float, planning: tuple) -> str:
+    """:func:`classify` given the undisturbed arm's ``clearance`` (:func:`nominal_clearance`) and :func:`_planning`."""
+    clear_margin, dead_zone, t0, p0, goal, t1, o = planning
     if clearance >= clear_margin:
         return "clear"
-    if math.hypot(circle.x, circle.y) - circle.r < dead_zone_radius(p):
+    if math.hypot(circle.x, circle.y) - circle.r < dead_zone:
         return "blocking"
-    t0, t1 = float(getattr(path, "t_start", 0.0)), float(path.t_end)
-    ends = sample_reference(path, np.array([t0, t1]))[0]
-    o = replace(options or ReplanOptions(), plan_clearance=clear_margin, check_plan=True)
-    return "avoidable" if has_detour(t0, ends[0], (0.0, 0.0), circle, ends[1], t1, p, o) else "blocking"
+    return "avoidable" if has_detour(t0, p0, (0.0, 0.0), circle, goal, t1, p, o) else "blocking"
 
 
 def _frame(path, p: RobotParams):
@@ -158,6 +165,7 @@ class _Generator:
         self.xy, self.s_of, self.left = _frame(path, p)
         self.lag = int(round(0.3 / (float(path.t_end) / (len(self.qn) - 1))))
         self.c = p.L2 / 0.6
+        self.planning = _planning(path, p)
         cls._cache[key] = self
         return self
 
@@ -179,7 +187,7 @@ class _Generator:
         clr = arm_clearances(self.qn, circle, p)  # along the undisturbed path: nominal_clearance is its minimum
         if not _seen_in_time(circle, clr, self.xe, self.ye, self.lag, 0.35):
             return circle, None
-        return circle, _classify(circle, p, self.path, float(clr.min()))
+        return circle, _classify(circle, p, float(clr.min()), self.planning)
 
     def possible(self, case: str, budget: int) -> bool:
         """Does a fixed, seed-independent pilot of ``budget`` draws find an obstacle of ``case``?"""
