@@ -114,15 +114,12 @@ class ObstacleMap:
 
     def __init__(self, range: float = 0.35):  # noqa: A002
         self.range = float(range)
-        self._pts = np.empty((64, 2))  # rows [: self._n]: the mapped points
-        self._nrm = np.empty((64, 2))  # and their reading directions
-        self._n = 0
+        self._pts, self._nrm = _Rows(2), _Rows(2)  # the mapped points and their reading directions
+        self._free = _Rows(3)  # (x, y, radius of a disc known to hold no obstacle point)
         self._newest = None
-        self._free = np.empty((64, 3))  # rows (x, y, radius of a disc known to hold no obstacle point)
-        self._n_free = 0
 
     def __len__(self) -> int:
-        return self._n
+        return len(self._pts.rows)
 
     def add(self, x: float, y: float, d: float, theta: float) -> None:
         """Add one reading taken at the end-effector position ``(x, y)``.
@@ -134,19 +131,14 @@ class ObstacleMap:
         d, theta : float
             The reading (1000 when nothing is in range).
         """
-        if self._n_free == len(self._free):
-            self._free = _grown(self._free)
-        self._free[self._n_free] = (x, y, self.range if d >= NO_READING else d)
-        self._n_free += 1
         if d >= NO_READING:
+            self._free.rows.append((x, y, self.range))
             return
+        self._free.rows.append((x, y, d))
         c, s = math.cos(theta), math.sin(theta)
-        n = self._n
-        if n == len(self._pts):
-            self._pts, self._nrm = _grown(self._pts), _grown(self._nrm)
         self._newest = (x + d * c, y + d * s, c, s)
-        self._pts[n], self._nrm[n] = self._newest[:2], (c, s)
-        self._n = n + 1
+        self._pts.rows.append(self._newest[:2])
+        self._nrm.rows.append((c, s))
 
     def newest(self) -> tuple[float, float, float, float] | None:
         """The last mapped point and its reading direction ``(x, y, nx, ny)`` as plain floats, or None.
@@ -163,19 +155,17 @@ class ObstacleMap:
     @property
     def free(self) -> np.ndarray:
         """The free discs, one row ``(x, y, radius)`` per reading (m), a read-only view."""
-        v = self._free[: self._n_free]
-        v.flags.writeable = False
-        return v
+        return self._free.array()
 
     @property
     def points(self) -> np.ndarray:
         """The mapped boundary points, shape (m, 2) (m), a read-only view."""
-        return _view(self._pts, 0, self._n)
+        return self._pts.array()
 
     @property
     def normals(self) -> np.ndarray:
         """The reading directions as unit vectors, shape (m, 2), a read-only view."""
-        return _view(self._nrm, 0, self._n)
+        return self._nrm.array()
 
     def last(self, n: int) -> tuple[np.ndarray, np.ndarray]:
         """The last ``n`` points and normals (read-only views).
@@ -191,16 +181,29 @@ class ObstacleMap:
         >>> m.last(1)[0].round(6).tolist()
         [[0.0, 0.1]]
         """
-        start = max(self._n - n, 0) if n > 0 else 0
-        return _view(self._pts, start, self._n), _view(self._nrm, start, self._n)
+        m = len(self)
+        start = max(m - n, 0) if n > 0 else 0
+        return self._pts.array()[start:], self._nrm.array()[start:]
 
 
-def _grown(a: np.ndarray) -> np.ndarray:
-    """``a`` with twice the rows (the new ones uninitialised)."""
-    return np.concatenate([a, np.empty_like(a)])
+class _Rows:
+    """Rows of ``width`` floats appended one at a time (a list), read as one array (filled when read)."""
 
+    def __init__(self, width: int):
+        self.rows: list = []
+        self._buf = np.empty((64, width))
+        self._filled = 0
 
-def _view(a: np.ndarray, start: int, stop: int) -> np.ndarray:
-    v = a[start:stop]
-    v.flags.writeable = False
-    return v
+    def array(self) -> np.ndarray:
+        """All the rows, shape (n, width), a read-only view (rows never change once added)."""
+        n, done = len(self.rows), self._filled
+        if done < n:
+            if n > len(self._buf):
+                buf = np.empty((max(2 * len(self._buf), n), self._buf.shape[1]))
+                buf[:done] = self._buf[:done]
+                self._buf = buf
+            self._buf[done:n] = self.rows[done:n]
+            self._filled = n
+        v = self._buf[:n]
+        v.flags.writeable = False
+        return v
