@@ -202,7 +202,11 @@ class _Rows:
                 buf = np.empty((max(2 * len(self._buf), n), self._buf.shape[1]))
                 buf[:done] = self._buf[:done]
                 self._buf = buf
-            self._buf[done:n] = self.rows[done:n]
+            if n - done < 4:  # the usual case, one row since the last read: a row from a tuple is the cheapest copy
+                for i in range(done, n):
+                    self._buf[i] = self.rows[i]
+            else:
+                self._buf[done:n] = self.rows[done:n]
             self._filled = n
         v = self._buf[:n]
         v.flags.writeable = False
