@@ -13,14 +13,16 @@ import math
 import os
 import pickle
 from concurrent.futures import ProcessPoolExecutor
+from dataclasses import replace
 from pathlib import Path
 
 import numpy as np
 
 from .._validate import params_or_default
+from ..control import design_gains
 from ..trajectory import TRAJECTORY_A
 from .protocol import as_strategy
-from .runner import BOOK_PROTOCOL, OUTCOMES, run_avoidance
+from .runner import BOOK_PROTOCOL, OUTCOMES, Protocol, run_avoidance
 from .scenarios import CASES, nominal_clearance, random_obstacle
 
 __all__ = ["evaluate", "summarize", "FALSE_STOP_CLEARANCE"]
@@ -159,6 +161,10 @@ def evaluate(
         rows = _read(path_file)
         if rows is not None:
             return rows
+    if (
+        isinstance(protocol, Protocol) and protocol.control.joint_gains is None
+    ):  # design the arm's joint gains here once, not once per worker process
+        protocol = replace(protocol, control=replace(protocol.control, joint_gains=design_gains(p)))
     jobs = [(seed0 + i, strategies, noise, p, path, protocol) for i in range(n)]
     try:
         pickle.dumps(jobs[:1])
