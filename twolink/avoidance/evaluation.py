@@ -57,6 +57,13 @@ def _one(args):
     return rows
 
 
+def _with_joint_gains(protocol, p):
+    """``protocol`` with the arm's designed joint gains filled in if it leaves them to the runner (the same gains)."""
+    if isinstance(protocol, Protocol) and protocol.control.joint_gains is None:
+        return replace(protocol, control=replace(protocol.control, joint_gains=design_gains(p)))
+    return protocol
+
+
 def _strategy_key(s) -> str | None:
     """What identifies a strategy in the cache key: its name, or the class and state of a twolink strategy object.
 
@@ -161,10 +168,7 @@ def evaluate(
         rows = _read(path_file)
         if rows is not None:
             return rows
-    if (
-        isinstance(protocol, Protocol) and protocol.control.joint_gains is None
-    ):  # design the arm's joint gains here once, not once per worker process
-        protocol = replace(protocol, control=replace(protocol.control, joint_gains=design_gains(p)))
+    protocol = _with_joint_gains(protocol, p)  # designed here once, not once per worker process
     jobs = [(seed0 + i, strategies, noise, p, path, protocol) for i in range(n)]
     try:
         pickle.dumps(jobs[:1])
