@@ -101,10 +101,9 @@ def project_onto_constraints(v, rows) -> tuple[float, float]:
                 cands.append(((bi * c1 - a1 * bj) / det, (a0 * bj - bi * c0) / det))
     best, best_cost = (0.0, 0.0), math.inf
     for u0, u1 in cands:
-        if _feasible(u0, u1, rows, 1e-9):
-            cost = (u0 - v0) ** 2 + (u1 - v1) ** 2
-            if cost < best_cost:
-                best, best_cost = (u0, u1), cost
+        cost = (u0 - v0) ** 2 + (u1 - v1) ** 2
+        if cost < best_cost and _feasible(u0, u1, rows, 1e-9):  # the cheap test first
+            best, best_cost = (u0, u1), cost
     return best
 
 
