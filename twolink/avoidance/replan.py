@@ -140,7 +140,7 @@ def path_poses(path_xy: np.ndarray, p: RobotParams, joint_margin: float = 0.0) -
     except UnreachableError:
         return None
     lim, tol = p.limits, joint_margin - 1e-9
-    if np.any(q < lim[:, 0] + tol) or np.any(q > lim[:, 1] - tol):
+    if (q < lim[:, 0] + tol).any() or (q > lim[:, 1] - tol).any():
         return None
     return q
 
