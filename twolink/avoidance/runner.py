@@ -413,8 +413,11 @@ def _result(run: _Episode, circle: Circle, strat) -> AvoidanceResult:
     step, c = run.loop.n_sub, run.c
     m = (sim.t.size - 1) // step + 1  # robot instants available (fewer after a divergence)
     ok = np.isfinite(sim.q).all(axis=1)
-    clr_all = np.full(sim.t.size, -np.inf)
-    clr_all[ok] = arm_clearances(sim.q[ok], circle, sim.params)
+    if ok.all():  # no divergence: the same numbers without the masked copies
+        clr_all = arm_clearances(sim.q, circle, sim.params)
+    else:
+        clr_all = np.full(sim.t.size, -np.inf)
+        clr_all[ok] = arm_clearances(sim.q[ok], circle, sim.params)
     qs, xs, ys, tk = sim.q[::step], sim.x[::step], sim.y[::step], run.tk[:m]
     ds, ths = run.ds[:m], run.ths[:m]
     exact = Sensor(circle, range=run.sensor.range)  # the readings after a stop or arrival, for the plots
