@@ -52,7 +52,7 @@ class Sensor:
             if not (isinstance(v, (int, float)) and math.isfinite(v) and v >= 0):
                 raise ParameterError(f"{name} must be a finite number >= 0 m, got {v!r}")
         self.circle, self.range, self.noise = circle, float(range), float(noise)
-        self._rng = np.random.default_rng(seed)
+        self._seed, self._rng = seed, None  # the generator is made at the first noisy reading (the same stream)
         self._z: list = []  # standard normal draws not used yet, drawn in blocks (the same stream as one at a time)
 
     def __repr__(self) -> str:
@@ -80,6 +80,8 @@ class Sensor:
         d = abs(rho - c.r)
         if self.noise > 0:
             if not self._z:
+                if self._rng is None:
+                    self._rng = np.random.default_rng(self._seed)
                 self._z = self._rng.standard_normal(256).tolist()[::-1]
             d = abs(d + self.noise * self._z.pop())
         if d > self.range:
