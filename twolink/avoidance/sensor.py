@@ -194,6 +194,7 @@ class _Rows:
     def __init__(self, width: int):
         self.rows: list = []
         self._buf = np.empty((64, width))
+        self._ro = _read_only(self._buf)
         self._filled = 0
 
     def array(self) -> np.ndarray:
@@ -203,13 +204,17 @@ class _Rows:
             if n > len(self._buf):
                 buf = np.empty((max(2 * len(self._buf), n), self._buf.shape[1]))
                 buf[:done] = self._buf[:done]
-                self._buf = buf
+                self._buf, self._ro = buf, _read_only(buf)
             if n - done < 4:  # the usual case, one row since the last read: a row from a tuple is the cheapest copy
                 for i in range(done, n):
                     self._buf[i] = self.rows[i]
             else:
                 self._buf[done:n] = self.rows[done:n]
             self._filled = n
-        v = self._buf[:n]
-        v.flags.writeable = False
-        return v
+        return self._ro[:n]
+
+
+def _read_only(a: np.ndarray) -> np.ndarray:
+    v = a.view()
+    v.flags.writeable = False
+    return v
