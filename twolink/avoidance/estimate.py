@@ -217,7 +217,8 @@ class Estimator:
         if seen and self._decided and self.o.refit and k % 5 == 0 and len(m) >= 10:
             last, _ = m.last(10)
             c = self.fit.circle
-            if float(np.sqrt(np.mean((np.hypot(last[:, 0] - c.x, last[:, 1] - c.y) - c.r) ** 2))) > self.tol:
+            e2 = (np.hypot(last[:, 0] - c.x, last[:, 1] - c.y) - c.r) ** 2
+            if math.sqrt(e2.sum() / e2.size) > self.tol:  # the RMS residual (np.mean's sum and division)
                 self._decided = False
         if seen and not self._decided and len(m) >= self.o.min_points and k % 4 == 0:
             self._try_accept(t, m, d)
