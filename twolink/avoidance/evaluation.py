@@ -13,14 +13,16 @@ import math
 import os
 import pickle
 from concurrent.futures import ProcessPoolExecutor
+from dataclasses import replace
 from pathlib import Path
 
 import numpy as np
 
 from .._validate import params_or_default
+from ..control import design_gains
 from ..trajectory import TRAJECTORY_A
 from .protocol import as_strategy
-from .runner import BOOK_PROTOCOL, OUTCOMES, run_avoidance
+from .runner import BOOK_PROTOCOL, OUTCOMES, Protocol, run_avoidance
 from .scenarios import CASES, nominal_clearance, random_obstacle
 
 __all__ = ["evaluate", "summarize", "FALSE_STOP_CLEARANCE"]
@@ -53,6 +55,13 @@ def _one(args):
             }
         )
     return rows
+
+
+def _with_joint_gains(protocol, p):
+    """``protocol`` with the arm's designed joint gains filled in if it leaves them to the runner (the same gains)."""
+    if isinstance(protocol, Protocol) and protocol.control.joint_gains is None:
+        return replace(protocol, control=replace(protocol.control, joint_gains=design_gains(p)))
+    return protocol
 
 
 def _strategy_key(s) -> str | None:
@@ -159,6 +168,7 @@ def evaluate(
         rows = _read(path_file)
         if rows is not None:
             return rows
+    protocol = _with_joint_gains(protocol, p)  # designed here once, not once per worker process
     jobs = [(seed0 + i, strategies, noise, p, path, protocol) for i in range(n)]
     try:
         pickle.dumps(jobs[:1])

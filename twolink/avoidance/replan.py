@@ -24,13 +24,14 @@ import numpy as np
 
 from .._validate import params_or_default
 from ..errors import ParameterError, TwolinkError, UnreachableError
-from ..geometry import Circle, arm_clearance, via_point
+from ..geometry import Circle, via_point
 from ..kinematics import ik
 from ..params import RobotParams
 from ..trajectory import CubicTrajectory
+from .failsafe import arm_clearances
 from .protocol import NewReference, Stop
 
-__all__ = ["ReplanOptions", "Detour", "plan_detour", "path_poses", "Replan"]
+__all__ = ["ReplanOptions", "Detour", "plan_detour", "has_detour", "path_poses", "Replan"]
 
 
 @dataclass(frozen=True)
@@ -139,18 +140,43 @@ def path_poses(path_xy: np.ndarray, p: RobotParams, joint_margin: float = 0.0) -
     except UnreachableError:
         return None
     lim, tol = p.limits, joint_margin - 1e-9
-    if np.any(q < lim[:, 0] + tol) or np.any(q > lim[:, 1] - tol):
+    if (q < lim[:, 0] + tol).any() or (q > lim[:, 1] - tol).any():
         return None
     return q
 
 
-def _candidate(t0, p0, v0, D, goal, t_goal) -> CubicTrajectory:
-    """The cubic p0 -> D -> goal; via time in proportion to the legs, via velocity by Craig's heuristic."""
+def _candidate(t0, p0, v0, D, goal, t_goal) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Knots ``(times, positions, velocities)`` of the cubic p0 -> D -> goal; via time in proportion to the legs, via velocity by Craig's heuristic."""
     l1, l2 = float(np.hypot(*(D - p0))), float(np.hypot(*(goal - D)))
     tv = t0 + (t_goal - t0) * l1 / (l1 + l2)
     s1, s2 = (D - p0) / (tv - t0), (goal - D) / (t_goal - tv)
     vD = np.where(np.sign(s1) == np.sign(s2), 0.5 * (s1 + s2), 0.0)
-    return CubicTrajectory(np.array([t0, tv, t_goal]), np.array([p0, D, goal]), np.array([v0, vD, np.zeros(2)]))
+    knots = np.array([t0, tv, t_goal]), np.array([p0, D, goal]), np.array([v0, vD, np.zeros(2)])
+    t, pos, vel = knots
+    if not (np.isfinite(t).all() and t[0] < t[1] < t[2] and np.isfinite(pos).all() and np.isfinite(vel).all()):
+        CubicTrajectory(*knots)  # raises the trajectory's own error
+    return knots
+
+
+def _coefficients(p0: np.ndarray, pf: np.ndarray, v0: np.ndarray, vf: np.ndarray, T) -> np.ndarray:
+    """:func:`twolink.trajectory.cubic_coefficients` of finite arrays (checked by :func:`_candidate`), unchecked."""
+    d = pf - p0
+    return np.stack([p0, v0, 3 * d / T**2 - (2 * v0 + vf) / T, -2 * d / T**3 + (v0 + vf) / T**2])
+
+
+def _cubic_positions(knots, t: np.ndarray) -> np.ndarray:
+    """Positions at times ``t`` within the knots of the two-segment cubic :class:`CubicTrajectory` would build.
+
+    The same arithmetic as its ``evaluate`` (hence the same numbers), without building the
+    trajectory: the planner checks several candidates and keeps at most one.
+    """
+    times, pos, vel = knots
+    coeffs = np.stack([_coefficients(pos[i], pos[i + 1], vel[i], vel[i + 1], times[i + 1] - times[i]) for i in range(2)])
+    tc = np.minimum(np.maximum(t, times[0]), times[-1])  # np.clip, without its wrapper
+    seg = np.minimum(np.maximum(np.searchsorted(times, tc, side="right") - 1, 0), times.size - 2)
+    tau = (tc - times[seg])[..., None]
+    a = coeffs[seg]
+    return a[..., 0, :] + tau * (a[..., 1, :] + tau * (a[..., 2, :] + tau * a[..., 3, :]))
 
 
 def plan_detour(
@@ -202,26 +228,69 @@ def plan_detour(
     """
     p, o = params_or_default(params), options or ReplanOptions()
     goal, p0, v0 = (np.asarray(a, dtype=float) for a in (goal, p0, v0))
-    if t_goal - t0 < 0.2:
-        return None
     best = None
+    for side, margin, D, knots, clr in _passing(t0, p0, v0, circle, goal, t_goal, p, o, sides, samples):
+        det = Detour(CubicTrajectory(*knots), D, side, margin, clr)
+        if not o.check_plan:
+            return det
+        length = float(np.hypot(*(D - p0)) + np.hypot(*(goal - D)))
+        if best is None or length < best[0]:
+            best = (length, det)
+    return None if best is None else best[1]
+
+
+def has_detour(
+    t0: float,
+    p0,
+    v0,
+    circle: Circle,
+    goal,
+    t_goal: float,
+    params: RobotParams | None = None,
+    options: ReplanOptions | None = None,
+    *,
+    sides=("right", "left"),
+    samples: int = 60,
+) -> bool:
+    """Whether :func:`plan_detour` (same arguments) finds a detour; stops at the first candidate that passes.
+
+    Parameters
+    ----------
+    t0, p0, v0, circle, goal, t_goal, params, options, sides, samples
+        As :func:`plan_detour`.
+
+    Examples
+    --------
+    >>> has_detour(0.0, (0.71, 1.08), (0.0, 0.0), Circle(1.41, 0.43, 0.15), (1.485, 0.041), 5.0)
+    True
+    """
+    p, o = params_or_default(params), options or ReplanOptions()
+    return next(_passing(t0, p0, v0, circle, goal, t_goal, p, o, sides, samples), None) is not None
+
+
+def _passing(t0, p0, v0, circle: Circle, goal, t_goal: float, p: RobotParams, o: ReplanOptions, sides, samples: int):
+    """:func:`plan_detour`'s candidates that pass: per side the smallest margin, ``(side, margin, D, knots, clearance)``.
+
+    With ``check_plan=False`` only the first candidate, unchecked.
+    """
+    goal, p0, v0 = (np.asarray(a, dtype=float) for a in (goal, p0, v0))
+    if t_goal - t0 < 0.2:
+        return
     for side in sides:
         for k in o.margins:
             try:
                 D = via_point(p0, goal, circle, o.margin * k, side, construction=o.construction, shift=o.shift)
             except TwolinkError:
                 continue
-            traj = _candidate(t0, p0, v0, D, goal, t_goal)
-            q = path_poses(traj.evaluate(np.linspace(t0, t_goal, samples))[0], p, o.joint_margin)
-            clr = float(arm_clearance(q, circle, p).min()) if q is not None else -np.inf
+            knots = _candidate(t0, p0, v0, D, goal, t_goal)
+            q = path_poses(_cubic_positions(knots, np.linspace(t0, t_goal, samples)), p, o.joint_margin)
+            clr = float(arm_clearances(q, circle, p).min()) if q is not None else -np.inf
             if not o.check_plan:
-                return Detour(traj, D, side, o.margin * k, clr)
+                yield side, o.margin * k, D, knots, clr
+                return
             if clr >= o.plan_clearance:
-                length = float(np.hypot(*(D - p0)) + np.hypot(*(goal - D)))
-                if best is None or length < best[0]:
-                    best = (length, Detour(traj, D, side, o.margin * k, clr))
+                yield side, o.margin * k, D, knots, clr
                 break  # the smallest passing margin on this side
-    return None if best is None else best[1]
 
 
 class Replan:
@@ -294,7 +363,7 @@ class Replan:
         in_dead_zone = o.dead_zone_fit and math.hypot(fc.x, fc.y) - fc.r < s.dead_zone
         levels = list(dict.fromkeys((unsure, unsure / 2, 0.0)))
         circles = [fc.inflated(u) if u > 0 else fc for u in levels]
-        clear = [q_rest is not None and float(arm_clearance(q_rest, c, s.params).min()) >= o.plan_clearance for c in circles]
+        clear = [q_rest is not None and float(arm_clearances(q_rest, c, s.params).min()) >= o.plan_clearance for c in circles]
         if clear[0]:
             return "clear", obs.v_nominal
         for c in [] if in_dead_zone else circles:  # plan around the widest circle that allows a detour

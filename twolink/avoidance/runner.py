@@ -18,13 +18,13 @@ from .._validate import params_or_default
 from ..control import REPORT_GAINS_WITH_G, JointPID, PIDGains, design_gains
 from ..conversion import DampingRule, damping_mode
 from ..errors import ParameterError, SimulationDiverged
-from ..geometry import Circle, CircleFit, arm_clearance, dead_zone_radius
+from ..geometry import Circle, CircleFit, dead_zone_radius
 from ..params import RobotParams
 from ..sim import JointLoop, SimResult, sample_reference
 from ..taskspace import REPORT_TASK_GAINS_WITH_G, TaskPIGains, start_configuration
-from ..trajectory import TRAJECTORY_A
+from ..trajectory import TRAJECTORY_A, CubicTrajectory
 from .estimate import EstimateOptions, Estimator
-from .failsafe import FailsafeLayer, FailsafeOptions
+from .failsafe import FailsafeLayer, FailsafeOptions, arm_clearances
 from .protocol import NewReference, Observation, Setup, Stop, as_strategy, strategy_name, velocity_of
 from .reactive import ReactiveOptions
 from .replan import ReplanOptions
@@ -210,15 +210,13 @@ class _Episode:
         self.p, self.c, self.sensor, self.name = p, c, sensor, strategy_name(strategy)
         gains = c.joint_gains if c.joint_gains is not None else design_gains(p)
         t_end = round((t_path + c.settle) / 0.01) * 0.01
-        self.loop = JointLoop(
-            JointPID(gains, gravity_compensation=True), start_configuration(path, p), t_end=t_end, params=p, joint_limits=True
-        )
+        q0, sample = _sampled(path, p)
+        self.loop = JointLoop(JointPID(gains, gravity_compensation=True), q0, t_end=t_end, params=p, joint_limits=True)
         n, h = self.loop.n_periods, self.loop.hold
         self.tk = np.arange(n + 1) * h
-        self.ref_pos, self.ref_vel = (np.array(a) for a in sample_reference(path, self.tk))
-        goal = np.array(sample_reference(path, np.array([float(t_path)]))[0][0])
+        self.ref_pos, self.ref_vel, goal = sample(n, h)
         self.setup = Setup(p, path, goal, float(t_path), h, dead_zone_radius(p))
-        self.reference, self.k, self.n = path, 0, n
+        self.reference, self.k, self.n, self.row0 = path, 0, n, 0
         self.mode, self.da, self.db = damping_mode(c.damping)
         self.ix = self.iy = 0.0
         self.map, self.estimator = ObstacleMap(sensor.range), Estimator(protocol.estimate, sensor.noise)
@@ -226,60 +224,74 @@ class _Episode:
         self.stop_reason = self.t_stop = self.detour = None
         self.diverged = self.finished = False
         gamma = getattr(strategy, "joint_barrier", None)
-        lim = p.limits
-        self.barrier = None if gamma is None else (float(gamma), lim[:, 0] + 0.01, lim[:, 1] - 0.01)
+        lim = p.limits.tolist()
+        self.barrier = (
+            None if gamma is None else (float(gamma), lim[0][0] + 0.01, lim[1][0] + 0.01, lim[0][1] - 0.01, lim[1][1] - 0.01)
+        )
+        # per-period constants and the reference as plain floats: numpy scalars cost more than they compute here
+        g = c.task_gains
+        self.consts = (p.L1, p.L2, h, g.Kp[0], g.Kp[1], g.Ki[0], g.Ki[1])
+        self.goal_xy, self.t_arrive = (float(goal[0]), float(goal[1])), float(t_path) - 1e-9
+        self.ref_rows = self._rows(0)
+        self.pi = (0.0, 0.0, 0.0, 0.0)  # this period's eq. 29 command (vx, vy, ix, iy), set by observe
+
+    def _rows(self, k: int) -> list:
+        """The reference from period ``k`` on as rows ``[x, y, vx, vy]`` of plain floats (index ``i - k``)."""
+        return np.column_stack([self.ref_pos[k:], self.ref_vel[k:]]).tolist()
 
     def _pi(self, x: float, y: float):
         """Eq. 29 for the current reference: ``(vx, vy, ix, iy)``, the integral not yet committed."""
-        k, g = self.k, self.c.task_gains
-        return _core.task_pi(
-            self.ref_pos[k, 0] - x, self.ref_pos[k, 1] - y, self.ix, self.iy, self.ref_vel[k, 0], self.ref_vel[k, 1],
-            g.Kp[0], g.Kp[1], g.Ki[0], g.Ki[1], self.loop.hold,
-        )  # fmt: skip
+        xr, yr, vxr, vyr = self.ref_rows[self.k - self.row0]
+        _, _, h, kpx, kpy, kix, kiy = self.consts
+        return _core.task_pi(xr - x, yr - y, self.ix, self.iy, vxr, vyr, kpx, kpy, kix, kiy, h)
 
     def observe(self) -> Observation:
         """Sense, map (eq. 33), estimate, and the nominal command: this period's :class:`Observation`."""
-        k, p = self.k, self.p
+        k, (L1, L2, h, *_) = self.k, self.consts
         q1, q2, qd1, qd2 = self.loop.state
-        x, y, j00, j01, j10, j11 = _core.fk_jac(p.L1, p.L2, q1, q2)
+        x, y, j00, j01, j10, j11 = _core.fk_jac(L1, L2, q1, q2)
         d, th = self.sensor.read(x, y)
         self.ds[k], self.ths[k] = d, th
         self.map.add(x, y, d, th)
-        t = k * self.loop.hold
+        t = k * h
         est = self.estimator.update(k, t, self.map, d)
-        vx, vy, _, _ = self._pi(x, y)
+        self.pi = self._pi(x, y)
+        xr, yr, vxr, vyr = self.ref_rows[k - self.row0]
         seen = d < NO_READING
         return Observation(
             t, k, (q1, q2), (qd1, qd2), x, y, d if seen else None, th if seen else None,
-            (p.L1 * math.cos(q1), p.L1 * math.sin(q1)),
+            (L1 * math.cos(q1), L1 * math.sin(q1)),
             math.hypot(j00 * qd1 + j01 * qd2, j10 * qd1 + j11 * qd2), (j00, j01, j10, j11),
-            float(self.ref_pos[k, 0]), float(self.ref_pos[k, 1]), float(self.ref_vel[k, 0]), float(self.ref_vel[k, 1]),
-            (vx, vy), self.map, est, self.reference, self.setup,
+            xr, yr, vxr, vyr, self.pi[:2], self.map, est, self.reference, self.setup,
         )  # fmt: skip
 
     def act(self, answer, obs: Observation) -> None:
         """Carry out the answer: stop, switch to a new reference, or command a task velocity for one period."""
         if isinstance(answer, Stop):
             return self.hold(str(answer.reason), obs)
-        follow = isinstance(answer, NewReference)
-        if follow:
+        if isinstance(answer, NewReference):
             k = self.k
             self.ref_pos[k:], self.ref_vel[k:] = sample_reference(answer.reference, self.tk[k:])
+            self.ref_rows, self.row0 = self._rows(k), k
             self.reference, self.detour = answer.reference, answer.detour
-        vx, vy, ix, iy = self._pi(obs.x, obs.y)  # for a new reference: its eq. 29 command
-        if not follow:
+            vx, vy, ix, iy = self._pi(obs.x, obs.y)  # the new reference's eq. 29 command
+        else:  # observe's eq. 29 step (same reference, same state): commit its integral
+            _, _, ix, iy = self.pi
             vx, vy = velocity_of(answer, self.name)
         self.ix, self.iy = ix, iy
-        r1, r2, _, _, _ = _core.task_to_joint(*obs.jacobian, vx, vy, self.mode, self.da, self.db)
+        j00, j01, j10, j11 = obs.jacobian
+        r1, r2, _, _, _ = _core.task_to_joint(j00, j01, j10, j11, vx, vy, self.mode, self.da, self.db)
         if self.barrier is not None:  # approach the joint limits no faster than gamma times the distance left
-            g, lo, hi = self.barrier
-            r1 = min(max(r1, g * (lo[0] - obs.q[0])), g * (hi[0] - obs.q[0]))
-            r2 = min(max(r2, g * (lo[1] - obs.q[1])), g * (hi[1] - obs.q[1]))
+            g, lo1, lo2, hi1, hi2 = self.barrier
+            q1, q2 = obs.q
+            r1 = min(max(r1, g * (lo1 - q1)), g * (hi1 - q1))
+            r2 = min(max(r2, g * (lo2 - q2)), g * (hi2 - q2))
         self._advance(r1, r2)
-        if not self.finished and self.k * self.loop.hold >= self.setup.t_path - 1e-9:
+        if not self.finished and self.k * self.consts[2] >= self.t_arrive:
+            L1, L2 = self.consts[:2]
             q1, q2, _, _ = self.loop.state
-            x, y, *_ = _core.fk_jac(self.p.L1, self.p.L2, q1, q2)
-            if math.hypot(x - self.setup.goal[0], y - self.setup.goal[1]) < self.c.goal_tol:
+            x, y, *_ = _core.fk_jac(L1, L2, q1, q2)
+            if math.hypot(x - self.goal_xy[0], y - self.goal_xy[1]) < self.c.goal_tol:
                 self.hold(None, None)  # arrived: hold at the goal to the end
 
     def _advance(self, r1: float, r2: float) -> None:
@@ -303,6 +315,34 @@ class _Episode:
         except SimulationDiverged:
             self.diverged = True
         self.finished = True
+
+
+_SAMPLED: dict = {}
+
+
+def _sampled(path, p: RobotParams):
+    """The start pose on ``path`` and ``sample(n, h)``: the path on the robot clock ``k h`` (``k = 0..n``) and its goal.
+
+    Both are computed once per path and arm when the path is a :class:`CubicTrajectory` (immutable)
+    and handed out as copies (the runner writes new references into its own).
+    """
+    key = (id(path), p)
+    hit = _SAMPLED.get(key)
+    if hit is None or hit[0] is not path:
+        hit = (path, start_configuration(path, p), {})
+        if isinstance(path, CubicTrajectory):
+            if len(_SAMPLED) >= 32:
+                _SAMPLED.clear()
+            _SAMPLED[key] = hit
+    _, q0, refs = hit
+
+    def sample(n: int, h: float):
+        if (n, h) not in refs:
+            pos, vel = (np.array(a) for a in sample_reference(path, np.arange(n + 1) * h))
+            refs[(n, h)] = (pos, vel, np.array(sample_reference(path, np.array([float(path.t_end)]))[0][0]))
+        return tuple(a.copy() for a in refs[(n, h)])
+
+    return q0.copy(), sample
 
 
 def run_avoidance(
@@ -373,14 +413,18 @@ def _result(run: _Episode, circle: Circle, strat) -> AvoidanceResult:
     step, c = run.loop.n_sub, run.c
     m = (sim.t.size - 1) // step + 1  # robot instants available (fewer after a divergence)
     ok = np.isfinite(sim.q).all(axis=1)
-    clr_all = np.full(sim.t.size, -np.inf)
-    clr_all[ok] = arm_clearance(sim.q[ok], circle, sim.params)
+    if ok.all():  # no divergence: the same numbers without the masked copies
+        clr_all = arm_clearances(sim.q, circle, sim.params)
+    else:
+        clr_all = np.full(sim.t.size, -np.inf)
+        clr_all[ok] = arm_clearances(sim.q[ok], circle, sim.params)
     qs, xs, ys, tk = sim.q[::step], sim.x[::step], sim.y[::step], run.tk[:m]
     ds, ths = run.ds[:m], run.ths[:m]
     exact = Sensor(circle, range=run.sensor.range)  # the readings after a stop or arrival, for the plots
+    xl, yl = xs.tolist(), ys.tolist()
     for kk in range(run.k + 1, m):
-        if np.isfinite(xs[kk]):
-            ds[kk], ths[kk] = exact.read(float(xs[kk]), float(ys[kk]))
+        if math.isfinite(xl[kk]):
+            ds[kk], ths[kk] = exact.read(xl[kk], yl[kk])
     goal = run.setup.goal
     err = np.hypot(xs - goal[0], ys - goal[1])
     t_goal = None

@@ -13,12 +13,13 @@ import numpy as np
 
 from .._validate import params_or_default
 from ..errors import ParameterError
-from ..geometry import Circle, arm_clearance, dead_zone_radius
+from ..geometry import Circle, dead_zone_radius
 from ..kinematics import fk, ik
 from ..params import RobotParams
 from ..sim import sample_reference
 from ..trajectory import TRAJECTORY_A
-from .replan import ReplanOptions, plan_detour
+from .failsafe import arm_clearances
+from .replan import ReplanOptions, has_detour
 
 __all__ = ["CASES", "nominal_poses", "nominal_clearance", "classify", "random_obstacle"]
 
@@ -67,7 +68,7 @@ def nominal_clearance(circle: Circle, params: RobotParams | None = None, path=TR
     0.685
     """
     p = params_or_default(params)
-    return float(arm_clearance(nominal_poses(p, path), circle, p).min())
+    return float(arm_clearances(nominal_poses(p, path), circle, p).min())
 
 
 def classify(
@@ -101,17 +102,29 @@ def classify(
     >>> classify(Circle(1.6, 1.2, 0.1)), classify(Circle(1.41, 0.43, 0.15)), classify(Circle(1.1, 0.55, 0.08))
     ('clear', 'avoidable', 'blocking')
     """
+    p = params_or_default(params)
+    return _classify(circle, p, nominal_clearance(circle, p, path), _planning(path, p, clear_margin, options))
+
+
+def _planning(path, p: RobotParams, clear_margin: float = 0.03, options: ReplanOptions | None = None) -> tuple:
+    """What :func:`classify` needs besides the circle: ``(clear_margin, dead-zone radius, t0, p0, goal, t1, options)``."""
     from dataclasses import replace
 
-    p = params_or_default(params)
-    if nominal_clearance(circle, p, path) >= clear_margin:
-        return "clear"
-    if math.hypot(circle.x, circle.y) - circle.r < dead_zone_radius(p):
-        return "blocking"
     t0, t1 = float(getattr(path, "t_start", 0.0)), float(path.t_end)
-    ends = sample_reference(path, np.array([t0, t1]))[0]
+    ends = sample_reference(path, np.array([t0, t1]))[0].copy()
+    ends.setflags(write=False)  # shared by every candidate of a generator
     o = replace(options or ReplanOptions(), plan_clearance=clear_margin, check_plan=True)
-    return "blocking" if plan_detour(t0, ends[0], (0.0, 0.0), circle, ends[1], t1, p, o) is None else "avoidable"
+    return clear_margin, dead_zone_radius(p), t0, ends[0], ends[1], t1, o
+
+
+def _classify(circle: Circle, p: RobotParams, clearance: float, planning: tuple) -> str:
+    """:func:`classify` given the undisturbed arm's ``clearance`` (:func:`nominal_clearance`) and :func:`_planning`."""
+    clear_margin, dead_zone, t0, p0, goal, t1, o = planning
+    if clearance >= clear_margin:
+        return "clear"
+    if math.hypot(circle.x, circle.y) - circle.r < dead_zone:
+        return "blocking"
+    return "avoidable" if has_detour(t0, p0, (0.0, 0.0), circle, goal, t1, p, o) else "blocking"
 
 
 def _frame(path, p: RobotParams):
@@ -125,9 +138,12 @@ def _frame(path, p: RobotParams):
     return xy, s / s[-1], np.column_stack([-u[:, 1], u[:, 0]])
 
 
-def _seen_in_time(circle: Circle, qn: np.ndarray, xe, ye, p: RobotParams, lag: int, rng: float) -> bool:
-    """Does the sensor read the obstacle at least ``lag`` samples before the arm comes within 5 cm of it?"""
-    near = np.nonzero(arm_clearance(qn, circle, p) < 0.05)[0]
+def _seen_in_time(circle: Circle, clearance: np.ndarray, xe, ye, lag: int, rng: float) -> bool:
+    """Does the sensor read the obstacle at least ``lag`` samples before the arm comes within 5 cm of it?
+
+    ``clearance`` is the arm's clearance to the circle at each sample (poses ``xe``, ``ye``).
+    """
+    near = np.nonzero(clearance < 0.05)[0]
     seen = np.nonzero(circle.distance(xe, ye) < rng)[0]
     return not (near.size and (not seen.size or seen[0] + lag > near[0]))
 
@@ -149,6 +165,7 @@ class _Generator:
         self.xy, self.s_of, self.left = _frame(path, p)
         self.lag = int(round(0.3 / (float(path.t_end) / (len(self.qn) - 1))))
         self.c = p.L2 / 0.6
+        self.planning = _planning(path, p)
         cls._cache[key] = self
         return self
 
@@ -165,11 +182,12 @@ class _Generator:
         centre = (1 - w) * self.xy[i - 1] + w * self.xy[i] + h * self.left[i]
         circle = Circle(float(centre[0]), float(centre[1]), float(r))
         p = self.p
-        if float(arm_clearance(self.qn[[0, -1]], circle, p).min()) < 0.05:
+        if float(arm_clearances(self.qn[[0, -1]], circle, p).min()) < 0.05:
             return circle, None
-        if not _seen_in_time(circle, self.qn, self.xe, self.ye, p, self.lag, 0.35):
+        clr = arm_clearances(self.qn, circle, p)  # along the undisturbed path: nominal_clearance is its minimum
+        if not _seen_in_time(circle, clr, self.xe, self.ye, self.lag, 0.35):
             return circle, None
-        return circle, classify(circle, p, path=self.path)
+        return circle, _classify(circle, p, float(clr.min()), self.planning)
 
     def possible(self, case: str, budget: int) -> bool:
         """Does a fixed, seed-independent pilot of ``budget`` draws find an obstacle of ``case``?"""

@@ -52,7 +52,8 @@ class Sensor:
             if not (isinstance(v, (int, float)) and math.isfinite(v) and v >= 0):
                 raise ParameterError(f"{name} must be a finite number >= 0 m, got {v!r}")
         self.circle, self.range, self.noise = circle, float(range), float(noise)
-        self._rng = np.random.default_rng(seed)
+        self._seed, self._rng = seed, None  # the generator is made at the first noisy reading (the same stream)
+        self._z: list = []  # standard normal draws not used yet, drawn in blocks (the same stream as one at a time)
 
     def __repr__(self) -> str:
         return f"Sensor({self.circle!r}, range={self.range:g}, noise={self.noise:g})"
@@ -78,7 +79,11 @@ class Sensor:
         rho = math.hypot(vx, vy)
         d = abs(rho - c.r)
         if self.noise > 0:
-            d = abs(d + self.noise * float(self._rng.standard_normal()))
+            if not self._z:
+                if self._rng is None:
+                    self._rng = np.random.default_rng(self._seed)
+                self._z = self._rng.standard_normal(256).tolist()[::-1]
+            d = abs(d + self.noise * self._z.pop())
         if d > self.range:
             return NO_READING, NO_READING
         if rho == 0.0:
@@ -111,14 +116,12 @@ class ObstacleMap:
 
     def __init__(self, range: float = 0.35):  # noqa: A002
         self.range = float(range)
-        self._pts: list = []
-        self._nrm: list = []
-        self._free = np.empty((64, 3))  # rows (x, y, radius of a disc known to hold no obstacle point)
-        self._n_free = 0
-        self._cache: dict = {}
+        self._pts, self._nrm = _Rows(2), _Rows(2)  # the mapped points and their reading directions
+        self._free = _Rows(3)  # (x, y, radius of a disc known to hold no obstacle point)
+        self._newest = None
 
     def __len__(self) -> int:
-        return len(self._pts)
+        return len(self._pts.rows)
 
     def add(self, x: float, y: float, d: float, theta: float) -> None:
         """Add one reading taken at the end-effector position ``(x, y)``.
@@ -130,43 +133,44 @@ class ObstacleMap:
         d, theta : float
             The reading (1000 when nothing is in range).
         """
-        if self._n_free == len(self._free):
-            self._free = np.concatenate([self._free, np.empty_like(self._free)])
-        self._free[self._n_free] = (x, y, self.range if d >= NO_READING else d)
-        self._n_free += 1
         if d >= NO_READING:
+            self._free.rows.append((x, y, self.range))
             return
+        self._free.rows.append((x, y, d))
         c, s = math.cos(theta), math.sin(theta)
-        self._pts.append((x + d * c, y + d * s))
-        self._nrm.append((c, s))
-        self._cache.clear()
+        self._newest = (x + d * c, y + d * s, c, s)
+        self._pts.rows.append(self._newest[:2])
+        self._nrm.rows.append((c, s))
+
+    def newest(self) -> tuple[float, float, float, float] | None:
+        """The last mapped point and its reading direction ``(x, y, nx, ny)`` as plain floats, or None.
+
+        Examples
+        --------
+        >>> m = ObstacleMap()
+        >>> m.add(1.0, 0.3, 0.2, 0.0)
+        >>> m.newest()
+        (1.2, 0.3, 1.0, 0.0)
+        """
+        return self._newest
 
     @property
     def free(self) -> np.ndarray:
         """The free discs, one row ``(x, y, radius)`` per reading (m), a read-only view."""
-        v = self._free[: self._n_free]
-        v.flags.writeable = False
-        return v
-
-    def _array(self, key: str, rows: list, last: int | None) -> np.ndarray:
-        k = (key, last)
-        if k not in self._cache:
-            sel = rows if last is None else rows[-last:]
-            self._cache[k] = np.array(sel, dtype=float).reshape(-1, 2)
-        return self._cache[k]
+        return self._free.array()
 
     @property
     def points(self) -> np.ndarray:
-        """The mapped boundary points, shape (m, 2) (m)."""
-        return self._array("p", self._pts, None)
+        """The mapped boundary points, shape (m, 2) (m), a read-only view."""
+        return self._pts.array()
 
     @property
     def normals(self) -> np.ndarray:
-        """The reading directions as unit vectors, shape (m, 2)."""
-        return self._array("n", self._nrm, None)
+        """The reading directions as unit vectors, shape (m, 2), a read-only view."""
+        return self._nrm.array()
 
     def last(self, n: int) -> tuple[np.ndarray, np.ndarray]:
-        """The last ``n`` points and normals.
+        """The last ``n`` points and normals (read-only views).
 
         Parameters
         ----------
@@ -179,4 +183,38 @@ class ObstacleMap:
         >>> m.last(1)[0].round(6).tolist()
         [[0.0, 0.1]]
         """
-        return self._array("p", self._pts, n), self._array("n", self._nrm, n)
+        m = len(self)
+        start = max(m - n, 0) if n > 0 else 0
+        return self._pts.array()[start:], self._nrm.array()[start:]
+
+
+class _Rows:
+    """Rows of ``width`` floats appended one at a time (a list), read as one array (filled when read)."""
+
+    def __init__(self, width: int):
+        self.rows: list = []
+        self._buf = np.empty((64, width))
+        self._ro = _read_only(self._buf)
+        self._filled = 0
+
+    def array(self) -> np.ndarray:
+        """All the rows, shape (n, width), a read-only view (rows never change once added)."""
+        n, done = len(self.rows), self._filled
+        if done < n:
+            if n > len(self._buf):
+                buf = np.empty((max(2 * len(self._buf), n), self._buf.shape[1]))
+                buf[:done] = self._buf[:done]
+                self._buf, self._ro = buf, _read_only(buf)
+            if n - done < 4:  # the usual case, one row since the last read: a row from a tuple is the cheapest copy
+                for i in range(done, n):
+                    self._buf[i] = self.rows[i]
+            else:
+                self._buf[done:n] = self.rows[done:n]
+            self._filled = n
+        return self._ro[:n]
+
+
+def _read_only(a: np.ndarray) -> np.ndarray:
+    v = a.view()
+    v.flags.writeable = False
+    return v
