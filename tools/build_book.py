@@ -190,22 +190,17 @@ def pre_execute(notebooks: list[Path], jobs: int = JOBS) -> dict[str, float]:
 
 # ---------------------------------------------------------------------------------------- slimming
 
-_INLINE_PNG = re.compile(r"data:image/png;base64,((?:[A-Za-z0-9+/=]|\\\n)+)")
+_INLINE_PNG = re.compile(r"data:image/png;base64,([A-Za-z0-9+/=]+)")
 
 
 def _shrink_b64(match: re.Match) -> str:
     from twolink.widgets import compress_png
 
-    b64 = match.group(1)
-    continued = "\\\n" in b64  # matplotlib's jshtml breaks its base64 strings with backslash-newlines
-    raw = base64.b64decode(b64.replace("\\\n", ""))
+    raw = base64.b64decode(match.group(1))
     small = compress_png(raw)
     if small is raw:
         return match.group(0)
-    out = base64.b64encode(small).decode("ascii")
-    if continued:
-        out = "\\\n".join(out[i : i + 76] for i in range(0, len(out), 76))
-    return "data:image/png;base64," + out
+    return "data:image/png;base64," + base64.b64encode(small).decode("ascii")
 
 
 def slim_site(html_dir: Path) -> None:
