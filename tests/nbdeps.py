@@ -9,11 +9,28 @@ definition of everything.
 from __future__ import annotations
 
 import ast
+import threading
+from functools import lru_cache
 
 
 def _code(source: str) -> str:
     """Cell source as plain Python (IPython magics and shell escapes dropped)."""
     return "\n".join("" if line.lstrip().startswith(("%", "!")) else line for line in source.splitlines())
+
+
+_PARSE_LOCK = threading.Lock()
+
+
+@lru_cache(maxsize=4096)
+def _parse(source: str) -> ast.Module:
+    """``ast.parse`` of a cell, one thread at a time (SyntaxError propagates).
+
+    CPython 3.11's ast.parse keeps its recursion count in state shared by all threads: two
+    threads parsing at once can raise "SystemError: AST constructor recursion depth mismatch"
+    (it did here, in the student-edition test, which prunes two chapters at once; cf. gh-106905).
+    """
+    with _PARSE_LOCK:
+        return ast.parse(_code(source))
 
 
 _SCOPES = (
@@ -55,7 +72,7 @@ def names_of(source: str) -> tuple[set[str], set[str], set[str]]:
     Names local to a function, class body or comprehension neither define nor count as used.
     """
     try:
-        tree = ast.parse(_code(source))
+        tree = _parse(source)
     except SyntaxError:
         return {"*"}, set(), set()
     defined, used, changed = set(), set(), set()
@@ -113,14 +130,9 @@ def needed_cells(sources: list[str], targets: list[int]) -> list[int]:
     for src in sources:
         try:
             modules |= {
-                (a.asname or a.name).split(".")[0]
-                for n in ast.walk(ast.parse(_code(src)))
-                if isinstance(n, ast.Import)
-                for a in n.names
+                (a.asname or a.name).split(".")[0] for n in ast.walk(_parse(src)) if isinstance(n, ast.Import) for a in n.names
             }
-            modules |= {
-                a.asname or a.name for n in ast.walk(ast.parse(_code(src))) if isinstance(n, ast.ImportFrom) for a in n.names
-            }
+            modules |= {a.asname or a.name for n in ast.walk(_parse(src)) if isinstance(n, ast.ImportFrom) for a in n.names}
         except SyntaxError:
             pass
     for i in reversed(range(len(sources))):
