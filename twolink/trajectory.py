@@ -48,6 +48,11 @@ def cubic_coefficients(p0, pf, v0, vf, T: float) -> np.ndarray:
     p0, pf, v0, vf = (np.atleast_1d(finite_array(a, "cubic end value")) for a in (p0, pf, v0, vf))
     if not (np.isfinite(T) and T > 0):
         raise ShapeError(f"segment duration must be finite and > 0 s, got {T!r}")
+    return _cubic(p0, pf, v0, vf, T)
+
+
+def _cubic(p0: np.ndarray, pf: np.ndarray, v0: np.ndarray, vf: np.ndarray, T: float) -> np.ndarray:
+    """The arithmetic of :func:`cubic_coefficients`, for inputs already checked (finite arrays, T > 0)."""
     d = pf - p0
     return np.stack([p0, v0, 3 * d / T**2 - (2 * v0 + vf) / T, -2 * d / T**3 + (v0 + vf) / T**2])
 
@@ -104,9 +109,8 @@ class CubicTrajectory:
         for name, val in (("times", t), ("positions", pos), ("velocities", vel)):
             val.setflags(write=False)
             object.__setattr__(self, name, val)
-        coeffs = np.stack(
-            [cubic_coefficients(pos[i], pos[i + 1], vel[i], vel[i + 1], t[i + 1] - t[i]) for i in range(t.size - 1)]
-        )
+        # the knots are checked above (finite, times increasing): the coefficients need no second check
+        coeffs = np.stack([_cubic(pos[i], pos[i + 1], vel[i], vel[i + 1], t[i + 1] - t[i]) for i in range(t.size - 1)])
         coeffs.setflags(write=False)
         object.__setattr__(self, "_coeffs", coeffs)
 
@@ -129,8 +133,8 @@ class CubicTrajectory:
         Outside ``[t_start, t_end]`` the trajectory rests at its end points.
         """
         t = finite_array(t, "t")
-        tc = np.clip(t, self.times[0], self.times[-1])
-        seg = np.clip(np.searchsorted(self.times, tc, side="right") - 1, 0, self.times.size - 2)
+        tc = np.minimum(np.maximum(t, self.times[0]), self.times[-1])  # np.clip's numbers, without its wrapper's cost
+        seg = np.minimum(np.maximum(np.searchsorted(self.times, tc, side="right") - 1, 0), self.times.size - 2)
         tau = (tc - self.times[seg])[..., None]
         a = self._coeffs[seg]  # (..., 4, d)
         pos = a[..., 0, :] + tau * (a[..., 1, :] + tau * (a[..., 2, :] + tau * a[..., 3, :]))

@@ -145,38 +145,13 @@ def path_poses(path_xy: np.ndarray, p: RobotParams, joint_margin: float = 0.0) -
     return q
 
 
-def _candidate(t0, p0, v0, D, goal, t_goal) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """Knots ``(times, positions, velocities)`` of the cubic p0 -> D -> goal; via time in proportion to the legs, via velocity by Craig's heuristic."""
+def _candidate(t0, p0, v0, D, goal, t_goal) -> CubicTrajectory:
+    """The cubic p0 -> D -> goal; via time in proportion to the legs, via velocity by Craig's heuristic."""
     l1, l2 = float(np.hypot(*(D - p0))), float(np.hypot(*(goal - D)))
     tv = t0 + (t_goal - t0) * l1 / (l1 + l2)
     s1, s2 = (D - p0) / (tv - t0), (goal - D) / (t_goal - tv)
     vD = np.where(np.sign(s1) == np.sign(s2), 0.5 * (s1 + s2), 0.0)
-    knots = np.array([t0, tv, t_goal]), np.array([p0, D, goal]), np.array([v0, vD, np.zeros(2)])
-    t, pos, vel = knots
-    if not (np.isfinite(t).all() and t[0] < t[1] < t[2] and np.isfinite(pos).all() and np.isfinite(vel).all()):
-        CubicTrajectory(*knots)  # raises the trajectory's own error
-    return knots
-
-
-def _coefficients(p0: np.ndarray, pf: np.ndarray, v0: np.ndarray, vf: np.ndarray, T) -> np.ndarray:
-    """:func:`twolink.trajectory.cubic_coefficients` of finite arrays (checked by :func:`_candidate`), unchecked."""
-    d = pf - p0
-    return np.stack([p0, v0, 3 * d / T**2 - (2 * v0 + vf) / T, -2 * d / T**3 + (v0 + vf) / T**2])
-
-
-def _cubic_positions(knots, t: np.ndarray) -> np.ndarray:
-    """Positions at times ``t`` within the knots of the two-segment cubic :class:`CubicTrajectory` would build.
-
-    The same arithmetic as its ``evaluate`` (hence the same numbers), without building the
-    trajectory: the planner checks several candidates and keeps at most one.
-    """
-    times, pos, vel = knots
-    coeffs = np.stack([_coefficients(pos[i], pos[i + 1], vel[i], vel[i + 1], times[i + 1] - times[i]) for i in range(2)])
-    tc = np.minimum(np.maximum(t, times[0]), times[-1])  # np.clip, without its wrapper
-    seg = np.minimum(np.maximum(np.searchsorted(times, tc, side="right") - 1, 0), times.size - 2)
-    tau = (tc - times[seg])[..., None]
-    a = coeffs[seg]
-    return a[..., 0, :] + tau * (a[..., 1, :] + tau * (a[..., 2, :] + tau * a[..., 3, :]))
+    return CubicTrajectory(np.array([t0, tv, t_goal]), np.array([p0, D, goal]), np.array([v0, vD, np.zeros(2)]))
 
 
 def plan_detour(
@@ -229,8 +204,8 @@ def plan_detour(
     p, o = params_or_default(params), options or ReplanOptions()
     goal, p0, v0 = (np.asarray(a, dtype=float) for a in (goal, p0, v0))
     best = None
-    for side, margin, D, knots, clr in _passing(t0, p0, v0, circle, goal, t_goal, p, o, sides, samples):
-        det = Detour(CubicTrajectory(*knots), D, side, margin, clr)
+    for side, margin, D, traj, clr in _passing(t0, p0, v0, circle, goal, t_goal, p, o, sides, samples):
+        det = Detour(traj, D, side, margin, clr)
         if not o.check_plan:
             return det
         length = float(np.hypot(*(D - p0)) + np.hypot(*(goal - D)))
@@ -269,7 +244,7 @@ def has_detour(
 
 
 def _passing(t0, p0, v0, circle: Circle, goal, t_goal: float, p: RobotParams, o: ReplanOptions, sides, samples: int):
-    """:func:`plan_detour`'s candidates that pass: per side the smallest margin, ``(side, margin, D, knots, clearance)``.
+    """:func:`plan_detour`'s candidates that pass: per side the smallest margin, ``(side, margin, D, trajectory, clearance)``.
 
     With ``check_plan=False`` only the first candidate, unchecked.
     """
@@ -282,14 +257,14 @@ def _passing(t0, p0, v0, circle: Circle, goal, t_goal: float, p: RobotParams, o:
                 D = via_point(p0, goal, circle, o.margin * k, side, construction=o.construction, shift=o.shift)
             except TwolinkError:
                 continue
-            knots = _candidate(t0, p0, v0, D, goal, t_goal)
-            q = path_poses(_cubic_positions(knots, np.linspace(t0, t_goal, samples)), p, o.joint_margin)
+            traj = _candidate(t0, p0, v0, D, goal, t_goal)
+            q = path_poses(traj.evaluate(np.linspace(t0, t_goal, samples))[0], p, o.joint_margin)
             clr = float(arm_clearances(q, circle, p).min()) if q is not None else -np.inf
             if not o.check_plan:
-                yield side, o.margin * k, D, knots, clr
+                yield side, o.margin * k, D, traj, clr
                 return
             if clr >= o.plan_clearance:
-                yield side, o.margin * k, D, knots, clr
+                yield side, o.margin * k, D, traj, clr
                 break  # the smallest passing margin on this side
 
 
