@@ -44,6 +44,11 @@ COST = {"01": 3, "02": 2, "03": 3, "04": 3, "05": 4}
 ROTATION = {"01": "heavy", "02": "light", "03": "long_forearm", "04": "m2_2kg", "05": "long_forearm", "reproduction": "light"}
 
 
+def short_name(nb: Path) -> str:
+    """A chapter's number ("01") or, for a back-matter page, its name ("reproduction"): the keys of ROTATION and COST."""
+    return nb.stem[:2] if nb.stem[:2].isdigit() else nb.stem
+
+
 def notebooks() -> list[Path]:
     return sorted((ROOT / "notebooks").glob("*.ipynb")) + sorted((ROOT / "book").glob("*.ipynb"))
 
@@ -99,7 +104,7 @@ def jobs_to_run() -> list[tuple[str, Path]]:
     """(arm, notebook) pairs: the rotation, or with ``TWOLINK_REBUILD=all`` every arm with every notebook."""
     if os.environ.get("TWOLINK_REBUILD", "") == "all":
         return [(arm, nb) for arm in arms_to_run() for nb in notebooks()]
-    return [(ROTATION[nb.stem[:2] if nb.stem[:2].isdigit() else nb.stem], nb) for nb in notebooks()]
+    return [(ROTATION[short_name(nb)], nb) for nb in notebooks()]
 
 
 def test_params_defaults_can_be_replaced(tmp_path):
@@ -119,7 +124,7 @@ def test_book_executes_for_other_arms(tmp_path):
             copies[name] = copy_with_arm(tmp_path / name, ALL_ARMS[name])
             (tmp_path / f"{name}-out").mkdir()
         jobs.append((name, copies[name], nb, tmp_path / f"{name}-out"))
-    jobs.sort(key=lambda j: -COST.get(j[2].name[:2], 1))
+    jobs.sort(key=lambda j: -COST.get(short_name(j[2]), 1))
     t0 = time.perf_counter()
     with ThreadPoolExecutor(max_workers=JOBS) as pool:
         results = list(pool.map(lambda j: (j[0], *run_notebook(j[1], j[2], j[3])), jobs))
@@ -131,6 +136,6 @@ def test_book_executes_for_other_arms(tmp_path):
 
 
 def test_the_rotation_gives_every_notebook_an_arm_and_uses_every_arm():
-    keys = {nb.stem[:2] if nb.stem[:2].isdigit() else nb.stem for nb in notebooks()}
+    keys = {short_name(nb) for nb in notebooks()}
     assert keys == set(ROTATION), f"notebooks {sorted(keys)} vs rotation {sorted(ROTATION)}"
     assert set(ROTATION.values()) == set(ALL_ARMS)
