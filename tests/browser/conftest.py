@@ -209,3 +209,19 @@ def run_all_cells(page, lab: Lab, notebook: str) -> None:
     page.locator(".jp-Notebook >> visible=true").first.click()
     page.locator(".lm-MenuBar-itemLabel", has_text=re.compile(r"^Run$")).click()
     page.locator(".lm-Menu-itemLabel", has_text=re.compile(r"^Run All Cells$")).click()
+
+
+def open_slider(page, lab: Lab, notebook: str, marker: str, label: str, *, image_timeout: float = 60_000):
+    """Run a chapter's slider cell (``marker``, see :func:`slider_notebook`) in ``lab`` and return ``(box, img)``.
+
+    ``box`` is the ipywidgets interact whose slider is labelled ``label``, scrolled into view;
+    ``img`` its figure, once drawn.
+    """
+    run_all_cells(page, lab, slider_notebook(lab, notebook, marker))
+    name = page.locator(".widget-label", has_text=re.compile(rf"^\s*{re.escape(label)}\s*$"))
+    box = page.locator(".widget-interact").filter(has=name).first
+    box.wait_for(timeout=300_000)
+    box.scroll_into_view_if_needed()
+    img = box.locator("img").first
+    img.wait_for(timeout=image_timeout)
+    return box, img

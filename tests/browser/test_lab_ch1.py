@@ -8,13 +8,12 @@ printed summary matches a run of Task 1c computed here for the slider's new valu
 
 from __future__ import annotations
 
-import re
 import time
 from dataclasses import replace
 
 import pytest
 
-from tests.browser.conftest import run_all_cells, slider_notebook
+from tests.browser.conftest import open_slider
 
 NOTEBOOK = "01_equations_of_motion.ipynb"
 MARKER = "def draw_drift(dL1_mm)"  # the slider's cell (it and what it needs run)
@@ -54,14 +53,7 @@ def _wait_for(box, readout, value0, timeout=60.0):
 def test_mismatch_slider_resimulates_in_jupyterlab(browser, lab):
     page = browser.new_page(viewport={"width": 1400, "height": 1000})
     try:
-        run_all_cells(page, lab, slider_notebook(lab, NOTEBOOK, MARKER))
-
-        label = page.locator(".widget-label", has_text=re.compile(r"^\s*dL1_mm\s*$"))
-        box = page.locator(".widget-interact").filter(has=label).first
-        box.wait_for(timeout=300_000)
-        box.scroll_into_view_if_needed()
-        img = box.locator("img").first
-        img.wait_for(timeout=60_000)
+        box, img = open_slider(page, lab, NOTEBOOK, MARKER, "dL1_mm")
         readout = box.locator(".widget-readout").first
         value0 = _number(readout)
         text0, src0 = box.text_content(), img.get_attribute("src")

@@ -9,13 +9,12 @@ and agree with :func:`twolink.batch.step_summary` computed here for the slider's
 
 from __future__ import annotations
 
-import re
 import time
 from pathlib import Path
 
 import pytest
 
-from tests.browser.conftest import run_all_cells, slider_notebook
+from tests.browser.conftest import open_slider
 
 ROOT = Path(__file__).resolve().parents[2]
 
@@ -24,23 +23,13 @@ MARKER = '"Kp1": [100'  # the slider's cell (it and what it needs run)
 pytestmark = [pytest.mark.browser, pytest.mark.xdist_group("jupyterlab")]
 
 
-def _kp_interact(page):
-    label = page.locator(".widget-label", has_text=re.compile(r"^\s*Kp1\s*$"))
-    return page.locator(".widget-interact").filter(has=label).first
-
-
 def test_kp_slider_resimulates_in_jupyterlab(browser, lab):
     from twolink.batch import step_summary
 
     page = browser.new_page(viewport={"width": 1400, "height": 1000})
     try:
-        run_all_cells(page, lab, slider_notebook(lab, NOTEBOOK, MARKER))
-        box = _kp_interact(page)
-        box.wait_for(timeout=300_000)
-        box.scroll_into_view_if_needed()
+        box, img = open_slider(page, lab, NOTEBOOK, MARKER, "Kp1")
         out = box  # the interact's text: slider label, readout and the printed metrics
-        img = box.locator("img").first
-        img.wait_for(timeout=60_000)
         text0 = out.text_content()
         src0 = img.get_attribute("src")
         value0 = float(box.locator(".widget-readout").first.text_content())

@@ -8,13 +8,12 @@ that the figure is redrawn and that the printed poses of both branches are those
 
 from __future__ import annotations
 
-import re
 import time
 
 import numpy as np
 import pytest
 
-from tests.browser.conftest import run_all_cells, slider_notebook
+from tests.browser.conftest import open_slider
 
 NOTEBOOK = "03_task_space_trajectories.ipynb"
 MARKER = "def target_report(theta_deg"  # the slider's cell (it and what it needs run)
@@ -36,11 +35,6 @@ def expected_report(theta_deg: float, r: float) -> list[str]:
     return out
 
 
-def _interact(page):
-    label = page.locator(".widget-label", has_text=re.compile(r"^\s*theta_deg\s*$"))
-    return page.locator(".widget-interact").filter(has=label).first
-
-
 def _readouts(box) -> tuple[float, float]:
     values = [float(v.replace("\u2212", "-")) for v in box.locator(".widget-readout").all_text_contents()]
     return values[0], values[1]
@@ -49,12 +43,7 @@ def _readouts(box) -> tuple[float, float]:
 def test_ik_slider_recomputes_in_jupyterlab(browser, lab):
     page = browser.new_page(viewport={"width": 1400, "height": 1000})
     try:
-        run_all_cells(page, lab, slider_notebook(lab, NOTEBOOK, MARKER))
-        box = _interact(page)
-        box.wait_for(timeout=300_000)
-        box.scroll_into_view_if_needed()
-        img = box.locator("img").first
-        img.wait_for(timeout=120_000)
+        box, img = open_slider(page, lab, NOTEBOOK, MARKER, "theta_deg", image_timeout=120_000)
         theta0, r0 = _readouts(box)
         for line in expected_report(theta0, r0):
             assert line in box.text_content()

@@ -10,21 +10,15 @@ sliders' new values, within a few seconds even on a busy machine.
 
 from __future__ import annotations
 
-import re
 import time
 
 import pytest
 
-from tests.browser.conftest import run_all_cells, slider_notebook
+from tests.browser.conftest import open_slider
 
 NOTEBOOK = "04_task_space_pi.ipynb"
 MARKER = "def run_for(Kp, Ki)"  # the slider's cell (it and what it needs run)
 pytestmark = [pytest.mark.browser, pytest.mark.xdist_group("jupyterlab")]
-
-
-def _kp_interact(page):
-    label = page.locator(".widget-label", has_text=re.compile(r"^\s*Kp\s*$"))
-    return page.locator(".widget-interact").filter(has=label).first
 
 
 def expected_summary(Kp: float, Ki: float) -> str:
@@ -39,12 +33,7 @@ def expected_summary(Kp: float, Ki: float) -> str:
 def test_task_gain_slider_resimulates_in_jupyterlab(browser, lab):
     page = browser.new_page(viewport={"width": 1400, "height": 1000})
     try:
-        run_all_cells(page, lab, slider_notebook(lab, NOTEBOOK, MARKER))
-        box = _kp_interact(page)
-        box.wait_for(timeout=300_000)
-        box.scroll_into_view_if_needed()
-        img = box.locator("img").first
-        img.wait_for(timeout=60_000)
+        box, img = open_slider(page, lab, NOTEBOOK, MARKER, "Kp")
         readouts = box.locator(".widget-readout")
         kp0, ki0 = float(readouts.nth(0).text_content()), float(readouts.nth(1).text_content())
         text0 = box.text_content()

@@ -9,21 +9,15 @@ run is simulated again: the figure changes and the printed outcome is the one
 
 from __future__ import annotations
 
-import re
 import time
 
 import pytest
 
-from tests.browser.conftest import run_all_cells, slider_notebook
+from tests.browser.conftest import open_slider
 
 NOTEBOOK = "05_obstacle_avoidance.ipynb"
 MARKER = "def draw_run(x, y, r)"  # the slider's cell (it and what it needs run)
 pytestmark = [pytest.mark.browser, pytest.mark.xdist_group("jupyterlab")]
-
-
-def _interact(page, name: str):
-    label = page.locator(".widget-label", has_text=re.compile(rf"^\s*{name}\s*$"))
-    return page.locator(".widget-interact").filter(has=label).first
 
 
 def _expected(x: float, y: float, r: float) -> str:
@@ -36,12 +30,7 @@ def _expected(x: float, y: float, r: float) -> str:
 def test_obstacle_slider_resimulates_in_jupyterlab(browser, lab):
     page = browser.new_page(viewport={"width": 1400, "height": 1000})
     try:
-        run_all_cells(page, lab, slider_notebook(lab, NOTEBOOK, MARKER))
-        box = _interact(page, "x")
-        box.wait_for(timeout=300_000)
-        box.scroll_into_view_if_needed()
-        img = box.locator("img").first
-        img.wait_for(timeout=60_000)
+        box, img = open_slider(page, lab, NOTEBOOK, MARKER, "x")
         readouts = box.locator(".widget-readout")
         values0 = [float(readouts.nth(i).text_content()) for i in range(3)]
         src0 = img.get_attribute("src")
