@@ -19,7 +19,7 @@ Examples
 
 from ..geometry import Circle
 from .estimate import Estimate, EstimateOptions, Estimator
-from .evaluation import FALSE_STOP_CLEARANCE, evaluate, summarize
+from .evaluation import FALSE_STOP_CLEARANCE, evaluate, summarize, within_runs
 from .failsafe import FailsafeLayer, FailsafeOptions
 from .plots import draw_dead_zone, draw_obstacle, plot_avoidance
 from .protocol import NewReference, Nominal, Observation, Setup, Stop, StrategyError
@@ -64,6 +64,7 @@ __all__ = [
     "random_obstacle",
     "evaluate",
     "summarize",
+    "within_runs",
     "FALSE_STOP_CLEARANCE",
     "draw_obstacle",
     "draw_dead_zone",

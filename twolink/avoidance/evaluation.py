@@ -1,8 +1,11 @@
 """The statistical evaluation: every strategy on the same seeded random obstacles, and a summary table.
 
 :func:`evaluate` accepts the built-in strategies by name and any strategy object (a class with
-``command(obs)``); each run depends only on its seed, so the rows are the same on every machine
-and for any number of worker processes.
+``command(obs)``); each run depends only on its seed, so the rows are the same for any number of
+worker processes and from run to run. They are statistics, not physics: on another machine (another
+BLAS kernel, another CPU's vector unit) the last bits of a fit or a solve differ, and a run that
+ends within a hair of a threshold (the time limit, a fail-safe distance) can end the other way.
+:func:`within_runs` compares counts with a stated tolerance in runs, for the book's checked cells.
 """
 
 from __future__ import annotations
@@ -13,19 +16,21 @@ import math
 import os
 import pickle
 from concurrent.futures import ProcessPoolExecutor
+from collections.abc import Mapping
 from dataclasses import replace
 from pathlib import Path
 
 import numpy as np
 
 from .._validate import params_or_default
+from ..errors import ParameterError
 from ..control import design_gains
 from ..trajectory import TRAJECTORY_A
 from .protocol import as_strategy
 from .runner import BOOK_PROTOCOL, OUTCOMES, Protocol, run_avoidance
 from .scenarios import CASES, nominal_clearance, random_obstacle
 
-__all__ = ["evaluate", "summarize", "FALSE_STOP_CLEARANCE"]
+__all__ = ["evaluate", "summarize", "within_runs", "FALSE_STOP_CLEARANCE"]
 
 #: Obstacles the undisturbed arm never comes within this distance of (m): stopping for them is a false stop.
 FALSE_STOP_CLEARANCE = 0.05
@@ -226,3 +231,46 @@ def summarize(rows: list[dict], *, by_case: bool = True) -> dict:
                 "min_clearance_min": float(min(r["min_clearance"] for r in sel)),
             }
     return out
+
+
+def within_runs(counts: Mapping, reference: Mapping, runs: int) -> str:
+    """Whether every count agrees with a reference count to within ``runs`` runs, as one line of text.
+
+    Monte Carlo counts over hundreds of runs are the same from run to run on one machine, but on
+    another machine a run that ends within a hair of a threshold can end the other way (see the
+    module's docstring). The book's checked cells therefore print this verdict, not the counts:
+    it reads the same wherever every count is within the tolerance.
+
+    Parameters
+    ----------
+    counts, reference : mapping
+        Counts keyed alike, e.g. ``Counter((r["strategy"], r["outcome"]) for r in rows)``; a key
+        missing on one side counts as 0 there.
+    runs : int
+        The tolerance, in runs (>= 0).
+
+    Returns
+    -------
+    str
+        ``"all N counts within k runs of the reference"``, or which counts differ by more, with both values.
+
+    Examples
+    --------
+    >>> within_runs({"reached": 98, "stopped": 2}, {"reached": 97, "stopped": 3}, runs=1)
+    'all 2 counts within 1 run of the reference'
+    >>> within_runs({"reached": 90, "stopped": 10}, {"reached": 97, "stopped": 3}, runs=1)
+    '2 of 2 counts differ from the reference by more than 1 run: reached 90 (reference 97), stopped 10 (reference 3)'
+    """
+    if isinstance(runs, bool) or not isinstance(runs, int) or runs < 0:
+        raise ParameterError(f"runs must be a whole number >= 0, got {runs!r}")
+    keys = list(dict.fromkeys([*reference, *counts]))
+    unit = "run" if runs == 1 else "runs"
+    off = [(k, counts.get(k, 0), reference.get(k, 0)) for k in keys if abs(counts.get(k, 0) - reference.get(k, 0)) > runs]
+    if not off:
+        return f"all {len(keys)} counts within {runs} {unit} of the reference"
+
+    def name(k):
+        return " ".join(map(str, k)) if isinstance(k, tuple) else str(k)
+
+    diffs = ", ".join(f"{name(k)} {c} (reference {r})" for k, c, r in off)
+    return f"{len(off)} of {len(keys)} counts differ from the reference by more than {runs} {unit}: {diffs}"
