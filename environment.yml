@@ -23,6 +23,9 @@ dependencies:
   - nbqa
   - nbstripout
   - pre-commit
+  - pinocchio  # pip: pin
+  - mujoco
+  - control
   - nodejs
   - pip
   - pip:

@@ -167,7 +167,11 @@ def test_pinocchio_dynamics_on_random_arms(rng):
                 "mass matrix (CRBA)": relative(dyn.mass_matrix(q, p), M),
                 "gravity": relative(dyn.gravity(q, p), pin.computeGeneralizedGravity(model, data, q)),
                 "gravity stiffness": relative(gravity_stiffness(q, p), pin.computeGeneralizedGravityDerivatives(model, data, q)),
-                "coriolis": relative(dyn.coriolis(q, qd, p), pin.computeCoriolisMatrix(model, data, q, qd) @ qd),
+                # relative to the size of its terms, m2 L1 rc2 |qd|^2 (the sum itself vanishes at q2 = 0)
+                "coriolis": float(
+                    np.abs(dyn.coriolis(q, qd, p) - pin.computeCoriolisMatrix(model, data, q, qd) @ qd).max()
+                    / (p.m2 * p.L1 * p.rc2 * np.max(qd**2))
+                ),
                 "inverse dynamics (RNEA)": relative(
                     dyn.inverse_dynamics(q, qd, qdd, p), pin.rnea(model, data, q, qd, qdd) + p.friction * qd
                 ),
@@ -373,6 +377,8 @@ def test_control_period_map_matches_loop_spectral_radius(case):
         assert np.abs(reduced[2:, :2]).max() < 1e-11
         rho = np.abs(np.linalg.eigvals(reduced[2:, 2:])).max()
         expected = loop_spectral_radius(q, gains, COURSE, dt=dt, hold=hold, gravity_compensation=feedforward)
+        # c2d's zero-order hold is the exact matrix exponential, twolink (like its simulator) steps RK4:
+        # the difference is RK4's truncation error, 2e-13 at dt = 1 ms and 3e-12 at 2 ms (with RK4 in place of c2d, 1e-14)
         assert abs(rho - expected) < 1e-11, (q, rho, expected)
     if case == 0:  # the report's gains at q2 = 45 deg (NOTES: 1.103); a torque refreshed every step is another loop
         q = np.radians([-15.0, 45.0])

@@ -12,6 +12,7 @@ import yaml
 
 ROOT = Path(__file__).resolve().parents[1]
 CONDA_ONLY = {"python", "pip", "nodejs"}
+CONDA_TO_PIP = {"pinocchio": "pin"}  # conda-forge names that differ from the PyPI ones
 
 
 def _name(req: str) -> str:
@@ -33,7 +34,7 @@ def test_environment_yml_and_pyproject_list_the_same_packages():
         if isinstance(dep, dict):
             names |= {_name(d) for d in dep["pip"]}
         else:
-            names.add(_name(dep))
+            names.add(CONDA_TO_PIP.get(_name(dep), _name(dep)))
     assert names - CONDA_ONLY == pyproject_deps()
 
 
