@@ -295,6 +295,13 @@ def test_mujoco_joint_pid_loop_matches_simulate(gains, feedforward, dt, tol_qd):
     assert np.abs(res.qd - res.qd_ref)[q.shape[0] // 2 :].max() < 0.2  # a loop that tracks, not one that has run away
 
 
+def test_mujoco_loop_tells_the_schedule_apart():
+    """The comparison above can fail: the same loop with the torque refreshed every 1 ms (no hold) is another run."""
+    q, _, _ = mujoco_joint_pid(COURSE, GAINS_WITH_D, True, (-0.2, 1.2), 1.0, 1e-3, 1e-3)
+    res = simulate((-0.2, 1.2), 1.0, controller=JointPID(GAINS_WITH_D), reference=reference, params=COURSE)
+    assert np.abs(q - res.q).max() > 1e-4
+
+
 # --------------------------------------------------------------------------------------------
 # python-control: the sampled loop's period map
 # --------------------------------------------------------------------------------------------
