@@ -29,7 +29,6 @@ import subprocess
 import sys
 from pathlib import Path
 
-import numpy as np
 import pytest
 
 from tests.kernels import no_figures_ipythondir
@@ -91,7 +90,10 @@ def test_the_environment_differs_where_it_can():
 def test_checked_outputs_are_the_same_in_another_fp_environment(tmp_path):
     env = other_fp_environment(tmp_path)
     probe = "import numpy, numba; print(numba.config.CPU_NAME)"
-    assert subprocess.run([sys.executable, "-c", probe], env=env, capture_output=True, text=True, check=True).stdout.strip() == "generic"
+    assert (
+        subprocess.run([sys.executable, "-c", probe], env=env, capture_output=True, text=True, check=True).stdout.strip()
+        == "generic"
+    )
     written = []
     for path in notebooks():
         part = checked_part(json.loads(path.read_text()))

@@ -15,16 +15,16 @@ import json
 import math
 import os
 import pickle
-from concurrent.futures import ProcessPoolExecutor
 from collections.abc import Mapping
+from concurrent.futures import ProcessPoolExecutor
 from dataclasses import replace
 from pathlib import Path
 
 import numpy as np
 
 from .._validate import params_or_default
-from ..errors import ParameterError
 from ..control import design_gains
+from ..errors import ParameterError
 from ..trajectory import TRAJECTORY_A
 from .protocol import as_strategy
 from .runner import BOOK_PROTOCOL, OUTCOMES, Protocol, run_avoidance
@@ -253,6 +253,7 @@ def within_runs(counts: Mapping, reference: Mapping, runs: int) -> str:
     -------
     str
         ``"all N counts within k runs of the reference"``, or which counts differ by more, with both values.
+        Keys are listed in the reference's order, then the new ones.
 
     Examples
     --------
@@ -267,7 +268,7 @@ def within_runs(counts: Mapping, reference: Mapping, runs: int) -> str:
     unit = "run" if runs == 1 else "runs"
     off = [(k, counts.get(k, 0), reference.get(k, 0)) for k in keys if abs(counts.get(k, 0) - reference.get(k, 0)) > runs]
     if not off:
-        return f"all {len(keys)} counts within {runs} {unit} of the reference"
+        return f"{'the count is' if len(keys) == 1 else f'all {len(keys)} counts'} within {runs} {unit} of the reference"
 
     def name(k):
         return " ".join(map(str, k)) if isinstance(k, tuple) else str(k)
