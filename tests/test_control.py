@@ -181,7 +181,7 @@ def test_find_ultimate_gain_interpolates_first_upward_crossing():
 
 def test_rule_table_matches_the_published_constants():
     Ku, Tu = 100.0, 0.1
-    expected = {  # (Kp, Ti, Td) from Ziegler & Nichols (1942) and Tyreus & Luyben (1992), see NOTES section 4
+    expected = {  # (Kp, Ti, Td) as tabulated (sources: the comment on TUNING_RULES), see NOTES section 4
         "ZN P": (50.0, math.inf, 0.0),
         "ZN PI": (45.0, Tu / 1.2, 0.0),
         "ZN PID": (60.0, Tu / 2, Tu / 8),

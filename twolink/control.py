@@ -326,6 +326,9 @@ def predicted_growth(Kp, J, hold: float) -> np.ndarray:
 # --------------------------------------------------------------------------------------------
 
 #: Tuning rules from (Ku, Tu): name -> (Kp/Ku, Ti/Tu, Td/Tu); ``inf`` Ti means no integral action.
+#: Sources (Chapter 2): the ZN P, PI and PID rows are Ziegler & Nichols (1942); "ZN no overshoot" is a later
+#: variant found only in secondary tuning tables, not in their paper; Tyreus-Luyben PI is Tyreus & Luyben
+#: (1992); the PID row is the usual tabulation of Luyben's (1996) PID extension (Kp = 0.46 Ku, Td = Tu / 2 pi).
 TUNING_RULES: dict[str, tuple[float, float, float]] = {
     "ZN P": (0.5, math.inf, 0.0),
     "ZN PI": (0.45, 1 / 1.2, 0.0),

@@ -296,9 +296,11 @@ def _period_maps(qq, G, ff, p: RobotParams, dt: float, n_sub: int, n_rk: int) ->
     K0 = np.broadcast_to(K1, (n, 10, 10)).copy()  # the first step of the period also computes the torque
     K0[:, 8:10, :] = 0.0
     diag = lambda v: v[:, :, None] * eye2  # noqa: E731
+    # the torque is K_P e + K_I (E + e_prev dt) + K_D (e - e_prev) / dt with the *updated* integral, written here
+    # in the state the step starts from: E and e_prev before this step's update (Chapter 2, eq. eq-held-torque)
     K0[:, 8:10, 2:4] = -diag(Kp + Kd / dt)
-    K0[:, 8:10, 4:6] = diag(Ki)  # from the updated E
-    K0[:, 8:10, 6:8] = diag(Ki * dt - Kd / dt)
+    K0[:, 8:10, 4:6] = diag(Ki)  # K_I E, E before the update
+    K0[:, 8:10, 6:8] = diag(Ki * dt - Kd / dt)  # the update's K_I e_prev dt, and the difference's -K_D e_prev / dt
     Pl = np.zeros((n, 10, 10))
     Pl[:, 0:4, 0:4], Pl[:, 0:4, 8:10] = Pz, Pu
     Pl[:, 4:10, 4:10] = np.eye(6)
