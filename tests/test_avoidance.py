@@ -5,6 +5,7 @@ from __future__ import annotations
 import ast
 import inspect
 import math
+from dataclasses import replace
 from pathlib import Path
 
 import numpy as np
@@ -186,6 +187,144 @@ def test_bad_strategies_are_refused():
         run_avoidance(FAR, strategy=object())
     with pytest.raises(StrategyError):
         evaluate(1, strategies=[object()], workers=1)
+
+
+@pytest.mark.parametrize("answer", [(math.inf, 0.0), (0.0, -math.inf), np.zeros(3), np.zeros((2, 2)), (1j, 0.0)])
+def test_non_finite_or_misshapen_velocities_are_clear_errors_with_the_time(answer):
+    with pytest.raises(StrategyError, match=r"(?s)strategy '_Bad'.*at t = 0 s") as info:
+        run_avoidance(FAR, strategy=_Bad(answer))
+    assert info.value.strategy == "_Bad" and info.value.time == 0.0
+
+
+def _with_max_speed(v, protocol=BOOK_PROTOCOL):
+    return replace(protocol, failsafe=replace(protocol.failsafe, max_speed=v))
+
+
+@pytest.mark.parametrize("protocol", [BOOK_PROTOCOL, REPORT_PROTOCOL], ids=["book", "report"])
+def test_a_huge_command_is_clamped_and_does_not_diverge(protocol):
+    res = run_avoidance(FAR, strategy=_Bad((1e6, 0.0)), protocol=protocol)  # the issue's case
+    assert res.outcome != "diverged" and np.isfinite(res.sim.q).all()
+    assert res.clamped == res.t.size - 1  # every period the strategy was asked: it always asks for 1e6 m/s
+    if protocol is BOOK_PROTOCOL:  # until the arm is stretched out: about the bound (the joint loop overshoots a little)
+        v = np.hypot(np.diff(res.x), np.diff(res.y)) / np.diff(res.t)
+        assert v[:20].max() < 1.5 * protocol.failsafe.max_speed
+    # the clamp is what saves it: with the bound out of the way the same strategy diverges at once (about 10 ms)
+    off = run_avoidance(FAR, strategy=_Bad((1e6, 0.0)), protocol=_with_max_speed(1e12, protocol))
+    assert off.outcome == "diverged" and off.sim.t[-1] <= 0.02
+
+
+def test_a_clamped_command_keeps_its_direction_and_the_bound_is_exact():
+    layer = av.FailsafeLayer(av.FailsafeOptions(max_speed=2.0))
+    assert layer.limit(0.3, -0.4) == (0.3, -0.4, False)
+    assert layer.limit(2.0, 0.0) == (2.0, 0.0, False)  # at the bound: unchanged
+    vx, vy, clamped = layer.limit(3.0, -4.0)
+    assert clamped and (vx, vy) == pytest.approx((1.2, -1.6), rel=1e-15)
+    vx, vy, clamped = layer.limit(1e308, 1e308)  # hypot overflows: scaled first
+    assert clamped and (vx, vy) == pytest.approx((math.sqrt(2.0), math.sqrt(2.0)), rel=1e-15)
+
+
+@settings(max_examples=200, deadline=None)
+@given(st.floats(-1e300, 1e300), st.floats(-1e300, 1e300), st.floats(1e-3, 1e3))
+def test_limit_never_exceeds_the_bound_and_never_changes_a_slower_command(vx, vy, m):
+    ox, oy, clamped = av.FailsafeLayer(av.FailsafeOptions(max_speed=m)).limit(vx, vy)
+    assert math.hypot(ox, oy) <= m * (1 + 1e-15)
+    assert clamped == (math.hypot(vx, vy) > m)
+    if not clamped:
+        assert (ox, oy) == (vx, vy)
+    else:  # the same direction
+        assert ox * vy == pytest.approx(oy * vx, abs=1e-12 * m * max(abs(vx), abs(vy))) and ox * vx + oy * vy > 0
+
+
+@pytest.mark.parametrize("v", [0.0, -1.0, math.nan, math.inf, True, "2"])
+def test_max_speed_must_be_a_finite_speed(v):
+    with pytest.raises(ParameterError, match="max_speed"):
+        av.FailsafeOptions(max_speed=v)
+
+
+def test_the_built_in_strategies_are_never_clamped():
+    for seed in (0, 7, 13):
+        circle, _ = random_obstacle(seed)
+        for strategy in ("replan", "reactive", Nominal()):
+            res = run_avoidance(circle, strategy=strategy, seed=seed, noise=0.001)
+            assert res.clamped == 0, (seed, strategy)
+
+
+def test_a_far_away_new_reference_is_clamped_and_a_non_finite_one_is_an_error():
+    class Jump:
+        def __init__(self, where):
+            self.where = where
+
+        def command(self, obs):
+            if obs.k == 10:
+                return NewReference(lambda t: (np.full((np.size(t), 2), self.where), np.zeros((np.size(t), 2))))
+            return obs.v_nominal
+
+    res = run_avoidance(FAR, strategy=Jump(1e300))  # eq. 29 toward it: a huge but finite command
+    assert res.outcome != "diverged" and res.clamped > 0
+    with pytest.raises(StrategyError, match=r"'Jump': the NewReference returned at t = 0.1 s"):
+        run_avoidance(FAR, strategy=Jump(math.nan))
+    with pytest.raises(StrategyError, match=r"'Jump'.*non-finite"):
+        run_avoidance(
+            FAR, strategy=Jump(1.7e308)
+        )  # finite, but eq. 29 overflows (the reference's error times Kp, or its integral)
+
+
+class _Boom:
+    """A strategy with a bug that shows at t = 0.5 s."""
+
+    name = "boom"
+
+    def command(self, obs):
+        if obs.t >= 0.5:
+            return 1 / 0
+        return obs.v_nominal
+
+
+def test_an_exception_in_a_strategy_is_a_strategy_error_with_name_time_and_observation():
+    with pytest.raises(StrategyError) as info:
+        run_avoidance(FAR, strategy=_Boom())
+    err = info.value
+    assert isinstance(err.__cause__, ZeroDivisionError)
+    msg = str(err)
+    assert "'boom' (_Boom)" in msg and "ZeroDivisionError" in msg and "division by zero" in msg
+    assert "at t = 0.5 s (period k = 50)" in msg and "q = (" in msg and "v_nominal = (" in msg and "d = None m" in msg
+    assert err.strategy == "boom" and err.time == pytest.approx(0.5)
+    assert isinstance(err, ParameterError)  # a twolink error: score_strategy and the notebooks catch it
+
+
+def test_an_exception_in_reset_is_a_strategy_error_too():
+    class BadReset(Nominal):
+        def reset(self, setup):
+            raise KeyError("state")
+
+        def __repr__(self):
+            return "BadReset(level=3)"
+
+    with pytest.raises(StrategyError, match=r"'nominal' \(BadReset\) = BadReset\(level=3\) raised KeyError in reset") as info:
+        run_avoidance(FAR, strategy=BadReset())
+    assert isinstance(info.value.__cause__, KeyError)
+
+
+def test_strategy_errors_survive_pickling_with_their_attributes():
+    import pickle
+
+    err = pickle.loads(pickle.dumps(StrategyError("boom at t = 0.5 s", "boom", 0.5)))
+    assert (str(err), err.strategy, err.time) == ("boom at t = 0.5 s", "boom", 0.5)
+
+
+@pytest.mark.parametrize("gamma", [0.0, -1.0, math.nan, math.inf, "fast"])
+def test_a_bad_joint_barrier_is_refused(gamma):
+    class Barrier(Nominal):
+        joint_barrier = gamma
+
+    with pytest.raises(StrategyError, match="joint_barrier"):
+        run_avoidance(FAR, strategy=Barrier())
+
+
+@pytest.mark.parametrize("n", [-1, 0, 2.5, 2.0, True, "3", None])
+def test_evaluate_refuses_a_number_of_obstacles_that_is_not_a_positive_integer(n):
+    with pytest.raises(ParameterError, match=r"n \(the number of obstacles\) must be an integer >= 1"):
+        evaluate(n, workers=1)
 
 
 def test_a_plain_class_with_only_command_works_and_sees_the_observation():

@@ -17,7 +17,7 @@ from twolink.control import JointPID, PIDGains, gravity_compensation
 from twolink.dynamics import energy, forward_dynamics, gravity
 from twolink.errors import ParameterError, ShapeError
 from twolink.sim import JointLoop, simulate
-from twolink.trajectory import JOINT_TRAJECTORY
+from twolink.trajectory import JOINT_TRAJECTORY, TRAJECTORY_A
 
 NO_FRICTION = replace(RobotParams(), friction=0.0)
 
@@ -280,3 +280,80 @@ def test_python_controller_divergence_and_loop_api():
             loop.step_period(0.5, 0.0)
     part = loop.result()
     assert loop.diverged and 1 < part.t.size < 2001 and not np.isfinite(part.qd[-1]).all() or np.abs(part.qd[-1]).max() >= 1e4
+
+
+# ---------------------------------------------------------------------------------- runs too long for memory
+
+
+class _LongPath:
+    """Trajectory A's shape with a t_end of 1e9 s (a path is anything callable with a t_end)."""
+
+    t_end = 1e9
+
+    def __call__(self, t):
+        return TRAJECTORY_A(np.minimum(t, TRAJECTORY_A.t_end))
+
+
+def _too_long_runs():
+    from twolink.avoidance import Circle, run_avoidance
+    from twolink.batch import batch_simulate, ku_sweep, pulse_reference, step_experiment
+    from twolink.control import REPORT_GAINS_WITH_G
+    from twolink.sweep import sweep_gains
+    from twolink.taskspace import REPORT_TASK_GAINS_WITH_G, prepare_task_loop, run_task_space
+
+    pid = JointPID(REPORT_GAINS_WITH_G)
+    return {
+        "simulate": lambda: simulate((0.0, 0.0), t_end=1e9),
+        "simulate with a reference": lambda: simulate((0.0, 0.0), t_end=1e9, controller=pid, reference=JOINT_TRAJECTORY),
+        "JointLoop at a tiny dt": lambda: JointLoop(pid, (0.0, 0.0), t_end=1.0, dt=1e-12),
+        "prepare_task_loop": lambda: prepare_task_loop(TRAJECTORY_A, pid, t_end=1e9),
+        "run_task_space": lambda: run_task_space(TRAJECTORY_A, pid, REPORT_TASK_GAINS_WITH_G, t_end=1e9),
+        "sweep_gains": lambda: sweep_gains(TRAJECTORY_A, pid, [0.0, 1.0], [0.0], t_end=1e9),
+        "run_avoidance": lambda: run_avoidance(Circle(5.0, 5.0, 0.1), path=_LongPath()),
+        "batch_simulate, many runs": lambda: batch_simulate(np.zeros((1000, 3, 2)), (0.0, 0.0), np.zeros((10_000, 2))),
+        "pulse_reference": lambda: pulse_reference(10**11, 1, 0.01, 0.01),
+        "step_experiment": lambda: step_experiment(177.0, t_end=1e9),
+        "ku_sweep": lambda: ku_sweep(np.linspace(300, 400, 51), t_end=1e9),
+    }
+
+
+@pytest.mark.parametrize("name", list(_too_long_runs()))
+def test_a_run_too_long_for_memory_is_refused_before_allocating(name):
+    import time
+    import tracemalloc
+
+    from twolink.errors import RunTooLong
+    from twolink.sim import MAX_SAMPLES
+
+    run = _too_long_runs()[name]
+    with pytest.raises(RunTooLong):
+        run()  # once before measuring: lazy imports and compiled kernels load on the first call
+    tracemalloc.start()
+    t0 = time.perf_counter()
+    try:
+        with pytest.raises(RunTooLong, match=r"the limit is twolink.sim.MAX_SAMPLES = 5e\+06 samples") as info:
+            run()
+        seconds, peak = time.perf_counter() - t0, tracemalloc.get_traced_memory()[1]
+    finally:
+        tracemalloc.stop()
+    assert info.value.samples > info.value.limit == MAX_SAMPLES
+    assert isinstance(info.value, ParameterError)
+    assert seconds < 1.0 and peak < 20e6, (seconds, peak)  # refused at once, nothing big allocated
+
+
+def test_the_issue_case_names_what_was_asked():
+    from twolink.errors import RunTooLong
+
+    with pytest.raises(RunTooLong, match=r"t_end = 1e\+09 s at dt = 0.001 s is 1e\+12 samples \(about 250 TB\)"):
+        simulate((0.0, 0.0), t_end=1e9)
+
+
+def test_the_sample_limit_is_exact_and_leaves_the_book_a_big_margin():
+    from twolink.errors import RunTooLong
+    from twolink.sim import MAX_SAMPLES, check_samples
+
+    check_samples(MAX_SAMPLES, "at the limit")
+    with pytest.raises(RunTooLong):
+        check_samples(MAX_SAMPLES + 1, "one more")
+    # the book's largest: Chapter 2's 400-gain ku_sweep (201 samples each), its longest single run 10 s at 1 ms
+    assert MAX_SAMPLES >= 50 * 400 * 201 and MAX_SAMPLES >= 100 * 10_001

@@ -40,7 +40,7 @@ from .control import (
 )
 from .errors import ParameterError, ShapeError
 from .params import RobotParams
-from .sim import JointLoop, SimResult, steps_per_period
+from .sim import JointLoop, SimResult, check_samples, steps_per_period
 
 __all__ = [
     "BatchResult",
@@ -164,6 +164,7 @@ def batch_simulate(
     if len(lock) != 2:
         raise ParameterError(f"lock must be a pair of bools, got {lock!r}")
     N = ref.shape[0] * n_sub
+    check_samples(n * (N + 1), f"{n} run(s) of {ref.shape[0]} robot periods at dt = {dt:g} s")
     out_q, out_qd = np.full((n, N + 1, 2), np.nan), np.full((n, N + 1, 2), np.nan)
     out_tau = np.full((n, N + 1, 2), np.nan)
     status = np.empty(n, dtype=np.int64)
@@ -228,6 +229,7 @@ def pulse_reference(n_periods: int, joint: int, size: float, hold: float) -> np.
     _check_joint(joint, "free")
     if not (isinstance(n_periods, (int, np.integer)) and n_periods >= 1):
         raise ParameterError(f"n_periods must be an integer >= 1, got {n_periods!r}")
+    check_samples(int(n_periods), f"n_periods = {n_periods}")
     ref = np.zeros((int(n_periods), 2))
     ref[0, joint - 1] = size / hold
     return ref
@@ -308,6 +310,9 @@ def step_experiment(
     g, ff = step_controller(joint, Kp, Ki, Kd)
     lock = (False, other == "locked") if joint == 1 else (other == "locked", False)
     pid = JointPID(PIDGains(Kp=tuple(g[0]), Ki=tuple(g[1]), Kd=tuple(g[2])), gravity_compensation=True)
+    if not (isinstance(t_end, (int, float, np.floating)) and math.isfinite(t_end) and t_end > 0):
+        raise ParameterError(f"t_end must be a finite time > 0 s, got {t_end!r}")
+    steps_per_period(dt, hold)  # checks dt and hold before t_end / hold
     n_periods = max(1, math.ceil(t_end / hold - 1e-9))  # whole robot periods covering t_end
     loop = JointLoop(pid, q0, t_end=n_periods * hold, params=params, dt=dt, hold=hold, lock=lock)
     ref = pulse_reference(loop.n_periods, joint, math.radians(size_deg), hold)
@@ -424,7 +429,10 @@ def ku_sweep(
     if kp.ndim != 1 or kp.size < 2 or np.any(np.diff(kp) <= 0) or np.any(kp < 0):
         raise ParameterError("kp must be a strictly increasing 1-D array of >= 2 gains >= 0")
     n_sub = steps_per_period(dt, hold)
+    if t_end is not None and not (isinstance(t_end, (int, float, np.floating)) and math.isfinite(t_end) and t_end > 0):
+        raise ParameterError(f"t_end must be a finite time > 0 s, got {t_end!r}")
     n_periods = 20 if t_end is None else round(t_end / hold)
+    check_samples(kp.size * (n_periods * n_sub + 1), f"{kp.size} runs of t_end = {n_periods * hold:g} s at dt = {dt:g} s")
     j = joint - 1
     G = np.zeros((kp.size, 3, 2))
     G[:, 0, j] = kp

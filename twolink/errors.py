@@ -6,7 +6,15 @@ was wrong and what is allowed, so a notebook never carries a NaN forward silentl
 
 from __future__ import annotations
 
-__all__ = ["TwolinkError", "ParameterError", "UnreachableError", "ShapeError", "SimulationDiverged"]
+__all__ = [
+    "TwolinkError",
+    "ParameterError",
+    "UnreachableError",
+    "ShapeError",
+    "SimulationDiverged",
+    "RunTooLong",
+    "StrategyError",
+]
 
 
 class TwolinkError(ValueError):
@@ -19,6 +27,26 @@ class ParameterError(TwolinkError):
 
 class ShapeError(TwolinkError):
     """An array argument has the wrong shape or contains non-finite values."""
+
+
+class RunTooLong(ParameterError):
+    """A run would need more samples than :data:`twolink.sim.MAX_SAMPLES` (raised before anything is allocated).
+
+    Attributes
+    ----------
+    samples : int
+        Samples the run asked for (controller steps, over all runs of a batch).
+    limit : int
+        The limit, :data:`twolink.sim.MAX_SAMPLES`.
+    """
+
+    def __init__(self, message: str, samples: int = 0, limit: int = 0):
+        super().__init__(message)
+        self.samples = samples
+        self.limit = limit
+
+    def __reduce__(self):  # keep the attributes through pickling (worker processes)
+        return type(self), (str(self), self.samples, self.limit)
 
 
 class UnreachableError(TwolinkError):
@@ -50,3 +78,26 @@ class SimulationDiverged(TwolinkError):
     def __init__(self, message: str, time: float):
         super().__init__(message)
         self.time = time
+
+
+class StrategyError(ParameterError):
+    """An avoidance strategy is not usable, returned what the protocol does not allow, or raised.
+
+    When the strategy's own code raised, the error names the strategy, the time and the
+    observation, and its ``__cause__`` is the original exception.
+
+    Attributes
+    ----------
+    strategy : str or None
+        The strategy's name, where known.
+    time : float
+        Simulation time (s) of the failing call (nan when not in a run).
+    """
+
+    def __init__(self, message: str, strategy: str | None = None, time: float = float("nan")):
+        super().__init__(message)
+        self.strategy = strategy
+        self.time = time
+
+    def __reduce__(self):
+        return type(self), (str(self), self.strategy, self.time)

@@ -30,11 +30,72 @@ import numpy as np
 from . import _core
 from ._validate import pair_array, params_or_default
 from .control import JointPID, zero_torque
-from .errors import ParameterError, ShapeError, SimulationDiverged
+from .errors import ParameterError, RunTooLong, ShapeError, SimulationDiverged
 from .kinematics import fk
 from .params import RobotParams
 
-__all__ = ["JointController", "SimResult", "JointLoop", "simulate", "steps_per_period", "sample_reference"]
+__all__ = [
+    "JointController",
+    "SimResult",
+    "JointLoop",
+    "simulate",
+    "steps_per_period",
+    "sample_reference",
+    "MAX_SAMPLES",
+    "check_samples",
+]
+
+#: The most samples (controller steps, summed over the runs of a batch) a run may ask for: 5e6, i.e.
+#: 5000 s at the default dt = 1 ms. A run keeps about 0.1 kB per sample and needs about 0.25 kB at
+#: its peak (q, qd, tau, x, y, t and the references, while the result is built), so about 1.2 GB at
+#: the limit; the book's largest run (Chapter 2's 400-gain sweep) has 8e4 samples, its longest single
+#: run 1e4. Longer runs are refused before anything is allocated (:class:`~twolink.errors.RunTooLong`).
+MAX_SAMPLES = 5_000_000
+
+_BYTES_PER_SAMPLE = 250  # the peak above, for the message
+
+
+def check_samples(samples: int, asked: str) -> None:
+    """Refuse a run of more than :data:`MAX_SAMPLES` samples before it allocates them.
+
+    Parameters
+    ----------
+    samples : int
+        Samples the run would keep (controller steps, summed over the runs of a batch).
+    asked : str
+        What was asked, for the message (e.g. ``"t_end = 1e+09 s at dt = 0.001 s"``).
+
+    Raises
+    ------
+    RunTooLong
+        If ``samples > MAX_SAMPLES``.
+
+    Examples
+    --------
+    >>> check_samples(5001, "t_end = 5 s at dt = 0.001 s")  # fine
+    >>> try:
+    ...     check_samples(10**12, "t_end = 1e+09 s at dt = 0.001 s")
+    ... except RunTooLong as exc:
+    ...     print(exc)
+    t_end = 1e+09 s at dt = 0.001 s is 1e+12 samples (about 250 TB);
+    the limit is twolink.sim.MAX_SAMPLES = 5e+06 samples (about 1.2 GB): shorten the run or lengthen dt
+    """
+    if samples > MAX_SAMPLES:
+        raise RunTooLong(
+            f"{asked} is {samples:.3g} samples (about {_size(samples * _BYTES_PER_SAMPLE)}); the limit is "
+            f"twolink.sim.MAX_SAMPLES = {MAX_SAMPLES:.3g} samples (about {_size(MAX_SAMPLES * _BYTES_PER_SAMPLE)}): "
+            "shorten the run or lengthen dt",
+            samples=int(samples),
+            limit=MAX_SAMPLES,
+        )
+
+
+def _size(nbytes: float) -> str:
+    """``nbytes`` in kB, MB, GB, TB, ... (powers of 1000), two or three significant digits."""
+    for unit in ("B", "kB", "MB", "GB", "TB", "PB"):
+        if nbytes < 999.5 or unit == "PB":
+            return f"{nbytes:.2g} {unit}" if nbytes < 99.5 else f"{nbytes:.0f} {unit}"
+        nbytes /= 1000
 
 
 @runtime_checkable
@@ -214,6 +275,12 @@ class JointLoop:
     rk_substeps : int
         RK4 steps per controller period.
 
+    Raises
+    ------
+    RunTooLong
+        If the run has more than :data:`MAX_SAMPLES` controller steps (``t_end / dt``): the loop
+        keeps every step, so a longer run is refused before its arrays are allocated.
+
     Examples
     --------
     >>> from twolink.control import JointPID, PIDGains
@@ -258,6 +325,7 @@ class JointLoop:
             raise ParameterError(f"t_end ({t_end:g} s) must be a whole number of robot periods ({hold:g} s)")
         if not (isinstance(rk_substeps, (int, np.integer)) and rk_substeps >= 1):
             raise ParameterError(f"rk_substeps must be an integer >= 1, got {rk_substeps!r}")
+        check_samples(n_periods * self.n_sub + 1, f"t_end = {t_end:g} s at dt = {dt:g} s")
         lock = tuple(bool(v) for v in lock)
         if len(lock) != 2:
             raise ParameterError(f"lock must be a pair of bools, got {lock!r}")
@@ -571,6 +639,9 @@ def simulate(
     ------
     SimulationDiverged
         If the state becomes non-finite or a joint spins faster than 1e4 rad/s.
+    RunTooLong
+        If the run has more than :data:`MAX_SAMPLES` controller steps (``t_end / dt``), before
+        anything is allocated.
 
     Examples
     --------

@@ -20,6 +20,7 @@ import numpy as np
 
 from .._validate import params_or_default
 from ..control import design_gains
+from ..errors import ParameterError
 from ..trajectory import TRAJECTORY_A
 from .protocol import as_strategy
 from .runner import BOOK_PROTOCOL, OUTCOMES, Protocol, run_avoidance
@@ -121,6 +122,7 @@ def evaluate(
     Parameters
     ----------
     n : int
+        Number of obstacles, >= 1.
     strategies : sequence of str or strategy objects
         ``"replan"``, ``"reactive"``, or objects with ``command(obs)`` (their optional ``reset``
         is called before every run).
@@ -146,6 +148,13 @@ def evaluate(
         min_clearance, min_tip_distance, nominal_clearance (of the undisturbed arm), t_goal
         and the obstacle (x, y, r).
 
+    Raises
+    ------
+    ParameterError
+        If ``n`` is not an integer >= 1.
+    StrategyError
+        If a strategy is not usable, answers what the protocol does not allow, or raises.
+
     Examples
     --------
     >>> import tempfile
@@ -157,6 +166,8 @@ def evaluate(
     [('avoidable', 'replan', 'reached'), ('avoidable', 'reactive', 'reached'),
      ('clear', 'replan', 'reached'), ('clear', 'reactive', 'reached')]
     """
+    if not (isinstance(n, (int, np.integer)) and not isinstance(n, bool) and n >= 1):
+        raise ParameterError(f"n (the number of obstacles) must be an integer >= 1, got {n!r}")
     p = params_or_default(params)
     strategies = tuple(strategies)
     for s in strategies:

@@ -10,6 +10,11 @@ Each robot period, before the strategy is asked, :meth:`FailsafeLayer.check` che
   (:class:`~twolink.avoidance.estimate.Estimate`).
 
 A stop holds the arm where it is (zero velocity reference; the joint PID holds it) to the end.
+
+After the strategy has answered, :meth:`FailsafeLayer.limit` bounds the task velocity the arm is
+commanded: a command faster than ``max_speed`` is scaled down to that speed (same direction), so
+no answer of a strategy (nor a far-away :class:`~twolink.avoidance.protocol.NewReference`) can
+make the joint loop diverge; the result counts those periods (``clamped``).
 """
 
 from __future__ import annotations
@@ -41,23 +46,35 @@ class FailsafeOptions:
         Distance (m) either link keeps from the obstacle estimate.
     links : bool
         Watch the links (False: the report's end-effector-only fail-safe).
+    max_speed : float
+        Fastest end-effector velocity (m/s) the arm is commanded: a faster command of the
+        strategy (or of the task-space PI on its new reference) is scaled down to this speed, in
+        the same direction. The default, 2 m/s, is about five times the nominal path's top speed and
+        more than twice the fastest command of the built-in strategies in the book's runs
+        (0.88 m/s; Chapter 5's potential field: 1.44 m/s), so it changes none of them.
 
     Examples
     --------
     >>> FailsafeOptions().d_stop, FailsafeOptions(brake_time=0.0, links=False).links
     (0.005, False)
+    >>> FailsafeOptions().max_speed
+    2.0
     """
 
     d_stop: float = 0.005
     brake_time: float = 0.06
     link_margin: float = 0.01
     links: bool = True
+    max_speed: float = 2.0
 
     def __post_init__(self) -> None:
         for name in ("d_stop", "brake_time", "link_margin"):
             v = getattr(self, name)
             if not (isinstance(v, (int, float)) and math.isfinite(v) and v >= 0):
                 raise ParameterError(f"FailsafeOptions.{name} must be a finite number >= 0, got {v!r}")
+        v = self.max_speed
+        if not (isinstance(v, (int, float)) and not isinstance(v, bool) and math.isfinite(v) and v > 0):
+            raise ParameterError(f"FailsafeOptions.max_speed must be a finite speed > 0 (m/s), got {v!r}")
 
 
 def _seg_dist(px, py, ax, ay, bx, by) -> float:
@@ -164,3 +181,30 @@ class FailsafeLayer:
             return None
         closing = prev is not None and clr < arm_clearance_at(*prev, est) - 1e-9
         return "link clearance" if closing else None
+
+    def limit(self, vx: float, vy: float) -> tuple[float, float, bool]:
+        """The commanded task velocity bounded to ``max_speed``: ``(vx, vy, clamped)``.
+
+        A command no faster than ``max_speed`` comes back unchanged (the same floats); a faster
+        one is scaled down to ``max_speed`` in the same direction.
+
+        Parameters
+        ----------
+        vx, vy : float
+            The command (m/s), finite.
+
+        Examples
+        --------
+        >>> layer = FailsafeLayer(FailsafeOptions(max_speed=2.0))
+        >>> layer.limit(0.3, -0.4)
+        (0.3, -0.4, False)
+        >>> layer.limit(1e6, 0.0)
+        (2.0, 0.0, True)
+        """
+        m = self.options.max_speed
+        if math.hypot(vx, vy) <= m:
+            return vx, vy, False
+        a = max(abs(vx), abs(vy))  # scale first: hypot of two huge floats overflows
+        ux, uy = vx / a, vy / a
+        s = math.hypot(ux, uy)
+        return m * ux / s, m * uy / s, True

@@ -9,6 +9,12 @@ fail-safe has stopped the arm, asks ``strategy.command(obs)``. The answer is one
 * :class:`NewReference` ``(reference)``: follow this task-space reference from now on (the
   task-space PI's command for it is applied this period).
 
+The fail-safe layer bounds the commanded speed (``FailsafeOptions.max_speed``, 2 m/s): a faster
+velocity is scaled down to it and counted in the result's ``clamped``. A non-finite or malformed
+answer, and any exception the strategy raises, stop the run with a
+:class:`~twolink.errors.StrategyError` that names the strategy and the time (for an exception:
+also the observation, and the original exception as its ``__cause__``).
+
 Optional members, read if present: ``name`` (str, for tables), ``reset(setup)`` (called with the
 :class:`Setup` at the start of every run: clear any state there), and ``joint_barrier`` (a rate
 :math:`\\gamma` in 1/s: the runner then lets the joints approach their limits no faster than
@@ -22,14 +28,10 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..errors import ParameterError
+from ..errors import StrategyError
 from ..params import RobotParams
 
 __all__ = ["Setup", "Observation", "Stop", "NewReference", "Nominal", "StrategyError", "as_strategy", "strategy_name"]
-
-
-class StrategyError(ParameterError):
-    """A strategy is not usable (no ``command`` method) or returned something the protocol does not allow."""
 
 
 @dataclass(frozen=True)
@@ -238,7 +240,7 @@ def as_strategy(strategy, protocol):
     >>> as_strategy(42, BOOK_PROTOCOL)
     Traceback (most recent call last):
     ...
-    twolink.avoidance.protocol.StrategyError: strategy must be 'replan', 'reactive' or an object with a method command(obs); got int
+    twolink.errors.StrategyError: strategy must be 'replan', 'reactive' or an object with a method command(obs); got int
     """
     if isinstance(strategy, str):
         from .reactive import Reactive
@@ -256,16 +258,25 @@ def as_strategy(strategy, protocol):
     return strategy
 
 
-def velocity_of(answer, name: str) -> tuple[float, float]:
-    """Check that a strategy's answer is a finite task velocity ``(vx, vy)``; return it as floats."""
+def velocity_of(answer, name: str, t: float = math.nan) -> tuple[float, float]:
+    """Check that a strategy's answer is a finite task velocity ``(vx, vy)``; return it as floats.
+
+    Raises
+    ------
+    StrategyError
+        If it is not a pair of numbers, or not finite (at time ``t``, s).
+    """
+    at = "" if math.isnan(t) else f" at t = {t:.4g} s"
     try:
         vx, vy = answer
         vx, vy = float(vx), float(vy)
     except (TypeError, ValueError):
         raise StrategyError(
             f"strategy {name!r}: command(obs) must return (vx, vy) in m/s, Stop(reason) or NewReference(reference); "
-            f"got {type(answer).__name__} {answer!r:.60}"
+            f"got {type(answer).__name__} {answer!r:.60}{at}",
+            name,
+            t,
         ) from None
     if not (math.isfinite(vx) and math.isfinite(vy)):
-        raise StrategyError(f"strategy {name!r}: command(obs) returned a non-finite velocity ({vx!r}, {vy!r})")
+        raise StrategyError(f"strategy {name!r}: command(obs) returned a non-finite velocity ({vx!r}, {vy!r}){at}", name, t)
     return vx, vy

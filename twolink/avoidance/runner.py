@@ -1,8 +1,10 @@
 """The runner: one Task 5 run of any strategy around a hidden circle, on any task-space path.
 
 Every robot period (10 ms) :func:`run_avoidance` senses, maps and estimates, asks the fail-safes,
-then the strategy, and turns the answer into the joint velocity reference of the joint PID
-(eq. 29's command, damped least squares). The options are grouped per concern in a
+then the strategy, bounds the commanded speed, and turns the answer into the joint velocity
+reference of the joint PID (eq. 29's command, damped least squares). An exception raised by the
+strategy comes back as a :class:`~twolink.errors.StrategyError` that names the strategy, the time
+and the observation. The options are grouped per concern in a
 :class:`Protocol`; :data:`BOOK_PROTOCOL` is the book's, :data:`REPORT_PROTOCOL` the report's.
 """
 
@@ -17,7 +19,7 @@ from .. import _core
 from .._validate import params_or_default
 from ..control import REPORT_GAINS_WITH_G, JointPID, PIDGains, design_gains
 from ..conversion import DampingRule, damping_mode
-from ..errors import ParameterError, SimulationDiverged
+from ..errors import ParameterError, SimulationDiverged, StrategyError, TwolinkError
 from ..geometry import Circle, CircleFit, dead_zone_radius
 from ..params import RobotParams
 from ..sim import JointLoop, SimResult, sample_reference
@@ -165,12 +167,15 @@ class AvoidanceResult:
     circle : Circle
     strategy : str
     sim : SimResult at 1 ms
+    clamped : int
+        Robot periods in which the command was faster than ``protocol.failsafe.max_speed`` and was
+        scaled down to it (0 for every run of the built-in strategies).
 
     Examples
     --------
     >>> res = run_avoidance(Circle(5.0, 5.0, 0.1))
-    >>> res.t.shape, res.outcome, res.stop_reason
-    ((601,), 'reached', None)
+    >>> res.t.shape, res.outcome, res.stop_reason, res.clamped
+    ((601,), 'reached', None, 0)
     """
 
     t: np.ndarray
@@ -197,6 +202,7 @@ class AvoidanceResult:
     circle: Circle
     strategy: str
     sim: SimResult = field(repr=False)
+    clamped: int = 0
 
 
 class _Episode:
@@ -208,6 +214,7 @@ class _Episode:
         if not (isinstance(t_path, (int, float)) and math.isfinite(t_path) and t_path > 0):
             raise ParameterError(f"path must be a reference with a finite t_end > 0 (e.g. a CubicTrajectory), got {path!r:.80}")
         self.p, self.c, self.sensor, self.name = p, c, sensor, strategy_name(strategy)
+        self.failsafe, self.clamped = FailsafeLayer(protocol.failsafe), 0
         gains = c.joint_gains if c.joint_gains is not None else design_gains(p)
         t_end = round((t_path + c.settle) / 0.01) * 0.01
         q0, sample = _sampled(path, p)
@@ -224,6 +231,10 @@ class _Episode:
         self.stop_reason = self.t_stop = self.detour = None
         self.diverged = self.finished = False
         gamma = getattr(strategy, "joint_barrier", None)
+        if gamma is not None and not (isinstance(gamma, (int, float)) and not isinstance(gamma, bool) and 0 < gamma < math.inf):
+            raise StrategyError(
+                f"strategy {self.name!r}: joint_barrier must be None or a finite rate > 0 (1/s), got {gamma!r}", self.name
+            )
         lim = p.limits.tolist()
         self.barrier = (
             None if gamma is None else (float(gamma), lim[0][0] + 0.01, lim[1][0] + 0.01, lim[0][1] - 0.01, lim[1][1] - 0.01)
@@ -271,13 +282,27 @@ class _Episode:
             return self.hold(str(answer.reason), obs)
         if isinstance(answer, NewReference):
             k = self.k
-            self.ref_pos[k:], self.ref_vel[k:] = sample_reference(answer.reference, self.tk[k:])
+            try:
+                self.ref_pos[k:], self.ref_vel[k:] = sample_reference(answer.reference, self.tk[k:])
+            except TwolinkError as exc:
+                raise StrategyError(
+                    f"strategy {self.name!r}: the NewReference returned at t = {obs.t:.4g} s: {exc}", self.name, obs.t
+                ) from exc
             self.ref_rows, self.row0 = self._rows(k), k
             self.reference, self.detour = answer.reference, answer.detour
             vx, vy, ix, iy = self._pi(obs.x, obs.y)  # the new reference's eq. 29 command
+            if not (math.isfinite(vx) and math.isfinite(vy)):
+                raise StrategyError(
+                    f"strategy {self.name!r}: the NewReference returned at t = {obs.t:.4g} s gives a non-finite command "
+                    f"({vx!r}, {vy!r}) m/s (a reference too far away)",
+                    self.name,
+                    obs.t,
+                )
         else:  # observe's eq. 29 step (same reference, same state): commit its integral
             _, _, ix, iy = self.pi
-            vx, vy = velocity_of(answer, self.name)
+            vx, vy = velocity_of(answer, self.name, obs.t)
+        vx, vy, clamped = self.failsafe.limit(vx, vy)  # no faster than max_speed
+        self.clamped += clamped
         self.ix, self.iy = ix, iy
         j00, j01, j10, j11 = obs.jacobian
         r1, r2, _, _, _ = _core.task_to_joint(j00, j01, j10, j11, vx, vy, self.mode, self.da, self.db)
@@ -397,15 +422,49 @@ def run_avoidance(
     p = params_or_default(params)
     strat = as_strategy(strategy, protocol)
     sensor = Sensor(circle, range=sensor_range, noise=noise, seed=seed)
-    run, failsafe = _Episode(p, path, protocol, sensor, strat), FailsafeLayer(protocol.failsafe)
+    run = _Episode(p, path, protocol, sensor, strat)
+    check = run.failsafe.check
     if callable(getattr(strat, "reset", None)):
-        strat.reset(run.setup)
+        try:
+            strat.reset(run.setup)
+        except Exception as exc:
+            raise _raised(strat, "reset(setup)", None, exc) from exc
     while not run.finished:
         obs = run.observe()  # sense, map, estimate, nominal command
-        reason = failsafe.check(obs)
-        answer = Stop(reason) if reason is not None else strat.command(obs)
-        run.act(answer, obs)  # stop, new reference, or one period at a task velocity
+        reason = check(obs)
+        if reason is not None:
+            answer = Stop(reason)
+        else:
+            try:
+                answer = strat.command(obs)
+            except Exception as exc:
+                raise _raised(strat, "command(obs)", obs, exc) from exc
+        run.act(answer, obs)  # stop, new reference, or one period at a task velocity (at most max_speed)
     return _result(run, circle, strat)
+
+
+def _raised(strat, call: str, obs: Observation | None, exc: Exception) -> StrategyError:
+    """The :class:`StrategyError` for an exception the strategy raised in ``call``: who, when, what it saw."""
+    name, cls = strategy_name(strat), type(strat)
+    who = f"{name!r} ({cls.__name__})" if name != cls.__name__ else repr(name)
+    if cls.__repr__ is not object.__repr__:
+        text = repr(strat)
+        who += f" = {text if len(text) <= 120 else text[:117] + '...'}"
+    if obs is None:
+        return StrategyError(f"strategy {who} raised {type(exc).__name__} in {call} before the run: {exc}", name, 0.0)
+    f = lambda v: "None" if v is None else f"{v:.6g}"  # noqa: E731
+    pair = lambda a: f"({a[0]:.6g}, {a[1]:.6g})"  # noqa: E731
+    seen = (
+        f"q = {pair(obs.q)} rad, qd = {pair(obs.qd)} rad/s, (x, y) = {pair((obs.x, obs.y))} m, speed = {obs.speed:.6g} m/s, "
+        f"d = {f(obs.d)} m, theta = {f(obs.theta)} rad, reference {pair((obs.x_ref, obs.y_ref))} m, "
+        f"v_nominal = {pair(obs.v_nominal)} m/s, {len(obs.map.points)} mapped points"
+    )
+    return StrategyError(
+        f"strategy {who} raised {type(exc).__name__} in {call} at t = {obs.t:.4g} s (period k = {obs.k}): {exc}; "
+        f"the observation: {seen}",
+        name,
+        obs.t,
+    )
 
 
 def _result(run: _Episode, circle: Circle, strat) -> AvoidanceResult:
@@ -447,5 +506,5 @@ def _result(run: _Episode, circle: Circle, strat) -> AvoidanceResult:
         tk, qs, xs, ys, ds, ths, run.ref_pos[:m, 0].copy(), run.ref_pos[:m, 1].copy(), clr_all[::step].copy(),
         outcome, stop_reason, min_clr, float(np.nanmin(circle.distance(sim.x, sim.y))), t_goal, run.t_stop, est.t_fit,
         getattr(strat, "case", None), est.fit, run.detour, est.accepted, run.map.points.copy(), circle,
-        strategy_name(strat), sim,
+        strategy_name(strat), sim, run.clamped,
     )  # fmt: skip
