@@ -105,6 +105,11 @@ def _write(path: Path, rows: list) -> None:
     os.replace(tmp, path)  # atomic: a concurrent reader sees the old state or the whole file
 
 
+def _check_count(n) -> None:
+    if not (isinstance(n, (int, np.integer)) and not isinstance(n, bool) and n >= 1):
+        raise ParameterError(f"n (the number of obstacles) must be an integer >= 1, got {n!r}")
+
+
 def evaluate(
     n: int = 500,
     strategies=("replan", "reactive"),
@@ -122,7 +127,7 @@ def evaluate(
     Parameters
     ----------
     n : int
-        Number of obstacles, >= 1.
+        Number of obstacles, an integer >= 1 (else :class:`~twolink.errors.ParameterError`).
     strategies : sequence of str or strategy objects
         ``"replan"``, ``"reactive"``, or objects with ``command(obs)`` (their optional ``reset``
         is called before every run).
@@ -148,13 +153,6 @@ def evaluate(
         min_clearance, min_tip_distance, nominal_clearance (of the undisturbed arm), t_goal
         and the obstacle (x, y, r).
 
-    Raises
-    ------
-    ParameterError
-        If ``n`` is not an integer >= 1.
-    StrategyError
-        If a strategy is not usable, answers what the protocol does not allow, or raises.
-
     Examples
     --------
     >>> import tempfile
@@ -166,8 +164,7 @@ def evaluate(
     [('avoidable', 'replan', 'reached'), ('avoidable', 'reactive', 'reached'),
      ('clear', 'replan', 'reached'), ('clear', 'reactive', 'reached')]
     """
-    if not (isinstance(n, (int, np.integer)) and not isinstance(n, bool) and n >= 1):
-        raise ParameterError(f"n (the number of obstacles) must be an integer >= 1, got {n!r}")
+    _check_count(n)
     p = params_or_default(params)
     strategies = tuple(strategies)
     for s in strategies:

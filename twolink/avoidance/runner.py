@@ -11,6 +11,7 @@ and the observation. The options are grouped per concern in a
 from __future__ import annotations
 
 import math
+import numbers
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -124,6 +125,7 @@ BOOK_PROTOCOL = Protocol()
 #: check of the arc or of the fit, one decision, the secant via point with the 0.025 m margin and
 #: the shift rule, no check of the new path, the dead-zone rule on every mapped point, only the
 #: end-effector's bare 5 mm fail-safe, the report's joint gains, and the run ends with the path (5 s).
+#: (The book's speed bound, ``FailsafeOptions.max_speed``, stays: none of the report's runs reaches it.)
 REPORT_PROTOCOL = Protocol(
     estimate=EstimateOptions(fit_method="kasa", min_points=50, min_arc=0.0, sigma_max=math.inf, consistency=False, refit=False),
     failsafe=FailsafeOptions(brake_time=0.0, links=False),
@@ -231,7 +233,7 @@ class _Episode:
         self.stop_reason = self.t_stop = self.detour = None
         self.diverged = self.finished = False
         gamma = getattr(strategy, "joint_barrier", None)
-        if gamma is not None and not (isinstance(gamma, (int, float)) and not isinstance(gamma, bool) and 0 < gamma < math.inf):
+        if gamma is not None and (isinstance(gamma, bool) or not (isinstance(gamma, numbers.Real) and 0 < gamma < math.inf)):
             raise StrategyError(
                 f"strategy {self.name!r}: joint_barrier must be None or a finite rate > 0 (1/s), got {gamma!r}", self.name
             )
@@ -456,7 +458,7 @@ def _raised(strat, call: str, obs: Observation | None, exc: Exception) -> Strate
     pair = lambda a: f"({a[0]:.6g}, {a[1]:.6g})"  # noqa: E731
     seen = (
         f"q = {pair(obs.q)} rad, qd = {pair(obs.qd)} rad/s, (x, y) = {pair((obs.x, obs.y))} m, speed = {obs.speed:.6g} m/s, "
-        f"d = {f(obs.d)} m, theta = {f(obs.theta)} rad, reference {pair((obs.x_ref, obs.y_ref))} m, "
+        f"d = {f(obs.d)} m, theta = {f(obs.theta)} rad, (x_ref, y_ref) = {pair((obs.x_ref, obs.y_ref))} m, "
         f"v_nominal = {pair(obs.v_nominal)} m/s, {len(obs.map.points)} mapped points"
     )
     return StrategyError(
