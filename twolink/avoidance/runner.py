@@ -410,6 +410,13 @@ def run_avoidance(
     -------
     AvoidanceResult
 
+    Raises
+    ------
+    StrategyError
+        If the strategy has no ``command``, answers what the protocol does not allow, or raises.
+    RunTooLong
+        If the run has more than :data:`twolink.sim.MAX_SAMPLES` samples.
+
     Examples
     --------
     >>> c = Circle(1.41, 0.43, 0.15)  # across path A, outside the dead zone
