@@ -109,6 +109,11 @@ def _write(path: Path, rows: list) -> None:
     os.replace(tmp, path)  # atomic: a concurrent reader sees the old state or the whole file
 
 
+def _check_count(n) -> None:
+    if not (isinstance(n, (int, np.integer)) and not isinstance(n, bool) and n >= 1):
+        raise ParameterError(f"n (the number of obstacles) must be an integer >= 1, got {n!r}")
+
+
 def evaluate(
     n: int = 500,
     strategies=("replan", "reactive"),
@@ -126,6 +131,7 @@ def evaluate(
     Parameters
     ----------
     n : int
+        Number of obstacles, an integer >= 1 (else :class:`~twolink.errors.ParameterError`).
     strategies : sequence of str or strategy objects
         ``"replan"``, ``"reactive"``, or objects with ``command(obs)`` (their optional ``reset``
         is called before every run).
@@ -162,6 +168,7 @@ def evaluate(
     [('avoidable', 'replan', 'reached'), ('avoidable', 'reactive', 'reached'),
      ('clear', 'replan', 'reached'), ('clear', 'reactive', 'reached')]
     """
+    _check_count(n)
     p = params_or_default(params)
     strategies = tuple(strategies)
     for s in strategies:
