@@ -259,13 +259,13 @@ def within_runs(counts: Mapping, reference: Mapping, runs: int) -> str:
     Returns
     -------
     str
-        ``"all N counts within k runs of the reference"``, or which counts differ by more, with both values.
+        ``"every count is within k runs of the reference"``, or which counts differ by more, with both values.
         Keys are listed in the reference's order, then the new ones.
 
     Examples
     --------
     >>> within_runs({"reached": 98, "stopped": 2}, {"reached": 97, "stopped": 3}, runs=1)
-    'all 2 counts within 1 run of the reference'
+    'every count is within 1 run of the reference'
     >>> within_runs({"reached": 90, "stopped": 10}, {"reached": 97, "stopped": 3}, runs=1)
     '2 of 2 counts differ from the reference by more than 1 run: reached 90 (reference 97), stopped 10 (reference 3)'
     """
@@ -275,7 +275,8 @@ def within_runs(counts: Mapping, reference: Mapping, runs: int) -> str:
     unit = "run" if runs == 1 else "runs"
     off = [(k, counts.get(k, 0), reference.get(k, 0)) for k in keys if abs(counts.get(k, 0) - reference.get(k, 0)) > runs]
     if not off:
-        return f"{'the count is' if len(keys) == 1 else f'all {len(keys)} counts'} within {runs} {unit} of the reference"
+        # the same words whichever kinds of run occur (a kind seen on one machine only is still within the tolerance)
+        return f"{'the count is' if len(keys) == 1 else 'every count is'} within {runs} {unit} of the reference"
 
     def name(k):
         return " ".join(map(str, k)) if isinstance(k, tuple) else str(k)
