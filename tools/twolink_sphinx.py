@@ -7,16 +7,32 @@
   link (to its first section) and one link per level-2 section whose title starts with
   "Going further" (the theme itself lists pages only, never their sections).
 * Adds ``static/twolink.css`` (the sidebar split's look, and print rules for ``make pdf``).
+* Accessibility (WCAG 2.1 AA, checked by axe-core in ``tests/browser/test_site.py``): each fix is
+  made where the markup is written, and leaves the rest of it as the theme or extension wrote it:
+
+  - the theme's search field button and colour-mode button (pydata-sphinx-theme components)
+    are the theme's own templates, included through ``templates/`` and passed through a Jinja
+    filter that drops only the accessible name that hid their visible text ("Search Ctrl+K"
+    was named "Search"; the colour-mode button, named "Color mode", showed an icon titled
+    "System Settings"): WCAG 2.5.3 "label in name";
+  - myst-nb's "Show code cell source" summaries lose their ``aria-label="Toggle hidden
+    content"``: their name becomes the text they show;
+  - the references' citation entries (docutils, for sphinxcontrib-bibtex) get the role
+    ``listitem`` their ``role="list"`` container requires, in place of the deprecated
+    ``doc-biblioentry``.
 """
 
 from __future__ import annotations
 
+import re
 from pathlib import Path
 
 from docutils import nodes
+from markupsafe import Markup
 
 FURTHER = "Going further"
 STATIC = Path(__file__).resolve().parent / "static"
+TEMPLATES = Path(__file__).resolve().parent / "templates"
 
 
 def _drop_thebe(app, pagename, templatename, context, doctree):
@@ -99,12 +115,81 @@ def _sidebar_split(app, pagename, templatename, context, doctree):
     context["generate_toctree_html"] = with_split
 
 
+# ---------------------------------------------------------------------------------------- accessibility
+
+_START_TAG = re.compile(r"<(button|i)\b[^>]*>")
+
+
+def label_in_name(html: str) -> Markup:
+    """A theme button's HTML without the names that hide its visible text (WCAG 2.5.3, "label in name").
+
+    A button that shows text is named by that text (its ``aria-label`` goes, and with it the
+    mismatch); the icons of a button named by its ``aria-label`` lose their ``title`` (Font
+    Awesome makes a titled icon an image named by the title, which the visible name then lacks).
+
+    Examples
+    --------
+    >>> str(label_in_name('<button class="b" aria-label="Search"><span>Search</span> Ctrl+K</button>'))
+    '<button class="b"><span>Search</span> Ctrl+K</button>'
+    >>> str(label_in_name('<button aria-label="Color mode"><i class="fa" title="Light"></i></button>'))
+    '<button aria-label="Color mode"><i class="fa"></i></button>'
+    """
+    shows_text = bool(re.sub(r"<[^>]*>|\s+", "", html.replace("&nbsp;", "")))
+
+    def fix(m: re.Match) -> str:
+        tag = m.group(0)
+        if m.group(1) == "button" and shows_text:
+            return re.sub(r'\s+aria-label="[^"]*"', "", tag)
+        if m.group(1) == "i":
+            return re.sub(r'\s+title="[^"]*"', "", tag)
+        return tag
+
+    return Markup(_START_TAG.sub(fix, str(html)))
+
+
+def _summary_named_by_its_text(visit):
+    """myst-nb's visitor of a hidden cell input, without the summary's generic ``aria-label``."""
+
+    def wrapped(self, node):
+        start = len(self.body)
+        visit(self, node)
+        self.body[start:] = [part.replace('<summary aria-label="Toggle hidden content">', "<summary>") for part in self.body[start:]]
+
+    return wrapped
+
+
+def _visit_citation(self, node):
+    start = len(self.body)
+    type(self).visit_citation(self, node)
+    self.body[start:] = [part.replace('role="doc-biblioentry"', 'role="listitem"') for part in self.body[start:]]
+
+
+def _depart_citation(self, node):
+    type(self).depart_citation(self, node)
+
+
+def _accessible_markup(app):
+    """Register the filter of the theme templates and the two visitors (every extension is set up by now)."""
+    templates = getattr(app.builder, "templates", None)
+    if templates is not None and hasattr(templates, "environment"):
+        templates.environment.filters["label_in_name"] = label_in_name
+    app.add_node(nodes.citation, override=True, html=(_visit_citation, _depart_citation))
+    try:
+        from myst_nb.sphinx_ import HideCodeCellNode, depart_HideCellInput, visit_HideCellInput
+    except ImportError:
+        return
+    app.add_node(HideCodeCellNode, override=True, html=(_summary_named_by_its_text(visit_HideCellInput), depart_HideCellInput))
+
+
 def _add_static(app, config):
     config.html_static_path = [*config.html_static_path, str(STATIC)]
+    # first, so that the filtered theme components (templates/) stand in for the theme's own
+    config.templates_path = [str(TEMPLATES), *config.templates_path]
 
 
 def setup(app):
     app.connect("config-inited", _add_static)
+    app.connect("builder-inited", _accessible_markup)
     app.add_css_file("twolink.css")
     app.connect("html-page-context", _drop_thebe, priority=900)
     app.connect("html-page-context", _sidebar_split, priority=900)
