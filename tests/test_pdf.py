@@ -1,4 +1,4 @@
-"""``make pdf``: the whole book in one PDF, with every chapter, typeset math and an outline.
+"""``make pdf``: the whole book in one PDF, with every chapter, typeset math, an outline and tags.
 
 Reads ``_build/pdf/twolink-book.pdf`` (``make pdf``) or makes it from the built site when it is
 missing or older than the site, in a subprocess: Playwright's sync API allows one instance per
@@ -81,3 +81,37 @@ def test_pdf_outline_has_sections(book_pdf):
 
     nested = [o for o in PdfReader(book_pdf).outline if isinstance(o, list)]
     assert nested and sum(len(n) for n in nested) >= 10, "the chapters' sections are not in the PDF outline"
+
+
+def test_pdf_is_tagged_with_one_structure_tree(book_pdf):
+    """Tagged PDF: /MarkInfo, /Lang and one /StructTreeRoot whose parent tree reaches every page (tools/pdf.py: TaggedMerge)."""
+    from pypdf import PdfReader
+
+    reader = PdfReader(book_pdf)
+    catalog = reader.trailer["/Root"]
+    assert catalog.get("/MarkInfo", {}).get("/Marked") is True, "the PDF is not marked as tagged"
+    assert str(catalog.get("/Lang", "")).startswith("en"), "the PDF has no /Lang"
+    assert "/StructTreeRoot" in catalog, "no structure tree: the merge dropped the tags"
+    tree = catalog["/StructTreeRoot"].get_object()
+    nums = tree["/ParentTree"].get_object()["/Nums"]
+    keys = {int(nums[i]) for i in range(0, len(nums), 2)}
+    missing = [i for i, p in enumerate(reader.pages) if p.get("/StructParents") is None or int(p["/StructParents"]) not in keys]
+    assert not missing, f"pages {missing[:10]} have no entry in the structure tree's parent tree"
+    pages = {p.indirect_reference.idnum for p in reader.pages}
+    roles, stray, alt, stack = {}, 0, 0, [tree["/K"]]
+    while stack:
+        elem = stack.pop().get_object()
+        if not hasattr(elem, "get"):
+            continue  # a marked-content id
+        role = str(elem.get("/S", ""))
+        roles[role] = roles.get(role, 0) + 1
+        alt += role == "/Figure" and "/Alt" in elem
+        if elem.get("/Pg") is not None and elem["/Pg"].idnum not in pages:
+            stray += 1
+        kids = elem.get("/K")
+        stack.extend(kids if isinstance(kids, list) else [] if kids is None else [kids])
+    chapters = len([rel for rel, _ in pdf.toc_pages() if rel not in pdf.SKIP])
+    assert roles.get("/Document") == 1 and roles.get("/Part") == chapters + 1, roles  # + the front matter
+    assert stray == 0, f"{stray} structure elements point at pages that are not in the PDF"
+    assert roles.get("/H1", 0) >= chapters and roles.get("/H2", 0) >= 10, roles
+    assert alt >= 10, f"only {alt} figures carry their alt text"

@@ -9,6 +9,13 @@ pypdf then merges the pages behind a title page and a table of contents with pag
 and writes the PDF outline (bookmarks): one entry per page, one per level-2 section. The API
 reference stays on the site only (``SKIP``).
 
+The PDF is tagged (accessible to screen readers and reflow): Chromium prints each page with
+``tagged=True``, a structure tree made from the page's HTML (headings, paragraphs, lists,
+tables, links, figures with their alt text). pypdf's page merge keeps none of it (it copies
+pages, not the catalog's ``/StructTreeRoot``, and drops each page's ``/StructParents``), so
+:class:`TaggedMerge` joins the trees itself: one ``/Document`` with one ``/Part`` per printed
+page, the parent trees renumbered into one, ``/MarkInfo`` and ``/Lang`` set.
+
 Usage: ``python tools/pdf.py [--html _build/html] [--out _build/pdf/twolink-book.pdf]``.
 """
 
@@ -33,7 +40,13 @@ ARGS = ["--no-sandbox", "--disable-gpu", "--disable-quic", "--no-first-run", "--
 # The API reference is generated from the docstrings and stays on the site (in print it would be
 # half of the pages); everything else of the table of contents is in the PDF.
 SKIP = {"book/api.html"}
-PDF_OPTIONS = dict(format="A4", print_background=True, margin={"top": "16mm", "bottom": "16mm", "left": "14mm", "right": "14mm"})
+PDF_OPTIONS = dict(
+    format="A4",
+    print_background=True,
+    tagged=True,
+    margin={"top": "16mm", "bottom": "16mm", "left": "14mm", "right": "14mm"},
+)
+LANG = "en"
 
 
 def toc_pages(toc_path: Path = ROOT / "_toc.yml") -> list[tuple[str, str | None]]:
@@ -140,6 +153,98 @@ def _section_pages(reader, sections: list[str]) -> list[tuple[str, int]]:
     return found
 
 
+def _number_tree(node) -> list[tuple[int, object]]:
+    """(key, value) pairs of a PDF number tree (its ``/Nums``, and those of its ``/Kids``)."""
+    node = node.get_object()
+    nums = node.get("/Nums", [])
+    pairs = [(int(nums[i]), nums[i + 1]) for i in range(0, len(nums), 2)]
+    for kid in node.get("/Kids", []):
+        pairs += _number_tree(kid)
+    return pairs
+
+
+class TaggedMerge:
+    """Append tagged PDFs to a :class:`pypdf.PdfWriter` keeping their structure trees.
+
+    Each appended PDF's tree becomes a ``/Part`` of one ``/Document``; its parent-tree keys
+    (the pages' ``/StructParents`` and the annotations' ``/StructParent``) are shifted past
+    those of the PDFs before it. Call :meth:`finish` once, after the last :meth:`append`.
+    """
+
+    def __init__(self, writer, lang: str = LANG):
+        from pypdf.generic import ArrayObject, DictionaryObject, NameObject, TextStringObject
+
+        self.writer, self.lang = writer, lang
+        self.root = writer._add_object(DictionaryObject({NameObject("/Type"): NameObject("/StructTreeRoot")}))
+        self.kids = ArrayObject()
+        self.document = writer._add_object(
+            DictionaryObject(
+                {
+                    NameObject("/Type"): NameObject("/StructElem"),
+                    NameObject("/S"): NameObject("/Document"),
+                    NameObject("/P"): self.root,
+                    NameObject("/Lang"): TextStringObject(lang),
+                    NameObject("/K"): self.kids,
+                }
+            )
+        )
+        self.nums: list[tuple[int, object]] = []
+        self.next_key = 0
+        self.untagged = 0
+
+    def append(self, reader) -> int:
+        """Add every page of ``reader`` and its structure tree; return the index of its first page."""
+        from pypdf.generic import NameObject, NumberObject
+
+        first = len(self.writer.pages)
+        added = [self.writer.add_page(p) for p in reader.pages]
+        src = reader.root_object.get("/StructTreeRoot")
+        if src is None:
+            self.untagged += 1
+            return first
+        tree = src.get_object().clone(self.writer)  # after the pages: its /Pg and /Obj point at the added copies
+        off = self.next_key
+        for page, copy in zip(reader.pages, added):
+            if "/StructParents" in page:  # pypdf's add_page drops it
+                copy[NameObject("/StructParents")] = NumberObject(int(page["/StructParents"]) + off)
+            for annot in copy.get("/Annots", []):
+                annot = annot.get_object()
+                if "/StructParent" in annot:
+                    annot[NameObject("/StructParent")] = NumberObject(int(annot["/StructParent"]) + off)
+        pairs = _number_tree(tree["/ParentTree"]) if "/ParentTree" in tree else []
+        self.nums += [(k + off, v) for k, v in pairs]
+        self.next_key = off + max(int(tree.get("/ParentTreeNextKey", 0)), 1 + max((k for k, _ in pairs), default=-1))
+        kids = tree.get("/K", [])
+        for kid in kids if isinstance(kids, list) else [kids]:
+            elem = kid.get_object()
+            if elem.get("/S") == "/Document":
+                elem[NameObject("/S")] = NameObject("/Part")
+            elem[NameObject("/P")] = self.document
+            self.kids.append(kid)
+        return first
+
+    def finish(self) -> None:
+        """Write the joined structure tree and mark the document tagged."""
+        from pypdf.generic import ArrayObject, BooleanObject, DictionaryObject, NameObject, NumberObject, TextStringObject
+
+        w = self.writer
+        nums = ArrayObject()
+        for k, v in sorted(self.nums, key=lambda kv: kv[0]):
+            nums += [NumberObject(k), v]
+        self.root.get_object().update(
+            {
+                NameObject("/K"): self.document,
+                NameObject("/ParentTree"): w._add_object(DictionaryObject({NameObject("/Nums"): nums})),
+                NameObject("/ParentTreeNextKey"): NumberObject(self.next_key),
+            }
+        )
+        catalog = w._root_object
+        catalog[NameObject("/StructTreeRoot")] = self.root
+        catalog[NameObject("/MarkInfo")] = DictionaryObject({NameObject("/Marked"): BooleanObject(True)})
+        catalog[NameObject("/Lang")] = TextStringObject(self.lang)
+        catalog[NameObject("/ViewerPreferences")] = DictionaryObject({NameObject("/DisplayDocTitle"): BooleanObject(True)})
+
+
 def build_pdf(html_dir: Path, out: Path) -> Path:
     from pypdf import PdfReader, PdfWriter
 
@@ -164,17 +269,18 @@ def build_pdf(html_dir: Path, out: Path) -> Path:
             break
         n_front = len(front.pages)
     writer = PdfWriter()
-    for p in front.pages:
-        writer.add_page(p)
+    tagged = TaggedMerge(writer)
+    tagged.append(front)
     writer.add_outline_item(title="Contents", page_number=1)
     for (name, _part, first), info, reader in zip(entries, printed, readers):
-        offset = len(writer.pages)
-        for p in reader.pages:
-            writer.add_page(p)
+        offset = tagged.append(reader)
         parent = writer.add_outline_item(title=name, page_number=offset)
         for sec, idx in _section_pages(reader, info["sections"]):
             writer.add_outline_item(title=sec, page_number=offset + idx, parent=parent)
         assert offset + 1 == first, (name, offset, first)
+    tagged.finish()
+    if tagged.untagged:
+        print(f"WARNING: {tagged.untagged} printed page(s) came without a structure tree (this Chromium does not tag PDFs?)")
     writer.add_metadata({"/Title": cfg.get("title", ""), "/Author": cfg.get("author", "")})
     out.parent.mkdir(parents=True, exist_ok=True)
     with out.open("wb") as f:
