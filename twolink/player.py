@@ -8,6 +8,13 @@ look and behave alike and neither asks any other host for anything (no CDN, no i
 * :func:`animation_player` plays a list of frames (play, pause, a frame slider);
 * :func:`slider_player` swaps frames with one range slider per parameter.
 
+Both work by keyboard alone, with a visible focus ring (:data:`FOCUS_CSS`). In an animation,
+Tab reaches Play, Pause and the frame slider in turn; Enter or Space presses a button; on the
+slider, the arrow keys step one frame back or on (and pause), Home and End go to the first and
+last frame, Page Up and Page Down jump by a tenth, and Enter or Space plays or pauses. A
+precomputed slider's ranges step with the arrow keys (Home/End, Page Up/Down). Each slider
+tells a screen reader its value as its label (``aria-valuetext``), not as an index.
+
 Rendering a 100-frame animation this way takes about 0.3 s instead of the 10 s of a full
 redraw per frame (matplotlib's ``to_jshtml``).
 """
@@ -21,7 +28,13 @@ import json
 import uuid
 from collections.abc import Callable, Iterable, Sequence
 
-__all__ = ["palette_png", "render_frames", "animation_player", "slider_player"]
+__all__ = ["palette_png", "render_frames", "animation_player", "slider_player", "FOCUS_CSS"]
+
+#: The players' focus ring: 3 px, with a contrast of at least 3:1 on the light and the dark theme (WCAG 2.4.7).
+FOCUS_CSS = (
+    "<style>.twolink-animation button:focus-visible,.twolink-animation input:focus-visible,"
+    ".twolink-player input:focus-visible{outline:3px solid #1a73e8;outline-offset:2px}</style>"
+)
 
 
 def palette_png(image, colors: int = 128, *, fast: bool = False) -> bytes:
@@ -135,13 +148,16 @@ def animation_player(frames: Sequence[str], *, fps: float, alt: str, labels: Seq
         f"(function(){{var F={json.dumps(list(frames))},L={json.dumps(labels)},i=0,T=null;"
         f"var im=document.getElementById('{uid}-img'),s=document.getElementById('{uid}-s'),"
         f"o=document.getElementById('{uid}-o');"
-        "function show(k){i=k;im.src='data:image/png;base64,'+F[i];s.value=i;o.textContent=L[i];}"
+        "function show(k){i=k;im.src='data:image/png;base64,'+F[i];s.value=i;o.textContent=L[i];"
+        "s.setAttribute('aria-valuetext',L[i]);}"
         "function stop(){if(T){clearInterval(T);T=null;}}"
         f"function play(){{stop();if(i>=F.length-1)show(0);T=setInterval(function(){{"
         f"if(i>=F.length-1){{stop();return;}}show(i+1);}},{1000.0 / fps:.1f});}}"
         f"document.getElementById('{uid}-play').addEventListener('click',play);"
         f"document.getElementById('{uid}-pause').addEventListener('click',stop);"
-        "s.addEventListener('input',function(){stop();show(+s.value);});})();"
+        "s.addEventListener('input',function(){stop();show(+s.value);});"
+        "s.addEventListener('keydown',function(e){if(e.key===' '||e.key==='Enter'){e.preventDefault();"
+        "if(T)stop();else play();}});})();"
     )
     return (
         f'<div class="animation twolink-animation" id="{uid}">'
@@ -150,9 +166,10 @@ def animation_player(frames: Sequence[str], *, fps: float, alt: str, labels: Seq
         f'<button type="button" id="{uid}-play" title="Play" aria-label="Play">&#9654;</button> '
         f'<button type="button" id="{uid}-pause" title="Pause" aria-label="Pause">&#10073;&#10073;</button> '
         f'<input type="range" id="{uid}-s" min="0" max="{len(frames) - 1}" step="1" value="0" aria-label="frame" '
+        f'aria-valuetext="{_html.escape(labels[0])}" aria-keyshortcuts="Space Enter" '
         f'style="width:55%;vertical-align:middle"> '
         f'<output class="anim-state" id="{uid}-o">{_html.escape(labels[0])}</output></div>'
-        f"<script>{script}</script></div>"
+        f"{FOCUS_CSS}<script>{script}</script></div>"
     )
 
 
@@ -192,13 +209,15 @@ def slider_player(
         rows.append(
             f'<label style="display:block;margin:.2em 0">{_html.escape(n)} = <output id="{uid}-o{i}">{labels[i][0]}</output><br>'
             f'<input type="range" id="{uid}-s{i}" min="0" max="{len(labels[i]) - 1}" step="1" value="0" '
-            f'aria-label="{_html.escape(n)}" data-labels="{_html.escape("|".join(labels[i]))}" style="width:60%"></label>'
+            f'aria-label="{_html.escape(n)}" aria-valuetext="{_html.escape(labels[i][0])}" '
+            f'data-labels="{_html.escape("|".join(labels[i]))}" style="width:60%"></label>'
         )
     table = {",".join(map(str, k)): v for k, v in frames.items()}
     script = (
         f"(function(){{var F={json.dumps(table)};var n={len(names)};var A={json.dumps(alt)};var N={json.dumps(names)};"
         f"function up(){{var k=[];var a=A;for(var i=0;i<n;i++){{var s=document.getElementById('{uid}-s'+i);"
         f"var L=s.dataset.labels.split('|');k.push(s.value);document.getElementById('{uid}-o'+i).textContent=L[s.value];"
+        f"s.setAttribute('aria-valuetext',L[s.value]);"
         f"a=a.split('{{'+N[i]+'}}').join(L[s.value]);}}var im=document.getElementById('{uid}-img');"
         f"im.src='data:image/png;base64,'+F[k.join(',')];im.alt=a;}}"
         f"for(var i=0;i<n;i++){{document.getElementById('{uid}-s'+i).addEventListener('input',up);}}up();}})();"
@@ -211,5 +230,5 @@ def slider_player(
         f'<div class="twolink-player" id="{uid}"><p style="font-size:90%;margin:0 0 .3em 0"><em>{_html.escape(note)}</em></p>'
         + "".join(rows)
         + f'<img id="{uid}-img" src="data:image/png;base64,{first}" alt="{_html.escape(first_alt)}" style="max-width:100%">'
-        + f"<script>{script}</script></div>"
+        + f"{FOCUS_CSS}<script>{script}</script></div>"
     )

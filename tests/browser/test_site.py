@@ -1,13 +1,17 @@
 """The built book in a real browser (Playwright driving headless Chromium), page by page.
 
 For every page of the table of contents: no console errors, every request stays on the local
-server, math is typeset by MathJax (no raw TeX left), every image has loaded and has alt text,
-every animation plays, and every internal link and #anchor resolves.
+server, no WCAG 2.1 A/AA violation that axe-core finds, math is typeset by MathJax (no raw TeX
+left), every image has loaded and has alt text, every animation plays, and every internal link
+and #anchor resolves. On Chapter 1, an animation and a precomputed slider are driven by keyboard
+alone. axe-core is the pinned dev dependency of ``_assets/package.json`` (installed by
+``tools/offline_assets.py``), injected into each page from that file, never from a CDN.
 """
 
 from __future__ import annotations
 
 import re
+import sys
 import urllib.request
 from functools import cache
 from pathlib import Path
@@ -18,7 +22,11 @@ import yaml
 
 from tests.browser.conftest import ROOT
 
+sys.path.insert(0, str(ROOT / "tools"))
+from offline_assets import AXE  # noqa: E402
+
 pytestmark = pytest.mark.browser
+WCAG_TAGS = ["wcag2a", "wcag2aa", "wcag21a", "wcag21aa"]
 
 
 def toc_pages() -> list[str]:
@@ -133,12 +141,91 @@ def check_animations_play(page, rel: str) -> None:
         assert after != before, f"{rel}: animation {k} did not advance after pressing play"
 
 
+def check_accessibility(page, rel: str) -> None:
+    """axe-core's WCAG 2.1 A and AA rules find nothing on the page (as loaded, before anything is pressed)."""
+    assert AXE.exists(), f"no axe-core at {AXE.relative_to(ROOT)}: run tools/offline_assets.py (it needs npm)"
+    page.add_script_tag(path=str(AXE))
+    result = page.evaluate(
+        "(tags) => axe.run(document, {runOnly: {type: 'tag', values: tags}, resultTypes: ['violations']})", WCAG_TAGS
+    )
+    found = [f"  {v['id']} ({v['impact']}): {' '.join(n['target'])}" for v in result["violations"] for n in v["nodes"]]
+    assert not found, f"{rel}: {len(found)} WCAG 2.1 AA violation(s) found by axe-core {result['testEngine']['version']}:\n" + (
+        "\n".join(found)
+    )
+
+
+def _focused(page) -> dict:
+    """The focused element's accessible label and its focus ring (outline style and width in px)."""
+    return page.evaluate("""() => { const e = document.activeElement, s = getComputedStyle(e);
+        return {label: e.getAttribute('aria-label') || e.title || e.tagName, outline: s.outlineStyle, width: parseFloat(s.outlineWidth)}; }""")
+
+
+def check_player_by_keyboard(page, rel: str) -> None:
+    """An animation by keyboard alone: Tab to Play, Enter plays, Tab, Space pauses, Tab to the slider, arrows step."""
+    anim = page.locator("div.twolink-animation").first
+    anim.scroll_into_view_if_needed()
+    img, slider = anim.locator("img").first, anim.locator("input[type=range]")
+    img.click()  # where sequential focus navigation starts: the next Tab lands on the player's first control
+    src = lambda: img.get_attribute("src")  # noqa: E731
+    for key, label in (("Tab", "Play"), ("Enter", None), ("Tab", "Pause"), ("Space", None), ("Tab", "frame")):
+        before = src()
+        page.keyboard.press(key)
+        if label is not None:
+            f = _focused(page)
+            assert f["label"] == label, f"{rel}: Tab reached {f['label']!r}, expected the player's {label!r}"
+            assert f["outline"] != "none" and f["width"] >= 2, f"{rel}: no visible focus ring on {label!r}: {f}"
+        elif key == "Enter":
+            page.wait_for_timeout(600)
+            assert src() != before, f"{rel}: Enter on Play did not play the animation"
+        else:
+            paused = src()
+            page.wait_for_timeout(400)
+            assert src() == paused, f"{rel}: Space on Pause did not pause the animation"
+    page.keyboard.press("Home")
+    first = src()
+    assert slider.input_value() == "0"
+    page.keyboard.press("ArrowRight")
+    assert slider.input_value() == "1" and src() != first, f"{rel}: ArrowRight did not step to the next frame"
+    assert slider.get_attribute("aria-valuetext") == anim.locator("output").text_content()
+    page.keyboard.press("ArrowLeft")
+    assert slider.input_value() == "0" and src() == first, f"{rel}: ArrowLeft did not step back to the first frame"
+    page.keyboard.press("Space")
+    page.wait_for_timeout(600)
+    page.keyboard.press("Enter")
+    stopped = slider.input_value()
+    assert int(stopped) > 0, f"{rel}: Space on the slider did not play"
+    page.wait_for_timeout(400)
+    assert slider.input_value() == stopped, f"{rel}: Enter on the playing slider did not pause"
+    page.keyboard.press("End")
+    assert slider.input_value() == slider.get_attribute("max")
+
+
+def check_slider_by_keyboard(page, rel: str) -> None:
+    """A precomputed slider by keyboard: Tab to its first range, ArrowRight shows the next frame, with a focus ring."""
+    player = page.locator("div.twolink-player").first
+    player.scroll_into_view_if_needed()
+    img, rng = player.locator("img").first, player.locator("input[type=range]").first
+    player.locator("p").first.click()
+    page.keyboard.press("Tab")
+    f = _focused(page)
+    assert f["label"] == rng.get_attribute("aria-label") and f["outline"] != "none" and f["width"] >= 2, f"{rel}: {f}"
+    before, value = img.get_attribute("src"), int(rng.input_value())
+    page.keyboard.press("ArrowLeft" if value == int(rng.get_attribute("max")) else "ArrowRight")
+    assert img.get_attribute("src") != before, f"{rel}: the arrow key did not change the precomputed slider's frame"
+    assert rng.get_attribute("aria-valuetext") == player.locator("output").first.text_content()
+
+
 @pytest.mark.parametrize("rel", PAGES)
 def test_page_is_clean_offline_typeset_and_plays(page, site_server, rel):
-    """One load per page: no console error, no other host, math typeset, images with alt text, animations play."""
+    """One load per page: WCAG 2.1 AA (axe-core), no console error, no other host, math typeset, images with alt text,
+    animations play (Chapter 1: an animation and a precomputed slider by keyboard)."""
     open_page(page, site_server, rel)
+    check_accessibility(page, rel)
     check_math_typeset(page, rel)
     check_images_loaded_with_alt_text(page, rel)
+    if "01_" in rel:
+        check_player_by_keyboard(page, rel)
+        check_slider_by_keyboard(page, rel)
     if rel.startswith("notebooks/"):
         check_animations_play(page, rel)
     assert not page.errors, f"{rel}: {page.errors}"
@@ -175,6 +262,23 @@ def test_dark_mode_switches_cleanly(page, site_server):
     bg = page.evaluate("() => getComputedStyle(document.body).backgroundColor")
     rgb = [int(v) for v in re.findall(r"\d+", bg)[:3]]
     assert theme == "dark" and sum(rgb) < 200, f"dark mode not applied: theme={theme}, background={bg}"
+    assert not page.errors, page.errors
+
+
+def test_search_and_colour_mode_buttons_still_work(page, site_server):
+    """The theme's buttons that tools/twolink_sphinx.py renames still search and switch the colour mode."""
+    open_page(page, site_server, PAGES[0])
+    search = page.get_by_role("button", name=re.compile(r"^Search")).first
+    search.click()
+    page.wait_for_function("() => document.getElementById('pst-search-dialog').open", timeout=5000)
+    page.keyboard.type("torque")
+    page.keyboard.press("Enter")
+    page.wait_for_url(re.compile(r"search\.html\?q=torque"), timeout=10000)
+    open_page(page, site_server, PAGES[0])
+    mode = lambda: page.evaluate("() => document.documentElement.dataset.mode")  # noqa: E731
+    before = mode()
+    page.get_by_role("button", name="Color mode").first.click()
+    assert mode() != before, "the colour-mode button did not change the mode"
     assert not page.errors, page.errors
 
 
