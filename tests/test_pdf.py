@@ -38,7 +38,8 @@ def book_pdf() -> Path:
     _need((HTML / "index.html").exists(), "the book is not built: run `make book` first")
     _need(Path(CHROMIUM).exists() or shutil.which(CHROMIUM) is not None, f"no Chromium at {CHROMIUM}")
     _need(shutil.which("pdftotext") is not None, "pdftotext missing (apt-get install poppler-utils)")
-    if not PDF.exists() or PDF.stat().st_mtime < (HTML / "index.html").stat().st_mtime:
+    built = max(f.stat().st_mtime for f in HTML.rglob("*.html"))  # index.html is a redirect a rebuild may leave alone
+    if not PDF.exists() or PDF.stat().st_mtime < built:
         cmd = [sys.executable, str(ROOT / "tools" / "pdf.py"), "--html", str(HTML), "--out", str(PDF)]
         proc = subprocess.run(cmd, capture_output=True, text=True)
         assert proc.returncode == 0, proc.stdout[-2000:] + proc.stderr[-2000:]
@@ -89,7 +90,7 @@ def test_pdf_is_tagged_with_one_structure_tree(book_pdf):
 
     reader = PdfReader(book_pdf)
     catalog = reader.trailer["/Root"]
-    assert catalog.get("/MarkInfo", {}).get("/Marked") is True, "the PDF is not marked as tagged"
+    assert catalog.get("/MarkInfo", {}).get("/Marked") == True, "the PDF is not marked as tagged"  # noqa: E712 (a BooleanObject)
     assert str(catalog.get("/Lang", "")).startswith("en"), "the PDF has no /Lang"
     assert "/StructTreeRoot" in catalog, "no structure tree: the merge dropped the tags"
     tree = catalog["/StructTreeRoot"].get_object()
@@ -106,7 +107,7 @@ def test_pdf_is_tagged_with_one_structure_tree(book_pdf):
         role = str(elem.get("/S", ""))
         roles[role] = roles.get(role, 0) + 1
         alt += role == "/Figure" and "/Alt" in elem
-        if elem.get("/Pg") is not None and elem["/Pg"].idnum not in pages:
+        if "/Pg" in elem and elem.raw_get("/Pg").idnum not in pages:
             stray += 1
         kids = elem.get("/K")
         stack.extend(kids if isinstance(kids, list) else [] if kids is None else [kids])
