@@ -262,6 +262,7 @@ def test_dark_mode_switches_cleanly(page, site_server):
     bg = page.evaluate("() => getComputedStyle(document.body).backgroundColor")
     rgb = [int(v) for v in re.findall(r"\d+", bg)[:3]]
     assert theme == "dark" and sum(rgb) < 200, f"dark mode not applied: theme={theme}, background={bg}"
+    check_accessibility(page, "notebooks/01_equations_of_motion.html (dark mode)")  # the contrasts of the dark theme
     assert not page.errors, page.errors
 
 
