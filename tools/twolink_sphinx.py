@@ -153,7 +153,9 @@ def _summary_named_by_its_text(visit):
     def wrapped(self, node):
         start = len(self.body)
         visit(self, node)
-        self.body[start:] = [part.replace('<summary aria-label="Toggle hidden content">', "<summary>") for part in self.body[start:]]
+        self.body[start:] = [
+            part.replace('<summary aria-label="Toggle hidden content">', "<summary>") for part in self.body[start:]
+        ]
 
     return wrapped
 
