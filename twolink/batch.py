@@ -454,7 +454,7 @@ def ku_sweep(
     return SweepResult(kp, growth, Ku, Tu, Ku_pred, Tu_pred, J, joint, other, float(hold), float(dt))
 
 
-def step_summary(Kp: float, joint: int = 1, **kwargs) -> str:
+def step_summary(Kp: float, joint: int = 1, *, run: tuple | None = None, **kwargs) -> str:
     """The one-line report of :func:`step_experiment` printed under the Chapter 2 slider.
 
     Parameters
@@ -463,6 +463,8 @@ def step_summary(Kp: float, joint: int = 1, **kwargs) -> str:
         Proportional gain of the tested joint (N m s/rad).
     joint : {1, 2}
         The tested joint.
+    run : (SimResult, StepMetrics or None), optional
+        What :func:`step_experiment` returned for these arguments (it is not run again).
     **kwargs
         Passed on to :func:`step_experiment` (``hold``, ``other``, ``params``, ...).
 
@@ -473,8 +475,10 @@ def step_summary(Kp: float, joint: int = 1, **kwargs) -> str:
     'Kp1 = 177 N m s/rad, hold 10 ms'
     >>> metrics.split(", ")[:2]
     ['rise 0.011 s', 'overshoot 0.0 %']
+    >>> step_summary(177.0, run=step_experiment(177.0)) == step_summary(177.0)
+    True
     """
-    _, m = step_experiment(Kp, joint, **kwargs)
+    _, m = step_experiment(Kp, joint, **kwargs) if run is None else run
     hold = kwargs.get("hold", 1e-2)
     head = f"Kp{joint} = {Kp:.4g} N m s/rad, hold {hold * 1e3:g} ms: "
     return head + ("unstable, the run diverged" if m is None else m.summary())

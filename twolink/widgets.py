@@ -1,11 +1,13 @@
 """Sliders that work everywhere: live in JupyterLab, precomputed in the static book.
 
 :func:`explore` is the one entry point the chapters use. With a kernel it shows ipywidgets
-sliders that re-run ``draw`` on every change. When the book is built (``tools/build_book.py``
-sets ``TWOLINK_STATIC_BUILD=1``) there is no kernel behind the page, so it instead renders
-``draw`` once per slider value into a self-contained player (:func:`precomputed_player`):
-an HTML range input that swaps pre-rendered images, with a note saying so. No reader meets a
-dead slider.
+sliders that update one figure while they are dragged: only the artists that change are drawn
+again (blitting on matplotlib's Agg canvas) and sent as a small PNG to an ``ipywidgets.Image``,
+so a move costs its simulation plus a few milliseconds instead of a new figure's layout and
+full render. When the book is built (``tools/build_book.py`` sets ``TWOLINK_STATIC_BUILD=1``)
+there is no kernel behind the page, so it instead renders the figure once per slider value
+into a self-contained player (:func:`precomputed_player`): an HTML range input that swaps
+pre-rendered images, with a note saying so. No reader meets a dead slider.
 """
 
 from __future__ import annotations
@@ -189,87 +191,212 @@ def precomputed_player(
     return slider_player(frames, labels, alt=alt, note=note)
 
 
+def _layer(fig) -> set:
+    """The artists directly in ``fig`` and in its axes (what an ``update`` may add to)."""
+    out = set(fig.get_children())
+    for ax in fig.axes:
+        out.update(ax.get_children())
+    return out
+
+
+def _over(fig, animated: set) -> list:
+    """What to draw over the background, in the order a full draw would: the animated artists of each axes
+    (then of the figure) and the still ones above them (a legend, the spines), sorted by zorder as matplotlib does."""
+    out = []
+    for parent in (*fig.axes, fig):
+        children = [c for c in parent.get_children() if c is not parent.patch and c not in fig.axes]
+        moving = [c for c in children if c in animated]
+        if moving:
+            z = min(c.get_zorder() for c in moving)
+            out += sorted(
+                (c for c in children if c in animated or (c.get_visible() and c.get_zorder() > z)), key=lambda c: c.get_zorder()
+            )
+    return out
+
+
+def _still(fig, update: Callable[..., object], values: dict) -> object:
+    """``update(**values)`` on ``fig`` for a full (non-blitted) render: every artist drawn normally."""
+    text = update(**values)
+    for a in fig.findobj(lambda a: a.get_animated()):
+        a.set_animated(False)
+    return text
+
+
+class _Live:
+    """One figure kept for a live slider, re-rendered by blitting: only its animated artists are drawn per move.
+
+    The first render draws the whole figure once (layout included) without the animated artists and keeps
+    that as the background. Still artists that lie above animated ones (a legend over the curves) are drawn
+    once on a transparent layer instead. Each move restores the background, draws the animated artists,
+    lays the transparent layer over them and encodes the canvas as a palette PNG. Artists that ``update``
+    adds are animated and removed before its next call. After the first render the layout is frozen and
+    the axes do not autoscale; limits that ``update`` sets are honoured by drawing the whole figure again.
+    """
+
+    def __init__(self, view: Callable[[], tuple], dpi: int):
+        from matplotlib.backends.backend_agg import FigureCanvasAgg
+
+        self.fig, self.update = view()
+        plt.close(self.fig)  # kept out of pyplot: the inline backend must not show it at the end of the cell
+        self.fig.set_dpi(dpi)
+        self.canvas = FigureCanvasAgg(self.fig)
+        self.added: list = []  # what the last update added
+        self.moving: list = []  # animated artists of the figure (made by view)
+        self.still: list = []  # still artists above animated ones: the transparent layer
+        self.background = self.layer = self.limits = None
+
+    def _image(self):
+        from PIL import Image
+
+        return Image.frombuffer("RGBA", self.canvas.get_width_height(), self.canvas.buffer_rgba(), "raw", "RGBA", 0, 1)
+
+    def render(self, values: dict) -> tuple[bytes, object]:
+        """Update the figure for ``values``; return its PNG and ``update``'s return value (the report line)."""
+        fig, canvas = self.fig, self.canvas
+        for a in self.added:
+            a.remove()
+        before = _layer(fig)
+        text = self.update(**values)
+        self.added = list(_layer(fig) - before)
+        for a in self.added:
+            a.set_animated(True)
+        if self.background is None:
+            self.moving = [a for a in fig.findobj(lambda a: a.get_animated()) if a not in self.added]
+        over = _over(fig, {*self.moving, *self.added, *self.still})
+        new_still = [a for a in over if not a.get_animated()]
+        for a in new_still:
+            a.set_animated(True)
+        self.still += new_still
+        limits = [(ax.get_xlim(), ax.get_ylim()) for ax in fig.axes]
+        if self.background is None or limits != self.limits or new_still:  # a new background and layer
+            canvas.draw()
+            if self.background is None:  # the first render: the layout is frozen after it
+                fig.set_layout_engine("none")
+                for ax in fig.axes:
+                    ax.set_autoscale_on(False)
+            self.background, self.limits, self.layer = canvas.copy_from_bbox(fig.bbox), limits, None
+            if self.still:
+                canvas.get_renderer().clear()  # transparent
+                for a in (a for a in over if a in self.still):
+                    fig.draw_artist(a)
+                layer = self._image()
+                box = layer.getbbox()
+                self.layer = None if box is None else (layer.crop(box), box[:2])
+        canvas.restore_region(self.background)
+        for a in over:
+            if a not in self.still:
+                fig.draw_artist(a)
+        image = self._image()
+        if self.layer is not None:
+            image = image.copy()
+            image.alpha_composite(self.layer[0], dest=self.layer[1])
+        return palette_png(image.convert("RGB"), fast=True), text
+
+
 def explore(
-    draw: Callable[..., object],
+    view: Callable[[], tuple],
     grid: dict[str, Sequence[float]],
     *,
     alt: str,
     live_ranges: dict | None = None,
     fmt: str = "{:g}",
     dpi: int = 80,
-    report: Callable[..., str] | None = None,
 ):
-    """Explore ``draw`` over parameters: live sliders with a kernel, a precomputed player in the static book.
+    """Explore a figure over parameters: live sliders with a kernel, a precomputed player in the static book.
+
+    The live sliders update while they are dragged. Each move re-runs ``update`` on the same
+    figure and redraws only what changes (blitting), so a move costs the simulation plus a few
+    milliseconds; the printed line under the figure is the one ``update`` returned for that run.
 
     Parameters
     ----------
-    draw : callable
-        ``draw(**values) -> Figure``.
+    view : callable
+        ``view()`` builds the figure once and returns ``(fig, update)``. ``update(**values)`` changes the
+        figure for the slider values (``set_data``, ``set_text``, ...) and returns the line printed under it
+        (or None). Artists ``update`` changes must be created with ``animated=True``; artists it adds are
+        animated and removed before its next call. The layout is frozen after the first render and the axes
+        no longer autoscale: set their limits in ``view`` (an ``update`` that sets new limits is honoured,
+        at the cost of drawing the whole figure again).
     grid : dict
-        Parameter -> values for the precomputed player (and the live slider's default range).
+        Parameter -> values for the precomputed player (and the live slider's default range and start).
         In :func:`quick` mode the player holds only each slider's two ends (:func:`quick_grid`).
     alt : str
         Alt text template for the images, e.g. ``"step response for Kp = {Kp}"``.
     live_ranges : dict, optional
         Parameter -> ``(min, max, step)`` for the live sliders (default: the grid's range).
-    report : callable, optional
-        ``report(**values) -> str`` printed under the live figure (e.g. metrics).
     fmt, dpi : optional
-        As in :func:`precomputed_player`.
+        As in :func:`precomputed_player` (the live figure is drawn at ``dpi`` too, at least 80).
 
     Returns
     -------
-    The ipywidgets ``interactive`` object (live) or an ``IPython.display.HTML`` (static build).
+    An ipywidgets ``VBox`` (sliders, image, printed line) with a kernel; an ``IPython.display.HTML``
+    in the static build, whose frames are each drawn on a new figure from ``view``.
 
     Examples
     --------
-    >>> def draw(k):
+    >>> def view():
     ...     fig, ax = plt.subplots(figsize=(2, 1))
-    ...     ax.plot([0, 1], [0, k])
-    ...     return fig
-    >>> import contextlib, io
-    >>> with contextlib.redirect_stdout(io.StringIO()):  # the live widget displays its first figure
-    ...     ui = explore(draw, {"k": [1.0, 2.0]}, alt="slope {k}")
-    >>> type(ui).__name__ in ("interactive", "HTML")
+    ...     (line,) = ax.plot([0, 1], [0, 0], animated=True)
+    ...     ax.set_ylim(0, 2)
+    ...
+    ...     def update(k):
+    ...         line.set_ydata([0, k])
+    ...         return f"slope {k:g}"
+    ...
+    ...     return fig, update
+    >>> ui = explore(view, {"k": [1.0, 2.0]}, alt="slope {k}")
+    >>> type(ui).__name__ in ("VBox", "HTML")
     True
     """
-    from IPython.display import HTML, display
+    from IPython.display import HTML
 
     if static_build():
 
-        def draw_with_report(**kw):
-            fig = draw(**kw)
-            if report is not None:
-                fig = fig if fig is not None else plt.gcf()
-                fig.text(0.01, 0.005, report(**kw), fontsize=8, family="monospace", va="bottom")
+        def frame(**kw):
+            fig, update = view()
+            text = _still(fig, update, kw)
+            if text:
+                fig.text(0.01, 0.005, text, fontsize=8, family="monospace", va="bottom")
             return fig
 
-        return HTML(precomputed_player(draw_with_report, quick_grid(grid), alt=alt, fmt=fmt, dpi=dpi))
+        return HTML(precomputed_player(frame, quick_grid(grid), alt=alt, fmt=fmt, dpi=dpi))
+
+    import html
 
     import ipywidgets as w
 
     sliders = {}
     for name, vals in grid.items():
         lo, hi, step = (live_ranges or {}).get(name, (float(np.min(vals)), float(np.max(vals)), None))
-        step = step or (hi - lo) / 100
         sliders[name] = w.FloatSlider(
             value=float(vals[0]),
             min=lo,
             max=hi,
-            step=step,
+            step=step or (hi - lo) / 100,
             description=name,
-            continuous_update=False,
+            continuous_update=True,  # the browser sends a move only once the kernel answered the last one
             readout_format=".4g",
             style={"description_width": "initial"},
             layout=w.Layout(width="70%"),
         )
+    live = _Live(view, max(dpi, 80))
+    image = w.Image(format="png")  # no alt trait in ipywidgets 8: the alt text is its tooltip (title)
+    line = w.HTML()
 
-    def show(**kw):
-        fig = draw(**kw)
-        fig = fig if fig is not None else plt.gcf()
-        display(fig)
-        plt.close(fig)
-        if report is not None:
-            print(report(**kw))
+    def show(_change=None):
+        values = {n: s.value for n, s in sliders.items()}
+        try:
+            png, text = live.render(values)
+        except Exception as exc:  # show it where the reader looks, keep the sliders alive
+            line.value = f'<pre style="color:#b00">{html.escape(f"{type(exc).__name__}: {exc}")}</pre>'
+            return
+        image.value = png
+        image.tooltip = alt.format(**{n: fmt.format(v) for n, v in values.items()})
+        line.value = "" if text is None else f'<pre style="margin:0">{html.escape(str(text))}</pre>'
 
-    return w.interactive(show, **sliders)
+    for s in sliders.values():
+        s.observe(show, names="value")
+    show()
+    ui = w.VBox([*sliders.values(), image, line])
+    ui.add_class("twolink-explore")
+    return ui
