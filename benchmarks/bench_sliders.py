@@ -109,6 +109,32 @@ def old_move(view, values: dict) -> None:
     plt.close(fig)
 
 
+def update_share(view, grid: dict, kw: dict, name: str, n: int) -> float:
+    """Median time of the chapter's ``update`` alone (simulation and artist changes) over ``n`` moves of ``name`` (s)."""
+    from twolink.widgets import _Live
+
+    live = _Live(view, max(kw.get("dpi", 80), 80))
+    spent = []
+    update = live.update
+
+    def timed(**values):
+        t0 = time.perf_counter()
+        out = update(**values)
+        spent.append(time.perf_counter() - t0)
+        return out
+
+    live.update = timed
+    values = {k: float(v[0]) for k, v in grid.items()}
+    lo, hi, step = (kw.get("live_ranges") or {}).get(name, (min(grid[name]), max(grid[name]), None))
+    step = step or (hi - lo) / 100
+    values[name] = hi  # down from the top: values the moves did not visit (the chapters cache their runs)
+    for _ in range(n + 2):
+        live.render(values)
+        values[name] -= step
+    plt.close(live.fig)
+    return statistics.median(spent[2:])
+
+
 def machine_factor(repeat: int) -> float:
     """This machine's compiled 5 s joint PID run over the reference machine's (NOTES.md section 7)."""
     from twolink.control import REPORT_GAINS_WITH_G, JointPID
@@ -122,22 +148,26 @@ def machine_factor(repeat: int) -> float:
 
 def main(quick: bool = False) -> dict:
     n = 5 if quick else 21
-    factor = machine_factor(5 if quick else 20)
-    print(f"machine: compiled 5 s PID run {factor * REFERENCE_PID_5S * 1e3:.2f} ms (reference machine 1 ms): factor {factor:.2f}")
-    out = {"machine_factor": factor}
+    out = {}
     for notebook, marker, name in SLIDERS:
         ui, (view, grid, kw) = slider_cell(notebook, marker)
         s = slider(ui, name)
         moves(s, 2)  # warm-up: caches, compiled kernels
+        factor = machine_factor(20)  # just before the moves: a shared machine's load changes by the minute
         t = statistics.median(moves(s, n))
         values = {c.description: c.value for c in ui.children if hasattr(c, "step")}
         base = best_time(lambda view=view, values=values: old_move(view, values), 1 if quick else 3)
         key = f"{notebook[:2]}_{name}"
         out[key] = report(f"{key} one move (baseline: a new figure per move, inline PNG)", t, base)
+        own = update_share(view, grid, kw, name, n)
         scaled = t * 1e3 / factor
-        out[key]["reference_machine_ms"] = scaled
+        out[key].update(machine_factor=factor, reference_machine_ms=scaled, update_time=own)
         print(
-            f"  {scaled:.0f} ms on the reference machine; target < {TARGET_MS:g} ms: {'met' if scaled < TARGET_MS else 'NOT met'}"
+            f"  of which the chapter's update (simulation, artists) {own * 1e3:.1f} ms, drawing and PNG {(t - own) * 1e3:.1f} ms"
+        )
+        print(
+            f"  machine factor {factor:.2f} (compiled 5 s PID run {factor * REFERENCE_PID_5S * 1e3:.2f} ms here, 1 ms on the "
+            f"reference machine): {scaled:.0f} ms there; target < {TARGET_MS:g} ms: {'met' if scaled < TARGET_MS else 'NOT met'}"
         )
         plt.close("all")
     return out

@@ -267,7 +267,10 @@ def draw_workspace(
     p = RobotParams() if p is None else p
     xy = workspace_boundary(p)
     patch = Polygon(xy, closed=True, facecolor=COLORS["workspace"], edgecolor="#7a9cc6", lw=1.0, label=label, zorder=0)
-    ax.add_patch(patch)
+    # not add_patch: it finds a patch's data limits segment by segment, 0.1 s for these ~1500 vertices (a live
+    # slider that draws the workspace per move could not keep up); a polygon's limits are those of its vertices
+    ax.add_artist(patch)
+    ax.update_datalim(xy)
     if families:
         styles = {
             "q1=lo": COLORS["j1"],
