@@ -8,7 +8,10 @@ player.
 
 from __future__ import annotations
 
+import base64
+import html
 import io
+import re
 
 import ipywidgets as w
 import matplotlib.pyplot as plt
@@ -20,11 +23,25 @@ from PIL import Image
 from twolink import widgets
 
 
+class Shown:
+    """The explorer's output: the image (PNG bytes), its alt text and the printed line, parsed from its HTML."""
+
+    def __init__(self, out: w.HTML):
+        self.out = out
+
+    @property
+    def value(self) -> bytes:
+        return base64.b64decode(re.search(r'src="data:image/png;base64,([^"]+)"', self.out.value).group(1))
+
+    @property
+    def alt(self) -> str:
+        return html.unescape(re.search(r'alt="([^"]*)"', self.out.value).group(1))
+
+
 def parts(ui):
     sliders = {c.description: c for c in ui.children if isinstance(c, w.FloatSlider)}
-    (image,) = [c for c in ui.children if isinstance(c, w.Image)]
-    (line,) = [c for c in ui.children if isinstance(c, w.HTML)]
-    return sliders, image, line
+    (out,) = [c for c in ui.children if isinstance(c, w.HTML)]
+    return sliders, Shown(out), out
 
 
 def pixels(png: bytes) -> np.ndarray:
@@ -102,7 +119,7 @@ def test_sliders_update_while_dragged_and_each_move_matches_a_full_render():
         assert_same_picture(image.value, full_render(view, {"a": a}), f"a = {a}")
         seen.add(image.value)
     assert len(seen) == 4, "every move gives a new image"
-    assert image.tooltip == "sine of amplitude 0.2"
+    assert image.alt == "sine of amplitude 0.2"
 
 
 def test_update_runs_once_per_move_and_its_line_is_printed():
@@ -111,7 +128,7 @@ def test_update_runs_once_per_move_and_its_line_is_printed():
     sliders, _, line = parts(ui)
     sliders["a"].value = 0.75
     assert calls == [0.5, 0.75]
-    assert line.value.endswith("amplitude 0.75</pre>")
+    assert line.value.endswith("amplitude 0.75</pre>") and line.value.count("<img") == 1
 
 
 def test_new_axes_limits_redraw_the_whole_figure():

@@ -2,7 +2,7 @@
 
 :func:`explore` is the one entry point the chapters use. With a kernel it shows ipywidgets
 sliders that update one figure while they are dragged: only the artists that change are drawn
-again (blitting on matplotlib's Agg canvas) and sent as a small PNG to an ``ipywidgets.Image``,
+again (blitting on matplotlib's Agg canvas) and sent as a small PNG (in an ``ipywidgets.HTML``),
 so a move costs its simulation plus a few milliseconds instead of a new figure's layout and
 full render. When the book is built (``tools/build_book.py`` sets ``TWOLINK_STATIC_BUILD=1``)
 there is no kernel behind the page, so it instead renders the figure once per slider value
@@ -329,7 +329,7 @@ def explore(
 
     Returns
     -------
-    An ipywidgets ``VBox`` (sliders, image, printed line) with a kernel; an ``IPython.display.HTML``
+    An ipywidgets ``VBox`` (sliders, then an ``HTML`` with the image and the printed line) with a kernel; an ``IPython.display.HTML``
     in the static build, whose frames are each drawn on a new figure from ``view``.
 
     Examples
@@ -380,23 +380,29 @@ def explore(
             layout=w.Layout(width="70%"),
         )
     live = _Live(view, max(dpi, 80))
-    image = w.Image(format="png")  # no alt trait in ipywidgets 8: the alt text is its tooltip (title)
-    line = w.HTML()
+    # the figure as an <img> in an HTML widget: a real alt text (ipywidgets' Image has none) and the printed
+    # line in the same message as the image it belongs to
+    out = w.HTML()
+    shown = {"img": ""}
 
     def show(_change=None):
         values = {n: s.value for n, s in sliders.items()}
         try:
             png, text = live.render(values)
         except Exception as exc:  # show it where the reader looks, keep the sliders alive
-            line.value = f'<pre style="color:#b00">{html.escape(f"{type(exc).__name__}: {exc}")}</pre>'
+            out.value = shown["img"] + f'<pre style="color:#b00">{html.escape(f"{type(exc).__name__}: {exc}")}</pre>'
             return
-        image.value = png
-        image.tooltip = alt.format(**{n: fmt.format(v) for n, v in values.items()})
-        line.value = "" if text is None else f'<pre style="margin:0">{html.escape(str(text))}</pre>'
+        width, height = live.canvas.get_width_height()
+        label = html.escape(alt.format(**{n: fmt.format(v) for n, v in values.items()}), quote=True)
+        shown["img"] = (
+            f'<img src="data:image/png;base64,{base64.b64encode(png).decode("ascii")}" alt="{label}" '
+            f'width="{width}" height="{height}" style="max-width:100%;height:auto;display:block">'
+        )
+        out.value = shown["img"] + ("" if text is None else f'<pre style="margin:0">{html.escape(str(text))}</pre>')
 
     for s in sliders.values():
         s.observe(show, names="value")
     show()
-    ui = w.VBox([*sliders.values(), image, line])
+    ui = w.VBox([*sliders.values(), out])
     ui.add_class("twolink-explore")
     return ui
