@@ -282,15 +282,21 @@ def wait_for_image(page, after: int, timeout: float = 60.0) -> dict:
     raise TimeoutError(f"no new image after {timeout} s")
 
 
-def key_latency(page, handle, presses: int = 3) -> list[float]:
-    """Press ArrowRight on the focused slider ``presses`` times, each once the last one's image came; seconds to each image."""
+def key_latency(page, handle, readout, presses: int = 3) -> list[float]:
+    """Press ArrowRight on the slider ``presses`` times, each once the last one's image came.
+
+    Returns, for each press, the seconds from the readout showing the new value to the image drawn for it.
+    """
     out = []
     handle.focus()
     for _ in range(presses):
+        readout.evaluate(_WATCH_READOUT)
         n = len(images(page))
-        t0 = time.time()
         handle.press("ArrowRight")
-        out.append(wait_for_image(page, n)["t"] / 1e3 - t0)
+        image = wait_for_image(page, n)
+        changed = [r["t"] / 1e3 for r in page.evaluate("window.__twolinkReadouts")[1:] if shows(image["alt"], number(r["text"]))]
+        assert changed, f"the image after a key press shows {image['alt']!r}, not the readout's new value"
+        out.append(image["t"] / 1e3 - changed[0])
         time.sleep(0.3)  # let the printed line follow
     return out
 
@@ -394,7 +400,7 @@ def check_live_slider(page, box, expected: Callable[[list[float]], list[str]], *
         assert s in text, f"printed {text!r} does not hold {s!r} for {values0}"
     handle = box.locator(".widget-slider .noUi-handle").first
     readout = box.locator(".widget-readout").first
-    keys = key_latency(page, handle)
+    keys = key_latency(page, handle, readout)
     values1 = wait_for_text(box, expected, differs_from=values0)
     assert values1[0] > values0[0], "the key presses did not move the slider"
     text = box.text_content()

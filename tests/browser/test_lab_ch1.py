@@ -1,22 +1,21 @@
 """Chapter 1's mismatch slider in a real JupyterLab, driven by headless Chromium.
 
-Opens Chapter 1 in JupyterLab (the shared ``lab_server``), runs the slider's
-cell and the cells it needs (``slider_notebook``), moves
-the ``dL1_mm`` slider with the keyboard and checks that the figure is redrawn and that the
-printed summary matches a run of Task 1c computed here for the slider's new value.
+Opens Chapter 1 in JupyterLab (the shared ``lab_server``), runs the slider's cell and the cells
+it needs (``slider_notebook``), moves the ``dL1_mm`` slider with the keyboard and drags it with the
+mouse (``check_live_slider``): the figure must follow the drag, and the printed summary must match
+a run of Task 1c computed here for the slider's value.
 """
 
 from __future__ import annotations
 
-import time
 from dataclasses import replace
 
 import pytest
 
-from tests.browser.conftest import open_slider
+from tests.browser.conftest import check_live_slider, open_slider
 
 NOTEBOOK = "01_equations_of_motion.ipynb"
-MARKER = "def draw_drift(dL1_mm)"  # the slider's cell (it and what it needs run)
+MARKER = "def drift_view()"  # the slider's cell (it and what it needs run)
 pytestmark = [pytest.mark.browser, pytest.mark.xdist_group("jupyterlab")]
 
 
@@ -33,47 +32,11 @@ def expected_summary(dL1_mm: float) -> str:
     return plotting.drift_summary(dL1_mm, res, tau_e[0])
 
 
-def _number(readout) -> float:
-    """The slider's readout as a float (ipywidgets writes negative numbers with a Unicode minus)."""
-    return float(readout.text_content().replace("\u2212", "-"))
-
-
-def _wait_for(box, readout, value0, timeout=60.0):
-    """Wait until the readout differs from ``value0`` and the printed summary matches it; return (value, seconds)."""
-    start = time.time()
-    value = value0
-    while time.time() - start < timeout:
-        value = _number(readout)
-        if value != value0 and expected_summary(value) in (box.text_content() or ""):
-            break
-        time.sleep(0.05)
-    return value, time.time() - start
-
-
-def test_mismatch_slider_resimulates_in_jupyterlab(browser, lab):
+def test_mismatch_slider_resimulates_while_dragged_in_jupyterlab(browser, lab):
     page = browser.new_page(viewport={"width": 1400, "height": 1000})
     try:
-        box, img = open_slider(page, lab, NOTEBOOK, MARKER, "dL1_mm")
-        readout = box.locator(".widget-readout").first
-        value0 = _number(readout)
-        text0, src0 = box.text_content(), img.get_attribute("src")
-        assert expected_summary(value0) in text0
-
-        handle = box.locator(".widget-slider .noUi-handle").first
-        handle.focus()
-        handle.press("ArrowRight")
-        value1, seconds = _wait_for(box, readout, value0)
-        assert value1 > value0, "the slider did not move"
-        assert expected_summary(value1) in box.text_content(), f"summary does not match dL1_mm = {value1}"
-        assert seconds < 5.0, f"one redraw took {seconds:.2f} s in the browser"
-        for _ in range(2):
-            handle.press("ArrowRight")
-        value, _ = _wait_for(box, readout, value1)
-        text = box.text_content()
-        expected = expected_summary(value)
-        assert value > value1 and expected in text, f"printed {text!r} does not match dL1_mm = {value}: {expected!r}"
-        assert text != text0
-        src = img.get_attribute("src")
-        assert src and src != src0, "the figure was not redrawn"
+        box, _ = open_slider(page, lab, NOTEBOOK, MARKER, "dL1_mm")
+        check = check_live_slider(page, box, lambda v: [expected_summary(v[0])])
+        assert max(check.key_latencies) < 5.0, f"{NOTEBOOK}: {check.summary()}"
     finally:
         page.close()
