@@ -11,6 +11,8 @@ Baseline, measured in the same run: the way the sliders worked before, a new fig
 (``print_figure`` with ``bbox_inches="tight"``). Target: a move within 100 ms on the reference
 2-core machine. The ``machine`` line times the compiled 5 s joint-PID run of ``bench_pid``
 (about 1 ms there, NOTES.md section 7): divide a move by that factor to compare across machines.
+Each slider's lines also split a move into the chapter's ``update`` (simulation and artist
+changes) and the drawing, and give what a full redraw of the same kept figure would cost.
 
 Run ``python benchmarks/bench_sliders.py [--quick]`` or all benchmarks with ``python benchmarks/run.py``.
 """
@@ -109,8 +111,12 @@ def old_move(view, values: dict) -> None:
     plt.close(fig)
 
 
-def update_share(view, grid: dict, kw: dict, name: str, n: int) -> float:
-    """Median time of the chapter's ``update`` alone (simulation and artist changes) over ``n`` moves of ``name`` (s)."""
+def update_share(view, grid: dict, kw: dict, name: str, n: int) -> tuple[float, float]:
+    """The chapter's ``update`` alone (simulation and artist changes): median over ``n`` moves of ``name`` (s).
+
+    Also returns what a full redraw of the same kept figure and its PNG cost (best of 3; what
+    ipympl, matplotlib's widget backend, does on each ``draw_idle``), for comparison with blitting.
+    """
     from twolink.widgets import _Live
 
     live = _Live(view, max(kw.get("dpi", 80), 80))
@@ -131,8 +137,18 @@ def update_share(view, grid: dict, kw: dict, name: str, n: int) -> float:
     for _ in range(n + 2):
         live.render(values)
         values[name] -= step
+    for a in live.fig.findobj(lambda a: a.get_animated()):
+        a.set_animated(False)
+
+    def full() -> None:
+        from PIL import Image
+
+        live.canvas.draw()
+        Image.fromarray(np.asarray(live.canvas.buffer_rgba())).save(io.BytesIO(), format="png")
+
+    redraw = best_time(full, 3)
     plt.close(live.fig)
-    return statistics.median(spent[2:])
+    return statistics.median(spent[2:]), redraw
 
 
 def machine_factor(repeat: int) -> float:
@@ -159,11 +175,12 @@ def main(quick: bool = False) -> dict:
         base = best_time(lambda view=view, values=values: old_move(view, values), 1 if quick else 3)
         key = f"{notebook[:2]}_{name}"
         out[key] = report(f"{key} one move (baseline: a new figure per move, inline PNG)", t, base)
-        own = update_share(view, grid, kw, name, n)
+        own, redraw = update_share(view, grid, kw, name, n)
         scaled = t * 1e3 / factor
-        out[key].update(machine_factor=factor, reference_machine_ms=scaled, update_time=own)
+        out[key].update(machine_factor=factor, reference_machine_ms=scaled, update_time=own, full_redraw_time=redraw)
         print(
-            f"  of which the chapter's update (simulation, artists) {own * 1e3:.1f} ms, drawing and PNG {(t - own) * 1e3:.1f} ms"
+            f"  of which the chapter's update (simulation, artists) {own * 1e3:.1f} ms, drawing and PNG {(t - own) * 1e3:.1f} ms "
+            f"(a full redraw of the kept figure and its PNG, as ipympl draws: {redraw * 1e3:.1f} ms)"
         )
         print(
             f"  machine factor {factor:.2f} (compiled 5 s PID run {factor * REFERENCE_PID_5S * 1e3:.2f} ms here, 1 ms on the "

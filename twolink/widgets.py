@@ -8,6 +8,12 @@ full render. When the book is built (``tools/build_book.py`` sets ``TWOLINK_STAT
 there is no kernel behind the page, so it instead renders the figure once per slider value
 into a self-contained player (:func:`precomputed_player`): an HTML range input that swaps
 pre-rendered images, with a note saying so. No reader meets a dead slider.
+
+Why not ipympl (matplotlib's widget backend): it draws the whole figure again on every change,
+which is what a move costs most (``benchmarks/bench_sliders.py`` measures both); it needs its own
+front-end extension in every Jupyter the reader uses (Colab asks for a custom widget manager);
+and it would be one more pinned dependency. The core ipywidgets used here work wherever
+ipywidgets do, offline, and change nothing for nbval or the static build.
 """
 
 from __future__ import annotations
