@@ -54,7 +54,6 @@ SLIDERS = [
 
 def slider_cell(notebook: str, marker: str):
     """Run the slider cell containing ``marker`` and what it needs; return ``(ui, explore's arguments)``."""
-    sys.path.insert(0, str(ROOT))
     import twolink.widgets as widgets
     from tests.nbdeps import needed_cells
 
