@@ -15,6 +15,7 @@ from twolink.kinematics import (
     ik,
     ik_trajectory,
     jacobian,
+    path_reachability,
     project_to_workspace,
     reachable,
     within_limits,
@@ -266,3 +267,26 @@ def test_projection_property(x, y):
         g = np.stack(np.meshgrid(np.linspace(*P.q1_limits, 121), np.linspace(0, P.q2_limits[1], 61)), -1).reshape(-1, 2)
         gx, gy = fk(g)
         assert np.hypot(xp - x, yp - y) <= np.hypot(gx - x, gy - y).min() + 1e-12
+
+
+@pytest.mark.parametrize(
+    "p",
+    [P, RobotParams(L1=0.9, L2=0.746, q1_limits=(-0.8, 0.7), q2_limits=(-1.64, 1.45))],  # the second leaves A in its dead zone
+)
+def test_path_reachability_gap_is_the_distance_to_the_whole_workspace(p):
+    from twolink.trajectory import TRAJECTORY_A, TRAJECTORY_B
+
+    for tr in (TRAJECTORY_A, TRAJECTORY_B):
+        reach = path_reachability(tr, p, n=101, name="X")
+        xy = tr.evaluate(reach.t)[0]
+        assert np.array_equal(reach.ok, reachable(xy[:, 0], xy[:, 1], p)) and np.array_equal(reach.ok, reach.gap == 0)
+        # brute force over both branches' joint box: no pose is nearer than the gap, and some pose is about as near
+        g = np.stack(np.meshgrid(np.linspace(*p.q1_limits, 301), np.linspace(*p.q2_limits, 301)), -1).reshape(-1, 2)
+        gx, gy = fk(g, p)
+        d = np.hypot(gx[None] - xy[:, :1], gy[None] - xy[:, 1:]).min(axis=1)
+        out = ~reach.ok
+        assert np.all(reach.gap[out] <= d[out] + 1e-12) and np.all(d[out] - reach.gap[out] < 5e-3)
+        assert reach.summary.startswith("X: ") and (("all 101 samples reachable" in reach.summary) == reach.ok.all())
+    assert not path_reachability(TRAJECTORY_A, p).ok.all() or p is P
+    with pytest.raises(ShapeError, match="n must"):
+        path_reachability(TRAJECTORY_A, n=1)

@@ -1,20 +1,23 @@
 """An instructor changes the arm in one place and rebuilds: every page must still execute.
 
-For an arm (the course arm with m2 = 2 kg, or an arm of ``tests/arms.py``) the test copies the
-repository, replaces the defaults of ``RobotParams`` in the copy's ``twolink/params.py``, and
-executes notebooks of the book against that copy, as the book build does
-(``TWOLINK_STATIC_BUILD=1``: the precomputed sliders draw too). Course-specific numbers may change
-(nbval compares them only at the defaults); errors and failed physics assertions may not.
+For an arm drawn from the sensible ranges of ``tests/arms.py`` (seeded: ``arm07`` is always the same
+arm) the test copies the repository, replaces the defaults of ``RobotParams`` in the copy's
+``twolink/params.py`` (joint limits included), and executes notebooks of the book against that copy,
+as the book build does (``TWOLINK_STATIC_BUILD=1``: the precomputed sliders draw too).
+Course-specific numbers may change (nbval compares them only at the defaults); errors and failed
+physics assertions may not.
 
 ``make test`` executes every notebook once (nbval, at the defaults) and once more here, in quick
-mode, under one other arm: :data:`ROTATION` gives each notebook its arm, so that every arm
-serves. Quick mode (``TWOLINK_QUICK=1``, read by the chapters only through
-:func:`twolink.widgets.quick`) means fewer Monte Carlo samples and only each precomputed
-slider's two ends, and figures are not rasterized (:func:`tests.kernels.no_figures_ipythondir`;
-the precomputed sliders' frames are). ``make test-arms`` (``TWOLINK_REBUILD=all``) executes every notebook under
-every arm: 24 executions, for a change to the chapters' asserts or to an arm-dependent part of
-the package. ``TWOLINK_REBUILD_ARMS=m2_2kg,light`` with ``TWOLINK_REBUILD=all`` runs only some
-arms. The copies get the numba cache of this repository (same sources, so numba reuses it).
+mode, under one drawn arm: :data:`ROTATION` gives each notebook its own seed, and the notebooks that
+track trajectory A get arms whose workspace A leaves. Quick mode (``TWOLINK_QUICK=1``, read
+by the chapters only through :func:`twolink.widgets.quick`) means fewer Monte Carlo samples and only
+each precomputed slider's two ends, and figures are not rasterized
+(:func:`tests.kernels.no_figures_ipythondir`; the precomputed sliders' frames are). ``make test-arms``
+(``TWOLINK_REBUILD=all``) executes every notebook under every arm of ``tests/arms.py`` (12 arms, 72
+executions), for a change to the chapters' asserts or to an arm-dependent part of the package.
+``TWOLINK_REBUILD_ARMS=arm04,arm06`` with ``TWOLINK_REBUILD=all`` runs only some arms, and
+``TWOLINK_REBUILD_NOTEBOOKS=03,04`` only some notebooks (in either mode). The copies get the numba
+cache of this repository (same sources, so numba reuses it).
 """
 
 from __future__ import annotations
@@ -30,18 +33,18 @@ from pathlib import Path
 
 import pytest
 
-from tests.arms import ARMS
+from tests.arms import ARMS, partly_unreachable
 from tests.kernels import no_figures_ipythondir
 
 ROOT = Path(__file__).resolve().parents[1]
-ALL_ARMS: dict[str, dict[str, float]] = {"m2_2kg": {"m2": 2.0}, **ARMS}
+ALL_ARMS: dict[str, dict[str, object]] = ARMS
 JOBS = int(os.environ.get("TWOLINK_REBUILD_JOBS", "2"))
 # rough relative cost, to start the long notebooks first (any order is correct)
 COST = {"01": 3, "02": 2, "03": 3, "04": 3, "05": 4}
-#: The arm each notebook is executed with in ``make test``: every arm serves, and the chapters
-#: most sensitive to the arm (stability and gains, joint limits, the obstacle generator) get the
-#: arms that differ most from the course's.
-ROTATION = {"01": "heavy", "02": "light", "03": "long_forearm", "04": "m2_2kg", "05": "long_forearm", "reproduction": "light"}
+#: The arm each notebook is executed with in ``make test``: a different seed for each notebook;
+#: the notebooks that run trajectory A (Chapters 3 to 5 and the reproduction page) get arms whose
+#: workspace A leaves (its middle lies in their dead zone).
+ROTATION = {"01": "arm01", "02": "arm02", "03": "arm04", "04": "arm06", "05": "arm10", "reproduction": "arm08"}
 
 
 def short_name(nb: Path) -> str:
@@ -53,7 +56,7 @@ def notebooks() -> list[Path]:
     return sorted((ROOT / "notebooks").glob("*.ipynb")) + sorted((ROOT / "book").glob("*.ipynb"))
 
 
-def copy_with_arm(dest: Path, arm: dict[str, float]) -> Path:
+def copy_with_arm(dest: Path, arm: dict[str, object]) -> Path:
     files = subprocess.run(["git", "ls-files"], cwd=ROOT, capture_output=True, text=True, check=True).stdout.split()
     for f in files:
         if (ROOT / f).is_file():
@@ -62,7 +65,11 @@ def copy_with_arm(dest: Path, arm: dict[str, float]) -> Path:
     params = dest / "twolink" / "params.py"
     src = params.read_text()
     for name, value in arm.items():
-        src, n = re.subn(rf"^(    {name}: float = )[-+0-9.eE]+", rf"\g<1>{float(value)!r}", src, count=1, flags=re.M)
+        if isinstance(value, tuple):  # the joint limits: "q1_limits: tuple[float, float] = (lo, hi)"
+            new, pattern = f"({float(value[0])!r}, {float(value[1])!r})", rf"^(    {name}: tuple\[float, float\] = )\(.*\)$"
+        else:
+            new, pattern = f"{float(value)!r}", rf"^(    {name}: float = )[-+0-9.eE]+"
+        src, n = re.subn(pattern, lambda m, new=new: m.group(1) + new, src, count=1, flags=re.M)
         assert n == 1, f"no default for {name} in twolink/params.py"
     params.write_text(src)
     numba_cache = ROOT / "twolink" / "__pycache__"
@@ -93,7 +100,7 @@ def run_notebook(copy: Path, nb: Path, out_dir: Path) -> tuple[str, int, str, fl
     return nb.name, proc.returncode, proc.stderr[-3000:], time.perf_counter() - t0
 
 
-def arms_to_run() -> dict[str, dict[str, float]]:
+def arms_to_run() -> dict[str, dict[str, object]]:
     chosen = os.environ.get("TWOLINK_REBUILD_ARMS")
     if not chosen:
         return ALL_ARMS
@@ -102,17 +109,21 @@ def arms_to_run() -> dict[str, dict[str, float]]:
 
 def jobs_to_run() -> list[tuple[str, Path]]:
     """(arm, notebook) pairs: the rotation, or with ``TWOLINK_REBUILD=all`` every arm with every notebook."""
+    chosen = os.environ.get("TWOLINK_REBUILD_NOTEBOOKS")
+    nbs = [nb for nb in notebooks() if not chosen or short_name(nb) in chosen.split(",")]
     if os.environ.get("TWOLINK_REBUILD", "") == "all":
-        return [(arm, nb) for arm in arms_to_run() for nb in notebooks()]
-    return [(ROTATION[short_name(nb)], nb) for nb in notebooks()]
+        return [(arm, nb) for arm in arms_to_run() for nb in nbs]
+    return [(ROTATION[short_name(nb)], nb) for nb in nbs]
 
 
 def test_params_defaults_can_be_replaced(tmp_path):
-    copy = copy_with_arm(tmp_path, ARMS["light"])
+    arm = ARMS["arm02"]
+    copy = copy_with_arm(tmp_path, arm)
     env = dict(os.environ, PYTHONPATH=str(copy))
-    code = "from twolink import RobotParams; p = RobotParams(); print(p.L1, p.m2, p.friction)"
+    code = "from twolink import RobotParams; p = RobotParams(); print(repr(p.__dict__))"
     out = subprocess.run([sys.executable, "-c", code], env=env, cwd=copy, capture_output=True, text=True, check=True).stdout
-    assert out.split() == [repr(ARMS["light"][k]) for k in ("L1", "m2", "friction")]
+    got = eval(out)  # a dict of floats and tuples of floats
+    assert got == {**got, **arm} and got["g"] == 9.8  # every drawn field replaced, g kept
 
 
 @pytest.mark.slow
@@ -135,7 +146,26 @@ def test_book_executes_for_other_arms(tmp_path):
     assert not failed, "\n\n".join(failed)
 
 
-def test_the_rotation_gives_every_notebook_an_arm_and_uses_every_arm():
+def test_the_rotation_gives_every_notebook_its_own_drawn_arm():
     keys = {short_name(nb) for nb in notebooks()}
     assert keys == set(ROTATION), f"notebooks {sorted(keys)} vs rotation {sorted(ROTATION)}"
-    assert set(ROTATION.values()) == set(ALL_ARMS)
+    assert len(set(ROTATION.values())) == len(ROTATION) and set(ROTATION.values()) <= set(ALL_ARMS)
+    # the chapters that track A and B meet an arm whose workspace A leaves
+    assert all(partly_unreachable(ARMS[ROTATION[k]])["A"] > 0 for k in ("03", "04", "05", "reproduction"))
+
+
+def test_the_drawn_arms_cover_the_ranges_and_leave_the_workspace():
+    """At least 12 arms, all valid, some with A partly out of reach; the ranges are met."""
+    from tests.arms import RANGES
+    from twolink import RobotParams
+
+    assert len(ARMS) >= 12
+    frac = {name: partly_unreachable(arm) for name, arm in ARMS.items()}
+    n_A = sum(f["A"] > 0 for f in frac.values())
+    n_any = sum(f["A"] > 0 or f["B"] > 0 for f in frac.values())
+    print(f"\n{n_A} of {len(ARMS)} drawn arms leave the workspace along A, {n_any} along A or B")
+    assert 0 < n_A < len(ARMS) and all(f["A"] < 1 and f["B"] < 1 for f in frac.values())
+    for arm in ARMS.values():
+        p = RobotParams(**arm)
+        assert RANGES["L1"][0] <= p.L1 <= RANGES["L1"][1] and p.L2 < p.L1
+        assert RANGES["m2"][0] <= p.m2 <= RANGES["m2"][1] and 0 < p.rc2 < p.L2

@@ -67,9 +67,9 @@ def random_cases(rng, n, p, dt, hold):
 CASES = [
     (1e-3, 1e-2, 1, "course"),
     (1e-3, 2e-2, 2, "course"),
-    (1e-3, 5e-3, 3, "light"),
-    (2e-3, 1e-2, 4, "heavy"),
-    (1e-3, 1e-2, 5, "long_forearm"),
+    (1e-3, 5e-3, 3, "arm02"),
+    (2e-3, 1e-2, 4, "arm09"),
+    (1e-3, 1e-2, 5, "arm04"),
 ]
 
 

@@ -7,6 +7,8 @@ dimensions: ``q`` has shape ``(..., 2)``.
 
 from __future__ import annotations
 
+from typing import NamedTuple
+
 import numpy as np
 
 from ._validate import finite_array, pair_array, params_or_default
@@ -25,6 +27,8 @@ __all__ = [
     "workspace_boundary",
     "workspace_arcs",
     "project_to_workspace",
+    "PathReach",
+    "path_reachability",
     "DEAD_ZONE_NOTE",
 ]
 
@@ -591,3 +595,85 @@ def project_to_workspace(x, y, p: RobotParams | None = None, elbow: str = "down"
     qb = np.clip(qb, [q1lo, a], [q1hi, b])
     edge = np.where(ok, -1, best)
     return (np.where(ok, x, xp), np.where(ok, y, yp), np.where(ok[..., None], qin, qb), edge, np.where(ok, True, slides))
+
+
+class PathReach(NamedTuple):
+    """Result of :func:`path_reachability`: per-sample times, reachability and gap, and a one-line summary."""
+
+    t: np.ndarray
+    ok: np.ndarray
+    gap: np.ndarray
+    summary: str
+
+
+def path_reachability(trajectory, p: RobotParams | None = None, n: int = 501, name: str = "the path") -> PathReach:
+    """Where a task-space trajectory leaves the workspace the joint limits allow, and by how much.
+
+    The trajectory is sampled at ``n`` evenly spaced instants over its duration. A sample is
+    reachable if some elbow branch reaches it within the joint limits (:func:`reachable`); its
+    *gap* is the distance from the planned point to the nearest point of that workspace (the
+    nearest of both branches' :func:`project_to_workspace`), 0 where it is reachable. An arm
+    whose joints stay within their limits is always inside the workspace, so no controller can
+    bring the task error at a sample below its gap.
+
+    Parameters
+    ----------
+    trajectory : CubicTrajectory
+        A task-space trajectory ``(x, y)`` (m), e.g. :data:`twolink.trajectory.TRAJECTORY_A`.
+    p : RobotParams, optional
+        Robot parameters: link lengths and joint limits (course defaults if omitted).
+    n : int
+        Number of samples (>= 2); 501 is the robot's 10 ms period over a 5 s trajectory.
+    name : str
+        How the summary names the trajectory.
+
+    Returns
+    -------
+    PathReach
+        ``t`` (s), ``ok`` (bool), ``gap`` (m), each of shape ``(n,)``, and ``summary``: one line,
+        e.g. ``"trajectory A: all 501 samples reachable"``, or the time spans of the unreachable
+        samples (first to last sample of each span), their share and the largest gap.
+
+    Raises
+    ------
+    ShapeError
+        For ``n`` not an integer >= 2, or a trajectory without two coordinates.
+
+    Examples
+    --------
+    >>> from twolink.trajectory import TRAJECTORY_A, TRAJECTORY_B
+    >>> path_reachability(TRAJECTORY_A, name="trajectory A").summary
+    'trajectory A: all 501 samples reachable'
+    >>> reach = path_reachability(TRAJECTORY_B, name="trajectory B")
+    >>> print(reach.summary)
+    trajectory B: samples 0.00 s–0.50 s, 2.25 s–3.05 s (26 %) lie outside the workspace the joint limits allow, up to 48.9 mm from it
+    >>> bool(reach.gap[reach.ok].max() == 0.0), round(float(reach.gap[0]), 4)
+    (True, 0.0489)
+    """
+    p = params_or_default(p)
+    if not (isinstance(n, (int, np.integer)) and n >= 2):
+        raise ShapeError(f"n must be an integer >= 2, got {n!r}")
+    t = np.linspace(trajectory.t_start, trajectory.t_end, n)
+    xy = np.asarray(trajectory.evaluate(t)[0], dtype=float)
+    if xy.shape != (n, 2):
+        raise ShapeError(f"trajectory must have 2 coordinates (x, y) in m, got {xy.shape[1:]}")
+    x, y = xy[:, 0], xy[:, 1]
+    ok = reachable(x, y, p)
+    gaps = [np.full(n, np.inf)]
+    for elbow in ELBOW_BRANCHES:
+        if _branch_box(p, elbow) is not None:
+            xp, yp, *_ = project_to_workspace(x, y, p, elbow)
+            gaps.append(np.hypot(xp - x, yp - y))
+    gap = np.where(ok, 0.0, np.min(gaps, axis=0))
+    if ok.all():
+        summary = f"{name}: all {n} samples reachable"
+    elif not ok.any():
+        summary = f"{name}: no sample reachable (all {n} lie outside the workspace the joint limits allow, {1e3 * gap.min():.1f} mm or more)"
+    else:
+        edges = np.flatnonzero(np.diff(np.r_[False, ~ok, False].astype(int)))  # starts and ends (exclusive) of the runs
+        spans = ", ".join(f"{t[a]:.2f} s–{t[b - 1]:.2f} s" for a, b in zip(edges[::2], edges[1::2]))
+        summary = (
+            f"{name}: samples {spans} ({100 * (~ok).mean():.0f} %) lie outside the workspace the joint limits allow, "
+            f"up to {1e3 * gap.max():.1f} mm from it"
+        )
+    return PathReach(t, ok, gap, summary)
