@@ -598,7 +598,26 @@ def project_to_workspace(x, y, p: RobotParams | None = None, elbow: str = "down"
 
 
 class PathReach(NamedTuple):
-    """Result of :func:`path_reachability`: per-sample times, reachability and gap, and a one-line summary."""
+    """Result of :func:`path_reachability`: per-sample times, reachability and gap, and a one-line summary.
+
+    Attributes
+    ----------
+    t : ndarray, shape (n,)
+        Sample times (s).
+    ok : ndarray of bool, shape (n,)
+        Whether each sample is reachable within the joint limits.
+    gap : ndarray, shape (n,)
+        Distance (m) from each planned point to the nearest reachable point (0 where ``ok``).
+    summary : str
+        One line saying which samples lie outside the workspace.
+
+    Examples
+    --------
+    >>> from twolink.trajectory import TRAJECTORY_A
+    >>> reach = path_reachability(TRAJECTORY_A, n=11)
+    >>> reach.t[:3], bool(reach.ok.all()), float(reach.gap.max())
+    (array([0. , 0.5, 1. ]), True, 0.0)
+    """
 
     t: np.ndarray
     ok: np.ndarray
