@@ -31,6 +31,7 @@ import time
 from concurrent.futures import ThreadPoolExecutor
 from pathlib import Path
 
+import numpy as np
 import pytest
 
 from tests.arms import ARMS, partly_unreachable
@@ -167,5 +168,22 @@ def test_the_drawn_arms_cover_the_ranges_and_leave_the_workspace():
     assert 0 < n_A < len(ARMS) and all(f["A"] < 1 and f["B"] < 1 for f in frac.values())
     for arm in ARMS.values():
         p = RobotParams(**arm)
-        assert RANGES["L1"][0] <= p.L1 <= RANGES["L1"][1] and p.L2 < p.L1
-        assert RANGES["m2"][0] <= p.m2 <= RANGES["m2"][1] and 0 < p.rc2 < p.L2
+        (q1lo, q1hi), (q2lo, q2hi) = np.degrees(p.limits)
+        drawn = {  # each drawn quantity, recovered from the arm (to the rounding of draw_arm)
+            "L1": [p.L1],
+            "L2_over_L1": [p.L2 / p.L1],
+            "m1": [p.m1],
+            "m2": [p.m2],
+            "rc_over_L": [p.rc1 / p.L1, p.rc2 / p.L2],
+            "I_over_mL2": [p.I1 / (p.m1 * p.L1**2), p.I2 / (p.m2 * p.L2**2)],
+            "friction": [p.friction],
+            "q1_lo_deg": [q1lo],
+            "q1_hi_deg": [q1hi],
+            "q2_lo_deg": [q2lo],
+            "q2_hi_deg": [q2hi],
+        }
+        assert set(drawn) == set(RANGES)
+        for key, values in drawn.items():
+            lo, hi = RANGES[key]
+            tol = 0.06 if key.endswith("deg") else 0.01 * (hi - lo)
+            assert all(lo - tol <= v <= hi + tol for v in values), (key, values, arm)
