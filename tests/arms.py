@@ -21,7 +21,7 @@ field              range                  why it is sensible
 ``q1_limits``      -80..-40, 40..80 deg   the course's +-60 deg +-20 deg, each end drawn on its own; any
                                           draw holds Chapter 2's joint trajectory (q1 from 30 to -15 deg)
 ``q2_limits``      -110..-80, 80..110 deg the course's +-90 deg +-20 deg, likewise (q2 from 75 to 45 deg);
-                                          ``|q2|`` stays below ``arccos(-L2/L1)`` (>= 117 deg), where
+                                          ``|q2|`` stays below ``arccos(-L2/L1)`` (>= 116.7 deg), where
                                           the exact workspace is implemented
 =================  =====================  ==========================================================
 
