@@ -471,8 +471,9 @@ def step_summary(Kp: float, joint: int = 1, *, run: tuple | None = None, **kwarg
         Proportional gain of the tested joint (N m s/rad).
     joint : {1, 2}
         The tested joint.
-    run : (SimResult, StepMetrics or None), optional
-        What :func:`step_experiment` returned for these arguments (it is not run again).
+    run : tuple, optional
+        What :func:`step_experiment` returned for these arguments, ``(SimResult, StepMetrics or None)``
+        (it is not run again).
     **kwargs
         Passed on to :func:`step_experiment` (``hold``, ``other``, ``params``, ...).
 

@@ -7,7 +7,7 @@ dimensions: ``q`` has shape ``(..., 2)``.
 
 from __future__ import annotations
 
-from typing import NamedTuple
+from dataclasses import dataclass
 
 import numpy as np
 
@@ -597,7 +597,8 @@ def project_to_workspace(x, y, p: RobotParams | None = None, elbow: str = "down"
     return (np.where(ok, x, xp), np.where(ok, y, yp), np.where(ok[..., None], qin, qb), edge, np.where(ok, True, slides))
 
 
-class PathReach(NamedTuple):
+@dataclass(frozen=True)
+class PathReach:
     """Result of :func:`path_reachability`: per-sample times, reachability and gap, and a one-line summary.
 
     Attributes

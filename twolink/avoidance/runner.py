@@ -412,7 +412,7 @@ def run_avoidance(
 
     Raises
     ------
-    StrategyError
+    twolink.errors.StrategyError
         If the strategy has no ``command``, answers what the protocol does not allow, or raises.
     RunTooLong
         If the run has more than :data:`twolink.sim.MAX_SAMPLES` samples.
