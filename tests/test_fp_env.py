@@ -79,11 +79,18 @@ def checked_part(nb: dict) -> dict | None:
     return {**nb, "cells": [cells[i] for i in keep]}
 
 
-def test_the_environment_differs_where_it_can():
-    env = other_fp_environment(Path("/nonexistent"))
-    assert env["OPENBLAS_CORETYPE"] and env["NUMBA_CPU_NAME"] == "generic"
-    if platform.machine() == "x86_64":  # every x86-64 CPU numpy 2.4 runs on has X86_V2 as baseline and more
-        assert set(found_simd_levels()) <= set(env["NPY_DISABLE_CPU_FEATURES"].split())
+def test_the_other_environment_takes_effect(tmp_path):
+    """In the other environment numpy runs without the SIMD levels it found here, and numba compiles for a generic CPU."""
+    env = other_fp_environment(tmp_path)
+    probe = (
+        "import numba; from numpy._core._multiarray_umath import __cpu_features__ as f; "
+        "print(numba.config.CPU_NAME); print(' '.join(k for k in f if f[k]))"
+    )
+    out = subprocess.run([sys.executable, "-c", probe], env=env, capture_output=True, text=True, check=True).stdout.splitlines()
+    assert out[0] == "generic"
+    still_on = set(out[1].split()) & set(found_simd_levels())
+    assert not still_on, f"NPY_DISABLE_CPU_FEATURES={env.get('NPY_DISABLE_CPU_FEATURES')} left {still_on} on"
+    assert env["OPENBLAS_CORETYPE"] in ("Nehalem", "ARMV8")
 
 
 @pytest.mark.slow
