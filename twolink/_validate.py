@@ -2,9 +2,11 @@
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 
-from .errors import ShapeError
+from .errors import ParameterError, ShapeError
 from .params import RobotParams
 
 DEFAULT_PARAMS = RobotParams()
@@ -39,3 +41,9 @@ def finite_array(value, name: str) -> np.ndarray:
     if not np.all(np.isfinite(a)):
         raise ShapeError(f"{name} must be finite, got {a!r}")
     return a
+
+
+def positive_time(value, name: str) -> None:
+    """Refuse a duration or period (s) that is not a finite number > 0."""
+    if not (isinstance(value, (int, float, np.floating)) and math.isfinite(value) and value > 0):
+        raise ParameterError(f"{name} must be a finite time > 0 s, got {value!r}")

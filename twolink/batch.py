@@ -26,7 +26,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from . import _core
-from ._validate import pair_array, params_or_default
+from ._validate import pair_array, params_or_default, positive_time
 from .control import (
     JointPID,
     PIDGains,
@@ -310,8 +310,7 @@ def step_experiment(
     g, ff = step_controller(joint, Kp, Ki, Kd)
     lock = (False, other == "locked") if joint == 1 else (other == "locked", False)
     pid = JointPID(PIDGains(Kp=tuple(g[0]), Ki=tuple(g[1]), Kd=tuple(g[2])), gravity_compensation=True)
-    if not (isinstance(t_end, (int, float, np.floating)) and math.isfinite(t_end) and t_end > 0):
-        raise ParameterError(f"t_end must be a finite time > 0 s, got {t_end!r}")
+    positive_time(t_end, "t_end")
     steps_per_period(dt, hold)  # checks dt and hold before t_end / hold
     n_periods = max(1, math.ceil(t_end / hold - 1e-9))  # whole robot periods covering t_end
     loop = JointLoop(pid, q0, t_end=n_periods * hold, params=params, dt=dt, hold=hold, lock=lock)
@@ -429,8 +428,8 @@ def ku_sweep(
     if kp.ndim != 1 or kp.size < 2 or np.any(np.diff(kp) <= 0) or np.any(kp < 0):
         raise ParameterError("kp must be a strictly increasing 1-D array of >= 2 gains >= 0")
     n_sub = steps_per_period(dt, hold)
-    if t_end is not None and not (isinstance(t_end, (int, float, np.floating)) and math.isfinite(t_end) and t_end > 0):
-        raise ParameterError(f"t_end must be a finite time > 0 s, got {t_end!r}")
+    if t_end is not None:
+        positive_time(t_end, "t_end")
     n_periods = 20 if t_end is None else round(t_end / hold)
     check_samples(kp.size * (n_periods * n_sub + 1), f"{kp.size} runs of t_end = {n_periods * hold:g} s at dt = {dt:g} s")
     j = joint - 1

@@ -459,12 +459,11 @@ def hold_spectral_radius(q2, gains: PIDGains, p: RobotParams | None = None, hold
     """
     from dataclasses import replace
 
-    from ._validate import params_or_default
+    from ._validate import params_or_default, positive_time
 
     if not isinstance(gains, PIDGains):
         raise ParameterError(f"gains must be a PIDGains, got {type(gains).__name__}")
-    if not (isinstance(hold, (int, float, np.floating)) and math.isfinite(hold) and hold > 0):
-        raise ParameterError(f"hold must be a finite time > 0 s, got {hold!r}")
+    positive_time(hold, "hold")
     q2 = np.asarray(q2, dtype=float)
     if not np.all(np.isfinite(q2)):
         raise ParameterError(f"q2 must be finite, got {q2!r}")

@@ -28,7 +28,7 @@ from typing import Protocol, runtime_checkable
 import numpy as np
 
 from . import _core
-from ._validate import pair_array, params_or_default
+from ._validate import pair_array, params_or_default, positive_time
 from .control import JointPID, zero_torque
 from .errors import ParameterError, RunTooLong, ShapeError, SimulationDiverged
 from .kinematics import fk
@@ -185,9 +185,8 @@ def steps_per_period(dt: float, hold: float) -> int:
     ...
     twolink.errors.ParameterError: hold (0.01 s) must be a whole multiple of dt (0.003 s)
     """
-    for name, v in (("dt", dt), ("hold", hold)):
-        if not (isinstance(v, (int, float, np.floating)) and math.isfinite(v) and v > 0):
-            raise ParameterError(f"{name} must be a finite time > 0 s, got {v!r}")
+    positive_time(dt, "dt")
+    positive_time(hold, "hold")
     n = round(hold / dt)
     if n < 1 or abs(n * dt - hold) > 1e-9 * hold:
         raise ParameterError(f"hold ({hold:g} s) must be a whole multiple of dt ({dt:g} s)")

@@ -29,7 +29,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from . import _core
-from ._validate import pair_array, params_or_default
+from ._validate import pair_array, params_or_default, positive_time
 
 # The conversion lives in twolink.conversion; these names stay importable from here as well.
 from .conversion import DEFAULT_DAMPING, DET_TOL, DampingRule, damping_mode, joint_velocity, singular_values  # noqa: F401
@@ -151,8 +151,7 @@ class TaskSpacePI:
     def __init__(self, gains: TaskPIGains, period: float = 1e-2):
         if not isinstance(gains, TaskPIGains):
             raise ParameterError(f"gains must be a TaskPIGains, got {type(gains).__name__}")
-        if not (isinstance(period, (int, float, np.floating)) and math.isfinite(period) and period > 0):
-            raise ParameterError(f"period must be a finite time > 0 s, got {period!r}")
+        positive_time(period, "period")
         self.gains, self.period = gains, float(period)
         self._k = (*gains.Kp, *gains.Ki, self.period)
         self._ix = self._iy = 0.0
