@@ -42,14 +42,14 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from ._validate import finite_array, params_or_default
+from ._validate import finite_array, pair_array, params_or_default
 from .conversion import REFERENCE_DAMPING, joint_velocity
 from .errors import ShapeError, UnreachableError
-from .kinematics import ELBOW_BRANCHES, fk, ik_trajectory, jacobian, project_to_workspace
+from .kinematics import ELBOW_BRANCHES, LIMIT_TOL, fk, ik_trajectory, jacobian, project_to_workspace
 from .params import RobotParams
 from .trajectory import CubicTrajectory
 
-__all__ = ["POLICIES", "JointReference", "joint_reference", "tracking_metrics", "time_on_limits"]
+__all__ = ["POLICIES", "JointReference", "joint_reference", "tracking_metrics", "on_limits", "time_on_limits"]
 
 #: Accepted values of ``policy``.
 POLICIES = ("hold", "project")
@@ -293,6 +293,35 @@ def joint_reference(
     return JointReference(trajectory, p, elbow, policy)
 
 
+def on_limits(q, p: RobotParams | None = None, tol: float = LIMIT_TOL) -> np.ndarray:
+    """Whether each joint sits on one of its limits (within ``tol`` rad), e.g. where a clamp holds it.
+
+    Parameters
+    ----------
+    q : array_like, shape (..., 2)
+        Joint angles (rad).
+    p : RobotParams, optional
+        Robot parameters: the joint limits (course defaults if omitted).
+    tol : float
+        Distance (rad) from a limit within which a joint counts as on it.
+
+    Returns
+    -------
+    ndarray of bool, shape (..., 2)
+
+    Examples
+    --------
+    >>> on_limits(np.radians([[60.0, 0.0], [0.0, -90.0], [10.0, 20.0]]))
+    array([[ True, False],
+           [False,  True],
+           [False, False]])
+    """
+    p = params_or_default(p)
+    q = pair_array(q, "q")
+    lim = p.limits
+    return (np.abs(q - lim[:, 0]) <= tol) | (np.abs(q - lim[:, 1]) <= tol)
+
+
 def time_on_limits(res, tol: float = 1e-9) -> np.ndarray:
     """Time (s) each joint spends on one of its limits in a run (samples within ``tol`` rad, times ``dt``).
 
@@ -314,9 +343,7 @@ def time_on_limits(res, tol: float = 1e-9) -> np.ndarray:
     >>> time_on_limits(simulate((0.0, 0.0), 0.1, joint_limits=True))
     array([0., 0.])
     """
-    lim = res.params.limits
-    on = (np.abs(res.q - lim[:, 0]) <= tol) | (np.abs(res.q - lim[:, 1]) <= tol)
-    return on.sum(axis=0) * res.dt
+    return on_limits(res.q, res.params, tol).sum(axis=0) * res.dt
 
 
 def tracking_metrics(res, trajectory: CubicTrajectory) -> dict[str, float]:
@@ -348,8 +375,7 @@ def tracking_metrics(res, trajectory: CubicTrajectory) -> dict[str, float]:
     """
     pos, _, _ = trajectory.evaluate(res.t)
     e = np.hypot(res.x - pos[:, 0], res.y - pos[:, 1])
-    lim = res.params.limits
-    on = (np.abs(res.q - lim[:, 0]) <= 1e-9) | (np.abs(res.q - lim[:, 1]) <= 1e-9)
+    on = on_limits(res.q, res.params)
     return {
         "max_error": float(e.max()),
         "rms_error": float(np.sqrt(np.mean(e**2))),
