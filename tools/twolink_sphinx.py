@@ -147,23 +147,15 @@ def label_in_name(html: str) -> Markup:
     return Markup(_START_TAG.sub(fix, str(html)))
 
 
-def _summary_named_by_its_text(visit):
-    """myst-nb's visitor of a hidden cell input, without the summary's generic ``aria-label``."""
+def _rewriting(visit, old: str, new: str):
+    """A node visitor that runs ``visit``, then replaces ``old`` by ``new`` in the HTML it wrote."""
 
     def wrapped(self, node):
         start = len(self.body)
         visit(self, node)
-        self.body[start:] = [
-            part.replace('<summary aria-label="Toggle hidden content">', "<summary>") for part in self.body[start:]
-        ]
+        self.body[start:] = [part.replace(old, new) for part in self.body[start:]]
 
     return wrapped
-
-
-def _visit_citation(self, node):
-    start = len(self.body)
-    type(self).visit_citation(self, node)
-    self.body[start:] = [part.replace('role="doc-biblioentry"', 'role="listitem"') for part in self.body[start:]]
 
 
 def _depart_citation(self, node):
@@ -175,12 +167,18 @@ def _accessible_markup(app):
     templates = getattr(app.builder, "templates", None)
     if templates is not None and hasattr(templates, "environment"):
         templates.environment.filters["label_in_name"] = label_in_name
-    app.add_node(nodes.citation, override=True, html=(_visit_citation, _depart_citation))
+    # citation entries: the role their role="list" container requires, not the deprecated doc-biblioentry
+    visit_citation = _rewriting(
+        lambda self, node: type(self).visit_citation(self, node), 'role="doc-biblioentry"', 'role="listitem"'
+    )
+    app.add_node(nodes.citation, override=True, html=(visit_citation, _depart_citation))
     try:
         from myst_nb.sphinx_ import HideCodeCellNode, depart_HideCellInput, visit_HideCellInput
     except ImportError:
         return
-    app.add_node(HideCodeCellNode, override=True, html=(_summary_named_by_its_text(visit_HideCellInput), depart_HideCellInput))
+    # "Show code cell source" summaries: named by the text they show
+    summary_by_text = _rewriting(visit_HideCellInput, '<summary aria-label="Toggle hidden content">', "<summary>")
+    app.add_node(HideCodeCellNode, override=True, html=(summary_by_text, depart_HideCellInput))
 
 
 def _add_static(app, config):
