@@ -30,6 +30,11 @@ from twolink.trajectory import JOINT_TRAJECTORY
 Q0 = np.radians([30.0, 75.0])
 
 
+def compiled_pid_5s():
+    """The compiled 5 s joint-PID run on the report's joint trajectory: this file's subject, and the machine's yardstick."""
+    return simulate(Q0, 5.0, controller=JointPID(REPORT_GAINS_WITH_G), reference=JOINT_TRAJECTORY)
+
+
 def baseline_solve_ivp(t_end: float = 5.0, dt: float = 1e-3, n_sub: int = 10) -> np.ndarray:
     """The original code's structure: PID in Python every 1 ms, torque held 10 ms, ``solve_ivp`` over each step."""
     G = REPORT_GAINS_WITH_G.as_array()
@@ -63,7 +68,7 @@ def baseline_solve_ivp(t_end: float = 5.0, dt: float = 1e-3, n_sub: int = 10) ->
 
 def main(quick: bool = False) -> dict:
     """Time both benchmarks; ``quick`` times the baselines on shorter runs and scales them (a smoke run)."""
-    run = lambda: simulate(Q0, 5.0, controller=JointPID(REPORT_GAINS_WITH_G), reference=JOINT_TRAJECTORY)  # noqa: E731
+    run = compiled_pid_5s
     fast = best_time(run, 3 if quick else 20)  # best_time warms up the compiled kernel first
     t_base = 0.5 if quick else 5.0
     kept = {}  # the baseline's last result, to compare the two runs without a third baseline call

@@ -151,14 +151,10 @@ def update_share(view, grid: dict, kw: dict, name: str, n: int) -> tuple[float, 
 
 
 def machine_factor(repeat: int) -> float:
-    """This machine's compiled 5 s joint PID run over the reference machine's (NOTES.md section 7)."""
-    from twolink.control import REPORT_GAINS_WITH_G, JointPID
-    from twolink.sim import simulate
-    from twolink.trajectory import JOINT_TRAJECTORY
+    """This machine's compiled 5 s joint PID run (``bench_pid``'s) over the reference machine's (NOTES.md section 7)."""
+    from bench_pid import compiled_pid_5s
 
-    q0 = np.radians([30.0, 75.0])
-    t = best_time(lambda: simulate(q0, 5.0, controller=JointPID(REPORT_GAINS_WITH_G), reference=JOINT_TRAJECTORY), repeat)
-    return t / REFERENCE_PID_5S
+    return best_time(compiled_pid_5s, repeat) / REFERENCE_PID_5S
 
 
 def main(quick: bool = False) -> dict:
