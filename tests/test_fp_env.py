@@ -33,13 +33,10 @@ import pytest
 
 from tests.kernels import no_figures_ipythondir
 from tests.nbdeps import needed_cells
+from tests.test_rebuild import notebooks
 
 ROOT = Path(__file__).resolve().parents[1]
 MARK = "NBVAL_CHECK_OUTPUT"
-
-
-def notebooks() -> list[Path]:
-    return sorted((ROOT / "notebooks").glob("*.ipynb")) + sorted((ROOT / "book").glob("*.ipynb"))
 
 
 def found_simd_levels() -> list[str]:
