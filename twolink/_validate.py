@@ -2,11 +2,12 @@
 
 from __future__ import annotations
 
+import difflib
 import math
 
 import numpy as np
 
-from .errors import ParameterError, ShapeError
+from .errors import ContractError, ParameterError, ShapeError
 from .params import RobotParams
 
 DEFAULT_PARAMS = RobotParams()
@@ -47,3 +48,39 @@ def positive_time(value, name: str) -> None:
     """Refuse a duration or period (s) that is not a finite number > 0."""
     if not (isinstance(value, (int, float, np.floating)) and math.isfinite(value) and value > 0):
         raise ParameterError(f"{name} must be a finite time > 0 s, got {value!r}")
+
+
+def conform(obj, role: str, required: tuple[str, ...], optional: tuple[str, ...] = ()) -> frozenset[str]:
+    """Check ``obj`` once, up front, against an extension point's declared members.
+
+    Every name in ``required`` must be a callable member of ``obj``. A public member whose name is
+    close to a declared one but not equal (``joint_barier`` for ``joint_barrier``) is refused, so
+    that a misspelt optional member is never silently ignored. Returns the optional members
+    ``obj`` has: the caller decides once which to call, and never probes the object again.
+
+    Examples
+    --------
+    >>> class Strategy:
+    ...     def command(self, obs): ...
+    ...     def joint_barier(self, t): ...
+    >>> conform(Strategy(), "strategy", ("command",), ("reset", "joint_barrier"))
+    Traceback (most recent call last):
+    ...
+    twolink.errors.ContractError: strategy Strategy has a member 'joint_barier': did you mean 'joint_barrier'? \
+(declared members: command, reset, joint_barrier)
+    """
+    declared = tuple(required) + tuple(optional)
+    what = f"{role} {type(obj).__name__}"
+    listing = f"(declared members: {', '.join(declared)})"
+    members = {name for name in dir(obj) if not name.startswith("_")}
+    for name in sorted(members - set(declared)):
+        close = difflib.get_close_matches(name, [d for d in declared if d not in members], n=1, cutoff=0.8)
+        if close:
+            raise ContractError(f"{what} has a member {name!r}: did you mean {close[0]!r}? {listing}")
+    for name in declared:
+        if name in members and not callable(getattr(obj, name)):
+            raise ContractError(f"{what}: member {name!r} must be a method, got {type(getattr(obj, name)).__name__} {listing}")
+    missing = [name for name in required if name not in members]
+    if missing:
+        raise ContractError(f"{what} lacks the required member(s) {', '.join(map(repr, missing))} {listing}")
+    return frozenset(name for name in optional if name in members)

@@ -80,6 +80,14 @@ class SimulationDiverged(TwolinkError):
         self.time = time
 
 
+class ContractError(ParameterError):
+    """An object given for an extension point lacks a declared member, or has a misspelt one.
+
+    Raised once, before a run starts, by the check of the extension point's contract (the
+    joint controller, the task-space controller, the avoidance strategy).
+    """
+
+
 class StrategyError(ParameterError):
     """An avoidance strategy is not usable, returned what the protocol does not allow, or raised.
 
