@@ -4,7 +4,7 @@ Baselines, measured in the same run:
 
 * one run: the same 6 s task-space loop written with the public per-call API
   (:class:`~twolink.taskspace.TaskSpacePI`, :func:`~twolink.kinematics.jacobian`,
-  :func:`~twolink.taskspace.joint_velocity`, :meth:`~twolink.sim.JointLoop.step`), without any
+  :func:`~twolink.conversion.joint_velocity`, :meth:`~twolink.sim.JointLoop.step`), without any
   sensing, i.e. what Chapter 4's loop costs written plainly; a ratio near 1 means sensing,
   mapping, fitting and the checks cost about as much as the public API's per-call checks save;
 * the evaluation: the same runs on one worker (the ratio is the parallel speed-up).
@@ -21,10 +21,12 @@ import numpy as np
 from run import best_time, report
 
 from twolink.avoidance import Circle, evaluate, random_obstacle, run_avoidance
-from twolink.control import JointPID, design_gains
+from twolink.control import design_gains
+from twolink.conversion import joint_velocity
+from twolink.gains import REPORT_TASK_GAINS_WITH_G, JointPID
 from twolink.kinematics import fk, jacobian
 from twolink.sim import JointLoop
-from twolink.taskspace import REPORT_TASK_GAINS_WITH_G, TaskSpacePI, joint_velocity, start_configuration
+from twolink.taskspace import TaskSpacePI, start_configuration
 from twolink.trajectory import TRAJECTORY_A
 
 

@@ -6,7 +6,7 @@ Each timing is compared with a baseline measured in the same run:
   called once per 1 ms step with the PID evaluated in Python (target: >= 500x faster);
 * ``ku_sweep_1000``: :func:`twolink.batch.ku_sweep` over 1000 gains (target: < 2 s on 2 cores) against
   1000 separate :func:`twolink.batch.step_experiment` calls (a Python loop over the compiled simulator).
-* ``loop_spectral_radius_1e4``: :func:`twolink.control.loop_spectral_radius` over 10^4 poses at once (target:
+* ``loop_spectral_radius_1e4``: :func:`twolink.stability.loop_spectral_radius` over 10^4 poses at once (target:
   < 1 s) against one call per pose.
 
 Run ``python benchmarks/bench_pid.py [--quick]`` or all benchmarks with ``python benchmarks/run.py [--quick]``;
@@ -22,9 +22,10 @@ from run import best_time, report
 from scipy.integrate import solve_ivp
 
 from twolink.batch import ku_sweep, step_experiment
-from twolink.control import REPORT_GAINS_WITH_G, JointPID, loop_spectral_radius
 from twolink.dynamics import forward_dynamics, gravity
+from twolink.gains import REPORT_GAINS_WITH_G, JointPID
 from twolink.sim import simulate
+from twolink.stability import loop_spectral_radius
 from twolink.trajectory import JOINT_TRAJECTORY
 
 Q0 = np.radians([30.0, 75.0])

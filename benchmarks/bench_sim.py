@@ -7,8 +7,8 @@ from run import best_time, report
 from scipy.integrate import solve_ivp
 
 from twolink import RobotParams
-from twolink.control import gravity_compensation
 from twolink.dynamics import gravity
+from twolink.gains import gravity_compensation
 from twolink.sim import simulate
 
 

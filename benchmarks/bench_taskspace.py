@@ -2,7 +2,7 @@
 
 Baseline for one run: the same loop written with the public, validating building blocks
 (:class:`~twolink.taskspace.TaskSpacePI`, :func:`~twolink.kinematics.fk`,
-:func:`~twolink.kinematics.jacobian`, :func:`~twolink.taskspace.joint_velocity`,
+:func:`~twolink.kinematics.jacobian`, :func:`~twolink.conversion.joint_velocity`,
 :meth:`~twolink.sim.JointLoop.step`) measured in the same run. Baseline for the sweep: the
 single-run function called for every grid point.
 """
@@ -12,17 +12,12 @@ from __future__ import annotations
 import numpy as np
 from run import best_time, report
 
-from twolink.control import REPORT_GAINS_WITH_G, JointPID
+from twolink.conversion import joint_velocity
+from twolink.gains import REPORT_GAINS_WITH_G, REPORT_TASK_GAINS_WITH_G, JointPID
 from twolink.kinematics import fk, jacobian
 from twolink.sim import JointLoop
 from twolink.sweep import sweep_gains
-from twolink.taskspace import (
-    REPORT_TASK_GAINS_WITH_G,
-    TaskSpacePI,
-    joint_velocity,
-    run_task_space,
-    start_configuration,
-)
+from twolink.taskspace import TaskSpacePI, run_task_space, start_configuration
 from twolink.trajectory import TRAJECTORY_A
 
 CTRL = JointPID(REPORT_GAINS_WITH_G)

@@ -146,8 +146,9 @@ def test_run_starts_on_the_path_and_settles_without_a_time_cap():
 
 def test_nominal_run_is_the_task_space_loop_of_chapter_4():
     """With nothing in range, the runner is eq. 29 + DLS + the joint loop: the same numbers as run_task_space."""
-    from twolink.control import JointPID, design_gains
-    from twolink.taskspace import REPORT_TASK_GAINS_WITH_G, run_task_space
+    from twolink.control import design_gains
+    from twolink.gains import REPORT_TASK_GAINS_WITH_G, JointPID
+    from twolink.taskspace import run_task_space
 
     res = run_avoidance(FAR, strategy=Nominal(), protocol=BOOK_PROTOCOL)
     k = int(round(TRAJECTORY_A.t_end / 0.01))  # before the arrival hold
@@ -375,7 +376,7 @@ def test_any_other_path():
 
 
 def test_the_report_protocol_ends_with_the_path_and_uses_the_reports_gains():
-    from twolink.control import REPORT_GAINS_WITH_G
+    from twolink.gains import REPORT_GAINS_WITH_G
 
     res = run_avoidance(FAR, protocol=REPORT_PROTOCOL)
     assert res.t[-1] == pytest.approx(TRAJECTORY_A.t_end)

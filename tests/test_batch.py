@@ -14,8 +14,9 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from twolink.batch import batch_simulate, joint_tracking_metrics, ku_sweep, pulse_reference, step_experiment, step_summary
-from twolink.control import REPORT_GAINS_WITH_G, JointPID, PIDGains, effective_inertia, predicted_ultimate
+from twolink.control import effective_inertia, predicted_ultimate
 from twolink.errors import ParameterError, ShapeError
+from twolink.gains import REPORT_GAINS_WITH_G, JointPID, PIDGains
 from twolink.sim import JointLoop, simulate
 
 gains_st = st.tuples(

@@ -11,26 +11,19 @@ from hypothesis import strategies as st
 
 from twolink import _core
 from twolink.control import (
-    REPORT_GAINS_MODEL_FREE,
-    REPORT_GAINS_WITH_G,
     TUNING_RULES,
-    JointPID,
-    PIDGains,
     effective_inertia,
-    find_ultimate_gain,
-    original_code_gains,
-    oscillation_growth,
-    oscillation_period,
     pd_position_gains,
     predicted_growth,
     predicted_ultimate,
-    step_metrics,
     tuning_rule,
     tuning_table,
 )
 from twolink.dynamics import forward_dynamics, gravity, mass_matrix
 from twolink.errors import ParameterError, TwolinkError
+from twolink.gains import REPORT_GAINS_MODEL_FREE, REPORT_GAINS_WITH_G, JointPID, PIDGains, original_code_gains
 from twolink.params import RobotParams
+from twolink.response import find_ultimate_gain, oscillation_growth, oscillation_period, step_metrics
 from twolink.sim import simulate
 from twolink.trajectory import JOINT_TRAJECTORY
 

@@ -41,7 +41,8 @@ import pytest
 from tests.conftest import random_params
 from twolink import RobotParams
 from twolink import dynamics as dyn
-from twolink.control import REPORT_GAINS_MODEL_FREE, REPORT_GAINS_WITH_G, JointPID, PIDGains, design_gains
+from twolink.control import design_gains
+from twolink.gains import REPORT_GAINS_MODEL_FREE, REPORT_GAINS_WITH_G, JointPID, PIDGains
 from twolink.sim import simulate
 from twolink.stability import gravity_stiffness, loop_spectral_radius
 

@@ -5,10 +5,12 @@ from __future__ import annotations
 import numpy as np
 
 from twolink import RobotParams
-from twolink.control import REPORT_GAINS_WITH_G, JointPID, PIDGains, loop_spectral_radius, oscillation_growth
 from twolink.exercises import EXERCISES, solution
+from twolink.gains import REPORT_GAINS_WITH_G, JointPID, PIDGains
 from twolink.kinematics import fk
+from twolink.response import oscillation_growth
 from twolink.sim import simulate
+from twolink.stability import loop_spectral_radius
 
 
 def _scaled(s: float) -> PIDGains:

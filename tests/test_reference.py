@@ -8,7 +8,8 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from twolink import RobotParams, ShapeError, UnreachableError
-from twolink.control import REPORT_GAINS_WITH_G, JointPID, PIDGains, hold_spectral_radius
+from twolink.control import hold_spectral_radius
+from twolink.gains import REPORT_GAINS_WITH_G, JointPID, PIDGains
 from twolink.kinematics import fk, jacobian, within_limits
 from twolink.reference import JointReference, joint_reference, time_on_limits, tracking_metrics
 from twolink.sim import simulate

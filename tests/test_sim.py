@@ -13,9 +13,9 @@ import pytest
 from scipy.integrate import solve_ivp
 
 from twolink import RobotParams, SimulationDiverged, _core
-from twolink.control import JointPID, PIDGains, gravity_compensation
 from twolink.dynamics import energy, forward_dynamics, gravity
-from twolink.errors import ParameterError, ShapeError
+from twolink.errors import ContractError, ParameterError, ShapeError
+from twolink.gains import JointPID, PIDGains, gravity_compensation
 from twolink.sim import JointLoop, simulate
 from twolink.trajectory import JOINT_TRAJECTORY, TRAJECTORY_A
 
@@ -136,7 +136,7 @@ def test_bad_initial_state(kwargs):
 
 
 def test_bad_controller_and_limits():
-    with pytest.raises(ShapeError, match="JointPID"):
+    with pytest.raises(ContractError, match=r"JointController function lacks the required member\(s\) 'torque'"):
         simulate((0.0, 0.0), 1.0, controller=lambda t, q, qd: (0, 0))
     with pytest.raises(ParameterError, match="outside the joint limits"):
         simulate((2.0, 0.0), 1.0, joint_limits=True)
@@ -263,8 +263,35 @@ def test_bad_python_controllers_give_clear_errors():
         simulate((0.0, 0.0), 0.1, controller=NaNAfter())
     with pytest.raises(ShapeError, match="two torques"):
         simulate((0.0, 0.0), 0.1, controller=Text())
-    with pytest.raises(ShapeError, match="JointController protocol"):
+    with pytest.raises(ContractError, match="JointController object lacks"):
         simulate((0.0, 0.0), 0.1, controller=object())
+
+
+def test_a_controller_is_checked_once_up_front():
+    """A misspelt optional member is refused before the run (never silently skipped), and reset() is called once."""
+
+    class Resettable:
+        def __init__(self):
+            self.calls = []
+
+        def torque(self, t, q, qd, q_ref, qd_ref):
+            return (0.0, 0.0)
+
+        def reset(self):
+            self.calls.append("reset")
+
+    class Misspelt:
+        def torque(self, t, q, qd, q_ref, qd_ref):
+            return (0.0, 0.0)
+
+        def rest(self):
+            raise AssertionError("never called")
+
+    with pytest.raises(ContractError, match="'rest': did you mean 'reset'"):
+        JointLoop(Misspelt(), q0=(0.0, 0.0), t_end=0.1)
+    ok = Resettable()
+    simulate((0.0, 0.0), 0.1, controller=ok)
+    assert ok.calls == ["reset"]
 
 
 def test_python_controller_divergence_and_loop_api():
@@ -297,9 +324,9 @@ class _LongPath:
 def _too_long_runs():
     from twolink.avoidance import Circle, run_avoidance
     from twolink.batch import batch_simulate, ku_sweep, pulse_reference, step_experiment
-    from twolink.control import REPORT_GAINS_WITH_G
+    from twolink.gains import REPORT_GAINS_WITH_G, REPORT_TASK_GAINS_WITH_G
     from twolink.sweep import sweep_gains
-    from twolink.taskspace import REPORT_TASK_GAINS_WITH_G, prepare_task_loop, run_task_space
+    from twolink.taskspace import prepare_task_loop, run_task_space
 
     pid = JointPID(REPORT_GAINS_WITH_G)
     return {

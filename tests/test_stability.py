@@ -11,9 +11,9 @@ import pytest
 
 from twolink import control
 from twolink.batch import batch_simulate
-from twolink.control import REPORT_GAINS_WITH_G, JointPID, PIDGains
 from twolink.dynamics import mass_matrix
 from twolink.errors import ParameterError, ShapeError
+from twolink.gains import REPORT_GAINS_WITH_G, JointPID, PIDGains
 from twolink.params import RobotParams
 from twolink.sim import simulate
 from twolink.stability import gravity_stiffness, loop_eigenvalues, loop_spectral_radius, period_map
@@ -199,7 +199,7 @@ def test_design_gains_bad_input():
 
 def test_joint_period_map_against_a_direct_loop():
     """The closed-form single-joint map against the loop run step by step in plain Python."""
-    from twolink.control import joint_period_map, pid_step
+    from twolink.stability import joint_period_map, pid_step
 
     Kp, Kd, J, dt, hold = 150.0, 0.08, 1.3, 1e-3, 1e-2
     g = PIDGains(Kp=(Kp, 0.0), Kd=(Kd, 0.0))

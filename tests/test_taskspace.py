@@ -10,26 +10,23 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from twolink._core import fk_jac, task_pi, task_to_joint
-from twolink.control import REPORT_GAINS_MODEL_FREE, REPORT_GAINS_WITH_G, JointPID, PIDGains
+from twolink.conversion import DEFAULT_DAMPING, DampingRule, joint_velocity, singular_values
 from twolink.errors import ParameterError, ShapeError, TwolinkError, UnreachableError
+from twolink.gains import (
+    REPORT_GAINS_MODEL_FREE,
+    REPORT_GAINS_WITH_G,
+    REPORT_TASK_GAINS_MODEL_FREE,
+    REPORT_TASK_GAINS_WITH_G,
+    JointPID,
+    PIDGains,
+    TaskPIGains,
+)
 from twolink.kinematics import fk, ik, jacobian
 from twolink.reference import JointReference
 from twolink.sim import simulate
 from twolink.sweep import sweep_gains
-from twolink.taskspace import (
-    DEFAULT_DAMPING,
-    REPORT_TASK_GAINS_MODEL_FREE,
-    REPORT_TASK_GAINS_WITH_G,
-    DampingRule,
-    SingularJacobianError,
-    TaskPIGains,
-    TaskSpacePI,
-    TaskSpaceResult,
-    joint_velocity,
-    run_task_space,
-    singular_values,
-    start_configuration,
-)
+from twolink.taskresult import TaskSpaceResult
+from twolink.taskspace import SingularJacobianError, TaskSpacePI, run_task_space, start_configuration
 from twolink.trajectory import TRAJECTORY_A, TRAJECTORY_B, CubicTrajectory
 
 WITH_G = JointPID(REPORT_GAINS_WITH_G, gravity_compensation=True)

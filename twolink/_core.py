@@ -257,7 +257,7 @@ def task_to_joint(j00, j01, j10, j11, vx, vy, mode, a, b):
 
     ``mode`` 0: :math:`J^{-1} v`; 1: constant damping ``lambda = a``; 2: the damping rule
     ``lambda = b sqrt(1 - (sigma_min / a)^2)`` for ``sigma_min < a``, else 0 (``a`` = epsilon,
-    ``b`` = lambda_max, :class:`twolink.taskspace.DampingRule`). With damping ``lambda > 0``:
+    ``b`` = lambda_max, :class:`twolink.conversion.DampingRule`). With damping ``lambda > 0``:
     :math:`\\dot q = J^T (J J^T + \\lambda^2 I)^{-1} v`.
 
     Returns ``(qd1, qd2, lambda, sigma_min, det)``; with the plain inverse and ``det == 0`` the

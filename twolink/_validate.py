@@ -1,4 +1,4 @@
-"""Small input checks shared by the public functions."""
+"""Small input checks shared by the public functions, and the rule of the two clocks (:func:`steps_per_period`)."""
 
 from __future__ import annotations
 
@@ -48,6 +48,58 @@ def positive_time(value, name: str) -> None:
     """Refuse a duration or period (s) that is not a finite number > 0."""
     if not (isinstance(value, (int, float, np.floating)) and math.isfinite(value) and value > 0):
         raise ParameterError(f"{name} must be a finite time > 0 s, got {value!r}")
+
+
+def steps_per_period(dt: float, hold: float) -> int:
+    """Number of controller steps in one robot period; ``hold`` must be a whole multiple of ``dt``.
+
+    Parameters
+    ----------
+    dt : float
+        Controller period (s).
+    hold : float
+        Robot period (s).
+
+    Examples
+    --------
+    >>> steps_per_period(1e-3, 1e-2), steps_per_period(2e-3, 1e-2)
+    (10, 5)
+    >>> steps_per_period(3e-3, 1e-2)
+    Traceback (most recent call last):
+    ...
+    twolink.errors.ParameterError: hold (0.01 s) must be a whole multiple of dt (0.003 s)
+    """
+    positive_time(dt, "dt")
+    positive_time(hold, "hold")
+    n = round(hold / dt)
+    if n < 1 or abs(n * dt - hold) > 1e-9 * hold:
+        raise ParameterError(f"hold ({hold:g} s) must be a whole multiple of dt ({dt:g} s)")
+    return int(n)
+
+
+_PAIR_WORDS = {"joint": ("(joint 1, joint 2)", "for each joint"), "axis": ("(x axis, y axis)", "on each axis")}
+
+
+def nonneg_pair(value, name: str, per: str = "joint") -> tuple[float, float]:
+    """A gain or inertia given as one number or a pair (per joint, or per task axis), as two finite floats >= 0.
+
+    Examples
+    --------
+    >>> nonneg_pair(2, "Kp"), nonneg_pair((1, 0.5), "Kp", per="axis")
+    ((2.0, 2.0), (1.0, 0.5))
+    >>> nonneg_pair(-1, "Ki", per="axis")
+    Traceback (most recent call last):
+    ...
+    twolink.errors.ParameterError: Ki must be finite and >= 0 on each axis, got -1
+    """
+    pair, each = _PAIR_WORDS[per]
+    try:
+        a = tuple(float(v) for v in np.broadcast_to(np.asarray(value, dtype=float), (2,)))
+    except (TypeError, ValueError):
+        raise ParameterError(f"{name} must be a number or a pair {pair}, got {value!r}") from None
+    if not all(math.isfinite(v) and v >= 0 for v in a):
+        raise ParameterError(f"{name} must be finite and >= 0 {each}, got {value!r}")
+    return a
 
 
 def conform(obj, role: str, required: tuple[str, ...], optional: tuple[str, ...] = ()) -> frozenset[str]:

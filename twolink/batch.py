@@ -26,21 +26,13 @@ from dataclasses import dataclass
 import numpy as np
 
 from . import _core
-from ._validate import pair_array, params_or_default, positive_time
-from .control import (
-    JointPID,
-    PIDGains,
-    StepMetrics,
-    effective_inertia,
-    find_ultimate_gain,
-    oscillation_growth,
-    oscillation_period,
-    predicted_ultimate,
-    step_metrics,
-)
+from ._validate import pair_array, params_or_default, positive_time, steps_per_period
+from .control import effective_inertia, predicted_ultimate
 from .errors import ParameterError, ShapeError
+from .gains import JointPID, PIDGains
 from .params import RobotParams
-from .sim import JointLoop, SimResult, check_samples, steps_per_period
+from .response import StepMetrics, find_ultimate_gain, oscillation_growth, oscillation_period, step_metrics
+from .sim import JointLoop, SimResult, check_samples
 
 __all__ = [
     "BatchResult",
@@ -131,7 +123,7 @@ def batch_simulate(
     --------
     The batch agrees with :func:`twolink.sim.simulate` run by run:
 
-    >>> from twolink.control import REPORT_GAINS_WITH_G, JointPID
+    >>> from twolink.gains import REPORT_GAINS_WITH_G, JointPID
     >>> from twolink.sim import JointLoop
     >>> ref = np.full((20, 2), 0.1)
     >>> b = batch_simulate([REPORT_GAINS_WITH_G] * 3, (0.0, 0.0), ref)
@@ -400,7 +392,7 @@ def ku_sweep(
 ) -> SweepResult:
     """Find the ultimate gain: run the P-only step experiment for every gain in ``kp`` at once.
 
-    The growth rate of the tested joint's velocity oscillation (:func:`twolink.control.oscillation_growth`,
+    The growth rate of the tested joint's velocity oscillation (:func:`twolink.response.oscillation_growth`,
     after the first two robot periods) is negative while the loop is stable and positive beyond
     :math:`K_u`; :math:`K_u` is where it crosses zero and :math:`T_u` is the period of the
     oscillation in the run closest to :math:`K_u`.
@@ -496,7 +488,7 @@ def joint_tracking_metrics(res: SimResult) -> dict[str, np.ndarray]:
     """Joint-space tracking metrics: max and RMS *joint angle* error (deg) and peak torque (N m), per joint.
 
     For the end-effector (task-space) error of a run against a Cartesian trajectory use
-    :func:`twolink.reference.tracking_metrics` or :class:`twolink.taskspace.TrackingMetrics`.
+    :func:`twolink.reference.tracking_metrics` or :class:`twolink.taskresult.TrackingMetrics`.
 
     Parameters
     ----------
@@ -510,7 +502,7 @@ def joint_tracking_metrics(res: SimResult) -> dict[str, np.ndarray]:
 
     Examples
     --------
-    >>> from twolink.control import REPORT_GAINS_WITH_G
+    >>> from twolink.gains import REPORT_GAINS_WITH_G
     >>> from twolink.sim import simulate
     >>> from twolink.trajectory import JOINT_TRAJECTORY
     >>> res = simulate(np.radians([30, 75]), 5.0, controller=JointPID(REPORT_GAINS_WITH_G), reference=JOINT_TRAJECTORY)

@@ -1,213 +1,43 @@
-"""Controllers of the course: the joint-space PID on velocity error (Chapter 2).
+"""Tuning the joint-space PID (Chapter 2): Ziegler-Nichols and its rules, and gains designed from the arm.
 
-The PID itself runs inside the compiled loop of :mod:`twolink._core`; the classes here
-hold its configuration and are what :func:`twolink.sim.simulate` accepts.
+The gains themselves (:class:`~twolink.gains.PIDGains`, :class:`~twolink.gains.JointPID`) live
+below in :mod:`twolink.gains`; measuring a response (step metrics, the ultimate gain of a swept
+experiment) in :mod:`twolink.response`; the sampled-loop model that checks a design in
+:mod:`twolink.stability`. This module puts them together: the sampled velocity loop's predicted
+ultimate gain, the tuning rules, and :func:`design_gains`.
 """
 
 from __future__ import annotations
 
+import functools
 import math
-from dataclasses import dataclass
+from dataclasses import replace
 
 import numpy as np
 
+from ._validate import nonneg_pair, params_or_default, positive_time, steps_per_period
+from .dynamics import mass_matrix
 from .errors import ParameterError
+from .gains import PIDGains
 from .params import RobotParams
+from .stability import loop_spectral_radius, workspace_map
 
 __all__ = [
-    "PIDGains",
-    "JointPID",
-    "REPORT_GAINS_WITH_G",
-    "REPORT_GAINS_MODEL_FREE",
     "REPORT_KU",
-    "zero_torque",
-    "gravity_compensation",
-    "original_code_gains",
-    "StepMetrics",
-    "step_metrics",
     "effective_inertia",
     "predicted_ultimate",
     "predicted_growth",
-    "oscillation_growth",
-    "oscillation_period",
-    "find_ultimate_gain",
     "TUNING_RULES",
     "tuning_rule",
     "tuning_table",
     "pd_position_gains",
     "hold_spectral_radius",
-    "gravity_stiffness",
-    "period_map",
-    "loop_eigenvalues",
-    "loop_spectral_radius",
-    "StabilityMap",
-    "stability_map",
-    "WorkspaceMap",
-    "workspace_map",
     "design_gains",
-    "pid_step",
-    "joint_period_map",
 ]
-
-
-def _pair(value, name: str, nonneg: bool = True) -> tuple[float, float]:
-    try:
-        a = tuple(float(v) for v in np.broadcast_to(np.asarray(value, dtype=float), (2,)))
-    except (TypeError, ValueError):
-        raise ParameterError(f"{name} must be a number or a pair (joint 1, joint 2), got {value!r}") from None
-    if not all(math.isfinite(v) and (v >= 0 or not nonneg) for v in a):
-        raise ParameterError(f"{name} must be finite and >= 0 for each joint, got {value!r}")
-    return a
-
-
-@dataclass(frozen=True)
-class PIDGains:
-    """Per-joint PID gains on the joint-velocity error.
-
-    Parameters
-    ----------
-    Kp : float or pair of float
-        Multiplies the velocity error (N m s/rad).
-    Ki : float or pair of float
-        Multiplies its integral, the position error (N m/rad).
-    Kd : float or pair of float
-        Multiplies its derivative (N m s^2/rad).
-
-    Each is a pair (joint 1, joint 2) or one number for both, finite and >= 0.
-
-    Examples
-    --------
-    >>> PIDGains(Kp=(200, 37.5)).Ki
-    (0.0, 0.0)
-    >>> PIDGains(Kp=-1)
-    Traceback (most recent call last):
-    ...
-    twolink.errors.ParameterError: Kp must be finite and >= 0 for each joint, got -1
-    """
-
-    Kp: tuple[float, float] = (0.0, 0.0)
-    Ki: tuple[float, float] = (0.0, 0.0)
-    Kd: tuple[float, float] = (0.0, 0.0)
-
-    def __post_init__(self) -> None:
-        for name in ("Kp", "Ki", "Kd"):
-            object.__setattr__(self, name, _pair(getattr(self, name), name))
-
-    def as_array(self) -> np.ndarray:
-        """Gains as a ``(3, 2)`` array, rows Kp, Ki, Kd."""
-        return np.array([self.Kp, self.Ki, self.Kd], dtype=float)
-
-
-#: The report's gains with gravity feed-forward (its eq. 21).
-REPORT_GAINS_WITH_G = PIDGains(Kp=(200.0, 37.5), Ki=(0.5, 0.1), Kd=(0.125, 0.005))
-#: The report's model-free gains (its eq. 22).
-REPORT_GAINS_MODEL_FREE = PIDGains(Kp=(200.0, 37.5), Ki=(25.0, 5.0), Kd=(0.01, 0.0025))
-
-
-@dataclass(frozen=True)
-class JointPID:
-    """Joint-space PID on velocity error, optionally with gravity feed-forward.
-
-    Parameters
-    ----------
-    gains : PIDGains
-    gravity_compensation : bool or pair of bool
-        Add the model's :math:`G(q)` to the PID output ("with G"); ``False`` is "model-free".
-    model : RobotParams, optional
-        The model used for :math:`G(q)`; default: the simulated plant's parameters.
-    enabled : pair of bool
-        A disabled joint gets zero torque (the report's "controller of the other joint off").
-
-    Examples
-    --------
-    >>> JointPID(REPORT_GAINS_WITH_G).feedforward_flags()
-    array([1., 1.])
-    """
-
-    gains: PIDGains = PIDGains()
-    gravity_compensation: bool | tuple[bool, bool] = True
-    model: RobotParams | None = None
-    enabled: tuple[bool, bool] = (True, True)
-
-    def __post_init__(self) -> None:
-        if not isinstance(self.gains, PIDGains):
-            raise ParameterError(f"gains must be a PIDGains, got {type(self.gains).__name__}")
-        if self.model is not None and not isinstance(self.model, RobotParams):
-            raise ParameterError(f"model must be a RobotParams or None, got {type(self.model).__name__}")
-        gc = self.gravity_compensation
-        gc = (bool(gc), bool(gc)) if isinstance(gc, (bool, np.bool_)) else tuple(bool(v) for v in gc)
-        en = tuple(bool(v) for v in self.enabled)
-        if len(gc) != 2 or len(en) != 2:
-            raise ParameterError("gravity_compensation and enabled must be a bool or a pair of bools")
-        object.__setattr__(self, "gravity_compensation", gc)
-        object.__setattr__(self, "enabled", en)
-
-    def gain_array(self) -> np.ndarray:
-        """``(3, 2)`` gains with disabled joints zeroed."""
-        return self.gains.as_array() * np.array(self.enabled, dtype=float)
-
-    def feedforward_flags(self) -> np.ndarray:
-        """1.0 for each joint that adds the gravity feed-forward, else 0.0."""
-        return np.array([g and e for g, e in zip(self.gravity_compensation, self.enabled)], dtype=float)
-
-
-def zero_torque() -> JointPID:
-    """The Task 1 "controller" that applies no torque at all.
-
-    Examples
-    --------
-    >>> zero_torque().gain_array().sum()
-    np.float64(0.0)
-    """
-    return JointPID(PIDGains(), gravity_compensation=False)
-
-
-def gravity_compensation(model: RobotParams | None = None) -> JointPID:
-    """The Task 1 feed-forward :math:`\\tau = G(q)` of ``model``, evaluated every controller step and held.
-
-    Parameters
-    ----------
-    model : RobotParams, optional
-        The model whose :math:`G(q)` is applied (default: the simulated robot's own).
-
-    Examples
-    --------
-    >>> gravity_compensation().feedforward_flags()
-    array([1., 1.])
-    """
-    return JointPID(PIDGains(), gravity_compensation=True, model=model)
 
 
 #: The ultimate gains the report's code comments give (10 ms torque hold): ``Ku1 = 400``, ``Ku2 = 75``.
 REPORT_KU = (400.0, 75.0)
-
-
-def original_code_gains(gains: PIDGains) -> PIDGains:
-    """Gains that reproduce the original code's PID, whose "integral" sums the *derivative* of the error.
-
-    The original accumulated ``(de/dt) * dt`` instead of ``e * dt``; that sum telescopes back to
-    ``e_k - e_0``, so its "Ki" only adds to Kp (exactly, when the run starts with zero velocity
-    error, as every run from rest does). Simulating ``original_code_gains(g)`` with the corrected
-    controller is therefore the same as simulating ``g`` with the original one.
-
-    Parameters
-    ----------
-    gains : PIDGains
-        The gains as written in the original code.
-
-    Returns
-    -------
-    PIDGains
-        ``Kp + Ki`` as the proportional gain, no integral gain, the same ``Kd``.
-
-    Examples
-    --------
-    >>> original_code_gains(REPORT_GAINS_MODEL_FREE)
-    PIDGains(Kp=(225.0, 42.5), Ki=(0.0, 0.0), Kd=(0.01, 0.0025))
-    """
-    if not isinstance(gains, PIDGains):
-        raise ParameterError(f"gains must be a PIDGains, got {type(gains).__name__}")
-    return PIDGains(Kp=tuple(p + i for p, i in zip(gains.Kp, gains.Ki)), Ki=(0.0, 0.0), Kd=gains.Kd)
 
 
 # --------------------------------------------------------------------------------------------
@@ -243,8 +73,6 @@ def effective_inertia(q, joint: int, other: str = "free", p: RobotParams | None 
     >>> [round(float(effective_inertia([0.0, 0.0], j, o)), 4) for j in (1, 2) for o in ("free", "locked")]
     [1.7692, 2.99, 0.2308, 0.39]
     """
-    from .dynamics import mass_matrix
-
     if joint not in (1, 2):
         raise ParameterError(f"joint must be 1 or 2, got {joint!r}")
     if other not in ("free", "locked"):
@@ -388,7 +216,7 @@ def tuning_table(Ku, Tu) -> dict[str, PIDGains]:
     >>> tuning_table((400, 75), (0.02, 0.02))["ZN P"].Kp
     (200.0, 37.5)
     """
-    Ku, Tu = _pair(Ku, "Ku"), _pair(Tu, "Tu")
+    Ku, Tu = nonneg_pair(Ku, "Ku"), nonneg_pair(Tu, "Tu")
     out = {}
     for rule in TUNING_RULES:
         g = [tuning_rule(rule, k, t) for k, t in zip(Ku, Tu)]
@@ -418,7 +246,7 @@ def pd_position_gains(J, omega: float, zeta: float = 1.0) -> PIDGains:
     >>> pd_position_gains((2.99, 0.39), omega=20.0)
     PIDGains(Kp=(119.6, 15.6), Ki=(1196.0, 156.0), Kd=(0.0, 0.0))
     """
-    J = _pair(J, "J")
+    J = nonneg_pair(J, "J")
     if not (math.isfinite(omega) and omega > 0 and math.isfinite(zeta) and zeta > 0):
         raise ParameterError(f"omega and zeta must be finite and > 0, got omega={omega!r}, zeta={zeta!r}")
     return PIDGains(Kp=tuple(round(2 * zeta * omega * j, 12) for j in J), Ki=tuple(round(omega**2 * j, 12) for j in J))
@@ -454,13 +282,10 @@ def hold_spectral_radius(q2, gains: PIDGains, p: RobotParams | None = None, hold
 
     Examples
     --------
+    >>> from twolink.gains import REPORT_GAINS_WITH_G
     >>> hold_spectral_radius([0.0, np.pi / 2], REPORT_GAINS_WITH_G).round(3)
     array([1.278, 0.514])
     """
-    from dataclasses import replace
-
-    from ._validate import params_or_default, positive_time
-
     if not isinstance(gains, PIDGains):
         raise ParameterError(f"gains must be a PIDGains, got {type(gains).__name__}")
     positive_time(hold, "hold")
@@ -473,19 +298,94 @@ def hold_spectral_radius(q2, gains: PIDGains, p: RobotParams | None = None, hold
     return rho.reshape(q2.shape)
 
 
-from .response import StepMetrics, find_ultimate_gain, oscillation_growth, oscillation_period, step_metrics  # noqa: E402
+# --------------------------------------------------------------------------------------------
+# gains designed from the arm
+# --------------------------------------------------------------------------------------------
 
-# the complete sampled-loop model lives in its own module; its names are part of this one's surface
-from .stability import (  # noqa: E402
-    StabilityMap,
-    WorkspaceMap,
-    design_gains,
-    gravity_stiffness,
-    joint_period_map,
-    loop_eigenvalues,
-    loop_spectral_radius,
-    period_map,
-    pid_step,
-    stability_map,
-    workspace_map,
-)
+
+def _worst_of_designs(J, omega, ratio, zeta, p: RobotParams, dt: float, hold: float, n=(5, 13)) -> np.ndarray:
+    """Largest radius over an ``n`` grid of the joint-limit box for each PI design (omega, ratio, zeta) (arrays)."""
+    w = np.stack([omega, omega * ratio], axis=-1)  # (k, 2)
+    J = np.asarray(J, dtype=float)
+    q1, q2 = np.linspace(*p.q1_limits, n[0]), np.linspace(*p.q2_limits, n[1])
+    Q = np.stack(np.meshgrid(q1, q2, indexing="ij"), axis=-1).reshape(-1, 2)
+    designs = (PIDGains(Kp=tuple(2 * z * wk * J), Ki=tuple(wk**2 * J)) for wk, z in zip(w, zeta))
+    return np.array([loop_spectral_radius(Q, g, p, dt=dt, hold=hold).max() for g in designs])
+
+
+def design_gains(
+    params: RobotParams | None = None,
+    *,
+    hold: float = 1e-2,
+    dt: float = 1e-3,
+    zeta: float | None = None,
+    rho_max: float = 0.9,
+):
+    r"""PI gains on the velocity error designed from the arm and checked with the sampled-loop model.
+
+    The design is Chapter 2's "sound tuning": with gravity fed forward, P and I on the velocity
+    error make each joint a mass-spring-damper in the position error, so
+    :math:`K_P = 2\zeta\omega_j J_j`, :math:`K_I = \omega_j^2 J_j` (as :func:`pd_position_gains`),
+    with :math:`J_j` the diagonal of :math:`A(q)` at the middle of the elbow's range. No D term:
+    computed on the 1 ms difference and held for a whole period, it feeds back last period's torque.
+    The natural frequencies and the damping are chosen by the model: first a common
+    :math:`\omega_n` (with :math:`\zeta = 1`), then, on a grid around it, :math:`\omega_1`, the
+    ratio :math:`\omega_2/\omega_1` and :math:`\zeta` together: the design whose largest spectral
+    radius over the joint-limit box (a 5 by 13 grid, corners included) is smallest. The result is
+    checked on a finer 25 by 73 grid (:func:`workspace_map`).
+
+    Parameters
+    ----------
+    params : RobotParams, optional
+        The arm (course defaults).
+    hold, dt : float
+        Robot and controller periods (s).
+    zeta : float, optional
+        Damping ratio of the position loop, > 0; default: chosen by the model between 0.6 and 1.4.
+    rho_max : float
+        The largest spectral radius allowed anywhere within the joint limits.
+
+    Returns
+    -------
+    PIDGains
+
+    Raises
+    ------
+    ParameterError
+        If no natural frequency keeps the radius below ``rho_max`` everywhere.
+
+    Examples
+    --------
+    >>> g = design_gains()
+    >>> bool(workspace_map(g, n=(25, 73)).worst <= 0.9), g.Kd
+    (True, (0.0, 0.0))
+    """
+    p = params_or_default(params)
+    if zeta is not None and not (isinstance(zeta, (int, float)) and math.isfinite(zeta) and zeta > 0):
+        raise ParameterError(f"zeta must be None (chosen by the model) or a finite number > 0, got {zeta!r}")
+    if not (isinstance(rho_max, (int, float)) and 0 < rho_max <= 1):
+        raise ParameterError(f"rho_max must lie in (0, 1], got {rho_max!r}")
+    steps_per_period(dt, hold)
+    return _design(p, float(hold), float(dt), None if zeta is None else float(zeta), float(rho_max))
+
+
+@functools.lru_cache(maxsize=32)
+def _design(p: RobotParams, hold: float, dt: float, zeta: float | None, rho_max: float):
+    A = mass_matrix((0.0, 0.5 * sum(p.q2_limits)), p)
+    J = (float(A[0, 0]), float(A[1, 1]))
+    # 1. a common natural frequency with zeta = 1, omega_n T from 0.02 to 2
+    om = np.geomspace(0.02, 2.0, 41) / hold
+    omega = om[int(np.argmin(_worst_of_designs(J, om, np.ones_like(om), np.ones_like(om), p, dt, hold)))]
+    # 2. around it: frequency, joint 2's frequency relative to joint 1's, damping ratio, all at once
+    zs = np.linspace(0.6, 1.3, 6) if zeta is None else np.array([zeta])
+    W, R, Z = (a.ravel() for a in np.meshgrid(omega * np.geomspace(0.6, 1.5, 11), np.geomspace(0.6, 1.7, 9), zs))
+    k = int(np.argmin(_worst_of_designs(J, W, R, Z, p, dt, hold)))
+    w = np.array([W[k], W[k] * R[k]])
+    gains = PIDGains(Kp=tuple(2 * Z[k] * w * J), Ki=tuple(w**2 * np.asarray(J)))
+    check = workspace_map(gains, p, n=(25, 73), dt=dt, hold=hold)
+    if check.worst > rho_max:
+        raise ParameterError(
+            f"no PI design keeps the spectral radius <= {rho_max} within the joint limits at a {hold:g} s hold "
+            f"(best: {check.worst:.3f}); allow a larger rho_max or shorten the hold"
+        )
+    return gains

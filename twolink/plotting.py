@@ -10,15 +10,12 @@ from __future__ import annotations
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 
-import matplotlib
+import matplotlib.pyplot as plt
+import numpy as np
 
-matplotlib.use("Agg") if matplotlib.get_backend().lower() in ("", "agg") else None
-import matplotlib.pyplot as plt  # noqa: E402
-import numpy as np  # noqa: E402
-
-from .kinematics import joint_positions, workspace_arcs, workspace_boundary  # noqa: E402
-from .params import RobotParams  # noqa: E402
-from .player import animation_player, render_frames  # noqa: E402
+from .kinematics import joint_positions, workspace_arcs, workspace_boundary
+from .params import RobotParams
+from .player import animation_player, render_frames
 
 __all__ = [
     "COLORS",

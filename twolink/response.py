@@ -1,6 +1,6 @@
 """Measuring responses: step-response metrics and the growth and period of an oscillation (Chapter 2).
 
-The names are re-exported by :mod:`twolink.control`, where the Ziegler-Nichols experiment uses them.
+It needs nothing but numbers: :mod:`twolink.batch` runs the Ziegler-Nichols experiment and measures it with these.
 """
 
 from __future__ import annotations

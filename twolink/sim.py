@@ -10,8 +10,8 @@ Use :func:`simulate` for a run whose references are known in advance (Chapters 1
 :class:`JointLoop` to step robot period by robot period when Python logic decides the next
 velocity reference (task-space feedback, sensing and re-planning in Chapters 4-5).
 
-Both take any joint controller that follows the :class:`JointController` protocol: an object
-with a method ``torque(t, q, qd, q_ref, qd_ref)``. The course's :class:`~twolink.control.JointPID`
+Both take any joint controller that follows the :class:`~twolink.gains.JointController` protocol: an object
+with a method ``torque(t, q, qd, q_ref, qd_ref)``. The course's :class:`~twolink.gains.JointPID`
 is one implementation of that protocol and runs in the compiled loop
 (:func:`twolink._core.run_periods`); any other controller, e.g. a computed-torque controller
 written in a notebook cell, runs in a Python loop around the same compiled plant step
@@ -23,23 +23,20 @@ from __future__ import annotations
 import math
 from collections.abc import Callable
 from dataclasses import dataclass, field
-from typing import Protocol, runtime_checkable
 
 import numpy as np
 
 from . import _core
-from ._validate import pair_array, params_or_default, positive_time
-from .control import JointPID, zero_torque
+from ._validate import pair_array, params_or_default, steps_per_period
 from .errors import ParameterError, RunTooLong, ShapeError, SimulationDiverged
+from .gains import JointController, JointPID, check_joint_controller, zero_torque
 from .kinematics import fk
 from .params import RobotParams
 
 __all__ = [
-    "JointController",
     "SimResult",
     "JointLoop",
     "simulate",
-    "steps_per_period",
     "sample_reference",
     "MAX_SAMPLES",
     "check_samples",
@@ -98,57 +95,6 @@ def _size(nbytes: float) -> str:
         nbytes /= 1000
 
 
-@runtime_checkable
-class JointController(Protocol):
-    r"""What a joint controller must provide: ``torque(t, q, qd, q_ref, qd_ref) -> (tau1, tau2)``.
-
-    **When it is called.** The loop calls :meth:`torque` once at every controller step
-    :math:`t_k = k\,dt` (default 1 ms), with the state at :math:`t_k` and the references of the
-    current robot period (sampled at its start :math:`t_n = n\,\text{hold}` and held). The torque
-    returned at the *first* step of each robot period is applied to the plant for the whole
-    period (the 10 ms zero-order hold of the course); the outputs of the other
-    ``hold/dt - 1`` calls are not applied. Those calls let a controller update its internal
-    state at the controller rate: the course's PID sums and differences its velocity error
-    every ``dt``. :func:`twolink._core.run_periods` is exactly this schedule for the
-    :class:`~twolink.control.JointPID` (its compiled implementation). If the controller also
-    has a method ``reset()``, the loop calls it once before the first step (so one object can
-    serve several runs).
-
-    A controller must return two finite torques (N m): a tuple, list or array of shape (2,).
-    Anything else raises :class:`~twolink.errors.ShapeError`, saying what came back and when.
-
-    Parameters
-    ----------
-    t : float
-        Time of the controller step (s).
-    q, qd : ndarray, shape (2,)
-        Joint angles (rad) and velocities (rad/s) at ``t`` (copies: changing them changes nothing).
-    q_ref : ndarray, shape (2,), or None
-        The joint position reference of the robot period; ``None`` when the loop has only a
-        velocity reference (the task-space loops of Chapters 4-5).
-    qd_ref : ndarray, shape (2,)
-        The joint velocity reference of the robot period (rad/s).
-
-    Examples
-    --------
-    A PD controller on position, with gravity compensation, written as a plain class:
-
-    >>> from twolink.dynamics import gravity
-    >>> class PD:
-    ...     def torque(self, t, q, qd, q_ref, qd_ref):
-    ...         return 400.0 * (q_ref - q) + 40.0 * (qd_ref - qd) + gravity(q)
-    >>> isinstance(PD(), JointController)
-    True
-    >>> res = simulate((0.0, 0.0), 1.0, controller=PD(), reference=lambda t: (np.full((t.size, 2), 0.1), np.zeros((t.size, 2))))
-    >>> bool(np.allclose(res.q[-1], 0.1, atol=1e-3))
-    True
-    """
-
-    def torque(self, t: float, q: np.ndarray, qd: np.ndarray, q_ref: np.ndarray | None, qd_ref: np.ndarray):
-        """The joint torques (N m) to apply: a pair ``(tau1, tau2)``."""
-        ...
-
-
 def _torque_pair(out, name: str, t: float) -> tuple[float, float]:
     """Check a controller's output: two finite torques, else a ShapeError that says what came back."""
     try:
@@ -164,33 +110,6 @@ def _torque_pair(out, name: str, t: float) -> tuple[float, float]:
             f"{name}.torque returned a non-finite torque ({u1!r}, {u2!r}) at t = {t:.4g} s; torques must be finite (N m)"
         )
     return u1, u2
-
-
-def steps_per_period(dt: float, hold: float) -> int:
-    """Number of controller steps in one robot period; ``hold`` must be a whole multiple of ``dt``.
-
-    Parameters
-    ----------
-    dt : float
-        Controller period (s).
-    hold : float
-        Robot period (s).
-
-    Examples
-    --------
-    >>> steps_per_period(1e-3, 1e-2), steps_per_period(2e-3, 1e-2)
-    (10, 5)
-    >>> steps_per_period(3e-3, 1e-2)
-    Traceback (most recent call last):
-    ...
-    twolink.errors.ParameterError: hold (0.01 s) must be a whole multiple of dt (0.003 s)
-    """
-    positive_time(dt, "dt")
-    positive_time(hold, "hold")
-    n = round(hold / dt)
-    if n < 1 or abs(n * dt - hold) > 1e-9 * hold:
-        raise ParameterError(f"hold ({hold:g} s) must be a whole multiple of dt ({dt:g} s)")
-    return int(n)
 
 
 def _readonly(a: np.ndarray | None) -> np.ndarray | None:
@@ -254,8 +173,8 @@ class JointLoop:
     Parameters
     ----------
     controller : JointPID or JointController, optional
-        The joint controller: a :class:`~twolink.control.JointPID` (compiled; its model defaults
-        to ``params``), any object following the :class:`JointController` protocol (a Python
+        The joint controller: a :class:`~twolink.gains.JointPID` (compiled; its model defaults
+        to ``params``), any object following the :class:`~twolink.gains.JointController` protocol (a Python
         loop around the compiled plant step), or ``None`` (zero torque).
     q0, qd0 : pair of float
         Initial joint angles (rad) and velocities (rad/s).
@@ -282,7 +201,7 @@ class JointLoop:
 
     Examples
     --------
-    >>> from twolink.control import JointPID, PIDGains
+    >>> from twolink.gains import JointPID, PIDGains
     >>> loop = JointLoop(JointPID(PIDGains(Kp=(200, 37.5))), q0=(0.0, 0.0), t_end=0.05)
     >>> for _ in range(loop.n_periods):
     ...     loop.step(qd_ref=(0.0, 0.0))
@@ -308,11 +227,7 @@ class JointLoop:
     ):
         controller = zero_torque() if controller is None else controller
         self.compiled = isinstance(controller, JointPID)
-        if not (self.compiled or callable(getattr(controller, "torque", None))):
-            raise ShapeError(
-                "controller must be a twolink.control.JointPID or an object with a method "
-                f"torque(t, q, qd, q_ref, qd_ref) (the twolink.sim.JointController protocol), got {type(controller).__name__}"
-            )
+        optional = frozenset() if self.compiled else check_joint_controller(controller)
         self.params = params_or_default(params)
         self.plant = self.params if plant is None else params_or_default(plant)
         model = controller.model if self.compiled and controller.model is not None else self.params
@@ -344,7 +259,7 @@ class JointLoop:
             self._gains, self._ff = controller.gain_array(), controller.feedforward_flags()
         else:
             self._gains, self._ff = np.zeros((3, 2)), np.zeros(2)
-            if callable(getattr(controller, "reset", None)):
+            if "reset" in optional:
                 controller.reset()
         self._x = np.array([q0[0], q0[1], qd0[0], qd0[1]], dtype=float)
         self._cs = np.zeros(_core.CS_SIZE)
@@ -403,11 +318,11 @@ class JointLoop:
         Raises
         ------
         ParameterError
-            If the controller is not a :class:`~twolink.control.JointPID` (only the PID is compiled).
+            If the controller is not a :class:`~twolink.gains.JointPID` (only the PID is compiled).
 
         Examples
         --------
-        >>> from twolink.control import JointPID, PIDGains
+        >>> from twolink.gains import JointPID, PIDGains
         >>> loop = JointLoop(JointPID(PIDGains(Kp=(200, 37.5))), q0=(0.0, 0.0), t_end=0.05)
         >>> sorted(loop.kernel_arrays()), loop.kernel_arrays()["gains"].shape
         (['ff', 'gains', 'model', 'plant', 'x'], (3, 2))
@@ -435,7 +350,7 @@ class JointLoop:
             Number of robot periods.
         q_ref : array_like, shape (2,) or (n, 2), optional
             Joint position reference of each robot period (rad), handed to a
-            :class:`JointController` (the PID does not use it).
+            :class:`~twolink.gains.JointController` (the PID does not use it).
 
         Raises
         ------
@@ -472,7 +387,7 @@ class JointLoop:
 
         Examples
         --------
-        >>> from twolink.control import gravity_compensation
+        >>> from twolink.gains import gravity_compensation
         >>> loop = JointLoop(gravity_compensation(), q0=(0.0, 0.0), t_end=0.02)
         >>> loop.step_period(0.0, 0.0); loop.k, loop.t
         (1, 0.01)
@@ -502,7 +417,7 @@ class JointLoop:
         self.k += n
 
     def _run_python(self, ref: np.ndarray, q_ref: np.ndarray | None) -> int:
-        """The :class:`JointController` schedule in Python around the compiled plant step; returns run_periods' status."""
+        """The :class:`~twolink.gains.JointController` schedule in Python around the compiled plant step; returns run_periods' status."""
         torque, name = self.controller.torque, type(self.controller).__name__
         x, P, tau, dt, n_sub = self._x, self._P, self._tau, self.dt, self.n_sub
         n_rk, limits, (lock1, lock2) = self.rk_substeps, self.joint_limits, self.lock
@@ -619,9 +534,9 @@ def simulate(
     t_end : float
         Duration (s), a whole number of robot periods.
     controller : JointPID or JointController, optional
-        ``None`` applies zero torque (Task 1); :func:`twolink.control.gravity_compensation`
-        applies :math:`\\tau = G(q)`; a :class:`~twolink.control.JointPID` tracks ``reference``
-        (compiled); any :class:`JointController` (an object with a method
+        ``None`` applies zero torque (Task 1); :func:`twolink.gains.gravity_compensation`
+        applies :math:`\\tau = G(q)`; a :class:`~twolink.gains.JointPID` tracks ``reference``
+        (compiled); any :class:`~twolink.gains.JointController` (an object with a method
         ``torque(t, q, qd, q_ref, qd_ref)``) runs on the schedule that protocol defines.
     reference : callable, optional
         ``reference(t) -> (q_ref, qd_ref)`` vectorised over a time array (e.g. a
@@ -646,7 +561,7 @@ def simulate(
     --------
     Gravity compensation holds the arm still (the report's Task 1, second case):
 
-    >>> from twolink.control import gravity_compensation
+    >>> from twolink.gains import gravity_compensation
     >>> res = simulate((0.0, 0.0), 5.0, controller=gravity_compensation())
     >>> float(np.abs(res.q).max()) < 1e-12
     True

@@ -16,20 +16,21 @@ RK4 applied to a linear system with a held input is itself a linear map, and lin
 the nonlinear plant gives RK4 of the linearised plant, so the map below is the derivative of the
 simulator's period map, not an approximation of it by a different integrator.
 
-The public names are also importable from :mod:`twolink.control`.
+It reads the gains of :mod:`twolink.gains` and is read by :mod:`twolink.control`, whose
+:func:`~twolink.control.design_gains` chooses gains with it.
 """
 
 from __future__ import annotations
 
-import functools
 import math
 from dataclasses import dataclass
 
 import numpy as np
 
-from ._validate import params_or_default
+from ._validate import params_or_default, steps_per_period
 from .dynamics import mass_matrix
 from .errors import ParameterError, ShapeError
+from .gains import JointPID, PIDGains
 from .params import RobotParams
 
 __all__ = [
@@ -41,7 +42,6 @@ __all__ = [
     "stability_map",
     "WorkspaceMap",
     "workspace_map",
-    "design_gains",
     "pid_step",
     "joint_period_map",
 ]
@@ -71,7 +71,7 @@ def pid_step(e, e_prev, integral, gains, dt: float):
 
     Examples
     --------
-    >>> from twolink.control import PIDGains
+    >>> from twolink.gains import PIDGains
     >>> u, E = pid_step([0.1, 0.0], [0.0, 0.0], [0.0, 0.0], PIDGains(Kp=100, Ki=10, Kd=0.1), 1e-3)
     >>> u.round(6).tolist(), E.tolist()
     ([20.0, 0.0], [0.0, 0.0])
@@ -116,8 +116,6 @@ def joint_period_map(Kp: float, Kd: float, J: float, dt: float, hold: float) -> 
 
 def _gain_matrix(gains, gravity_compensation) -> tuple[np.ndarray, np.ndarray]:
     """(3, 2) gains and (2,) feed-forward flags from a PIDGains or a JointPID."""
-    from .control import JointPID, PIDGains
-
     if isinstance(gains, JointPID):
         if gains.model is not None:
             raise ParameterError("loop_spectral_radius models model = plant; pass a JointPID without a separate model")
@@ -140,8 +138,6 @@ def _poses(q) -> np.ndarray:
 
 
 def _check_times(dt, hold, rk_substeps) -> int:
-    from .sim import steps_per_period
-
     n_sub = steps_per_period(dt, hold)
     if not (isinstance(rk_substeps, (int, np.integer)) and rk_substeps >= 1):
         raise ParameterError(f"rk_substeps must be an integer >= 1, got {rk_substeps!r}")
@@ -240,7 +236,7 @@ def period_map(
     (eq. ``eq-sampled-pole`` of Chapter 2, both joints):
 
     >>> from dataclasses import replace
-    >>> from twolink.control import PIDGains
+    >>> from twolink.gains import PIDGains
     >>> p = replace(RobotParams(), g=0.0, friction=0.0)
     >>> Phi = period_map((0.0, 0.5), PIDGains(Kp=(100.0, 20.0)), p)
     >>> A = mass_matrix((0.0, 0.5), p)
@@ -328,7 +324,7 @@ def loop_eigenvalues(q, gains, params: RobotParams | None = None, **kwargs) -> n
 
     Examples
     --------
-    >>> from twolink.control import REPORT_GAINS_WITH_G
+    >>> from twolink.gains import REPORT_GAINS_WITH_G
     >>> lam = loop_eigenvalues(np.radians([-15.0, 0.0]), REPORT_GAINS_WITH_G)
     >>> lam.shape, round(float(abs(lam[0])), 2)
     ((6,), 1.4)
@@ -396,7 +392,7 @@ def loop_spectral_radius(
     The report's gains with :math:`G` at :math:`q_1 = -15°` (unstable with the arm stretched),
     and with :math:`K_D = 0`:
 
-    >>> from twolink.control import REPORT_GAINS_WITH_G, PIDGains
+    >>> from twolink.gains import REPORT_GAINS_WITH_G, PIDGains
     >>> q = np.radians([[-15.0, 0.0], [-15.0, 45.0], [-15.0, 50.0]])
     >>> loop_spectral_radius(q, REPORT_GAINS_WITH_G).round(3)
     array([1.4  , 1.103, 1.048])
@@ -420,8 +416,6 @@ def loop_spectral_radius(
 
 
 def _scaled(gains, s: float):
-    from .control import JointPID, PIDGains
-
     if isinstance(gains, JointPID):
         g = gains.gains
         return JointPID(PIDGains(*(np.array(g.as_array()) * s)), gains.gravity_compensation, gains.model, gains.enabled)
@@ -441,7 +435,7 @@ class StabilityMap:
 
     Examples
     --------
-    >>> from twolink.control import REPORT_GAINS_WITH_G
+    >>> from twolink.gains import REPORT_GAINS_WITH_G
     >>> m = stability_map(REPORT_GAINS_WITH_G, q2=np.radians([0.0, 90.0]), scale=[0.5, 1.0])
     >>> m.rho.shape, bool(m.rho[1, 0] > 1 > m.rho[0, 1])
     ((2, 2), True)
@@ -493,7 +487,7 @@ def stability_map(
     --------
     Scaling the report's gains down makes the stretched arm stable:
 
-    >>> from twolink.control import REPORT_GAINS_WITH_G
+    >>> from twolink.gains import REPORT_GAINS_WITH_G
     >>> m = stability_map(REPORT_GAINS_WITH_G, q2=[0.0], scale=[0.5, 1.0])
     >>> bool(m.rho[0, 0] < 1 < m.rho[1, 0])
     True
@@ -522,7 +516,7 @@ class WorkspaceMap:
 
     Examples
     --------
-    >>> from twolink.control import REPORT_GAINS_WITH_G
+    >>> from twolink.gains import REPORT_GAINS_WITH_G
     >>> w = workspace_map(REPORT_GAINS_WITH_G, n=(5, 7))
     >>> w.rho.shape, round(float(np.degrees(w.q_worst[1])), 1)
     ((5, 7), 0.0)
@@ -562,8 +556,10 @@ def workspace_map(
 
     Examples
     --------
-    >>> w = workspace_map(design_gains(), n=(5, 7))
-    >>> bool(w.worst <= 0.9)
+    The report's gains are unstable somewhere within the joint limits:
+
+    >>> from twolink.gains import REPORT_GAINS_WITH_G
+    >>> bool(workspace_map(REPORT_GAINS_WITH_G, n=(5, 7)).worst > 1)
     True
     """
     p = params_or_default(params)
@@ -575,105 +571,3 @@ def workspace_map(
     rho = loop_spectral_radius(Q, gains, p, dt=dt, hold=hold, gravity_compensation=gravity_compensation).reshape(n1, n2)
     i = int(np.argmax(rho))
     return WorkspaceMap(q1, q2, rho, float(rho.flat[i]), Q[i].copy())
-
-
-# --------------------------------------------------------------------------------------------
-# gains designed from the arm
-# --------------------------------------------------------------------------------------------
-
-
-def _worst_of_designs(J, omega, ratio, zeta, p: RobotParams, dt: float, hold: float, n=(5, 13)) -> np.ndarray:
-    """Largest radius over an ``n`` grid of the joint-limit box for each PI design (omega, ratio, zeta) (arrays)."""
-    w = np.stack([omega, omega * ratio], axis=-1)  # (k, 2)
-    J = np.asarray(J, dtype=float)
-    G = np.stack([2 * zeta[:, None] * w * J, w**2 * J, 0 * w], axis=1)  # (k, 3, 2)
-    q1, q2 = np.linspace(*p.q1_limits, n[0]), np.linspace(*p.q2_limits, n[1])
-    Q = np.stack(np.meshgrid(q1, q2, indexing="ij"), axis=-1).reshape(-1, 2)
-    k, m = G.shape[0], Q.shape[0]
-    out = np.empty(k)
-    n_sub = _check_times(dt, hold, 1)
-    for s in range(0, k, max(1, 20000 // m)):  # chunks of about 20000 matrices
-        g = G[s : s + max(1, 20000 // m)]
-        Phi = _period_maps(np.tile(Q, (g.shape[0], 1)), np.repeat(g, m, axis=0), np.ones(2), p, dt, n_sub, 1)
-        out[s : s + g.shape[0]] = np.abs(np.linalg.eigvals(Phi)).max(axis=-1).reshape(g.shape[0], m).max(axis=1)
-    return out
-
-
-def design_gains(
-    params: RobotParams | None = None,
-    *,
-    hold: float = 1e-2,
-    dt: float = 1e-3,
-    zeta: float | None = None,
-    rho_max: float = 0.9,
-):
-    r"""PI gains on the velocity error designed from the arm and checked with the sampled-loop model.
-
-    The design is Chapter 2's "sound tuning": with gravity fed forward, P and I on the velocity
-    error make each joint a mass-spring-damper in the position error, so
-    :math:`K_P = 2\zeta\omega_j J_j`, :math:`K_I = \omega_j^2 J_j` (as :func:`twolink.control.pd_position_gains`),
-    with :math:`J_j` the diagonal of :math:`A(q)` at the middle of the elbow's range. No D term:
-    computed on the 1 ms difference and held for a whole period, it feeds back last period's torque.
-    The natural frequencies and the damping are chosen by the model: first a common
-    :math:`\omega_n` (with :math:`\zeta = 1`), then, on a grid around it, :math:`\omega_1`, the
-    ratio :math:`\omega_2/\omega_1` and :math:`\zeta` together: the design whose largest spectral
-    radius over the joint-limit box (a 5 by 13 grid, corners included) is smallest. The result is
-    checked on a finer 25 by 73 grid (:func:`workspace_map`).
-
-    Parameters
-    ----------
-    params : RobotParams, optional
-        The arm (course defaults).
-    hold, dt : float
-        Robot and controller periods (s).
-    zeta : float, optional
-        Damping ratio of the position loop, > 0; default: chosen by the model between 0.6 and 1.4.
-    rho_max : float
-        The largest spectral radius allowed anywhere within the joint limits.
-
-    Returns
-    -------
-    PIDGains
-
-    Raises
-    ------
-    ParameterError
-        If no natural frequency keeps the radius below ``rho_max`` everywhere.
-
-    Examples
-    --------
-    >>> g = design_gains()
-    >>> bool(workspace_map(g, n=(25, 73)).worst <= 0.9), g.Kd
-    (True, (0.0, 0.0))
-    """
-    p = params_or_default(params)
-    if zeta is not None and not (isinstance(zeta, (int, float)) and math.isfinite(zeta) and zeta > 0):
-        raise ParameterError(f"zeta must be None (chosen by the model) or a finite number > 0, got {zeta!r}")
-    if not (isinstance(rho_max, (int, float)) and 0 < rho_max <= 1):
-        raise ParameterError(f"rho_max must lie in (0, 1], got {rho_max!r}")
-    _check_times(dt, hold, 1)
-    return _design(p, float(hold), float(dt), None if zeta is None else float(zeta), float(rho_max))
-
-
-@functools.lru_cache(maxsize=32)
-def _design(p: RobotParams, hold: float, dt: float, zeta: float | None, rho_max: float):
-    from .control import PIDGains
-
-    A = mass_matrix((0.0, 0.5 * sum(p.q2_limits)), p)
-    J = (float(A[0, 0]), float(A[1, 1]))
-    # 1. a common natural frequency with zeta = 1, omega_n T from 0.02 to 2
-    om = np.geomspace(0.02, 2.0, 41) / hold
-    omega = om[int(np.argmin(_worst_of_designs(J, om, np.ones_like(om), np.ones_like(om), p, dt, hold)))]
-    # 2. around it: frequency, joint 2's frequency relative to joint 1's, damping ratio, all at once
-    zs = np.linspace(0.6, 1.3, 6) if zeta is None else np.array([zeta])
-    W, R, Z = (a.ravel() for a in np.meshgrid(omega * np.geomspace(0.6, 1.5, 11), np.geomspace(0.6, 1.7, 9), zs))
-    k = int(np.argmin(_worst_of_designs(J, W, R, Z, p, dt, hold)))
-    w = np.array([W[k], W[k] * R[k]])
-    gains = PIDGains(Kp=tuple(2 * Z[k] * w * J), Ki=tuple(w**2 * np.asarray(J)))
-    check = workspace_map(gains, p, n=(25, 73), dt=dt, hold=hold)
-    if check.worst > rho_max:
-        raise ParameterError(
-            f"no PI design keeps the spectral radius <= {rho_max} within the joint limits at a {hold:g} s hold "
-            f"(best: {check.worst:.3f}); allow a larger rho_max or shorten the hold"
-        )
-    return gains

@@ -17,10 +17,11 @@ import numpy as np
 from . import _core
 from ._core import njit
 from ._validate import finite_array
-from .control import JointPID
+from .conversion import damping_mode
 from .errors import ParameterError, ShapeError
+from .gains import JointPID
 from .params import RobotParams
-from .taskspace import damping_mode, prepare_task_loop
+from .taskspace import prepare_task_loop
 
 __all__ = ["GainSweep", "sweep_gains", "plot_gain_map"]
 
@@ -180,7 +181,7 @@ def sweep_gains(
 
     Examples
     --------
-    >>> from twolink.control import JointPID, REPORT_GAINS_WITH_G
+    >>> from twolink.gains import REPORT_GAINS_WITH_G, JointPID
     >>> from twolink.trajectory import TRAJECTORY_A
     >>> sw = sweep_gains(TRAJECTORY_A, JointPID(REPORT_GAINS_WITH_G), [0.0, 1.0], [0.0, 0.02], t_end=1.0)
     >>> sw.rms_error.shape, bool(sw.rms_error[0, 1] < sw.rms_error[0, 0])
@@ -197,7 +198,7 @@ def sweep_gains(
     if not (isinstance(workers, (int, np.integer)) and workers >= 1):
         raise ParameterError(f"workers must be an integer >= 1, got {workers!r}")
     if not isinstance(joint_controller, JointPID):
-        raise ShapeError(f"joint_controller must be a twolink.control.JointPID, got {type(joint_controller).__name__}")
+        raise ShapeError(f"joint_controller must be a twolink.gains.JointPID, got {type(joint_controller).__name__}")
     mode, da, db = damping_mode(damping)
     tl = prepare_task_loop(
         reference, joint_controller, params=params, plant=plant, q0=q0, t_end=t_end, dt=dt, hold=hold, joint_limits=joint_limits

@@ -2,26 +2,23 @@ r"""Results of the task-space loop (Chapter 4): :class:`TaskSpaceResult`, its :c
 
 :func:`twolink.taskspace.run_task_space` returns a :class:`TaskSpaceResult`;
 :meth:`TaskSpaceResult.from_joint_run` puts a joint-space-only run (Chapter 3) in the same
-form, so the two can be scored side by side (also any :class:`twolink.sim.JointController`'s run).
+form, so the two can be scored side by side (also any :class:`twolink.gains.JointController`'s run).
 """
 
 from __future__ import annotations
 
 import itertools
 from dataclasses import dataclass
-from typing import TYPE_CHECKING
 
 import numpy as np
 
 from ._validate import params_or_default
 from .conversion import singular_values
 from .errors import ShapeError
+from .gains import TaskPIGains
 from .kinematics import jacobian
 from .params import RobotParams
 from .sim import SimResult, sample_reference
-
-if TYPE_CHECKING:
-    from .taskspace import TaskPIGains
 
 __all__ = ["TrackingMetrics", "TaskSpaceResult", "plot_task_error"]
 
@@ -104,9 +101,9 @@ class TaskSpaceResult:
 
     Examples
     --------
-    >>> from twolink.control import JointPID, REPORT_GAINS_WITH_G
+    >>> from twolink.gains import REPORT_GAINS_WITH_G, REPORT_TASK_GAINS_WITH_G, JointPID
     >>> from twolink.trajectory import TRAJECTORY_A
-    >>> from twolink.taskspace import REPORT_TASK_GAINS_WITH_G, run_task_space
+    >>> from twolink.taskspace import run_task_space
     >>> res = run_task_space(TRAJECTORY_A, JointPID(REPORT_GAINS_WITH_G), REPORT_TASK_GAINS_WITH_G, t_end=1.0)
     >>> res.completed, res.t_cmd.size, res.error.shape
     (True, 100, (1001,))
@@ -172,7 +169,7 @@ class TaskSpaceResult:
 
         Examples
         --------
-        >>> from twolink.control import JointPID, REPORT_GAINS_WITH_G
+        >>> from twolink.gains import JointPID, REPORT_GAINS_WITH_G
         >>> from twolink.reference import JointReference
         >>> from twolink.sim import simulate
         >>> from twolink.trajectory import TRAJECTORY_A
@@ -226,9 +223,9 @@ def plot_task_error(results: dict, *, ax=None, unit: str = "mm", title: str | No
 
     Examples
     --------
-    >>> from twolink.control import JointPID, REPORT_GAINS_WITH_G
+    >>> from twolink.gains import REPORT_GAINS_WITH_G, REPORT_TASK_GAINS_WITH_G, JointPID
     >>> from twolink.trajectory import TRAJECTORY_A
-    >>> from twolink.taskspace import REPORT_TASK_GAINS_WITH_G, run_task_space
+    >>> from twolink.taskspace import run_task_space
     >>> res = run_task_space(TRAJECTORY_A, JointPID(REPORT_GAINS_WITH_G), REPORT_TASK_GAINS_WITH_G, t_end=0.5)
     >>> plot_task_error({"with G": res}).get_ylabel()
     'task error |e| (mm)'

@@ -30,19 +30,15 @@ import numpy as np
 
 from . import _core
 from ._validate import pair_array, params_or_default, positive_time
-
-# The conversion lives in twolink.conversion; these names stay importable from here as well.
-from .conversion import DEFAULT_DAMPING, DET_TOL, DampingRule, damping_mode, joint_velocity, singular_values  # noqa: F401
+from .conversion import DET_TOL, damping_mode
 from .errors import ParameterError, SimulationDiverged, TwolinkError
+from .gains import TaskPIGains
 from .kinematics import ik
 from .params import RobotParams
 from .sim import JointLoop, sample_reference
-from .taskresult import TaskSpaceResult, TrackingMetrics, plot_task_error  # noqa: F401  (importable from here too)
+from .taskresult import TaskSpaceResult
 
 __all__ = [
-    "TaskPIGains",
-    "REPORT_TASK_GAINS_WITH_G",
-    "REPORT_TASK_GAINS_MODEL_FREE",
     "TaskSpacePI",
     "SingularJacobianError",
     "start_configuration",
@@ -78,50 +74,6 @@ class SingularJacobianError(TwolinkError):
     def __init__(self, message: str, time: float):
         super().__init__(message)
         self.time = time
-
-
-@dataclass(frozen=True)
-class TaskPIGains:
-    """Task-space PI gains per axis.
-
-    Parameters
-    ----------
-    Kp : pair of float
-        ``(K_Px, K_Py)`` (1/s), >= 0.
-    Ki : pair of float
-        ``(K_Ix, K_Iy)`` (1/s^2), >= 0.
-
-    Examples
-    --------
-    >>> REPORT_TASK_GAINS_WITH_G.Kp
-    (1.0, 0.5)
-    >>> TaskPIGains(Kp=(2, 1)).Kp, TaskPIGains(Kp=(2, 1)).Ki
-    ((2.0, 1.0), (0.0, 0.0))
-    """
-
-    Kp: tuple[float, float] = (0.0, 0.0)
-    Ki: tuple[float, float] = (0.0, 0.0)
-
-    def __post_init__(self) -> None:
-        for name in ("Kp", "Ki"):
-            object.__setattr__(self, name, _gain_pair(getattr(self, name), name))
-
-
-def _gain_pair(value, name: str) -> tuple[float, float]:
-    """A gain given as a number or a pair (x axis, y axis), as two finite floats >= 0."""
-    try:
-        a = tuple(float(v) for v in np.broadcast_to(np.asarray(value, dtype=float), (2,)))
-    except (TypeError, ValueError):
-        raise ParameterError(f"{name} must be a number or a pair (x axis, y axis), got {value!r}") from None
-    if not all(math.isfinite(v) and v >= 0 for v in a):
-        raise ParameterError(f"{name} must be finite and >= 0 on each axis, got {value!r}")
-    return a
-
-
-#: The report's task-space gains with gravity compensation in the joint loop (its eq. 30).
-REPORT_TASK_GAINS_WITH_G = TaskPIGains(Kp=(1.0, 0.5), Ki=(0.02, 0.01))
-#: The report's task-space gains with the model-free joint loop (its eq. 31).
-REPORT_TASK_GAINS_MODEL_FREE = TaskPIGains(Kp=(50.0, 25.0), Ki=(1.0, 0.5))
 
 
 class TaskSpacePI:
@@ -243,7 +195,7 @@ class TaskLoop:
 
     Examples
     --------
-    >>> from twolink.control import JointPID, REPORT_GAINS_WITH_G
+    >>> from twolink.gains import JointPID, REPORT_GAINS_WITH_G
     >>> from twolink.trajectory import TRAJECTORY_A
     >>> tl = prepare_task_loop(TRAJECTORY_A, JointPID(REPORT_GAINS_WITH_G), t_end=1.0)
     >>> tl.loop.n_periods, tl.pos.shape, tl.robot_samples()[0].shape
@@ -286,7 +238,7 @@ def prepare_task_loop(
 
     Examples
     --------
-    >>> from twolink.control import gravity_compensation
+    >>> from twolink.gains import gravity_compensation
     >>> from twolink.trajectory import TRAJECTORY_A
     >>> tl = prepare_task_loop(TRAJECTORY_A, gravity_compensation())
     >>> tl.loop.n_periods, tl.loop.k
@@ -350,9 +302,9 @@ def run_task_space(
         e.g. :data:`twolink.trajectory.TRAJECTORY_A`.
     joint_controller : JointPID or JointController
         The inner joint-velocity loop, e.g. ``JointPID(REPORT_GAINS_WITH_G)``
-        (any :class:`twolink.sim.JointController` works too).
+        (any :class:`twolink.gains.JointController` works too).
     gains : TaskPIGains or task controller
-        Task-space gains, e.g. :data:`REPORT_TASK_GAINS_WITH_G` (run as a :class:`TaskSpacePI`),
+        Task-space gains, e.g. :data:`~twolink.gains.REPORT_TASK_GAINS_WITH_G` (run as a :class:`TaskSpacePI`),
         or any object with ``step(ex, ey, vx_ref, vy_ref) -> (vx, vy)`` (and optionally ``reset()``).
     params, plant : RobotParams, optional
         Model and simulated robot, as in :class:`twolink.sim.JointLoop`. The controller's
@@ -381,7 +333,7 @@ def run_task_space(
 
     Examples
     --------
-    >>> from twolink.control import JointPID, REPORT_GAINS_WITH_G
+    >>> from twolink.gains import REPORT_GAINS_WITH_G, REPORT_TASK_GAINS_WITH_G, JointPID
     >>> from twolink.trajectory import TRAJECTORY_A
     >>> res = run_task_space(TRAJECTORY_A, JointPID(REPORT_GAINS_WITH_G), REPORT_TASK_GAINS_WITH_G)
     >>> float(res.sim.t[-1]), res.metrics().max_error < 0.01
@@ -416,7 +368,7 @@ def task_space_loop(tl: TaskLoop, task, conversion: tuple[int, float, float], on
 
     Examples
     --------
-    >>> from twolink.control import gravity_compensation
+    >>> from twolink.gains import REPORT_TASK_GAINS_WITH_G, gravity_compensation
     >>> from twolink.trajectory import TRAJECTORY_A
     >>> tl = prepare_task_loop(TRAJECTORY_A, gravity_compensation(), t_end=0.5)
     >>> res = task_space_loop(tl, TaskSpacePI(REPORT_TASK_GAINS_WITH_G), damping_mode(None))

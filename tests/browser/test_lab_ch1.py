@@ -22,7 +22,7 @@ pytestmark = [pytest.mark.browser, pytest.mark.xdist_group("jupyterlab")]
 def expected_summary(dL1_mm: float) -> str:
     """What the notebook prints under the figure for ``dL1_mm``: Task 1c re-run here."""
     from twolink import RobotParams, dynamics, plotting
-    from twolink.control import gravity_compensation
+    from twolink.gains import gravity_compensation
     from twolink.sim import simulate
 
     p = RobotParams()

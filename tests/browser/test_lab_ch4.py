@@ -19,8 +19,8 @@ pytestmark = [pytest.mark.browser, pytest.mark.xdist_group("jupyterlab")]
 
 
 def expected_summary(Kp: float, Ki: float) -> str:
-    from twolink.control import REPORT_GAINS_MODEL_FREE, JointPID
-    from twolink.taskspace import TaskPIGains, run_task_space
+    from twolink.gains import REPORT_GAINS_MODEL_FREE, JointPID, TaskPIGains
+    from twolink.taskspace import run_task_space
     from twolink.trajectory import TRAJECTORY_A
 
     inner = JointPID(REPORT_GAINS_MODEL_FREE, gravity_compensation=False)

@@ -18,13 +18,14 @@ import numpy as np
 
 from .. import _core
 from .._validate import params_or_default
-from ..control import REPORT_GAINS_WITH_G, JointPID, PIDGains, design_gains
+from ..control import design_gains
 from ..conversion import DampingRule, damping_mode
 from ..errors import ParameterError, SimulationDiverged, StrategyError, TwolinkError
+from ..gains import REPORT_GAINS_WITH_G, REPORT_TASK_GAINS_WITH_G, JointPID, PIDGains, TaskPIGains
 from ..geometry import Circle, CircleFit, dead_zone_radius
 from ..params import RobotParams
 from ..sim import JointLoop, SimResult, sample_reference
-from ..taskspace import REPORT_TASK_GAINS_WITH_G, TaskPIGains, start_configuration
+from ..taskspace import start_configuration
 from ..trajectory import TRAJECTORY_A, CubicTrajectory
 from .estimate import EstimateOptions, Estimator
 from .failsafe import FailsafeLayer, FailsafeOptions, arm_clearances

@@ -11,7 +11,7 @@ from dataclasses import replace as _replace
 
 import numpy as np
 
-from . import Exercise, register
+from ._base import Exercise, register
 
 
 def _ch1_gravity():

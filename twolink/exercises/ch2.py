@@ -6,7 +6,7 @@ import functools
 
 import numpy as np
 
-from . import Exercise, register
+from ._base import Exercise, register
 
 
 def _ch2_ku1_locked_bent():
@@ -25,19 +25,19 @@ def _ch2_ku1_free_bent():
 
 
 def _pid_reference():
-    from ..control import pid_step
+    from ..stability import pid_step
 
     return pid_step
 
 
 def _map_reference():
-    from ..control import joint_period_map
+    from ..stability import joint_period_map
 
     return joint_period_map
 
 
 def _pid_cases(rng):
-    from ..control import PIDGains
+    from ..gains import PIDGains
 
     g = PIDGains(Kp=rng.uniform(1, 300, 2), Ki=rng.uniform(0, 50, 2), Kd=rng.uniform(0, 0.2, 2))
     e, e_prev, E = rng.normal(size=(3, 2))
@@ -60,7 +60,7 @@ def _map_cases(rng):
 
 
 def _map_wrong():
-    from ..control import joint_period_map
+    from ..stability import joint_period_map
 
     return lambda Kp, Kd, J, dt, hold: joint_period_map(Kp, Kd, J, dt, hold + dt)  # one controller step too many
 
@@ -85,9 +85,10 @@ def _ch2_deadbeat_locked():
 
 def _ch2_model_free_error(omega: float) -> float:
     from ..batch import joint_tracking_metrics
-    from ..control import JointPID, pd_position_gains
+    from ..control import pd_position_gains
     from ..dynamics import mass_matrix
     from ..errors import SimulationDiverged
+    from ..gains import JointPID
     from ..sim import simulate
     from ..trajectory import JOINT_TRAJECTORY
 

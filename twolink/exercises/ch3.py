@@ -6,7 +6,7 @@ from dataclasses import replace as _replace
 
 import numpy as np
 
-from . import Exercise, register
+from ._base import Exercise, register
 
 
 def _course():
@@ -108,7 +108,8 @@ def _stable_factor(scale_all: bool) -> float:
     """Largest s with the report's gains times s (all three, or Kp only) keeping rho < 1 for q1 = 0, 0 <= q2 <= 90 deg."""
     from scipy.optimize import brentq
 
-    from ..control import REPORT_GAINS_WITH_G, PIDGains, loop_spectral_radius
+    from ..gains import REPORT_GAINS_WITH_G, PIDGains
+    from ..stability import loop_spectral_radius
 
     g = REPORT_GAINS_WITH_G
     q = np.stack([np.zeros(181), np.radians(np.linspace(0.0, 90.0, 181))], -1)

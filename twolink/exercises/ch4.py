@@ -9,11 +9,12 @@ from __future__ import annotations
 
 import numpy as np
 
-from . import Exercise, register
+from ._base import Exercise, register
 
 
 def _ch4_task_velocity():
-    from ..taskspace import REPORT_TASK_GAINS_MODEL_FREE, TaskSpacePI
+    from ..gains import REPORT_TASK_GAINS_MODEL_FREE
+    from ..taskspace import TaskSpacePI
 
     pi = TaskSpacePI(REPORT_TASK_GAINS_MODEL_FREE, period=0.01)
     pi.integral = np.array([0.002, -0.001])
@@ -112,8 +113,8 @@ def _jacobian_cases(rng):
 
 
 def _ch4_design():
-    from ..control import REPORT_GAINS_MODEL_FREE, JointPID
-    from ..taskspace import REPORT_TASK_GAINS_MODEL_FREE, TaskPIGains, run_task_space
+    from ..gains import REPORT_GAINS_MODEL_FREE, REPORT_TASK_GAINS_MODEL_FREE, JointPID, TaskPIGains
+    from ..taskspace import run_task_space
     from ..trajectory import TRAJECTORY_A
 
     inner = JointPID(REPORT_GAINS_MODEL_FREE, gravity_compensation=False)

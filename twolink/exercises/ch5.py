@@ -12,7 +12,7 @@ import math
 
 import numpy as np
 
-from . import Exercise, register
+from ._base import Exercise, register
 
 #: Seeds of the obstacles :func:`score_strategy` runs a strategy on.
 SCORE_SEEDS = tuple(range(10))
