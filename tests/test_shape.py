@@ -1,5 +1,6 @@
 """The shape of the package (issue 11, part 8): small modules, short functions, no private reads
-across modules, no parameter a function never reads.
+across modules, no parameter a function never reads; and (issue 17, part 1) the reading order is
+the import order: every import inside ``twolink`` goes strictly down :data:`FLOORS`.
 
 The checks read the source with :mod:`ast`; nothing is imported or run. Each check is simple and
 sound: it may miss a case (e.g. a private name reached through ``getattr``), but whatever it flags
@@ -25,7 +26,40 @@ MAX_FUNCTION_LINES = 80
 
 # Entries: (check, "module path relative to twolink/", "qualified name or detail"). Empty: the package has no
 # known violation; add one only with a comment saying why and who removes it.
-KNOWN_VIOLATIONS: set[tuple[str, str, str]] = set()
+KNOWN_VIOLATIONS: set[tuple[str, str, str]] = {
+    # as_strategy builds the book's strategies inside a function: removed by the avoidance engineer
+    ("upward_import", "avoidance/protocol.py", "twolink.avoidance.replan"),
+}
+
+#: The total reading order of ``twolink``, bottom up: floors, and within a floor the listed order. A module may
+#: import only modules ranked strictly before it (at module level, inside a function or under ``TYPE_CHECKING``).
+#: ``__init__`` is the package ``twolink`` itself. ``_pack`` is the private packing adapter beside ``_core`` (if present).
+FLOORS: list[list[str]] = [
+    ["errors", "params", "__init__", "_validate", "_core", "_pack"],
+    ["gains", "kinematics", "dynamics", "trajectory", "response", "symbolic", "player"],
+    ["conversion", "geometry", "plotting", "stability", "sim"],
+    ["control", "batch", "reference", "taskresult"],
+    ["taskspace", "sweep"],
+    ["avoidance"],
+    ["widgets", "tables", "diagrams", "exercises"],
+]
+#: The order inside each subpackage (its ``__init__`` last when it imports its modules, as both do).
+SUBPACKAGES: dict[str, list[str]] = {
+    "avoidance": [
+        "sensor",
+        "estimate",
+        "failsafe",
+        "reactive",
+        "protocol",
+        "replan",
+        "scenarios",
+        "runner",
+        "evaluation",
+        "plots",
+        "__init__",
+    ],
+    "exercises": ["_base", "ch1", "ch2", "ch3", "ch4", "ch5", "__init__"],
+}
 
 # Not violations: a parameter that a fixed outside signature requires.
 SIGNATURE_FIXED = {
@@ -174,17 +208,110 @@ def unused_parameter_violations():
                 yield ("unused_parameter", rel(p), f"{name}({par})")
 
 
+# --- the reading order is the import order -----------------------------------------------------------
+
+
+def rank(dotted: str) -> tuple[int, int, int] | None:
+    """Position of the module ``twolink.x`` / ``twolink.pkg.y`` in :data:`FLOORS` (``None``: not listed)."""
+    parts = dotted.split(".")[1:] or ["__init__"]
+    for f, floor in enumerate(FLOORS):
+        if parts[0] in floor:
+            i = floor.index(parts[0])
+            if parts[0] not in SUBPACKAGES:
+                return (f, i, 0) if len(parts) == 1 else None
+            order = SUBPACKAGES[parts[0]]
+            sub = parts[1] if len(parts) > 1 else "__init__"
+            return (f, i, order.index(sub)) if sub in order else None
+    return None
+
+
+def describe(dotted: str) -> str:
+    r = rank(dotted)
+    if r is None:
+        return f"{dotted} (not in FLOORS)"
+    f, i, j = r
+    name = FLOORS[f][i]
+    where = f"floor {f}, {name!r} at place {i + 1} of {FLOORS[f]}"
+    if name in SUBPACKAGES:
+        where += f", {SUBPACKAGES[name][j]!r} at place {j + 1} of the subpackage's order {SUBPACKAGES[name]}"
+    return f"{dotted} ({where})"
+
+
+def module_name(path: Path) -> str:
+    parts = ["twolink", *path.relative_to(PACKAGE).with_suffix("").parts]
+    return ".".join(parts[:-1] if parts[-1] == "__init__" else parts)
+
+
+def imports_of(path: Path, t: ast.AST):
+    """``(imported twolink module, line, where)`` for every import in the module, wherever it is written."""
+    me = module_name(path)
+    package = me if path.name == "__init__.py" else me.rpartition(".")[0]
+    inside = {
+        id(n): "in a function"
+        for fn in ast.walk(t)
+        if isinstance(fn, (ast.FunctionDef, ast.AsyncFunctionDef))
+        for n in ast.walk(fn)
+    }
+    for node in ast.walk(t):
+        if isinstance(node, ast.If) and "TYPE_CHECKING" in ast.unparse(node.test):
+            inside.update({id(n): "under TYPE_CHECKING" for n in ast.walk(node)})
+    for node in ast.walk(t):
+        where = inside.get(id(node), "at module level")
+        if isinstance(node, ast.Import):
+            for a in node.names:
+                yield a.name, node.lineno, where
+        elif isinstance(node, ast.ImportFrom):
+            if node.level:
+                base = package.split(".")
+                base = base[: len(base) - (node.level - 1)]
+                source = ".".join(base + ([node.module] if node.module else []))
+            else:
+                source = node.module or ""
+            for a in node.names:
+                sub = f"{source}.{a.name}"
+                is_module = (PACKAGE.parent / Path(*sub.split("."))).with_suffix(".py").exists() or (
+                    PACKAGE.parent / Path(*sub.split(".")) / "__init__.py"
+                ).exists()
+                yield (sub if is_module else source), node.lineno, where
+
+
+IMPORT_EXPLANATIONS: dict[tuple[str, str, str], str] = {}
+
+
+def import_order_violations():
+    for p in modules():
+        me = module_name(p)
+        mine = rank(me)
+        if mine is None:
+            yield ("unranked_module", rel(p), "")
+            continue
+        for target, line, where in imports_of(p, tree(p)):
+            if target != "twolink" and not target.startswith("twolink."):
+                continue
+            theirs = rank(target)
+            if theirs is None or theirs >= mine:
+                v = ("upward_import", rel(p), target)
+                way = "not in FLOORS" if theirs is None else ("sideways (itself)" if theirs == mine else "upward")
+                IMPORT_EXPLANATIONS[v] = (
+                    f"{rel(p)} line {line} ({where}) imports {describe(target)}, which is {way} from {describe(me)}: "
+                    "a module may import only modules ranked before it"
+                )
+                yield v
+
+
 CHECKS = {
     "module_lines": module_line_violations,
     "function_lines": function_line_violations,
     "private_reads": private_read_violations,
     "unused_parameters": unused_parameter_violations,
+    "import_order": import_order_violations,
 }
 KINDS = {
     "module_lines": ("module_lines",),
     "function_lines": ("function_lines",),
     "private_reads": ("private_import", "private_read"),
     "unused_parameters": ("unused_parameter",),
+    "import_order": ("upward_import", "unranked_module"),
 }
 
 
@@ -192,8 +319,9 @@ KINDS = {
 def test_shape(check):
     found = set(CHECKS[check]()) - SIGNATURE_FIXED
     new = sorted(found - KNOWN_VIOLATIONS)
+    why = "".join(f"\n  {IMPORT_EXPLANATIONS[v]}" for v in new if v in IMPORT_EXPLANATIONS)
     assert not new, (
-        f"{check}: fix these (or, only for a module someone else is refactoring, list them in KNOWN_VIOLATIONS): {new}"
+        f"{check}: fix these (or, only for a module someone else is refactoring, list them in KNOWN_VIOLATIONS): {new}{why}"
     )
     stale = sorted(v for v in KNOWN_VIOLATIONS - found if v[0] in KINDS[check])
     assert not stale, f"{check}: these are fixed now; remove them from KNOWN_VIOLATIONS: {stale}"
@@ -218,5 +346,34 @@ def test_the_checks_can_fail(tmp_path):
         assert set(function_line_violations()) == {("function_lines", "b.py", "long")}
         assert set(private_read_violations()) == {("private_import", "b.py", "a._helper"), ("private_read", "b.py", "obj._x")}
         assert set(unused_parameter_violations()) == {("unused_parameter", "b.py", "f(unused)")}
+    finally:
+        PACKAGE = saved
+
+
+def test_the_import_order_check_can_fail(tmp_path):
+    """An upward import inside a function, one under TYPE_CHECKING, a package's own __init__ and an unlisted module are caught."""
+    bad = tmp_path / "twolink"
+    (bad / "avoidance").mkdir(parents=True)
+    (bad / "errors.py").write_text("")
+    (bad / "gains.py").write_text("from . import errors\nimport twolink.params\n")  # both lower: fine
+    (bad / "params.py").write_text("from typing import TYPE_CHECKING\nif TYPE_CHECKING:\n    from .gains import PIDGains\n")
+    (bad / "kinematics.py").write_text("def f():\n    from twolink.sim import simulate\n")
+    (bad / "avoidance" / "__init__.py").write_text("from .sensor import Sensor\n")
+    (bad / "avoidance" / "sensor.py").write_text("from ..geometry import Circle\nfrom . import Sensor\n")
+    (bad / "geometry.py").write_text("")
+    (bad / "unlisted.py").write_text("")
+    global PACKAGE
+    saved, PACKAGE = PACKAGE, bad
+    try:
+        IMPORT_EXPLANATIONS.clear()
+        assert set(import_order_violations()) == {
+            ("upward_import", "params.py", "twolink.gains"),
+            ("upward_import", "kinematics.py", "twolink.sim"),
+            ("upward_import", "avoidance/sensor.py", "twolink.avoidance"),
+            ("unranked_module", "unlisted.py", ""),
+        }
+        why = IMPORT_EXPLANATIONS[("upward_import", "kinematics.py", "twolink.sim")]
+        assert "line 2 (in a function) imports twolink.sim (floor 2" in why and "which is upward from twolink.kinematics" in why
+        assert "under TYPE_CHECKING" in IMPORT_EXPLANATIONS[("upward_import", "params.py", "twolink.gains")]
     finally:
         PACKAGE = saved
