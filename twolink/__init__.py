@@ -1,9 +1,24 @@
 """twolink: the helper package of the two-link arm course-companion book.
 
-One module per concept of the course: :mod:`~twolink.kinematics`, :mod:`~twolink.dynamics`,
-:mod:`~twolink.symbolic`, :mod:`~twolink.trajectory`, :mod:`~twolink.control`,
-:mod:`~twolink.sim`, :mod:`~twolink.plotting`, :mod:`~twolink.reference` (task-space paths to joint
-references, Chapter 3).
+Read it bottom up: the reading order is the import order. Each module imports only modules on a
+lower floor, or earlier on its own floor (``tests/test_shape.py`` holds this), so any module can
+be read knowing only what comes before it.
+
+0. :mod:`~twolink.errors`, :mod:`~twolink.params` (:class:`RobotParams`), ``_validate`` (input
+   checks) and ``_core`` (the compiled kernels);
+1. :mod:`~twolink.gains` (the controllers' settings and the joint controller's contract),
+   :mod:`~twolink.kinematics`, :mod:`~twolink.dynamics`, :mod:`~twolink.trajectory`,
+   :mod:`~twolink.response`, :mod:`~twolink.symbolic`, :mod:`~twolink.player`;
+2. :mod:`~twolink.conversion`, :mod:`~twolink.geometry`, :mod:`~twolink.plotting`,
+   :mod:`~twolink.stability` (the sampled loop's eigenvalues), :mod:`~twolink.sim` (the simulator);
+3. :mod:`~twolink.control` (tuning), :mod:`~twolink.batch`, :mod:`~twolink.reference`,
+   :mod:`~twolink.taskresult`;
+4. :mod:`~twolink.taskspace`, :mod:`~twolink.sweep`;
+5. :mod:`~twolink.avoidance` (Chapter 5's subpackage);
+6. :mod:`~twolink.widgets`, :mod:`~twolink.tables`, :mod:`~twolink.diagrams`, :mod:`~twolink.exercises`.
+
+Each name has one home, the module that defines it: import it from there (this package itself
+also offers :class:`RobotParams` and the errors, for short).
 """
 
 from .errors import ParameterError, ShapeError, SimulationDiverged, TwolinkError, UnreachableError

@@ -237,6 +237,19 @@ class JointController(Protocol):
 def check_joint_controller(controller) -> frozenset[str]:
     """Check ``controller`` once against :class:`JointController`; return the optional members it has.
 
+    :class:`twolink.sim.JointLoop` calls this once, when the loop is built, for any controller
+    that is not a :class:`JointPID`; the loop then calls exactly the members returned.
+
+    Parameters
+    ----------
+    controller : object
+        The candidate joint controller.
+
+    Returns
+    -------
+    frozenset of str
+        The optional members it has (``{"reset"}`` or empty).
+
     Raises
     ------
     ContractError
