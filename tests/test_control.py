@@ -11,12 +11,10 @@ from hypothesis import strategies as st
 
 from twolink import _core
 from twolink.control import (
-    TUNING_RULES,
     effective_inertia,
     pd_position_gains,
     predicted_growth,
     predicted_ultimate,
-    tuning_rule,
     tuning_table,
 )
 from twolink.dynamics import forward_dynamics, gravity, mass_matrix
@@ -172,9 +170,16 @@ def test_find_ultimate_gain_interpolates_first_upward_crossing():
 # ---------------------------------------------------------------- tuning rules
 
 
+def tuning_rule(rule, Ku, Tu):
+    """``(Kp, Ki, Kd)`` of one rule, through the public tuning_table (both joints alike)."""
+    g = tuning_table(Ku, Tu)[rule]
+    assert g.Kp[0] == g.Kp[1] and g.Ki[0] == g.Ki[1] and g.Kd[0] == g.Kd[1]
+    return g.Kp[0], g.Ki[0], g.Kd[0]
+
+
 def test_rule_table_matches_the_published_constants():
     Ku, Tu = 100.0, 0.1
-    expected = {  # (Kp, Ti, Td) as tabulated (sources: the comment on TUNING_RULES), see NOTES section 4
+    expected = {  # (Kp, Ti, Td) as tabulated (sources: the comment on control._TUNING_RULES), see NOTES section 4
         "ZN P": (50.0, math.inf, 0.0),
         "ZN PI": (45.0, Tu / 1.2, 0.0),
         "ZN PID": (60.0, Tu / 2, Tu / 8),
@@ -182,7 +187,7 @@ def test_rule_table_matches_the_published_constants():
         "Tyreus-Luyben PI": (Ku / 3.2, 2.2 * Tu, 0.0),
         "Tyreus-Luyben PID": (Ku / 2.2, 2.2 * Tu, Tu / 6.3),
     }
-    assert set(expected) == set(TUNING_RULES)
+    assert set(expected) == set(tuning_table(1.0, 1.0))
     for rule, (kp, ti, td) in expected.items():
         Kp, Ki, Kd = tuning_rule(rule, Ku, Tu)
         assert Kp == pytest.approx(kp)
@@ -192,7 +197,7 @@ def test_rule_table_matches_the_published_constants():
 
 @given(st.floats(1, 1e3), st.floats(1e-3, 1.0), st.floats(1.1, 10))
 def test_rules_scale_kp_with_ku_and_times_with_tu(Ku, Tu, s):
-    for rule in TUNING_RULES:
+    for rule in tuning_table(1.0, 1.0):
         kp, ki, kd = tuning_rule(rule, Ku, Tu)
         kp2, ki2, kd2 = tuning_rule(rule, s * Ku, Tu)
         kp3, ki3, kd3 = tuning_rule(rule, Ku, s * Tu)
@@ -202,10 +207,8 @@ def test_rules_scale_kp_with_ku_and_times_with_tu(Ku, Tu, s):
 
 def test_report_kp_is_the_p_rule_of_its_ku():
     assert tuning_table((400, 75), (0.02, 0.02))["ZN P"].Kp == REPORT_GAINS_WITH_G.Kp
-    with pytest.raises(ParameterError):
-        tuning_rule("Cohen-Coon", 1.0, 1.0)
-    with pytest.raises(ParameterError):
-        tuning_rule("ZN P", 0.0, 1.0)
+    with pytest.raises(ParameterError, match="Ku and Tu must be finite and > 0"):
+        tuning_table(0.0, 1.0)
 
 
 # ---------------------------------------------------------------- the original code's "integral"

@@ -8,7 +8,7 @@ Each test builds the same arm, or the same sampled loop, in a package that share
   derivative, Coriolis torques, the energies, inverse dynamics (RNEA) and forward dynamics
   (ABA) with its own spatial-algebra recursions. Viscous friction is not a Pinocchio notion: it is
   added on the Pinocchio side explicitly. Checks :mod:`twolink.dynamics` and
-  :func:`twolink.stability.gravity_stiffness` on random arms and states, relative error < 1e-12.
+  the gravity stiffness of :mod:`twolink.stability` on random arms and states, relative error < 1e-12.
 * **MuJoCo** (Todorov, Erez and Tassa, 2012) compiles an MJCF of the arm (hinges about z,
   gravity along -Y0, hinge damping = the viscous friction, no armature, no contacts, limits or
   friction loss) and integrates it with its own RK4 at the controller period. twolink's
@@ -44,7 +44,8 @@ from twolink import dynamics as dyn
 from twolink.control import design_gains
 from twolink.gains import REPORT_GAINS_MODEL_FREE, REPORT_GAINS_WITH_G, JointPID, PIDGains
 from twolink.sim import simulate
-from twolink.stability import gravity_stiffness, loop_spectral_radius
+from twolink.stability import _gravity_stiffness as gravity_stiffness  # the model's K_g, refereed here
+from twolink.stability import loop_spectral_radius
 
 COURSE = RobotParams()
 

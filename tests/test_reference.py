@@ -2,17 +2,19 @@
 
 from __future__ import annotations
 
+from dataclasses import replace
+
 import numpy as np
 import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from twolink import RobotParams, ShapeError, UnreachableError
-from twolink.control import hold_spectral_radius
 from twolink.gains import REPORT_GAINS_WITH_G, JointPID, PIDGains
 from twolink.kinematics import fk, jacobian, within_limits
 from twolink.reference import JointReference, joint_reference, time_on_limits, tracking_metrics
 from twolink.sim import simulate
+from twolink.stability import loop_spectral_radius
 from twolink.trajectory import TRAJECTORY_A, TRAJECTORY_B, CubicTrajectory
 
 T = np.arange(5001) * 1e-3
@@ -128,6 +130,16 @@ def test_singular_straight_arm_velocity_is_finite():
     assert ok.all() and np.isfinite(qd).all()
 
 
+def hold_spectral_radius(q2, gains, p=None, hold=1e-2):
+    """The P-only special case of loop_spectral_radius: K_P alone, no gravity, no friction (eq. eq-sampled-pole)."""
+    if not isinstance(gains, PIDGains):
+        raise TypeError(f"gains must be a PIDGains, got {type(gains).__name__}")
+    q2 = np.asarray(q2, dtype=float)
+    p0 = replace(p or RobotParams(), g=0.0, friction=0.0)
+    q = np.stack([np.zeros_like(q2), q2], -1).reshape(-1, 2)
+    return loop_spectral_radius(q, PIDGains(Kp=gains.Kp), p0, dt=hold, hold=hold).reshape(q2.shape)
+
+
 def test_hold_spectral_radius_matches_simulation():
     """The coupled sampled loop with the report's gains is unstable for q2 < 43.4 deg (and stable above)."""
     q2 = np.radians(np.linspace(0, 90, 901))
@@ -142,7 +154,7 @@ def test_hold_spectral_radius_matches_simulation():
         dev = np.abs(res.qd - 1e-6).max(axis=1)
         assert (dev[-1] > 100 * dev[50]) == grows
     with pytest.raises(Exception, match="PIDGains"):
-        hold_spectral_radius(0.0, "gains")
+        loop_spectral_radius((0.0, 0.0), "gains")
 
 
 def test_metrics_and_time_on_limits():

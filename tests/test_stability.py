@@ -16,7 +16,8 @@ from twolink.errors import ParameterError, ShapeError
 from twolink.gains import REPORT_GAINS_WITH_G, JointPID, PIDGains
 from twolink.params import RobotParams
 from twolink.sim import simulate
-from twolink.stability import gravity_stiffness, loop_eigenvalues, loop_spectral_radius, period_map
+from twolink.stability import _gravity_stiffness as gravity_stiffness  # the model's K_g, checked here and in test_engines
+from twolink.stability import loop_eigenvalues, loop_spectral_radius, workspace_map
 
 sys.path.insert(0, str(Path(__file__).parent))
 from arms import ARMS  # noqa: E402
@@ -118,7 +119,7 @@ def test_issue_table_and_the_simulator():
 
 
 def test_structure_and_special_cases():
-    # P only on a weightless frictionless arm: the velocity block is I - T A^-1 Kp and hold_spectral_radius agrees
+    # P only on a weightless frictionless arm: the velocity block is I - T A^-1 Kp
     p0 = replace(COURSE, g=0.0, friction=0.0)
     q2 = np.radians(np.linspace(-90, 90, 19))
     q = np.stack([np.zeros_like(q2), q2], axis=1)
@@ -126,10 +127,9 @@ def test_structure_and_special_cases():
     A = mass_matrix(q, p0)
     direct = np.abs(np.linalg.eigvals(np.eye(2) - 0.01 * np.linalg.solve(A, np.diag(Kp.Kp)))).max(axis=-1)
     np.testing.assert_allclose(loop_spectral_radius(q, Kp, p0), direct, rtol=1e-12)
-    np.testing.assert_allclose(control.hold_spectral_radius(q2, REPORT_GAINS_WITH_G), direct, rtol=1e-12)
     # K_I = 0 drops that joint's integral (no bookkeeping eigenvalue 1 left)
-    assert period_map(q[0], Kp).shape == (4, 4)
-    assert period_map(q, REPORT_GAINS_WITH_G).shape == (19, 6, 6)
+    assert loop_eigenvalues(q[0], Kp).shape == (4,)
+    assert loop_eigenvalues(q, REPORT_GAINS_WITH_G).shape == (19, 6)
     assert loop_spectral_radius(q[3], Kp) < 1.0
     # q1 matters only through the gravity stiffness: with g = 0 the radius does not depend on it
     r = loop_spectral_radius([[-1.0, 0.4], [0.7, 0.4]], REPORT_GAINS_WITH_G, p0)
@@ -178,7 +178,7 @@ def test_designed_gains_keep_rho_below_09_everywhere(arm):
     p = ALL_ARMS[arm]
     g = control.design_gains(p, hold=1e-2)
     assert g.Kd == (0.0, 0.0) and min(g.Kp) > 0 and min(g.Ki) > 0
-    w = control.workspace_map(g, p, n=(41, 121), hold=1e-2)  # finer than the design's check grid
+    w = workspace_map(g, p, n=(41, 121), hold=1e-2)  # finer than the design's check grid
     assert w.worst <= 0.9
     # and they track the Chapter-2 joint trajectory closely (gravity fed forward): within 0.1 deg
     from twolink.batch import joint_tracking_metrics

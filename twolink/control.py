@@ -11,11 +11,10 @@ from __future__ import annotations
 
 import functools
 import math
-from dataclasses import replace
 
 import numpy as np
 
-from ._validate import nonneg_pair, params_or_default, positive_time, steps_per_period
+from ._validate import nonneg_pair, params_or_default, steps_per_period
 from .dynamics import mass_matrix
 from .errors import ParameterError
 from .gains import PIDGains
@@ -27,11 +26,8 @@ __all__ = [
     "effective_inertia",
     "predicted_ultimate",
     "predicted_growth",
-    "TUNING_RULES",
-    "tuning_rule",
     "tuning_table",
     "pd_position_gains",
-    "hold_spectral_radius",
     "design_gains",
 ]
 
@@ -157,7 +153,7 @@ def predicted_growth(Kp, J, hold: float) -> np.ndarray:
 #: Sources (Chapter 2): the ZN P, PI and PID rows are Ziegler & Nichols (1942); "ZN no overshoot" is a later
 #: variant found only in secondary tuning tables, not in their paper; Tyreus-Luyben PI is Tyreus & Luyben
 #: (1992); the PID row is the usual tabulation of Luyben's (1996) PID extension (Kp = 0.46 Ku, Td = Tu / 2 pi).
-TUNING_RULES: dict[str, tuple[float, float, float]] = {
+_TUNING_RULES: dict[str, tuple[float, float, float]] = {
     "ZN P": (0.5, math.inf, 0.0),
     "ZN PI": (0.45, 1 / 1.2, 0.0),
     "ZN PID": (0.6, 0.5, 0.125),
@@ -167,13 +163,13 @@ TUNING_RULES: dict[str, tuple[float, float, float]] = {
 }
 
 
-def tuning_rule(rule: str, Ku: float, Tu: float) -> tuple[float, float, float]:
-    """``(Kp, Ki, Kd)`` of one rule of :data:`TUNING_RULES`, with ``Ki = Kp/Ti`` and ``Kd = Kp Td``.
+def _tuning_rule(rule: str, Ku: float, Tu: float) -> tuple[float, float, float]:
+    """``(Kp, Ki, Kd)`` of one rule of :data:`_TUNING_RULES`, with ``Ki = Kp/Ti`` and ``Kd = Kp Td``.
 
     Parameters
     ----------
     rule : str
-        A key of :data:`TUNING_RULES`, e.g. ``"ZN PID"``.
+        A key of :data:`_TUNING_RULES`, e.g. ``"ZN PID"``.
     Ku : float
         Ultimate gain (N m s/rad), > 0.
     Tu : float
@@ -181,23 +177,26 @@ def tuning_rule(rule: str, Ku: float, Tu: float) -> tuple[float, float, float]:
 
     Examples
     --------
-    >>> [round(v, 4) for v in tuning_rule("ZN PID", 400.0, 0.02)]
+    >>> [round(v, 4) for v in _tuning_rule("ZN PID", 400.0, 0.02)]
     [240.0, 24000.0, 0.6]
-    >>> tuning_rule("ZN P", 75.0, 0.02)
+    >>> _tuning_rule("ZN P", 75.0, 0.02)
     (37.5, 0.0, 0.0)
     """
-    if rule not in TUNING_RULES:
-        raise ParameterError(f"unknown tuning rule {rule!r}; choose one of {sorted(TUNING_RULES)}")
     if not (math.isfinite(Ku) and Ku > 0 and math.isfinite(Tu) and Tu > 0):
         raise ParameterError(f"Ku and Tu must be finite and > 0, got Ku={Ku!r}, Tu={Tu!r}")
-    a, b, c = TUNING_RULES[rule]
+    a, b, c = _TUNING_RULES[rule]
     kp = a * Ku
     ki = 0.0 if math.isinf(b) else kp / (b * Tu)
     return kp, ki, kp * c * Tu
 
 
 def tuning_table(Ku, Tu) -> dict[str, PIDGains]:
-    """Every rule of :data:`TUNING_RULES` applied per joint to ``Ku = (Ku1, Ku2)``, ``Tu = (Tu1, Tu2)``.
+    """Every tuning rule applied per joint to ``Ku = (Ku1, Ku2)``, ``Tu = (Tu1, Tu2)``.
+
+    The rules give ``Kp = a Ku``, ``Ti = b Tu``, ``Td = c Tu`` (``Ki = Kp / Ti``, ``Kd = Kp Td``):
+    Ziegler & Nichols (1942) P (0.5, no integral), PI (0.45, 1/1.2) and PID (0.6, 1/2, 1/8); the
+    later "ZN no overshoot" variant (0.2, 1/2, 1/3); Tyreus & Luyben (1992) PI (1/3.2, 2.2) and
+    the usual tabulation of Luyben's PID extension (1/2.2, 2.2, 1/6.3).
 
     Parameters
     ----------
@@ -213,13 +212,14 @@ def tuning_table(Ku, Tu) -> dict[str, PIDGains]:
 
     Examples
     --------
-    >>> tuning_table((400, 75), (0.02, 0.02))["ZN P"].Kp
-    (200.0, 37.5)
+    >>> table = tuning_table((400, 75), (0.02, 0.02))
+    >>> table["ZN P"].Kp, list(table)
+    ((200.0, 37.5), ['ZN P', 'ZN PI', 'ZN PID', 'ZN no overshoot', 'Tyreus-Luyben PI', 'Tyreus-Luyben PID'])
     """
     Ku, Tu = nonneg_pair(Ku, "Ku"), nonneg_pair(Tu, "Tu")
     out = {}
-    for rule in TUNING_RULES:
-        g = [tuning_rule(rule, k, t) for k, t in zip(Ku, Tu)]
+    for rule in _TUNING_RULES:
+        g = [_tuning_rule(rule, k, t) for k, t in zip(Ku, Tu)]
         out[rule] = PIDGains(Kp=(g[0][0], g[1][0]), Ki=(g[0][1], g[1][1]), Kd=(g[0][2], g[1][2]))
     return out
 
@@ -250,52 +250,6 @@ def pd_position_gains(J, omega: float, zeta: float = 1.0) -> PIDGains:
     if not (math.isfinite(omega) and omega > 0 and math.isfinite(zeta) and zeta > 0):
         raise ParameterError(f"omega and zeta must be finite and > 0, got omega={omega!r}, zeta={zeta!r}")
     return PIDGains(Kp=tuple(round(2 * zeta * omega * j, 12) for j in J), Ki=tuple(round(omega**2 * j, 12) for j in J))
-
-
-def hold_spectral_radius(q2, gains: PIDGains, p: RobotParams | None = None, hold: float = 1e-2) -> np.ndarray:
-    r"""The P-only special case of :func:`loop_spectral_radius`: K_P alone, no gravity, no friction.
-
-    With gravity and friction left out and only :math:`K_P` kept, the torque
-    :math:`K_P(\dot q_{ref} - \dot q)` held for one robot period :math:`T` gives exactly
-    :math:`\dot q_{k+1} = (I - T A(q)^{-1} K_P)\,\dot q_k`, so the radius is
-    :math:`\max_i |1 - T\lambda_i|` over the eigenvalues of :math:`A^{-1}K_P`. This is what
-    :func:`loop_spectral_radius` returns for ``PIDGains(Kp=gains.Kp)`` on the arm with ``g = 0`` and
-    ``friction = 0`` (the controller period then does not matter). It ignores the I and D terms,
-    which the full loop does not: prefer :func:`loop_spectral_radius` (Chapter 2 shows the
-    difference). Kept for the chapters that still call it.
-
-    Parameters
-    ----------
-    q2 : array_like
-        Elbow angle(s) (rad); :math:`A` does not depend on :math:`q_1`.
-    gains : PIDGains
-        Only ``Kp`` is used.
-    p : RobotParams, optional
-        Robot parameters (default: the course values); its gravity and friction are ignored.
-    hold : float
-        Robot period :math:`T` (s).
-
-    Returns
-    -------
-    ndarray
-        Same shape as ``q2``; below 1 means the P-only loop is stable.
-
-    Examples
-    --------
-    >>> from twolink.gains import REPORT_GAINS_WITH_G
-    >>> hold_spectral_radius([0.0, np.pi / 2], REPORT_GAINS_WITH_G).round(3)
-    array([1.278, 0.514])
-    """
-    if not isinstance(gains, PIDGains):
-        raise ParameterError(f"gains must be a PIDGains, got {type(gains).__name__}")
-    positive_time(hold, "hold")
-    q2 = np.asarray(q2, dtype=float)
-    if not np.all(np.isfinite(q2)):
-        raise ParameterError(f"q2 must be finite, got {q2!r}")
-    p0 = replace(params_or_default(p), g=0.0, friction=0.0)
-    q = np.stack([np.zeros_like(q2), q2], -1).reshape(-1, 2)
-    rho = loop_spectral_radius(q, PIDGains(Kp=gains.Kp), p0, dt=float(hold), hold=float(hold))
-    return rho.reshape(q2.shape)
 
 
 # --------------------------------------------------------------------------------------------

@@ -23,7 +23,6 @@ __all__ = [
     "REPORT_GAINS_WITH_G",
     "REPORT_GAINS_MODEL_FREE",
     "JointPID",
-    "zero_torque",
     "gravity_compensation",
     "original_code_gains",
     "JointController",
@@ -123,17 +122,6 @@ class JointPID:
     def feedforward_flags(self) -> np.ndarray:
         """1.0 for each joint that adds the gravity feed-forward, else 0.0."""
         return np.array([g and e for g, e in zip(self.gravity_compensation, self.enabled)], dtype=float)
-
-
-def zero_torque() -> JointPID:
-    """The Task 1 "controller" that applies no torque at all.
-
-    Examples
-    --------
-    >>> zero_torque().gain_array().sum()
-    np.float64(0.0)
-    """
-    return JointPID(PIDGains(), gravity_compensation=False)
 
 
 def gravity_compensation(model: RobotParams | None = None) -> JointPID:

@@ -29,7 +29,7 @@ import numpy as np
 from . import _core
 from ._validate import pair_array, params_or_default, steps_per_period
 from .errors import ParameterError, RunTooLong, ShapeError, SimulationDiverged
-from .gains import JointController, JointPID, check_joint_controller, zero_torque
+from .gains import JointController, JointPID, PIDGains, check_joint_controller
 from .kinematics import fk
 from .params import RobotParams
 
@@ -225,7 +225,7 @@ class JointLoop:
         lock=(False, False),
         rk_substeps: int = 1,
     ):
-        controller = zero_torque() if controller is None else controller
+        controller = JointPID(PIDGains(), gravity_compensation=False) if controller is None else controller  # None: no torque
         self.compiled = isinstance(controller, JointPID)
         optional = frozenset() if self.compiled else check_joint_controller(controller)
         self.params = params_or_default(params)

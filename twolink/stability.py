@@ -34,12 +34,8 @@ from .gains import JointPID, PIDGains
 from .params import RobotParams
 
 __all__ = [
-    "gravity_stiffness",
-    "period_map",
     "loop_eigenvalues",
     "loop_spectral_radius",
-    "StabilityMap",
-    "stability_map",
     "WorkspaceMap",
     "workspace_map",
     "pid_step",
@@ -144,7 +140,7 @@ def _check_times(dt, hold, rk_substeps) -> int:
     return n_sub
 
 
-def gravity_stiffness(q, params: RobotParams | None = None) -> np.ndarray:
+def _gravity_stiffness(q, params: RobotParams | None = None) -> np.ndarray:
     r"""The gravity stiffness :math:`K_g = \partial G/\partial q` (N m/rad), shape ``(..., 2, 2)``.
 
     With :math:`s_1 = \sin q_1`, :math:`s_{12} = \sin(q_1+q_2)`:
@@ -165,7 +161,7 @@ def gravity_stiffness(q, params: RobotParams | None = None) -> np.ndarray:
     >>> from twolink.dynamics import gravity
     >>> q, h = np.array([0.3, -0.7]), 1e-6
     >>> fd = np.stack([(gravity(q + h * e) - gravity(q - h * e)) / (2 * h) for e in np.eye(2)], axis=1)
-    >>> bool(np.allclose(gravity_stiffness(q), fd, atol=1e-7))
+    >>> bool(np.allclose(_gravity_stiffness(q), fd, atol=1e-7))
     True
     """
     p = params_or_default(params)
@@ -191,7 +187,7 @@ def _rk4_maps(F: np.ndarray, B: np.ndarray, h: float, n_rk: int) -> tuple[np.nda
     return Pz, Pu
 
 
-def period_map(
+def _period_map(
     q,
     gains,
     params: RobotParams | None = None,
@@ -238,7 +234,7 @@ def period_map(
     >>> from dataclasses import replace
     >>> from twolink.gains import PIDGains
     >>> p = replace(RobotParams(), g=0.0, friction=0.0)
-    >>> Phi = period_map((0.0, 0.5), PIDGains(Kp=(100.0, 20.0)), p)
+    >>> Phi = _period_map((0.0, 0.5), PIDGains(Kp=(100.0, 20.0)), p)
     >>> A = mass_matrix((0.0, 0.5), p)
     >>> bool(np.allclose(Phi[:2, :2], np.eye(2) - 0.01 * np.linalg.solve(A, np.diag([100.0, 20.0]))))
     True
@@ -253,7 +249,7 @@ def period_map(
 
 
 def _period_maps(qq, G, ff, p: RobotParams, dt: float, n_sub: int, n_rk: int) -> np.ndarray:
-    """:func:`period_map` for poses ``qq`` (n, 2) with per-pose gains ``G`` (n, 3, 2) of one zero pattern of K_I."""
+    """:func:`_period_map` for poses ``qq`` (n, 2) with per-pose gains ``G`` (n, 3, 2) of one zero pattern of K_I."""
     n = qq.shape[0]
     Kp, Ki, Kd = G[:, 0], G[:, 1], G[:, 2]  # (n, 2) each
     ki_on = Ki[0] > 0
@@ -261,7 +257,7 @@ def _period_maps(qq, G, ff, p: RobotParams, dt: float, n_sub: int, n_rk: int) ->
         raise ParameterError("all gain rows must have K_I > 0 on the same joints")
     A = mass_matrix(qq, p)
     Ainv = np.linalg.inv(A)
-    Kg = gravity_stiffness(qq, p)
+    Kg = _gravity_stiffness(qq, p)
     # without feed-forward the integral carries the weight: E* = G(q*)/Ki, so E is shifted by W dq
     no_ff = ff == 0.0
     stuck = no_ff & ~ki_on
@@ -309,7 +305,7 @@ def _period_maps(qq, G, ff, p: RobotParams, dt: float, n_sub: int, n_rk: int) ->
 
 
 def loop_eigenvalues(q, gains, params: RobotParams | None = None, **kwargs) -> np.ndarray:
-    """Eigenvalues of :func:`period_map`, sorted by decreasing modulus, shape ``(..., m)``.
+    """Eigenvalues of the one-period map :math:`\\Phi` of the sampled loop, sorted by decreasing modulus, shape ``(..., m)``.
 
     Parameters
     ----------
@@ -320,7 +316,7 @@ def loop_eigenvalues(q, gains, params: RobotParams | None = None, **kwargs) -> n
     params : RobotParams, optional
         The arm (course defaults).
     **kwargs
-        ``dt``, ``hold``, ``gravity_compensation``, ``rk_substeps`` as in :func:`period_map`.
+        ``dt``, ``hold``, ``gravity_compensation``, ``rk_substeps`` as in :func:`loop_spectral_radius`.
 
     Examples
     --------
@@ -329,7 +325,7 @@ def loop_eigenvalues(q, gains, params: RobotParams | None = None, **kwargs) -> n
     >>> lam.shape, round(float(abs(lam[0])), 2)
     ((6,), 1.4)
     """
-    lam = np.linalg.eigvals(period_map(q, gains, params, **kwargs))
+    lam = np.linalg.eigvals(_period_map(q, gains, params, **kwargs))
     order = np.argsort(-np.abs(lam), axis=-1, kind="stable")
     return np.take_along_axis(lam, order, axis=-1)
 
@@ -365,7 +361,7 @@ def loop_spectral_radius(
     :math:`\tfrac{d}{dt}(E + q) = \dot q_{ref} = 0`). They say *where* the arm comes to rest,
     not *whether*. They are removed structurally: the state is written relative to the pose at
     the start of the period, :math:`p = q - q_n`, which restarts at 0 each period, so
-    :math:`q_n` never enters :func:`period_map` (a 6 by 6 map). A joint with :math:`K_I = 0`
+    :math:`q_n` never enters the map (a 6 by 6 map). A joint with :math:`K_I = 0`
     also drops its integral, whose eigenvalue 1 is bookkeeping that feeds nothing back.
 
     Parameters
@@ -405,102 +401,14 @@ def loop_spectral_radius(
     array([1.    , 1.    , 0.9823])
     """
     lam = np.linalg.eigvals(
-        period_map(q, gains, params, dt=dt, hold=hold, gravity_compensation=gravity_compensation, rk_substeps=rk_substeps)
+        _period_map(q, gains, params, dt=dt, hold=hold, gravity_compensation=gravity_compensation, rk_substeps=rk_substeps)
     )
     return np.abs(lam).max(axis=-1)
 
 
 # --------------------------------------------------------------------------------------------
-# maps over the elbow angle and gain scale, and over the workspace
+# the map over the workspace
 # --------------------------------------------------------------------------------------------
-
-
-def _scaled(gains, s: float):
-    if isinstance(gains, JointPID):
-        g = gains.gains
-        return JointPID(PIDGains(*(np.array(g.as_array()) * s)), gains.gravity_compensation, gains.model, gains.enabled)
-    return PIDGains(*(gains.as_array() * s))
-
-
-@dataclass(frozen=True)
-class StabilityMap:
-    """:func:`loop_spectral_radius` over the elbow angle and a common scale of all gains.
-
-    Attributes
-    ----------
-    q2 : (n2,) elbow angles (rad)
-    scale : (ns,) factors multiplying K_P, K_I and K_D together
-    rho : (ns, n2) spectral radius
-    q1 : the shoulder angle of every pose (rad)
-
-    Examples
-    --------
-    >>> from twolink.gains import REPORT_GAINS_WITH_G
-    >>> m = stability_map(REPORT_GAINS_WITH_G, q2=np.radians([0.0, 90.0]), scale=[0.5, 1.0])
-    >>> m.rho.shape, bool(m.rho[1, 0] > 1 > m.rho[0, 1])
-    ((2, 2), True)
-    """
-
-    q2: np.ndarray
-    scale: np.ndarray
-    rho: np.ndarray
-    q1: float
-
-    def stable_q2(self, scale_index: int) -> np.ndarray:
-        """The elbow angles where the loop is stable (rho < 1) at ``scale[scale_index]``."""
-        return self.q2[self.rho[scale_index] < 1.0]
-
-
-def stability_map(
-    gains,
-    params: RobotParams | None = None,
-    *,
-    q2=None,
-    scale=None,
-    q1: float = 0.0,
-    dt: float = 1e-3,
-    hold: float = 1e-2,
-    gravity_compensation=True,
-) -> StabilityMap:
-    """The spectral radius of the sampled loop over (elbow angle, gain scale).
-
-    Parameters
-    ----------
-    gains : PIDGains or JointPID
-        The gains at scale 1.
-    params : RobotParams, optional
-        The arm (course defaults).
-    q2 : array_like, optional
-        Elbow angles (rad); default 181 angles over the arm's q2 limits.
-    scale : array_like, optional
-        Factors for all gains together; default 0.05 to 1.5.
-    q1 : float
-        Shoulder angle (rad); it enters through the gravity stiffness only.
-    dt, hold, gravity_compensation
-        As in :func:`loop_spectral_radius`.
-
-    Returns
-    -------
-    StabilityMap
-
-    Examples
-    --------
-    Scaling the report's gains down makes the stretched arm stable:
-
-    >>> from twolink.gains import REPORT_GAINS_WITH_G
-    >>> m = stability_map(REPORT_GAINS_WITH_G, q2=[0.0], scale=[0.5, 1.0])
-    >>> bool(m.rho[0, 0] < 1 < m.rho[1, 0])
-    True
-    """
-    p = params_or_default(params)
-    q2 = np.linspace(*p.q2_limits, 181) if q2 is None else np.asarray(q2, dtype=float).ravel()
-    scale = np.linspace(0.05, 1.5, 30) if scale is None else np.asarray(scale, dtype=float).ravel()
-    if np.any(~np.isfinite(scale)) or np.any(scale < 0):
-        raise ParameterError(f"scale must be finite and >= 0, got {scale!r}")
-    q = np.stack([np.full_like(q2, float(q1)), q2], axis=1)
-    kw = dict(dt=dt, hold=hold, gravity_compensation=gravity_compensation)
-    rho = np.array([loop_spectral_radius(q, _scaled(gains, s), p, **kw) for s in scale])
-    return StabilityMap(q2, scale, rho, float(q1))
 
 
 @dataclass(frozen=True)
