@@ -214,3 +214,16 @@ def test_joint_period_map_against_a_direct_loop():
     # K_D = 0: eigenvalues 1 - Kp T / J and 0
     lam = np.sort(np.linalg.eigvals(joint_period_map(Kp, 0.0, J, dt, hold)).real)
     np.testing.assert_allclose(lam, np.sort([1 - Kp * hold / J, 0.0]), atol=1e-12)
+
+
+def test_a_list_of_gains_gives_the_radius_of_each():
+    """The batched form (used by design_gains) is the single-gains form, row by row, to the last bit."""
+    q = np.radians([[-15.0, 0.0], [0.0, 45.0], [30.0, 90.0]])
+    gains = [REPORT_GAINS_WITH_G, PIDGains(Kp=(100.0, 20.0), Ki=(1000.0, 100.0)), PIDGains(Kp=(50.0, 5.0), Ki=(1.0, 1.0))]
+    rows = loop_spectral_radius(q, gains, hold=1e-2)
+    assert rows.shape == (3, 3)
+    for g, row in zip(gains, rows):
+        np.testing.assert_array_equal(row, loop_spectral_radius(q, g, hold=1e-2))
+    assert loop_spectral_radius(q[0], gains).shape == (3,)
+    with pytest.raises(ParameterError, match="same gravity feed-forward"):
+        loop_spectral_radius(q, [JointPID(REPORT_GAINS_WITH_G), JointPID(REPORT_GAINS_WITH_G, gravity_compensation=False)])

@@ -263,8 +263,8 @@ def _worst_of_designs(J, omega, ratio, zeta, p: RobotParams, dt: float, hold: fl
     J = np.asarray(J, dtype=float)
     q1, q2 = np.linspace(*p.q1_limits, n[0]), np.linspace(*p.q2_limits, n[1])
     Q = np.stack(np.meshgrid(q1, q2, indexing="ij"), axis=-1).reshape(-1, 2)
-    designs = (PIDGains(Kp=tuple(2 * z * wk * J), Ki=tuple(wk**2 * J)) for wk, z in zip(w, zeta))
-    return np.array([loop_spectral_radius(Q, g, p, dt=dt, hold=hold).max() for g in designs])
+    designs = [PIDGains(Kp=tuple(2 * z * wk * J), Ki=tuple(wk**2 * J)) for wk, z in zip(w, zeta)]
+    return loop_spectral_radius(Q, designs, p, dt=dt, hold=hold).max(axis=1)
 
 
 def design_gains(

@@ -368,8 +368,9 @@ def loop_spectral_radius(
     ----------
     q : array_like, shape (2,) or (n, 2)
         Rest pose(s) (rad).
-    gains : PIDGains or JointPID
-        Joint gains (a ``JointPID`` brings its own feed-forward flags).
+    gains : PIDGains or JointPID, or a list of PIDGains
+        Joint gains (a ``JointPID`` brings its own feed-forward flags). A list evaluates several
+        gain settings at once (with :math:`K_I > 0` on the same joints in all of them).
     params : RobotParams, optional
         The arm (course defaults).
     dt, hold : float
@@ -382,6 +383,7 @@ def loop_spectral_radius(
     Returns
     -------
     float or ndarray, shape (n,)
+        For a list of ``k`` gains: shape ``(k,)`` or ``(k, n)``.
 
     Examples
     --------
@@ -399,11 +401,38 @@ def loop_spectral_radius(
     >>> no_d = PIDGains(Kp=REPORT_GAINS_WITH_G.Kp, Ki=REPORT_GAINS_WITH_G.Ki)
     >>> np.abs(loop_eigenvalues(q[1], no_d)[:3]).round(4)
     array([1.    , 1.    , 0.9823])
+
+    Several gain settings at once, one row each:
+
+    >>> loop_spectral_radius(q[:2], [REPORT_GAINS_WITH_G, no_d]).round(3)
+    array([[1.4  , 1.103],
+           [1.278, 1.   ]])
     """
+    if isinstance(gains, list):
+        return _radii(q, gains, params, dt, hold, gravity_compensation, rk_substeps)
     lam = np.linalg.eigvals(
         _period_map(q, gains, params, dt=dt, hold=hold, gravity_compensation=gravity_compensation, rk_substeps=rk_substeps)
     )
     return np.abs(lam).max(axis=-1)
+
+
+def _radii(q, gains: list, params, dt, hold, gravity_compensation, rk_substeps) -> np.ndarray:
+    """:func:`loop_spectral_radius` of each of several gains at the poses ``q``, in chunks of about 20000 maps."""
+    p = params_or_default(params)
+    n_sub = _check_times(dt, hold, rk_substeps)
+    rows = [_gain_matrix(g, gravity_compensation) for g in gains]
+    if not rows or any(not np.array_equal(ff, rows[0][1]) for _, ff in rows):
+        raise ParameterError("gains must be a non-empty list whose entries all have the same gravity feed-forward flags")
+    G, ff = np.stack([g for g, _ in rows]), rows[0][1]
+    q = _poses(q)
+    qq = q.reshape(-1, 2)
+    k, m = G.shape[0], qq.shape[0]
+    out, step = np.empty((k, m)), max(1, 20000 // m)
+    for s in range(0, k, step):
+        g = G[s : s + step]
+        Phi = _period_maps(np.tile(qq, (g.shape[0], 1)), np.repeat(g, m, axis=0), ff, p, float(dt), n_sub, int(rk_substeps))
+        out[s : s + g.shape[0]] = np.abs(np.linalg.eigvals(Phi)).max(axis=-1).reshape(g.shape[0], m)
+    return out if q.ndim == 2 else out[:, 0]
 
 
 # --------------------------------------------------------------------------------------------
