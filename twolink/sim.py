@@ -565,6 +565,16 @@ def simulate(
     >>> res = simulate((0.0, 0.0), 5.0, controller=gravity_compensation())
     >>> float(np.abs(res.q).max()) < 1e-12
     True
+
+    A controller of your own (a :class:`~twolink.gains.JointController`): PD on position with gravity compensation:
+
+    >>> from twolink.dynamics import gravity
+    >>> class PD:
+    ...     def torque(self, t, q, qd, q_ref, qd_ref):
+    ...         return 400.0 * (q_ref - q) + 40.0 * (qd_ref - qd) + gravity(q)
+    >>> hold_at = lambda t: (np.full((t.size, 2), 0.1), np.zeros((t.size, 2)))
+    >>> bool(np.allclose(simulate((0.0, 0.0), 1.0, controller=PD(), reference=hold_at).q[-1], 0.1, atol=1e-3))
+    True
     """
     loop = JointLoop(
         controller,
