@@ -10,7 +10,7 @@ import sympy as sp
 
 from tests.conftest import random_params
 from twolink import RobotParams
-from twolink.dynamics import coriolis, energy, forward_dynamics, friction, gravity, inverse_dynamics, mass_matrix
+from twolink.dynamics import _inverse_dynamics, coriolis, energy, forward_dynamics, friction, gravity, mass_matrix
 from twolink.symbolic import lambdify_dynamics
 
 
@@ -72,7 +72,7 @@ def test_forward_dynamics_equals_independent_lagrangian(rng):
 
 def test_inverse_dynamics_round_trip_vectorised(rng):
     q, qd, qdd = rng.normal(size=(3, 50, 2))
-    tau = inverse_dynamics(q, qd, qdd)
+    tau = _inverse_dynamics(q, qd, qdd)
     np.testing.assert_allclose(forward_dynamics(q, qd, tau), qdd, atol=1e-11)
 
 

@@ -173,7 +173,7 @@ def test_pinocchio_dynamics_on_random_arms(rng):
                     / (p.m2 * p.L1 * p.rc2 * np.max(qd**2))
                 ),
                 "inverse dynamics (RNEA)": relative(
-                    dyn.inverse_dynamics(q, qd, qdd, p), pin.rnea(model, data, q, qd, qdd) + p.friction * qd
+                    dyn._inverse_dynamics(q, qd, qdd, p), pin.rnea(model, data, q, qd, qdd) + p.friction * qd
                 ),
                 "forward dynamics (ABA)": relative(
                     dyn.forward_dynamics(q, qd, qdd, p), pin.aba(model, data, q, qd, qdd - p.friction * qd)

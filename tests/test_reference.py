@@ -9,8 +9,8 @@ from hypothesis import strategies as st
 
 from twolink import RobotParams, ShapeError, UnreachableError
 from twolink.control import REPORT_GAINS_WITH_G, JointPID, PIDGains, hold_spectral_radius
-from twolink.kinematics import fk, jacobian, within_limits
-from twolink.reference import JointReference, joint_reference, time_on_limits, tracking_metrics
+from twolink.kinematics import _within_limits, fk, jacobian
+from twolink.reference import JointReference, _time_on_limits, joint_reference, tracking_metrics
 from twolink.sim import simulate
 from twolink.trajectory import TRAJECTORY_A, TRAJECTORY_B, CubicTrajectory
 
@@ -36,7 +36,7 @@ def test_trajectory_b_reference_never_nan_and_within_limits(policy):
     ref = JointReference(TRAJECTORY_B, policy=policy)
     q, qd, ok = ref.evaluate(T)
     assert np.isfinite(q).all() and np.isfinite(qd).all()
-    assert within_limits(q).all() and (q[:, 1] >= 0).all()
+    assert _within_limits(q).all() and (q[:, 1] >= 0).all()
     assert 0.72 < ok.mean() < 0.75
     # B starts outside, enters, leaves through the dead zone, comes back
     assert ref.crossings[:, 1].tolist() == [1.0, -1.0, 1.0]
@@ -117,7 +117,7 @@ def test_random_straight_lines_never_nan(x0, y0, x1, y1, policy):
         assert policy == "hold"
         return
     q, qd, ok = ref.evaluate(np.linspace(-0.5, 2.5, 301))
-    assert np.isfinite(q).all() and np.isfinite(qd).all() and within_limits(q).all()
+    assert np.isfinite(q).all() and np.isfinite(qd).all() and _within_limits(q).all()
 
 
 def test_singular_straight_arm_velocity_is_finite():
@@ -149,7 +149,7 @@ def test_metrics_and_time_on_limits():
     ctl = JointPID(PIDGains(Kp=(160.0, 30.0), Ki=(0.5, 0.1), Kd=(0.125, 0.005)), gravity_compensation=True)
     res = simulate(ref.q0, 5.0, controller=ctl, reference=ref, joint_limits=True)
     m = tracking_metrics(res, TRAJECTORY_B)
-    assert m["time_on_limit_q1"] == pytest.approx(time_on_limits(res)[0])
+    assert m["time_on_limit_q1"] == pytest.approx(_time_on_limits(res)[0])
     # the arm waits on the q1 = 60 deg limit until the path enters the workspace at 0.51 s
     assert m["time_on_limit_q1"] == pytest.approx(ref.crossings[0, 0], abs=0.02)
     assert m["max_error"] >= m["rms_error"] >= 0
@@ -169,7 +169,7 @@ def test_chapter3_data_has_no_nan():
                 res = simulate(ref.q0, 5.0, controller=JointPID(g, gravity_compensation=True), reference=ref, joint_limits=True)
                 arrays += [res.q, res.qd, res.tau, res.x, res.y, res.q_ref, res.qd_ref]
                 assert all(np.isfinite(v) for v in tracking_metrics(res, tr).values())
-                assert within_limits(res.q, RobotParams()).all()
+                assert _within_limits(res.q, RobotParams()).all()
     for a in arrays:
         assert np.isfinite(np.asarray(a, dtype=float)).all()
 

@@ -15,7 +15,7 @@ import numpy as np
 from ._validate import pair_array, params_or_default
 from .params import RobotParams
 
-__all__ = ["mass_matrix", "coriolis", "gravity", "friction", "forward_dynamics", "inverse_dynamics", "energy"]
+__all__ = ["mass_matrix", "coriolis", "gravity", "friction", "forward_dynamics", "energy"]
 
 
 def _inertia_terms(q2, p: RobotParams):
@@ -175,7 +175,7 @@ def forward_dynamics(q, qd, tau, p: RobotParams | None = None) -> np.ndarray:
     return np.stack([(a22 * rhs[..., 0] - a12 * rhs[..., 1]) / det, (a11 * rhs[..., 1] - a12 * rhs[..., 0]) / det], axis=-1)
 
 
-def inverse_dynamics(q, qd, qdd, p: RobotParams | None = None) -> np.ndarray:
+def _inverse_dynamics(q, qd, qdd, p: RobotParams | None = None) -> np.ndarray:
     r"""Joint torques :math:`\tau = A\ddot q + B\dot q_1\dot q_2 + C\dot q^2 + G + F\dot q` (eq. 8 plus friction).
 
     Parameters
@@ -191,7 +191,7 @@ def inverse_dynamics(q, qd, qdd, p: RobotParams | None = None) -> np.ndarray:
 
     Examples
     --------
-    >>> tau = inverse_dynamics([0.1, 0.2], [0.3, -0.4], [1.0, 2.0])
+    >>> tau = _inverse_dynamics([0.1, 0.2], [0.3, -0.4], [1.0, 2.0])
     >>> forward_dynamics([0.1, 0.2], [0.3, -0.4], tau).round(12)
     array([1., 2.])
     """

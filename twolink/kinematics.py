@@ -21,7 +21,6 @@ __all__ = [
     "jacobian",
     "ik",
     "ELBOW_BRANCHES",
-    "within_limits",
     "ik_trajectory",
     "reachable",
     "workspace_boundary",
@@ -29,7 +28,6 @@ __all__ = [
     "project_to_workspace",
     "PathReach",
     "path_reachability",
-    "DEAD_ZONE_NOTE",
 ]
 
 #: Accepted values of ``elbow`` in :func:`ik`.
@@ -225,8 +223,6 @@ def ik(x, y, p: RobotParams | None = None, elbow: str = "down") -> np.ndarray:
 #: Tolerance (rad) within which a joint angle counts as inside its limits.
 LIMIT_TOL = 1e-9
 
-DEAD_ZONE_NOTE = "with |q2| <= 90 deg the end-effector cannot come closer to the base than sqrt(L1^2 + L2^2)"
-
 
 def _xy(x, y) -> tuple[np.ndarray, np.ndarray]:
     x = finite_array(x, "x")
@@ -247,7 +243,7 @@ def _radius(q2, p: RobotParams):
     return np.sqrt(np.maximum(p.L1**2 + p.L2**2 + 2 * p.L1 * p.L2 * np.cos(q2), 0.0))
 
 
-def within_limits(q, p: RobotParams | None = None) -> np.ndarray:
+def _within_limits(q, p: RobotParams | None = None) -> np.ndarray:
     """Whether joint angles lie inside the joint limits of ``p`` (to within 1e-9 rad).
 
     Parameters
@@ -263,7 +259,7 @@ def within_limits(q, p: RobotParams | None = None) -> np.ndarray:
 
     Examples
     --------
-    >>> within_limits(np.radians([[30.0, 75.0], [61.0, 0.0], [0.0, -90.0]]))
+    >>> _within_limits(np.radians([[30.0, 75.0], [61.0, 0.0], [0.0, -90.0]]))
     array([ True, False,  True])
     """
     p = params_or_default(p)
@@ -327,7 +323,7 @@ def ik_trajectory(x, y, p: RobotParams | None = None, elbow: str = "down") -> tu
         raise ShapeError(f"elbow must be one of {ELBOW_BRANCHES}, got {elbow!r}")
     x, y = _xy(x, y)
     q, ok = _ik_raw(x, y, p, elbow)
-    return q, ok & within_limits(q, p)
+    return q, ok & _within_limits(q, p)
 
 
 def reachable(x, y, p: RobotParams | None = None) -> np.ndarray:

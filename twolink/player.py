@@ -8,7 +8,7 @@ look and behave alike and neither asks any other host for anything (no CDN, no i
 * :func:`animation_player` plays a list of frames (play, pause, a frame slider);
 * :func:`slider_player` swaps frames with one range slider per parameter.
 
-Both work by keyboard alone, with a visible focus ring (:data:`FOCUS_CSS`). In an animation,
+Both work by keyboard alone, with a visible focus ring (``_FOCUS_CSS``). In an animation,
 Tab reaches Play, Pause and the frame slider in turn; Enter or Space presses a button; on the
 slider, the arrow keys step one frame back or on (and pause), Home and End go to the first and
 last frame, Page Up and Page Down jump by a tenth, and Enter or Space plays or pauses. A
@@ -28,10 +28,10 @@ import json
 import uuid
 from collections.abc import Callable, Iterable, Sequence
 
-__all__ = ["palette_png", "render_frames", "animation_player", "slider_player", "FOCUS_CSS"]
+__all__ = ["palette_png", "render_frames", "animation_player", "slider_player"]
 
 #: The players' focus ring: 3 px, with a contrast of at least 3:1 on the light and the dark theme (WCAG 2.4.7).
-FOCUS_CSS = (
+_FOCUS_CSS = (
     "<style>.twolink-animation button:focus-visible,.twolink-animation input:focus-visible,"
     ".twolink-player input:focus-visible{outline:3px solid #1a73e8;outline-offset:2px}</style>"
 )
@@ -169,7 +169,7 @@ def animation_player(frames: Sequence[str], *, fps: float, alt: str, labels: Seq
         f'aria-valuetext="{_html.escape(labels[0])}" aria-keyshortcuts="Space Enter" '
         f'style="width:55%;vertical-align:middle"> '
         f'<output class="anim-state" id="{uid}-o">{_html.escape(labels[0])}</output></div>'
-        f"{FOCUS_CSS}<script>{script}</script></div>"
+        f"{_FOCUS_CSS}<script>{script}</script></div>"
     )
 
 
@@ -230,5 +230,5 @@ def slider_player(
         f'<div class="twolink-player" id="{uid}"><p style="font-size:90%;margin:0 0 .3em 0"><em>{_html.escape(note)}</em></p>'
         + "".join(rows)
         + f'<img id="{uid}-img" src="data:image/png;base64,{first}" alt="{_html.escape(first_alt)}" style="max-width:100%">'
-        + f"{FOCUS_CSS}<script>{script}</script></div>"
+        + f"{_FOCUS_CSS}<script>{script}</script></div>"
     )

@@ -22,8 +22,6 @@ from .player import animation_player, render_frames  # noqa: E402
 
 __all__ = [
     "COLORS",
-    "STYLE",
-    "use_style",
     "plot_joints",
     "plot_torques",
     "plot_task",
@@ -50,7 +48,7 @@ COLORS = {
     "path": "#00798c",
 }
 
-STYLE = {
+_STYLE = {
     "figure.figsize": (7.0, 3.2),
     "figure.dpi": 100,
     "savefig.dpi": 100,
@@ -65,19 +63,19 @@ STYLE = {
 }
 
 
-def use_style() -> None:
+def _use_style() -> None:
     """Apply the book's matplotlib style (called on import of this module).
 
     Examples
     --------
-    >>> use_style()
+    >>> _use_style()
     >>> plt.rcParams["axes.grid"]
     True
     """
-    plt.rcParams.update(STYLE)
+    plt.rcParams.update(_STYLE)
 
 
-use_style()
+_use_style()
 
 
 def _deg(a):

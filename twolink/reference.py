@@ -49,10 +49,10 @@ from .kinematics import ELBOW_BRANCHES, LIMIT_TOL, fk, ik_trajectory, jacobian, 
 from .params import RobotParams
 from .trajectory import CubicTrajectory
 
-__all__ = ["POLICIES", "JointReference", "joint_reference", "tracking_metrics", "on_limits", "time_on_limits"]
+__all__ = ["JointReference", "joint_reference", "tracking_metrics", "on_limits"]
 
 #: Accepted values of ``policy``.
-POLICIES = ("hold", "project")
+_POLICIES = ("hold", "project")
 
 _GRID = 20000  # grid intervals for locating workspace crossings
 _BISECT = 60
@@ -127,8 +127,8 @@ class JointReference:
             raise ShapeError(f"trajectory must have 2 coordinates (x, y) in m, got {self.trajectory.positions.shape[1]}")
         if self.elbow not in ELBOW_BRANCHES:
             raise ShapeError(f"elbow must be one of {ELBOW_BRANCHES}, got {self.elbow!r}")
-        if self.policy not in POLICIES:
-            raise ShapeError(f"policy must be one of {POLICIES}, got {self.policy!r}")
+        if self.policy not in _POLICIES:
+            raise ShapeError(f"policy must be one of {_POLICIES}, got {self.policy!r}")
         object.__setattr__(self, "params", params_or_default(self.params))
         t0, tf = self.trajectory.t_start, self.trajectory.t_end
         grid = np.linspace(t0, tf, _GRID + 1)
@@ -322,7 +322,7 @@ def on_limits(q, p: RobotParams | None = None, tol: float = LIMIT_TOL) -> np.nda
     return (np.abs(q - lim[:, 0]) <= tol) | (np.abs(q - lim[:, 1]) <= tol)
 
 
-def time_on_limits(res, tol: float = 1e-9) -> np.ndarray:
+def _time_on_limits(res, tol: float = 1e-9) -> np.ndarray:
     """Time (s) each joint spends on one of its limits in a run (samples within ``tol`` rad, times ``dt``).
 
     Parameters
@@ -340,7 +340,7 @@ def time_on_limits(res, tol: float = 1e-9) -> np.ndarray:
     Examples
     --------
     >>> from twolink.sim import simulate
-    >>> time_on_limits(simulate((0.0, 0.0), 0.1, joint_limits=True))
+    >>> _time_on_limits(simulate((0.0, 0.0), 0.1, joint_limits=True))
     array([0., 0.])
     """
     return on_limits(res.q, res.params, tol).sum(axis=0) * res.dt

@@ -44,12 +44,11 @@ __all__ = [
     "derive",
     "lambdify_dynamics",
     "latex",
-    "LATEX_NAMES",
 ]
 
 q1, q2, qd1, qd2 = sp.symbols("q1 q2 qd1 qd2", real=True)
 L1, L2, m1, m2, rc1, rc2, I1, I2, g = sp.symbols("L1 L2 m1 m2 rc1 rc2 I1 I2 g", positive=True)
-SYMBOLS = {s.name: s for s in (q1, q2, qd1, qd2, L1, L2, m1, m2, rc1, rc2, I1, I2, g)}
+_SYMBOLS = {s.name: s for s in (q1, q2, qd1, qd2, L1, L2, m1, m2, rc1, rc2, I1, I2, g)}
 Q = sp.Matrix([q1, q2])
 
 #: The report's DH table (Craig's modified convention): rows ``(a_{i-1}, alpha_{i-1}, d_i, theta_i)``
@@ -397,7 +396,7 @@ def derive() -> EquationsOfMotion:
         B=B,
         C=C,
         G=gravity_vector(V),
-        symbols=SYMBOLS,
+        symbols=_SYMBOLS,
         V=V,
     )
 
@@ -431,7 +430,7 @@ def lambdify_dynamics():
 
 
 #: How the symbols are typeset in the book.
-LATEX_NAMES = {
+_LATEX_NAMES = {
     q1: "q_1",
     q2: "q_2",
     qd1: r"\dot q_1",
@@ -460,4 +459,4 @@ def latex(expr) -> str:
     >>> latex(rc2 * sp.cos(q1 + q2))
     'r_{c2} \\cos{\\left(q_1 + q_2 \\right)}'
     """
-    return sp.latex(expr, symbol_names=LATEX_NAMES)
+    return sp.latex(expr, symbol_names=_LATEX_NAMES)

@@ -7,10 +7,10 @@ from dataclasses import fields
 
 from .params import PARAM_DESCRIPTIONS, PARAM_UNITS, RobotParams
 
-__all__ = ["parameter_table", "markdown_table", "verdict_table"]
+__all__ = ["parameter_table", "verdict_table"]
 
 
-def markdown_table(header: list[str], rows: list[list[object]]) -> str:
+def _markdown_table(header: list[str], rows: list[list[object]]) -> str:
     """A Markdown pipe table.
 
     Parameters
@@ -20,7 +20,7 @@ def markdown_table(header: list[str], rows: list[list[object]]) -> str:
 
     Examples
     --------
-    >>> print(markdown_table(["a", "b"], [[1, 2]]))
+    >>> print(_markdown_table(["a", "b"], [[1, 2]]))
     | a | b |
     |---|---|
     | 1 | 2 |
@@ -52,7 +52,7 @@ def parameter_table(p: RobotParams | None = None) -> str:
         else:
             shown = f"{v:.6g}"
         rows.append([f"`{f.name}`", shown, PARAM_UNITS[f.name], PARAM_DESCRIPTIONS[f.name]])
-    return markdown_table(["field", "value", "unit", "meaning"], rows)
+    return _markdown_table(["field", "value", "unit", "meaning"], rows)
 
 
 def verdict_table(rows: list[tuple[str, str, bool | None, str]]) -> str:
@@ -71,4 +71,4 @@ def verdict_table(rows: list[tuple[str, str, bool | None, str]]) -> str:
     | the arm stays still | moves 0 rad | ✔ agrees | G(q) is exact |
     """
     mark = {True: "✔ agrees", False: "✘ differs", None: "◐ in part"}
-    return markdown_table(["the report says", "this book finds", "verdict", "why"], [[c, o, mark[a], w] for c, o, a, w in rows])
+    return _markdown_table(["the report says", "this book finds", "verdict", "why"], [[c, o, mark[a], w] for c, o, a, w in rows])

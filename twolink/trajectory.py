@@ -22,10 +22,10 @@ import numpy as np
 from ._validate import finite_array
 from .errors import ShapeError
 
-__all__ = ["cubic_coefficients", "CubicTrajectory", "numerical_velocity", "TRAJECTORY_A", "TRAJECTORY_B", "JOINT_TRAJECTORY"]
+__all__ = ["CubicTrajectory", "numerical_velocity", "TRAJECTORY_A", "TRAJECTORY_B", "JOINT_TRAJECTORY"]
 
 
-def cubic_coefficients(p0, pf, v0, vf, T: float) -> np.ndarray:
+def _cubic_coefficients(p0, pf, v0, vf, T: float) -> np.ndarray:
     """Coefficients ``a0..a3`` (rows) of a cubic segment; columns are coordinates.
 
     Parameters
@@ -39,7 +39,7 @@ def cubic_coefficients(p0, pf, v0, vf, T: float) -> np.ndarray:
 
     Examples
     --------
-    >>> cubic_coefficients([0.0], [1.0], [0.0], [0.0], 1.0)
+    >>> _cubic_coefficients([0.0], [1.0], [0.0], [0.0], 1.0)
     array([[ 0.],
            [ 0.],
            [ 3.],
@@ -52,7 +52,7 @@ def cubic_coefficients(p0, pf, v0, vf, T: float) -> np.ndarray:
 
 
 def _cubic(p0: np.ndarray, pf: np.ndarray, v0: np.ndarray, vf: np.ndarray, T: float) -> np.ndarray:
-    """The arithmetic of :func:`cubic_coefficients`, for inputs already checked (finite arrays, T > 0)."""
+    """The arithmetic of ``_cubic_coefficients``, for inputs already checked (finite arrays, T > 0)."""
     d = pf - p0
     return np.stack([p0, v0, 3 * d / T**2 - (2 * v0 + vf) / T, -2 * d / T**3 + (v0 + vf) / T**2])
 

@@ -6,7 +6,7 @@ again (blitting on matplotlib's Agg canvas) and sent as a small PNG (in an ``ipy
 so a move costs its simulation plus a few milliseconds instead of a new figure's layout and
 full render. When the book is built (``tools/build_book.py`` sets ``TWOLINK_STATIC_BUILD=1``)
 there is no kernel behind the page, so it instead renders the figure once per slider value
-into a self-contained player (:func:`precomputed_player`): an HTML range input that swaps
+into a self-contained player (``_precomputed_player``): an HTML range input that swaps
 pre-rendered images, with a note saying so. No reader meets a dead slider.
 
 Why not ipympl (matplotlib's widget backend): it draws the whole figure again on every change,
@@ -29,16 +29,16 @@ import numpy as np
 
 from .player import palette_png, slider_player
 
-__all__ = ["static_build", "quick", "quick_grid", "explore", "precomputed_player", "figure_png", "compress_png"]
+__all__ = ["quick", "explore", "compress_png"]
 
 
-def static_build() -> bool:
+def _static_build() -> bool:
     """True while the static book is being built (no live kernel for the reader).
 
     Examples
     --------
     >>> import os
-    >>> static_build() == (os.environ.get("TWOLINK_STATIC_BUILD", "") not in ("", "0"))
+    >>> _static_build() == (os.environ.get("TWOLINK_STATIC_BUILD", "") not in ("", "0"))
     True
     """
     return os.environ.get("TWOLINK_STATIC_BUILD", "") not in ("", "0")
@@ -61,7 +61,7 @@ def quick() -> bool:
     return os.environ.get("TWOLINK_QUICK", "") not in ("", "0")
 
 
-def quick_grid(grid: dict[str, Sequence[float]]) -> dict[str, list[float]]:
+def _quick_grid(grid: dict[str, Sequence[float]]) -> dict[str, list[float]]:
     """The slider grid :func:`explore` precomputes: in :func:`quick` mode only each slider's two ends.
 
     Parameters
@@ -72,7 +72,7 @@ def quick_grid(grid: dict[str, Sequence[float]]) -> dict[str, list[float]]:
     Examples
     --------
     >>> g = {"k": [1.0, 2.0, 3.0], "c": [0.5]}
-    >>> quick_grid(g) == ({"k": [1.0, 3.0], "c": [0.5]} if quick() else {"k": [1.0, 2.0, 3.0], "c": [0.5]})
+    >>> _quick_grid(g) == ({"k": [1.0, 3.0], "c": [0.5]} if quick() else {"k": [1.0, 2.0, 3.0], "c": [0.5]})
     True
     """
     if not quick():
@@ -96,7 +96,7 @@ def compress_png(data: bytes, colors: int = 128) -> bytes:
     --------
     >>> fig, ax = plt.subplots(figsize=(2, 2))
     >>> _ = ax.plot([0, 1], [0, 1])
-    >>> raw = base64.b64decode(figure_png(fig, compress=False))
+    >>> raw = base64.b64decode(_figure_png(fig, compress=False))
     >>> small = compress_png(raw)
     >>> small[:4] == raw[:4] and len(small) < len(raw)
     True
@@ -118,7 +118,7 @@ def compress_png(data: bytes, colors: int = 128) -> bytes:
     return small if len(small) < len(data) else data
 
 
-def figure_png(fig, dpi: int = 80, *, compress: bool = True) -> str:
+def _figure_png(fig, dpi: int = 80, *, compress: bool = True) -> str:
     """A figure as a base64 PNG string (the figure is closed); palette-compressed by default.
 
     Parameters
@@ -130,7 +130,7 @@ def figure_png(fig, dpi: int = 80, *, compress: bool = True) -> str:
 
     Examples
     --------
-    >>> figure_png(plt.figure(figsize=(1, 1)))[:8]
+    >>> _figure_png(plt.figure(figsize=(1, 1)))[:8]
     'iVBORw0K'
     """
     buf = io.BytesIO()
@@ -140,7 +140,7 @@ def figure_png(fig, dpi: int = 80, *, compress: bool = True) -> str:
     return base64.b64encode(data).decode("ascii")
 
 
-def precomputed_player(
+def _precomputed_player(
     draw: Callable[..., object],
     grid: dict[str, Sequence[float]],
     *,
@@ -178,7 +178,7 @@ def precomputed_player(
     ...     fig, ax = plt.subplots(figsize=(2, 1))
     ...     ax.plot([0, 1], [0, k])
     ...     return fig
-    >>> html = precomputed_player(draw, {"k": [1.0, 2.0]}, alt="line of slope {k}")
+    >>> html = _precomputed_player(draw, {"k": [1.0, 2.0]}, alt="line of slope {k}")
     >>> html.count("data:image/png;base64,"), 'type="range"' in html
     (2, True)
     """
@@ -188,7 +188,7 @@ def precomputed_player(
     for combo in itertools.product(*[range(len(v)) for v in values]):
         kwargs = {n: values[i][c] for i, (n, c) in enumerate(zip(names, combo))}
         fig = draw(**kwargs)
-        frames[combo] = figure_png(fig if fig is not None else plt.gcf(), dpi=dpi)
+        frames[combo] = _figure_png(fig if fig is not None else plt.gcf(), dpi=dpi)
     note = note or (
         "Computed when the book was built: drag the slider to step through the precomputed results. "
         "Open the notebook in JupyterLab to recompute for any value."
@@ -325,13 +325,13 @@ def explore(
         at the cost of drawing the whole figure again).
     grid : dict
         Parameter -> values for the precomputed player (and the live slider's default range and start).
-        In :func:`quick` mode the player holds only each slider's two ends (:func:`quick_grid`).
+        In :func:`quick` mode the player holds only each slider's two ends (``_quick_grid``).
     alt : str
         Alt text template for the images, e.g. ``"step response for Kp = {Kp}"``.
     live_ranges : dict, optional
         Parameter -> ``(min, max, step)`` for the live sliders (default: the grid's range).
     fmt, dpi : optional
-        As in :func:`precomputed_player` (the live figure is drawn at ``dpi`` too, at least 80).
+        As in ``_precomputed_player`` (the live figure is drawn at ``dpi`` too, at least 80).
 
     Returns
     -------
@@ -356,7 +356,7 @@ def explore(
     """
     from IPython.display import HTML
 
-    if static_build():
+    if _static_build():
 
         def frame(**kw):
             fig, update = view()
@@ -365,7 +365,7 @@ def explore(
                 fig.text(0.01, 0.005, text, fontsize=8, family="monospace", va="bottom")
             return fig
 
-        return HTML(precomputed_player(frame, quick_grid(grid), alt=alt, fmt=fmt, dpi=dpi))
+        return HTML(_precomputed_player(frame, _quick_grid(grid), alt=alt, fmt=fmt, dpi=dpi))
 
     import html
 
