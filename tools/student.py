@@ -8,7 +8,9 @@ Built from the same sources as the book, with nbgrader's own conventions and pre
   "not yet" until the student fills it in;
 * markdown cells tagged ``solution`` (the ``:::{dropdown} Solution`` explanations) are removed
   (nbconvert's ``TagRemovePreprocessor``);
-* outputs are cleared; the launch cell stays, so the edition runs on Binder/Colab/JupyterHub.
+* outputs are cleared; the launch cell stays, so the edition runs on Binder/Colab/JupyterHub;
+* the course's task cells (nbgrader ``grade_id`` starting ``task``, :func:`is_task_cell`) keep their worked code,
+  without the markers: the assignment edition (``tools/assignment.py``) is the one that blanks them.
 
 Writes ``_build/student/<folder>/<notebook>.ipynb`` for every notebook of ``notebooks/`` and
 ``book/`` (only those that have something to blank or drop are changed beyond their outputs).
@@ -42,9 +44,17 @@ def _preprocessors():
     ]
 
 
+def is_task_cell(cell) -> bool:
+    """A code cell of one of the course's tasks (nbgrader ``grade_id`` ``task...``), blanked by the assignment edition."""
+    return cell.cell_type == "code" and str(cell.get("metadata", {}).get("nbgrader", {}).get("grade_id", "")).startswith("task")
+
+
 def student_notebook(nb: nbformat.NotebookNode) -> nbformat.NotebookNode:
     """The student edition of one notebook (a new object; ``nb`` is not changed)."""
     out = nbformat.reads(nbformat.writes(nb), as_version=4)
+    for cell in filter(is_task_cell, out.cells):  # worked in this edition: the markers go, the code stays
+        cell.source = "\n".join(line for line in cell.source.split("\n") if BEGIN not in line and END not in line)
+        cell.metadata.pop("nbgrader")
     out.metadata.setdefault("kernelspec", {"name": "python3", "display_name": "Python 3", "language": "python"})
     resources: dict = {}
     for pre in _preprocessors():

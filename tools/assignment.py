@@ -1,0 +1,200 @@
+"""Write the assignment edition: the chapters with the course's tasks blank, not only the exercises (``make assignment``).
+
+Built from the same sources as the book (the book shows them unchanged), with nbgrader's conventions:
+
+* **Task cells.** A code cell whose metadata is ``{"nbgrader": {"grade_id": "task...", "solution": true, "grade": false,
+  "locked": false, "task": false, "schema_version": 3}}`` holds the teacher's answer to one of the course's tasks
+  between ``### BEGIN SOLUTION`` and ``### END SOLUTION``. Each region becomes ``# YOUR CODE HERE`` and a
+  ``raise NotImplementedError("Task N: write f(args)")`` (inside a function: its signature; at the top level: the
+  names the region assigns). What to write stays in the source around the region: a function's signature and its
+  docstring (what it returns, in which units), or a ``# Task N: name, ... (units)`` comment above a named value.
+* **Exercise cells** (regions in cells without a task ``grade_id``) and markdown cells tagged ``solution`` are
+  blanked and dropped by the student edition's own code (:func:`student.student_notebook`, nbgrader's
+  ``ClearSolutions``), so a blank exercise still says "not yet".
+* **Task results.** A cell tagged :data:`RESULT_TAG` (``task-result``) is dropped: its whole content is the task's
+  result, e.g. the paragraph that explains what the teacher's run shows, or a cell that prints numbers only the
+  teacher's answer explains. The rule: tag a cell ``task-result`` when nothing in it is narrative a student needs
+  before doing the task; a cell that mixes both is split, and only the result part is tagged.
+* **Manual answers.** A markdown cell with ``"grade": true, "solution": true, "points": N`` is an answer cell the
+  instructor marks (nbgrader's "manually graded answer"). In the sources it is tagged ``remove-cell``, so the book does
+  not show it, and holds the question and a model answer between the markers; here the model answer becomes
+  ``YOUR ANSWER HERE`` and the ``remove-cell`` tag goes. Its ``grade_id`` stays for the grader.
+* Outputs are cleared and the test markers (``# NBVAL_CHECK_OUTPUT``, ``# NBVAL_IGNORE_OUTPUT`` and their tags) go;
+  the nbgrader metadata of the task and answer cells stays, every other cell's is removed.
+
+Writes ``_build/assignment/notebooks/<chapter>.ipynb`` for every chapter of ``notebooks/`` (not ``book/``) and a
+README for the student repository. Usage: ``python tools/assignment.py [--out DIR] [NOTEBOOK ...]``.
+"""
+
+from __future__ import annotations
+
+import argparse
+import ast
+import re
+import sys
+import textwrap
+from pathlib import Path
+
+import nbformat
+
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+import student  # noqa: E402  (the student edition's blanking: exercise regions, solution cells, outputs)
+
+ROOT = Path(__file__).resolve().parents[1]
+OUT = ROOT / "_build" / "assignment"
+TASK_PREFIX = "task"
+RESULT_TAG = "task-result"
+TEXT_STUB = "YOUR ANSWER HERE"  # nbgrader's text stub
+NBVAL_MARKERS = ("# NBVAL_CHECK_OUTPUT", "# NBVAL_IGNORE_OUTPUT")
+NBVAL_TAGS = {"nbval-check-output", "nbval-ignore-output", "nbval-skip"}
+
+STUDENT_README = """# {title}: the assignment
+
+One notebook per chapter in `notebooks/`. The narrative is the book's; the course's tasks and the exercises are blank.
+Each blank says what to write: a function's signature and docstring (what it returns, in which units), or a
+`# Task N: ...` comment naming a value. Fill in every `raise NotImplementedError(...)` and every `# YOUR CODE HERE`,
+answer the questions in the cells that read `YOUR ANSWER HERE`, run the notebook from the top, and hand in the
+notebooks. `check(...)` cells give practice feedback on the exercises; the tasks are graded after you hand in.
+"""
+
+
+def grade_id(cell) -> str:
+    return str(cell.get("metadata", {}).get("nbgrader", {}).get("grade_id", ""))
+
+
+def is_manual(cell) -> bool:
+    meta = cell.get("metadata", {}).get("nbgrader", {})
+    return cell.cell_type == "markdown" and bool(meta.get("grade")) and bool(meta.get("solution"))
+
+
+def task_label(gid: str) -> str:
+    """``task1c-drift`` -> ``Task 1c``."""
+    m = re.match(rf"{TASK_PREFIX}(\w+?)-", gid + "-")
+    return f"Task {m.group(1)}" if m else "Task"
+
+
+def _what(source: str, begin_line: int, region: str) -> str:
+    """What a region asks for: ``write f(a, b)`` if it is a function's body, else ``compute x, y``."""
+    try:
+        tree = ast.parse(source)
+    except SyntaxError:
+        tree = None
+    if tree is not None:
+        inner = None
+        for node in ast.walk(tree):
+            if isinstance(node, ast.FunctionDef | ast.AsyncFunctionDef) and node.lineno < begin_line <= node.end_lineno:
+                if inner is None or node.lineno > inner.lineno:
+                    inner = node
+        if inner is not None:
+            return f"write {inner.name}({ast.unparse(inner.args)})"
+    try:
+        body = ast.parse(textwrap.dedent(region)).body
+    except SyntaxError:
+        body = []
+    names = []
+    for node in body:
+        targets = (
+            node.targets
+            if isinstance(node, ast.Assign)
+            else [node.target]
+            if isinstance(node, ast.AugAssign | ast.AnnAssign | ast.For)
+            else []
+        )
+        for t in targets:
+            names += [n.id for n in ast.walk(t) if isinstance(n, ast.Name) and n.id not in names]
+    return f"compute {', '.join(names)}" if names else "fill in this blank"
+
+
+def blank_task_source(source: str, label: str) -> str:
+    """A task cell's source with each marked region replaced by ``# YOUR CODE HERE`` and a NotImplementedError."""
+    lines, out, k = source.split("\n"), [], 0
+    while k < len(lines):
+        line = lines[k]
+        if student.BEGIN not in line:
+            out.append(line)
+            k += 1
+            continue
+        end = next(j for j in range(k + 1, len(lines)) if student.END in lines[j])
+        indent = line[: len(line) - len(line.lstrip())]
+        what = _what(source, k + 1, "\n".join(lines[k + 1 : end]))
+        out += [f"{indent}{student.STUB}", f'{indent}raise NotImplementedError("{label}: {what}")']
+        k = end + 1
+    return "\n".join(out)
+
+
+def blank_manual_source(source: str) -> str:
+    """A manual answer cell: the question stays, the model answer becomes nbgrader's text stub."""
+    if student.BEGIN not in source:
+        return TEXT_STUB
+    head, rest = source.split(student.BEGIN, 1)
+    tail = rest.split(student.END, 1)[1] if student.END in rest else ""
+    return (head + TEXT_STUB + tail).strip("\n")
+
+
+def _strip_markers(cell) -> None:
+    if cell.cell_type == "code":
+        cell.source = "\n".join(x for x in cell.source.split("\n") if x.strip() not in NBVAL_MARKERS)
+    tags = cell.get("metadata", {}).get("tags")
+    if tags is not None:
+        cell.metadata.tags = [t for t in tags if t not in NBVAL_TAGS]
+        if not cell.metadata.tags:
+            del cell.metadata["tags"]
+
+
+def assignment_notebook(nb: nbformat.NotebookNode) -> nbformat.NotebookNode:
+    """The assignment edition of one chapter (a new object; ``nb`` is not changed)."""
+    out = nbformat.reads(nbformat.writes(nb), as_version=4)
+    out.cells = [c for c in out.cells if RESULT_TAG not in c.get("metadata", {}).get("tags", [])]
+    kept = {}  # nbgrader metadata of the task and answer cells, by cell id
+    for cell in out.cells:
+        if student.is_task_cell(cell):
+            cell.source = blank_task_source(cell.source, task_label(grade_id(cell)))
+        elif is_manual(cell):
+            cell.source = blank_manual_source(cell.source)
+            cell.metadata.tags = [t for t in cell.metadata.get("tags", []) if t != "remove-cell"]
+            if not cell.metadata.tags:
+                del cell.metadata["tags"]
+        else:
+            continue
+        kept[cell.id] = cell.metadata.pop("nbgrader")
+    out = student.student_notebook(out)  # exercise regions, solution cells, outputs
+    for cell in out.cells:
+        if cell.get("id") in kept:
+            cell.metadata["nbgrader"] = kept[cell.id]
+        _strip_markers(cell)
+    nbformat.validate(out)
+    return out
+
+
+def chapters() -> list[Path]:
+    return sorted((ROOT / "notebooks").glob("*.ipynb"))
+
+
+def write_assignment(out: Path = OUT, paths: list[Path] | None = None) -> list[Path]:
+    """Write the assignment edition of ``paths`` (default: every chapter) into ``out``; return the files written."""
+    written = []
+    for path in paths or chapters():
+        target = out / "notebooks" / path.name
+        target.parent.mkdir(parents=True, exist_ok=True)
+        nbformat.write(assignment_notebook(nbformat.read(path, as_version=4)), target)
+        written.append(target)
+    (out / "README.md").write_text(STUDENT_README.format(title="twolink-book"))
+    return written
+
+
+def main(argv: list[str]) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--out", type=Path, default=OUT)
+    ap.add_argument("paths", nargs="*", type=Path)
+    args = ap.parse_args(argv)
+    written = write_assignment(args.out, args.paths or None)
+    n_task = sum(
+        sum(len(student.solution_regions(c.source)) for c in nbformat.read(p, as_version=4).cells if student.is_task_cell(c))
+        for p in (args.paths or chapters())
+    )
+    print(f"assignment edition: {len(written)} notebooks in {args.out} ({n_task} task regions blanked, besides the exercises)")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main(sys.argv[1:]))
