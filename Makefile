@@ -21,13 +21,14 @@ BUILD_VARS := _build/.build-vars
 $(shell mkdir -p _build; v='$(REPO_URL) $(JUPYTERHUB_URL)'; [ -f $(BUILD_VARS) ] && [ "$$(cat $(BUILD_VARS))" = "$$v" ] || echo "$$v" > $(BUILD_VARS))
 PDF := _build/pdf/twolink-book.pdf
 
-.PHONY: help setup assets book student pdf launch-cells lab test test-arms lint format strip bench clean
+.PHONY: help setup assets book student assignment pdf launch-cells lab test test-arms lint format strip bench clean
 
 help:
 	@echo "make book          - set up and build the whole book into _build/html (size and time in _build/build-report.json)"
 	@echo "make test          - set up and run every test (lint, unit, doctest, notebooks, browser, student edition, PDF, launch)"
 	@echo "make test-arms     - every chapter executed under the 12 drawn arms of tests/arms.py (quick mode, 15 to 40 minutes)"
 	@echo "make student       - the student edition (solutions blanked) into _build/student/"
+	@echo "make assignment    - the assignment edition (the course's tasks blank too) into _build/assignment/"
 	@echo "make pdf           - the whole book as one PDF: $(PDF)"
 	@echo "make launch-cells REPO_URL=...  - point every notebook's install cell at your repository"
 	@echo "make lab           - JupyterLab on the notebooks"
@@ -57,6 +58,9 @@ book: $(BOOK)
 student: $(STAMP)
 	$(PY) tools/student.py
 
+assignment: $(STAMP)
+	$(PY) tools/assignment.py
+
 $(PDF): $(BOOK)
 	$(PY) tools/pdf.py --out $@
 
@@ -69,12 +73,12 @@ lab: setup
 	$(VENV)/bin/jupyter lab notebooks
 
 lint: $(STAMP)
-	$(VENV)/bin/ruff check twolink tests tools benchmarks notebooks
-	$(VENV)/bin/ruff format --check twolink tests tools benchmarks notebooks
+	$(VENV)/bin/ruff check twolink tests tools benchmarks notebooks instructor
+	$(VENV)/bin/ruff format --check twolink tests tools benchmarks notebooks instructor
 
 format: $(STAMP)
-	$(VENV)/bin/ruff check --fix twolink tests tools benchmarks notebooks
-	$(VENV)/bin/ruff format twolink tests tools benchmarks notebooks
+	$(VENV)/bin/ruff check --fix twolink tests tools benchmarks notebooks instructor
+	$(VENV)/bin/ruff format twolink tests tools benchmarks notebooks instructor
 
 strip: $(STAMP)
 	$(PY) tools/strip_outputs.py notebooks/*.ipynb

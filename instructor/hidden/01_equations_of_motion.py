@@ -1,0 +1,60 @@
+"""Hidden tests of Chapter 1 (Task 1): the derivation's A(q) and G(q) on other arms, Task 1c's leftover torque, one explanation."""
+
+from dataclasses import replace
+
+import numpy as np
+
+from instructor.hidden.api import Item
+from instructor.hidden.arms import random_arm
+from twolink import RobotParams, dynamics
+
+NOTEBOOK = "01_equations_of_motion"
+COURSE = RobotParams()
+
+
+def poses(rng, n=6):
+    """Random joint angles (rad) of random arms: the student's function must hold for any arm, not only the course's."""
+    return [(rng.uniform(-np.pi, np.pi, 2), random_arm(rng)) for _ in range(n)]
+
+
+ITEMS = [
+    Item(
+        id="1.mass_matrix",
+        points=2,
+        describe="the inertia matrix A(q) of the derivation, on random poses of other arms",
+        function="mass_matrix",
+        cases=poses,
+        expected=lambda q, p: dynamics.mass_matrix(q, p),
+        atol=1e-9,
+        rtol=1e-6,
+        forbidden=("twolink.dynamics.mass_matrix", "twolink.dynamics.forward_dynamics", "twolink.symbolic.lambdify_dynamics"),
+    ),
+    Item(
+        id="1.gravity_vector",
+        points=2,
+        describe="the gravity torques G(q) of the derivation, on random poses of other arms",
+        function="gravity_vector",
+        cases=poses,
+        expected=lambda q, p: dynamics.gravity(q, p),
+        atol=1e-9,
+        rtol=1e-6,
+        forbidden=("twolink.dynamics.gravity", "twolink.control.gravity_compensation", "twolink.symbolic.lambdify_dynamics"),
+    ),
+    Item(
+        id="1.tau_e0",
+        points=1,
+        describe="Task 1c: the leftover torque at q = 0 when the plant's L1 is 0.5 % longer (N m)",
+        variable="tau_e0",
+        expected=lambda: (
+            dynamics.gravity([0.0, 0.0], COURSE) - dynamics.gravity([0.0, 0.0], replace(COURSE, L1=1.005 * COURSE.L1))
+        ),
+        atol=1e-6,
+        rtol=1e-4,
+    ),
+    Item(
+        id="1.why",
+        points=2,
+        describe="Task 1c explained: the leftover torque, why the drift speeds up, the coupling to joint 2",
+        manual_cell="task1c-why",
+    ),
+]

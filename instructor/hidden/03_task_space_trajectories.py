@@ -1,0 +1,69 @@
+"""Hidden tests of Chapter 3 (Task 3): the errors of the student's run along trajectory A, one explanation.
+
+The expected values come from the chapter's run (JointReference by elbow-down IK, the joint PID with the report's
+gains and G, joint limits on), recomputed here with the package.
+"""
+
+from functools import lru_cache
+
+import numpy as np
+
+from instructor.hidden.api import Item
+from twolink import RobotParams
+from twolink.control import REPORT_GAINS_WITH_G, JointPID
+from twolink.reference import JointReference
+from twolink.sim import JointLoop
+from twolink.trajectory import TRAJECTORY_A
+
+NOTEBOOK = "03_task_space_trajectories"
+
+
+@lru_cache(maxsize=1)
+def run_A():
+    """Largest x and y errors (mm) and largest q2 (deg) of the course arm along A with the report's gains."""
+    p = RobotParams()
+    ref = JointReference(TRAJECTORY_A, p)
+    loop = JointLoop(JointPID(REPORT_GAINS_WITH_G, gravity_compensation=True), ref.q0, t_end=5.0, params=p, joint_limits=True)
+    tt = np.arange(loop.n_periods * loop.n_sub + 1) * loop.dt
+    q_ref, qd_ref = ref(tt)
+    loop.step(qd_ref[: -1 : loop.n_sub], n=loop.n_periods)
+    res = loop.result(q_ref, qd_ref)
+    xr, yr = TRAJECTORY_A.evaluate(res.t)[0].T
+    return 1e3 * float(np.abs(res.x - xr).max()), 1e3 * float(np.abs(res.y - yr).max()), float(np.degrees(res.q[:, 1]).max())
+
+
+ITEMS = [
+    Item(
+        id="3.ex_book",
+        points=1,
+        describe="Task 3, trajectory A with the report's gains: the largest x error (mm)",
+        variable="ex_book",
+        expected=lambda: run_A()[0],
+        atol=0.05,
+        rtol=0.02,
+    ),
+    Item(
+        id="3.ey_book",
+        points=1,
+        describe="Task 3, trajectory A with the report's gains: the largest y error (mm)",
+        variable="ey_book",
+        expected=lambda: run_A()[1],
+        atol=0.05,
+        rtol=0.02,
+    ),
+    Item(
+        id="3.q2_peak_A",
+        points=1,
+        describe="Task 3, trajectory A: the largest elbow angle q2 (deg), which says whether the +90 deg limit is reached",
+        variable="q2_peak_A",
+        expected=lambda: run_A()[2],
+        atol=0.1,
+        rtol=0.0,
+    ),
+    Item(
+        id="3.why",
+        points=2,
+        describe="Task 3 explained: why B's error stays with the 'hold' policy and nothing in the joint loop removes it",
+        manual_cell="task3-why-B",
+    ),
+]

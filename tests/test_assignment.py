@@ -1,0 +1,344 @@
+"""The assignment edition (``make assignment``, ``tools/assignment.py``) and the hidden tests' items (``instructor/hidden``).
+
+* On a small made-up notebook: a task region becomes ``# YOUR CODE HERE`` and a NotImplementedError naming the
+  function (or the values) to write; a ``task-result`` cell goes; a manual answer cell keeps its question and
+  grade id and loses its model answer.
+* On every chapter: one notebook per chapter, valid nbformat, no solution text (no markers, none of the distinctive
+  lines of the teacher's regions, none of the dropped result cells), no outputs, no test markers; every heading
+  of the book's text stays.
+* Against the items of ``instructor/hidden/NN_*.py``: every function and value an item grades is left blank in the
+  assignment with its units stated, and is defined in the teacher's notebook; every manual item's answer cell is
+  there with its ``grade_id`` and points (and hidden from the book); the teacher's graded functions do not call the
+  package functions the item forbids (a static check of the source, following the notebook's imports and the
+  notebook's own helpers the function calls).
+"""
+
+from __future__ import annotations
+
+import ast
+import importlib.util
+import re
+import sys
+import types
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import nbformat
+import numpy as np
+import pytest
+from nbformat.v4 import new_code_cell, new_markdown_cell, new_notebook
+
+ROOT = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(ROOT / "tools"))
+import assignment  # noqa: E402
+import student  # noqa: E402
+
+HIDDEN = ROOT / "instructor" / "hidden"
+UNITS = re.compile(r"(\brad\b|\bm\b|\bmm\b|\bs\b|\bkg\b|N m|\bdeg\b|m/s|1/s)")
+HEADING = re.compile(r"^#{1,6} \S")
+
+
+# ------------------------------------------------------------------ a made-up notebook
+
+
+def _task_meta(grade_id):
+    nbg = {"grade": False, "grade_id": grade_id, "locked": False, "schema_version": 3, "solution": True, "task": False}
+    return {"nbgrader": nbg}
+
+
+def test_assignment_notebook_blanks_tasks_drops_results_keeps_questions():
+    manual = {"nbgrader": {"grade": True, "solution": True, "points": 2, "grade_id": "task9-why", "locked": False}}
+    teacher = new_notebook(
+        cells=[
+            new_markdown_cell("# Title\n\nSome narrative."),
+            new_code_cell(
+                'def twice(x):\n    """2 x, in m."""\n    ### BEGIN SOLUTION\n    return 2 * x\n    ### END SOLUTION\n\n\n'
+                "# Task 9: k, the answer (m)\n### BEGIN SOLUTION\nk = twice(21)\n### END SOLUTION\nprint(k)",
+                metadata=_task_meta("task9-code"),
+            ),
+            new_code_cell("# NBVAL_CHECK_OUTPUT\nprint(k)", outputs=[nbformat.v4.new_output("stream", text="42\n")]),
+            new_markdown_cell("k is 42 because ...", metadata={"tags": ["task-result"]}),
+            new_markdown_cell(
+                "**Task 9, explain.** Why?\n\n### BEGIN SOLUTION\nBecause.\n### END SOLUTION",
+                metadata={**manual, "tags": ["remove-cell"]},
+            ),
+            new_code_cell('e = None\n### BEGIN SOLUTION\ne = 1\n### END SOLUTION\ncheck("0.1", e)'),
+        ]
+    )
+    out = assignment.assignment_notebook(teacher)
+    src = [c.source for c in out.cells]
+    assert len(out.cells) == 5 and not any("42 because" in s for s in src)
+    assert 'raise NotImplementedError("Task 9: write twice(x)")' in src[1] and '"""2 x, in m."""' in src[1]
+    assert 'raise NotImplementedError("Task 9: compute k")' in src[1] and "return 2 * x" not in src[1]
+    assert "k = twice(21)" not in src[1] and src[1].count(student.STUB) == 2
+    assert src[2] == "print(k)" and not out.cells[2].outputs
+    assert src[3] == "**Task 9, explain.** Why?\n\nYOUR ANSWER HERE" and out.cells[3].metadata.nbgrader["grade_id"] == "task9-why"
+    assert "tags" not in out.cells[3].metadata  # the book hides it; the assignment shows it
+    assert src[4] == 'e = None\n# YOUR CODE HERE\ncheck("0.1", e)'  # an exercise: the student edition's blank
+    assert out.cells[1].metadata.nbgrader["grade_id"] == "task9-code" and "nbgrader" not in out.cells[4].metadata
+    for cell in out.cells:
+        if cell.cell_type == "code":
+            compile(cell.source, "<assignment>", "exec")
+    # the student edition keeps the task worked (without the markers) and the question with a blank answer
+    st = student.student_notebook(teacher)
+    assert "k = twice(21)" in st.cells[1].source and "BEGIN SOLUTION" not in st.cells[1].source
+    assert any(c.source.endswith("YOUR ANSWER HERE") for c in st.cells if c.cell_type == "markdown")
+    assert len(teacher.cells) == 6 and "return 2 * x" in teacher.cells[1].source  # the source is untouched
+
+
+# ------------------------------------------------------------------ the chapters
+
+
+@pytest.fixture(scope="module")
+def edition(tmp_path_factory):
+    out = tmp_path_factory.mktemp("assignment")
+    written = assignment.write_assignment(out)
+    return {p.stem: nbformat.read(p, as_version=4) for p in written}
+
+
+def teacher(stem: str) -> nbformat.NotebookNode:
+    return nbformat.read(ROOT / "notebooks" / f"{stem}.ipynb", as_version=4)
+
+
+def test_one_notebook_per_chapter(edition):
+    assert sorted(edition) == sorted(p.stem for p in (ROOT / "notebooks").glob("*.ipynb"))
+    for nb in edition.values():
+        nbformat.validate(nb)
+
+
+def test_no_solution_text_outputs_or_test_markers(edition):
+    for stem, nb in edition.items():
+        for cell in nb.cells:
+            for marker in ("BEGIN SOLUTION", "END SOLUTION", "NBVAL_CHECK_OUTPUT", "NBVAL_IGNORE_OUTPUT"):
+                assert marker not in cell.source, f"{stem}: {marker} left in {cell.source[:80]!r}"
+            assert not set(cell.metadata.get("tags", [])) & (assignment.NBVAL_TAGS | {"solution", assignment.RESULT_TAG})
+            if cell.cell_type == "code":
+                assert not cell.outputs and cell.execution_count is None
+
+
+def _regions(source: str) -> list[str]:
+    return student.solution_regions(source)
+
+
+def test_distinctive_lines_of_every_solution_are_gone(edition):
+    """Every line of a teacher's region (tasks, exercises, answers) that appears nowhere else in the chapter is absent."""
+    checked = 0
+    for stem, nb in edition.items():
+        t = teacher(stem)
+        inside = [line.strip() for c in t.cells for r in _regions(c.source) for line in r.splitlines()[1:-1]]
+        outside = "\n".join(re.sub(r"### BEGIN SOLUTION.*?### END SOLUTION", "", c.source, flags=re.S) for c in t.cells)
+        distinctive = {line for line in inside if len(line) >= 12 and line not in outside}
+        text = "\n".join(c.source for c in nb.cells)
+        left = sorted(line for line in distinctive if line in text)
+        assert not left, f"{stem}: solution lines left in the assignment: {left[:5]}"
+        dropped = [c.source for c in t.cells if assignment.RESULT_TAG in c.metadata.get("tags", [])]
+        assert all(src not in text for src in dropped), f"{stem}: a task-result cell is left"
+        assert any(student.is_task_cell(c) for c in t.cells), f"{stem}: the chapter has no task cell"
+        checked += len(distinctive)
+    assert checked > 100
+
+
+def test_task_regions_become_stubs_that_say_what_to_write(edition):
+    for stem, nb in edition.items():
+        by_id = {c.id: c for c in nb.cells}
+        for cell in filter(student.is_task_cell, teacher(stem).cells):
+            blank = by_id[cell.id].source
+            n = len(_regions(cell.source))
+            assert blank.count("raise NotImplementedError(") == n and blank.count(student.STUB) == n, (stem, cell.id)
+            assert re.search(r'NotImplementedError\("Task \w+: (write \w+\(|compute \w)', blank), (stem, cell.id)
+            compile(blank, f"<{stem} {cell.id}>", "exec")
+
+
+def test_the_narrative_stays(edition):
+    for stem, nb in edition.items():
+        text = "\n".join(c.source for c in nb.cells if c.cell_type == "markdown")
+        shown = [c for c in teacher(stem).cells if c.cell_type == "markdown" and "remove-cell" not in c.metadata.get("tags", [])]
+        headings = [line for c in shown for line in c.source.splitlines() if HEADING.match(line)]
+        assert len(headings) >= 5
+        missing = [h for h in headings if h not in text]
+        assert not missing, f"{stem}: headings lost: {missing}"
+        dropped = {"solution", assignment.RESULT_TAG}  # the exercises' worked answers, the tasks' results
+        narrative = [c for c in shown if not dropped & set(c.metadata.get("tags", []))]
+        lost = [c.source[:60] for c in narrative if c.source not in text]
+        assert not lost, f"{stem}: narrative cells lost: {lost}"
+        results = [c for c in shown if assignment.RESULT_TAG in c.metadata.get("tags", [])]
+        assert len(results) <= 3, f"{stem}: {len(results)} markdown cells dropped as results: keep the narrative"
+
+
+# ------------------------------------------------------------------ the items of the hidden tests
+
+
+@dataclass
+class _Item:  # stands in for instructor.hidden.api.Item where the grading engine is not there yet
+    id: str
+    points: int
+    describe: str
+    function: str | None = None
+    variable: str | None = None
+    manual_cell: str | None = None
+    cases: object = None
+    expected: object = None
+    atol: float = 0.0
+    rtol: float = 0.0
+    forbidden: tuple = field(default_factory=tuple)
+
+
+def _random_arm(rng):
+    from instructor.hidden.arms import random_arm
+
+    return random_arm(rng)
+
+
+def _load_items() -> list[types.ModuleType]:
+    sys.path.insert(0, str(ROOT))
+    if importlib.util.find_spec("instructor.hidden.api") is None:
+        sys.modules["instructor.hidden.api"] = types.SimpleNamespace(Item=_Item, random_arm=_random_arm)
+    modules = []
+    for path in sorted(HIDDEN.glob("[0-9][0-9]_*.py")):
+        spec = importlib.util.spec_from_file_location(f"hidden_{path.stem}", path)
+        module = importlib.util.module_from_spec(spec)
+        spec.loader.exec_module(module)
+        modules.append(module)
+    return modules
+
+
+ITEM_MODULES = _load_items()
+
+
+def _items():
+    return [(m, item) for m in ITEM_MODULES for item in m.ITEMS]
+
+
+def test_every_chapter_has_graded_and_manual_items():
+    assert sorted(m.NOTEBOOK for m in ITEM_MODULES) == sorted(p.stem for p in (ROOT / "notebooks").glob("*.ipynb"))
+    for m in ITEM_MODULES:
+        assert Path(m.__file__).stem == m.NOTEBOOK
+        graded = [i for i in m.ITEMS if not i.manual_cell]
+        manual = [i for i in m.ITEMS if i.manual_cell]
+        assert 2 <= len(graded) <= 4 and len(manual) == 1, m.NOTEBOOK
+        assert all(i.points > 0 and i.describe for i in m.ITEMS)
+        assert all(sum(x is not None for x in (i.function, i.variable, i.manual_cell)) == 1 for i in m.ITEMS)
+    ids = [i.id for _, i in _items()]
+    assert len(ids) == len(set(ids))
+
+
+def _code_trees(nb):
+    for cell in nb.cells:
+        if cell.cell_type != "code":
+            continue
+        try:
+            yield cell, ast.parse(cell.source)
+        except SyntaxError:  # the launch cell's %pip
+            continue
+
+
+def _defs(nb) -> dict[str, tuple[ast.AST, object]]:
+    return {
+        n.name: (n, cell) for cell, tree in _code_trees(nb) for n in tree.body if isinstance(n, ast.FunctionDef | ast.ClassDef)
+    }
+
+
+def _assigned(nb) -> set[str]:
+    names = set()
+    for _, tree in _code_trees(nb):
+        for node in tree.body:
+            for target in node.targets if isinstance(node, ast.Assign) else []:
+                names |= {n.id for n in ast.walk(target) if isinstance(n, ast.Name)}
+    return names
+
+
+@pytest.mark.parametrize("module,item", [(m, i) for m, i in _items() if not i.manual_cell], ids=lambda x: getattr(x, "id", ""))
+def test_graded_names_are_blanks_with_units(edition, module, item):
+    nb, t = edition[module.NOTEBOOK], teacher(module.NOTEBOOK)
+    if item.function:
+        node, cell = _defs(nb)[item.function]
+        doc = ast.get_docstring(node) or ""
+        assert UNITS.search(doc), f"{item.id}: the docstring of {item.function} names no unit: {doc!r}"
+        assert "raise NotImplementedError(" in cell.source, f"{item.id}: {item.function} is not in a blank cell"
+        assert item.function in _defs(t)
+        cases = item.cases(np.random.default_rng(0))
+        assert cases and all(isinstance(c, tuple) for c in cases)
+        item.expected(*cases[0])  # the trusted reference runs on the cases
+    else:
+        comments = [
+            line for c in nb.cells if c.cell_type == "code" for line in c.source.splitlines() if line.lstrip().startswith("#")
+        ]
+        said = [line for line in comments if re.search(rf"\b{item.variable}\b", line) and UNITS.search(line)]
+        assert said, f"{item.id}: no comment in the assignment says what {item.variable} is, in which units"
+        assert item.variable in _assigned(t), f"{item.id}: the teacher's notebook does not define {item.variable}"
+        item.expected()
+
+
+@pytest.mark.parametrize("module,item", [(m, i) for m, i in _items() if i.manual_cell], ids=lambda x: getattr(x, "id", ""))
+def test_manual_answer_cells(edition, module, item):
+    cells = [c for c in edition[module.NOTEBOOK].cells if c.metadata.get("nbgrader", {}).get("grade_id") == item.manual_cell]
+    assert len(cells) == 1, f"{item.id}: no answer cell {item.manual_cell!r}"
+    meta = cells[0].metadata.nbgrader
+    assert cells[0].cell_type == "markdown" and meta["grade"] and meta["solution"] and meta["points"] == item.points
+    assert cells[0].source.endswith(assignment.TEXT_STUB) and len(cells[0].source) > 60  # the question, then the blank
+    source = [c for c in teacher(module.NOTEBOOK).cells if c.get("id") == item.manual_cell][0]
+    assert "remove-cell" in source.metadata.tags and len(_regions(source.source)) == 1  # the book shows none of it
+
+
+def _imports(nb) -> dict[str, str]:
+    """Local name -> dotted name of what the notebook imports."""
+    names = {}
+    for _, tree in _code_trees(nb):
+        for node in ast.walk(tree):
+            if isinstance(node, ast.Import):
+                names.update(
+                    {(a.asname or a.name.split(".")[0]): (a.name if a.asname else a.name.split(".")[0]) for a in node.names}
+                )
+            elif isinstance(node, ast.ImportFrom) and node.module:
+                names.update({(a.asname or a.name): f"{node.module}.{a.name}" for a in node.names})
+    return names
+
+
+def _dotted(node) -> str | None:
+    parts = []
+    while isinstance(node, ast.Attribute):
+        parts.append(node.attr)
+        node = node.value
+    if isinstance(node, ast.Name):
+        return ".".join([node.id, *reversed(parts)])
+    return None
+
+
+def referenced(nb, name: str) -> set[str]:
+    """The dotted names (imports resolved) that the notebook's function or class ``name`` refers to, with its helpers'."""
+    defs, imports = _defs(nb), _imports(nb)
+    seen, todo, out = set(), [name], set()
+    while todo:
+        current = todo.pop()
+        if current in seen or current not in defs:
+            continue
+        seen.add(current)
+        for node in ast.walk(defs[current][0]):
+            dotted = _dotted(node) if isinstance(node, ast.Attribute | ast.Name) else None
+            if dotted is None:
+                continue
+            head, _, rest = dotted.partition(".")
+            out.add(imports[head] + (f".{rest}" if rest else "") if head in imports else dotted)
+            todo.append(head)
+    return out
+
+
+def test_referenced_follows_imports_and_helpers():
+    nb = new_notebook(
+        cells=[
+            new_code_cell("from twolink import dynamics\nfrom twolink.dynamics import gravity as grav"),
+            new_code_cell(
+                "def helper(q, p):\n    return grav(q, p)\n\n\ndef f(q, p):\n    return dynamics.mass_matrix(q, p) + helper(q, p)"
+            ),
+        ]
+    )
+    refs = referenced(nb, "f")
+    assert {"twolink.dynamics.mass_matrix", "twolink.dynamics.gravity"} <= refs
+
+
+@pytest.mark.parametrize("module,item", [(m, i) for m, i in _items() if i.function], ids=lambda x: getattr(x, "id", ""))
+def test_teacher_functions_do_not_call_the_forbidden_references(module, item):
+    assert item.forbidden, f"{item.id}: a graded function names no package reference to forbid"
+    refs = referenced(teacher(module.NOTEBOOK), item.function)
+    called = sorted(r for r in refs for f in item.forbidden if r == f or r.startswith(f + "."))
+    assert not called, f"{item.id}: the teacher's {item.function} uses {called}"
