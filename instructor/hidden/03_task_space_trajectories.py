@@ -1,4 +1,4 @@
-"""Hidden tests of Chapter 3 (Task 3): the errors of the student's run along trajectory A, one explanation.
+"""Hidden tests of Chapter 3 (Task 3): joint references by IK on other arms, the errors of the run along A, one explanation.
 
 The expected values come from the chapter's run (JointReference by elbow-down IK, the joint PID with the report's
 gains and G, joint limits on), recomputed here with the package.
@@ -9,13 +9,31 @@ from functools import lru_cache
 import numpy as np
 
 from instructor.hidden.api import Item
+from instructor.hidden.arms import random_arm
 from twolink import RobotParams
 from twolink.control import REPORT_GAINS_WITH_G, JointPID
+from twolink.kinematics import fk, ik, jacobian
 from twolink.reference import JointReference
 from twolink.sim import JointLoop
 from twolink.trajectory import TRAJECTORY_A
 
 NOTEBOOK = "03_task_space_trajectories"
+
+
+def reference_cases(rng, n=5):
+    """Reachable samples of other arms: elbow-down poses (q1 within +-57 deg, q2 6-86 deg) mapped by fk, random velocities."""
+    out = []
+    for _ in range(n):
+        p = random_arm(rng)
+        q = np.column_stack([rng.uniform(-1.0, 1.0, 20), rng.uniform(0.1, 1.5, 20)])
+        out.append((np.column_stack(fk(q, p)), rng.uniform(-0.5, 0.5, (20, 2)), p))
+    return out
+
+
+def expected_reference(xy, v, p):
+    """The package's elbow-down IK and J(q)^-1 v, row by row."""
+    q = ik(xy[:, 0], xy[:, 1], p, "down")
+    return q, np.array([np.linalg.solve(jacobian(qi, p), vi) for qi, vi in zip(q, v)])
 
 
 @lru_cache(maxsize=1)
@@ -33,6 +51,22 @@ def run_A():
 
 
 ITEMS = [
+    Item(
+        id="3.joint_reference",
+        points=2,
+        describe="joint references by elbow-down IK and J^-1 v, at reachable samples of other arms",
+        function="joint_reference",
+        cases=reference_cases,
+        expected=expected_reference,
+        atol=1e-9,
+        rtol=1e-7,
+        forbidden=(
+            "twolink.kinematics.ik",
+            "twolink.kinematics.ik_trajectory",
+            "twolink.kinematics.jacobian",
+            "twolink.reference.JointReference",
+        ),
+    ),
     Item(
         id="3.ex_book",
         points=1,
