@@ -100,8 +100,12 @@ def teacher(stem: str) -> nbformat.NotebookNode:
     return nbformat.read(ROOT / "notebooks" / f"{stem}.ipynb", as_version=4)
 
 
-def test_one_notebook_per_chapter(edition):
+def test_one_notebook_per_chapter(edition, tmp_path):
     assert sorted(edition) == sorted(p.stem for p in (ROOT / "notebooks").glob("*.ipynb"))
+    assignment.write_assignment(tmp_path)
+    assert sorted(str(p.relative_to(tmp_path)) for p in tmp_path.rglob("*") if p.is_file()) == sorted(
+        ["README.md", "binder/environment.yml", *(f"notebooks/{stem}.ipynb" for stem in edition)]
+    )  # nothing of the teacher's side: no instructor/, no book/, no sources
     for nb in edition.values():
         nbformat.validate(nb)
 

@@ -22,8 +22,11 @@ Built from the same sources as the book (the book shows them unchanged), with nb
 * Outputs are cleared and the test markers (``# NBVAL_CHECK_OUTPUT``, ``# NBVAL_IGNORE_OUTPUT`` and their tags) go;
   the nbgrader metadata of the task and answer cells stays, every other cell's is removed.
 
-Writes ``_build/assignment/notebooks/<chapter>.ipynb`` for every chapter of ``notebooks/`` (not ``book/``) and a
-README for the student repository. Usage: ``python tools/assignment.py [--out DIR] [NOTEBOOK ...]``.
+Writes ``_build/assignment/notebooks/<chapter>.ipynb`` for every chapter of ``notebooks/`` (not ``book/``), a
+README for the student repository and ``binder/environment.yml`` (the package's runtime dependencies; each notebook's
+launch cell installs ``twolink`` itself), so that the folder can be published as the repository students launch from.
+
+Usage: ``python tools/assignment.py [--out DIR] [NOTEBOOK ...]``.
 """
 
 from __future__ import annotations
@@ -31,6 +34,7 @@ from __future__ import annotations
 import argparse
 import ast
 import re
+import shutil
 import sys
 import textwrap
 from pathlib import Path
@@ -179,6 +183,8 @@ def write_assignment(out: Path = OUT, paths: list[Path] | None = None) -> list[P
         nbformat.write(assignment_notebook(nbformat.read(path, as_version=4)), target)
         written.append(target)
     (out / "README.md").write_text(STUDENT_README.format(title="twolink-book"))
+    (out / "binder").mkdir(parents=True, exist_ok=True)
+    shutil.copy2(ROOT / "binder" / "environment.yml", out / "binder" / "environment.yml")  # no postBuild: no package here
     return written
 
 
