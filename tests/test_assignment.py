@@ -86,6 +86,14 @@ def test_assignment_notebook_blanks_tasks_drops_results_keeps_questions():
     assert len(teacher.cells) == 6 and "return 2 * x" in teacher.cells[1].source  # the source is untouched
 
 
+def test_task_stubs_name_methods_and_an_open_region_is_refused():
+    src = "class K:\n    def step(self, e):\n        ### BEGIN SOLUTION\n        return e\n        ### END SOLUTION\n"
+    blank = assignment.blank_task_source(src, "Task 4")
+    assert '        raise NotImplementedError("Task 4: write K.step(self, e)")' in blank and "return e" not in blank
+    with pytest.raises(ValueError, match="without its"):
+        assignment.blank_task_source("### BEGIN SOLUTION\nx = 1\n", "Task 4")
+
+
 # ------------------------------------------------------------------ the chapters
 
 
@@ -149,7 +157,7 @@ def test_task_regions_become_stubs_that_say_what_to_write(edition):
             blank = by_id[cell.id].source
             n = len(_regions(cell.source))
             assert blank.count("raise NotImplementedError(") == n and blank.count(student.STUB) == n, (stem, cell.id)
-            assert re.search(r'NotImplementedError\("Task \w+: (write \w+\(|compute \w)', blank), (stem, cell.id)
+            assert re.search(r'NotImplementedError\("Task \w+: (write [\w.]+\(|compute \w)', blank), (stem, cell.id)
             compile(blank, f"<{stem} {cell.id}>", "exec")
 
 

@@ -84,13 +84,16 @@ def _what(source: str, begin_line: int, region: str) -> str:
     except SyntaxError:
         tree = None
     if tree is not None:
-        inner = None
+        inner, owner = None, {}
         for node in ast.walk(tree):
+            if isinstance(node, ast.ClassDef):
+                owner.update({id(child): node.name for child in node.body})
             if isinstance(node, ast.FunctionDef | ast.AsyncFunctionDef) and node.lineno < begin_line <= node.end_lineno:
                 if inner is None or node.lineno > inner.lineno:
                     inner = node
         if inner is not None:
-            return f"write {inner.name}({ast.unparse(inner.args)})"
+            name = f"{owner[id(inner)]}.{inner.name}" if id(inner) in owner else inner.name
+            return f"write {name}({ast.unparse(inner.args)})"
     try:
         body = ast.parse(textwrap.dedent(region)).body
     except SyntaxError:
@@ -118,7 +121,9 @@ def blank_task_source(source: str, label: str) -> str:
             out.append(line)
             k += 1
             continue
-        end = next(j for j in range(k + 1, len(lines)) if student.END in lines[j])
+        end = next((j for j in range(k + 1, len(lines)) if student.END in lines[j]), None)
+        if end is None:
+            raise ValueError(f"{label}: a {student.BEGIN!r} without its {student.END!r} in:\n{source}")
         indent = line[: len(line) - len(line.lstrip())]
         what = _what(source, k + 1, "\n".join(lines[k + 1 : end]))
         out += [f"{indent}{student.STUB}", f'{indent}raise NotImplementedError("{label}: {what}")']
@@ -177,6 +182,9 @@ def chapters() -> list[Path]:
 def write_assignment(out: Path = OUT, paths: list[Path] | None = None) -> list[Path]:
     """Write the assignment edition of ``paths`` (default: every chapter) into ``out``; return the files written."""
     written = []
+    if paths is None:  # the whole edition: no notebook of an earlier build stays
+        for stale in (out / "notebooks").glob("*.ipynb"):
+            stale.unlink()
     for path in paths or chapters():
         target = out / "notebooks" / path.name
         target.parent.mkdir(parents=True, exist_ok=True)
