@@ -108,6 +108,21 @@ def teacher(stem: str) -> nbformat.NotebookNode:
     return nbformat.read(ROOT / "notebooks" / f"{stem}.ipynb", as_version=4)
 
 
+def test_nbgrader_accepts_the_metadata(edition):
+    """nbgrader's own validator (schema version 3) on the teacher's chapters and on the assignment edition."""
+    from nbgrader.nbgraderformat import MetadataValidator, ValidationError
+
+    validator = MetadataValidator()
+    for stem, nb in edition.items():
+        validator.validate_nb(teacher(stem))
+        validator.validate_nb(nb)
+    broken = new_notebook(
+        cells=[new_markdown_cell("Why?", metadata={"nbgrader": {**_task_meta("x")["nbgrader"], "grade": True}})]
+    )
+    with pytest.raises(ValidationError, match="points"):
+        validator.validate_nb(broken)  # a graded answer without points: the validator does check
+
+
 def test_one_notebook_per_chapter(edition, tmp_path):
     assert sorted(edition) == sorted(p.stem for p in (ROOT / "notebooks").glob("*.ipynb"))
     assignment.write_assignment(tmp_path)
