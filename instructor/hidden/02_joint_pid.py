@@ -49,9 +49,7 @@ ITEMS = [
         rtol=1e-9,
         forbidden=(
             "twolink.control.tuning_table",
-            "twolink.control.tuning_rule",
-            "twolink.gains.tuning_table",
-            "twolink.gains.tuning_rule",
+            "twolink.control._tuning_rule",
         ),
     ),
     Item(

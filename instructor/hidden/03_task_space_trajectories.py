@@ -11,7 +11,7 @@ import numpy as np
 from instructor.hidden.api import Item
 from instructor.hidden.arms import random_arm
 from twolink import RobotParams
-from twolink.control import REPORT_GAINS_WITH_G, JointPID
+from twolink.gains import REPORT_GAINS_WITH_G, JointPID
 from twolink.kinematics import fk, ik, jacobian
 from twolink.reference import JointReference
 from twolink.sim import JointLoop

@@ -3,7 +3,8 @@
 import numpy as np
 
 from instructor.hidden.api import Item
-from twolink.taskspace import REPORT_TASK_GAINS_MODEL_FREE, TaskPIGains, TaskSpacePI
+from twolink.gains import REPORT_TASK_GAINS_MODEL_FREE, TaskPIGains
+from twolink.taskspace import TaskSpacePI
 
 NOTEBOOK = "04_task_space_pi"
 FORBIDDEN = ("twolink.taskspace.TaskSpacePI", "twolink._core.task_pi", "twolink.taskspace.run_task_space")
