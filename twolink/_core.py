@@ -338,3 +338,41 @@ def task_to_joint_rows(J, v, mode, a, b, out):
     for i in range(J.shape[0]):
         r1, r2, lam, smin, det = task_to_joint(J[i, 0, 0], J[i, 0, 1], J[i, 1, 0], J[i, 1, 1], v[i, 0], v[i, 1], mode, a, b)
         out[i, 0], out[i, 1], out[i, 2], out[i, 3], out[i, 4] = r1, r2, lam, smin, det
+
+
+# ---------------------------------------------------------------------------------------------
+# The arm's clearance from a circle: the one copy of the formula (geometry, fail-safes, strategies, runner)
+# ---------------------------------------------------------------------------------------------
+
+
+@njit(cache=True, nogil=True)
+def segment_offset(ax, ay, bx, by, px, py):
+    """The point of the segment ``a``-``b`` nearest to ``p``: ``(s, dx, dy)``.
+
+    ``s`` in [0, 1] is where it lies along the segment (the projection of ``p``, clipped), and
+    ``(dx, dy) = p - (a + s (b - a))`` points from it to ``p`` (its length is the distance).
+    """
+    ux, uy = bx - ax, by - ay
+    n2 = ux * ux + uy * uy
+    s = ((px - ax) * ux + (py - ay) * uy) / (n2 if n2 > 0.0 else 1.0)
+    s = min(max(s, 0.0), 1.0)
+    return s, px - (ax + s * ux), py - (ay + s * uy)
+
+
+@njit(cache=True, nogil=True)
+def link_clearances(ex, ey, tx, ty, cx, cy, r):
+    """Clearance (m) of link 1 (base ``(0, 0)`` to elbow ``e``) and of link 2 (elbow to tip ``t``) from the circle ``(cx, cy, r)``.
+
+    Each is the distance from the centre to the link (a segment) minus ``r``: negative if they overlap.
+    """
+    _, dx, dy = segment_offset(0.0, 0.0, ex, ey, cx, cy)
+    c1 = math.hypot(dx, dy) - r
+    _, dx, dy = segment_offset(ex, ey, tx, ty, cx, cy)
+    return c1, math.hypot(dx, dy) - r
+
+
+@njit(cache=True, nogil=True)
+def link_clearance_rows(e, tip, cx, cy, r, out):
+    """:func:`link_clearances` for every row: elbows ``e`` and tips ``tip`` (n, 2); ``out`` (n, 2) gets link 1's and link 2's."""
+    for i in range(e.shape[0]):
+        out[i, 0], out[i, 1] = link_clearances(e[i, 0], e[i, 1], tip[i, 0], tip[i, 1], cx, cy, r)

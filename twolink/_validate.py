@@ -50,13 +50,17 @@ def positive_time(value, name: str) -> None:
         raise ParameterError(f"{name} must be a finite time > 0 s, got {value!r}")
 
 
-def conform(obj, role: str, required: tuple[str, ...], optional: tuple[str, ...] = ()) -> frozenset[str]:
+def conform(
+    obj, role: str, required: tuple[str, ...], optional: tuple[str, ...] = (), attributes: tuple[str, ...] = ()
+) -> frozenset[str]:
     """Check ``obj`` once, up front, against an extension point's declared members.
 
     Every name in ``required`` must be a callable member of ``obj``. A public member whose name is
     close to a declared one but not equal (``joint_barier`` for ``joint_barrier``) is refused, so
-    that a misspelt optional member is never silently ignored. Returns the optional members
-    ``obj`` has: the caller decides once which to call, and never probes the object again.
+    that a misspelt optional member is never silently ignored. ``attributes`` are declared data
+    members (any value, e.g. a name or a rate), checked for misspellings like the methods.
+    Returns the optional members and attributes ``obj`` has: the caller decides once which to
+    use, and never probes the object again.
 
     Examples
     --------
@@ -69,7 +73,8 @@ def conform(obj, role: str, required: tuple[str, ...], optional: tuple[str, ...]
     twolink.errors.ContractError: strategy Strategy has a member 'joint_barier': did you mean 'joint_barrier'? \
 (declared members: command, reset, joint_barrier)
     """
-    declared = tuple(required) + tuple(optional)
+    methods = tuple(required) + tuple(optional)
+    declared = methods + tuple(attributes)
     what = f"{role} {type(obj).__name__}"
     listing = f"(declared members: {', '.join(declared)})"
     members = {name for name in dir(obj) if not name.startswith("_")}
@@ -77,10 +82,10 @@ def conform(obj, role: str, required: tuple[str, ...], optional: tuple[str, ...]
         close = difflib.get_close_matches(name, [d for d in declared if d not in members], n=1, cutoff=0.8)
         if close:
             raise ContractError(f"{what} has a member {name!r}: did you mean {close[0]!r}? {listing}")
-    for name in declared:
+    for name in methods:
         if name in members and not callable(getattr(obj, name)):
             raise ContractError(f"{what}: member {name!r} must be a method, got {type(getattr(obj, name)).__name__} {listing}")
     missing = [name for name in required if name not in members]
     if missing:
         raise ContractError(f"{what} lacks the required member(s) {', '.join(map(repr, missing))} {listing}")
-    return frozenset(name for name in optional if name in members)
+    return frozenset(name for name in (*optional, *attributes) if name in members)

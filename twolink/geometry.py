@@ -23,6 +23,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from . import _core
 from ._validate import finite_array, params_or_default
 from .errors import ParameterError, ShapeError, TwolinkError
 from .kinematics import joint_positions
@@ -502,7 +503,9 @@ def segment_distance(points, a, b) -> np.ndarray:
 def arm_clearance(q, circle: Circle, p: RobotParams | None = None, *, per_link: bool = False) -> np.ndarray:
     """Smallest distance (m) from the circle to either link (as segments), negative if they overlap.
 
-    The end-effector is the end of link 2, so it is included.
+    The end-effector is the end of link 2, so it is included. The arithmetic is
+    :func:`twolink._core.link_clearances`, the one copy of this formula: the fail-safes, the
+    reactive strategy and the avoidance runner call it too.
 
     Parameters
     ----------
@@ -521,10 +524,10 @@ def arm_clearance(q, circle: Circle, p: RobotParams | None = None, *, per_link: 
     array([ 0.3, -0.2])
     """
     pts = joint_positions(q, params_or_default(p))
-    O = circle.center  # noqa: E741
-    d1 = segment_distance(O, pts[..., 0, :], pts[..., 1, :])
-    d2 = segment_distance(O, pts[..., 1, :], pts[..., 2, :])
-    both = np.stack([d1, d2], axis=-1) - circle.r
+    rows = pts.reshape(-1, 3, 2)
+    both = np.empty((rows.shape[0], 2))
+    _core.link_clearance_rows(rows[:, 1], rows[:, 2], float(circle.x), float(circle.y), float(circle.r), both)
+    both = both.reshape(pts.shape[:-2] + (2,))
     return both if per_link else both.min(axis=-1)
 
 

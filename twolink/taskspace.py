@@ -131,6 +131,9 @@ class TaskSpacePI:
     calls: add :math:`e\,T` to the integral first, then
     :math:`v = \dot p_{ref} + K_P e + K_I \sum e\,T`. :func:`run_task_space` runs this object.
     Its property :attr:`integral` is the running sum (m s); it starts at zero and may be set.
+    :meth:`step` is :meth:`peek` then :meth:`commit`: a loop that must see the command before it
+    knows whether it keeps it (the avoidance runner, when a strategy answers with a new
+    reference) peeks, and commits the integral of the command it applies.
 
     Parameters
     ----------
@@ -146,6 +149,10 @@ class TaskSpacePI:
     array([0.1, 0. ])
     >>> pi.integral.round(6)
     array([0.001, 0.   ])
+    >>> pi.peek(0.1, 0.0, 0.0, 0.0), pi.integral.round(6)  # the command, the integral not yet committed
+    ((0.1, 0.0), array([0.001, 0.   ]))
+    >>> pi.commit(); pi.integral.round(6)
+    array([0.002, 0.   ])
     """
 
     def __init__(self, gains: TaskPIGains, period: float = 1e-2):
@@ -155,6 +162,7 @@ class TaskSpacePI:
         self.gains, self.period = gains, float(period)
         self._k = (*gains.Kp, *gains.Ki, self.period)
         self._ix = self._iy = 0.0
+        self._next = (0.0, 0.0)  # the integral of the last peek, for commit
 
     @property
     def integral(self) -> np.ndarray:
@@ -182,6 +190,25 @@ class TaskSpacePI:
         kpx, kpy, kix, kiy, period = self._k
         vx, vy, self._ix, self._iy = _core.task_pi(ex, ey, self._ix, self._iy, vx_ref, vy_ref, kpx, kpy, kix, kiy, period)
         return vx, vy
+
+    def peek(self, ex: float, ey: float, vx_ref: float, vy_ref: float) -> tuple[float, float]:
+        """:meth:`step`'s command ``(vx, vy)`` (m/s), leaving :attr:`integral` as it is until :meth:`commit`.
+
+        Parameters
+        ----------
+        ex, ey : float
+            Task error :math:`p_{ref} - p` at this robot instant (m).
+        vx_ref, vy_ref : float
+            Reference velocity (m/s), the feed-forward term.
+        """
+        kpx, kpy, kix, kiy, period = self._k
+        vx, vy, ix, iy = _core.task_pi(ex, ey, self._ix, self._iy, vx_ref, vy_ref, kpx, kpy, kix, kiy, period)
+        self._next = (ix, iy)
+        return vx, vy
+
+    def commit(self) -> None:
+        """Keep the integral of the last :meth:`peek` (the command that is applied)."""
+        self._ix, self._iy = self._next
 
     def command(self, p, p_ref, v_ref) -> np.ndarray:
         """Commanded task velocity (m/s) for one robot instant; adds ``e T`` to :attr:`integral` first.

@@ -1,14 +1,19 @@
 """Task 5: avoiding an unknown circular obstacle (Chapter 5), as a small package.
 
-* :mod:`~twolink.avoidance.sensor`: the course's sensor and the map of eq. 33;
-* :mod:`~twolink.avoidance.estimate`: the obstacle estimate (fits accepted on enough arc);
-* :mod:`~twolink.avoidance.failsafe`: the fail-safe layer around every strategy;
-* :mod:`~twolink.avoidance.protocol`: what a strategy sees (``obs``) and may answer;
-* :mod:`~twolink.avoidance.replan` and :mod:`~twolink.avoidance.reactive`: the two built-in strategies;
-* :mod:`~twolink.avoidance.runner`: one run, with the options grouped in a :class:`Protocol`;
-* :mod:`~twolink.avoidance.scenarios`: the cases and the seeded obstacle generator;
-* :mod:`~twolink.avoidance.evaluation`: the seeded Monte Carlo and its summary;
-* :mod:`~twolink.avoidance.plots`: the chapter's figures.
+Its modules, in the order they import each other (each imports only modules above it; read
+them top-down):
+
+1. :mod:`~twolink.avoidance.sensor`: the course's sensor and the map of eq. 33;
+2. :mod:`~twolink.avoidance.estimate`: the obstacle estimate (fits accepted on enough arc);
+3. :mod:`~twolink.avoidance.strategy`: the strategy's contract, :class:`Strategy`: what it sees
+   (:class:`Observation`) and may answer (:class:`Stop`, :class:`NewReference`);
+4. :mod:`~twolink.avoidance.failsafe`: the fail-safe layer around every strategy;
+5. :mod:`~twolink.avoidance.replan` and :mod:`~twolink.avoidance.reactive`: the two built-in strategies;
+6. :mod:`~twolink.avoidance.runner`: one run, with its options grouped in :class:`Rules`
+   (:data:`BOOK_RULES`, :data:`REPORT_RULES`);
+7. :mod:`~twolink.avoidance.scenarios`: the cases and the seeded obstacle generator;
+8. :mod:`~twolink.avoidance.evaluation`: the seeded Monte Carlo and its summary;
+9. :mod:`~twolink.avoidance.plots`: the chapter's figures.
 
 Examples
 --------
@@ -17,17 +22,18 @@ Examples
 'reached'
 """
 
+from ..errors import ContractError, StrategyError
 from ..geometry import Circle
 from .estimate import Estimate, EstimateOptions, Estimator
 from .evaluation import FALSE_STOP_CLEARANCE, evaluate, summarize, within_runs
 from .failsafe import FailsafeLayer, FailsafeOptions
 from .plots import draw_dead_zone, draw_obstacle, plot_avoidance
-from .protocol import NewReference, Nominal, Observation, Setup, Stop, StrategyError
 from .reactive import Reactive, ReactiveOptions
 from .replan import Detour, Replan, ReplanOptions, plan_detour
-from .runner import BOOK_PROTOCOL, OUTCOMES, REPORT_PROTOCOL, AvoidanceResult, ControlOptions, Protocol, run_avoidance
+from .runner import BOOK_RULES, OUTCOMES, REPORT_RULES, AvoidanceResult, ControlOptions, Rules, run_avoidance
 from .scenarios import CASES, classify, nominal_clearance, random_obstacle
 from .sensor import NO_READING, ObstacleMap, Sensor
+from .strategy import NewReference, Nominal, Observation, Setup, Stop, Strategy
 
 __all__ = [
     "Circle",
@@ -39,22 +45,24 @@ __all__ = [
     "Estimator",
     "FailsafeOptions",
     "FailsafeLayer",
+    "Strategy",
     "Observation",
     "Setup",
     "Stop",
     "NewReference",
     "Nominal",
     "StrategyError",
+    "ContractError",
     "Replan",
     "ReplanOptions",
     "Detour",
     "plan_detour",
     "Reactive",
     "ReactiveOptions",
-    "Protocol",
+    "Rules",
     "ControlOptions",
-    "BOOK_PROTOCOL",
-    "REPORT_PROTOCOL",
+    "BOOK_RULES",
+    "REPORT_RULES",
     "OUTCOMES",
     "AvoidanceResult",
     "run_avoidance",

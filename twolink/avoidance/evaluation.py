@@ -26,8 +26,7 @@ from .._validate import params_or_default
 from ..control import design_gains
 from ..errors import ParameterError
 from ..trajectory import TRAJECTORY_A
-from .protocol import as_strategy
-from .runner import BOOK_PROTOCOL, OUTCOMES, Protocol, run_avoidance
+from .runner import BOOK_RULES, OUTCOMES, Rules, run_avoidance
 from .scenarios import CASES, nominal_clearance, random_obstacle
 
 __all__ = ["evaluate", "summarize", "within_runs", "FALSE_STOP_CLEARANCE"]
@@ -37,12 +36,12 @@ FALSE_STOP_CLEARANCE = 0.05
 
 
 def _one(args):
-    seed, strategies, noise, p, path, protocol = args
+    seed, strategies, noise, p, path, rules = args
     circle, case = random_obstacle(seed, p, path=path)
     far = nominal_clearance(circle, p, path)
     rows = []
     for strategy in strategies:
-        r = run_avoidance(circle, p, strategy=strategy, seed=seed, path=path, noise=noise, protocol=protocol)
+        r = run_avoidance(circle, p, strategy=strategy, seed=seed, path=path, noise=noise, rules=rules)
         rows.append(
             {
                 "seed": seed,
@@ -62,11 +61,11 @@ def _one(args):
     return rows
 
 
-def _with_joint_gains(protocol, p):
-    """``protocol`` with the arm's designed joint gains filled in if it leaves them to the runner (the same gains)."""
-    if isinstance(protocol, Protocol) and protocol.control.joint_gains is None:
-        return replace(protocol, control=replace(protocol.control, joint_gains=design_gains(p)))
-    return protocol
+def _with_joint_gains(rules, p):
+    """``rules`` with the arm's designed joint gains filled in if they leave them to the runner (the same gains)."""
+    if isinstance(rules, Rules) and rules.control.joint_gains is None:
+        return replace(rules, control=replace(rules.control, joint_gains=design_gains(p)))
+    return rules
 
 
 def _strategy_key(s) -> str | None:
@@ -122,7 +121,7 @@ def evaluate(
     noise: float = 0.001,
     params=None,
     path=TRAJECTORY_A,
-    protocol=BOOK_PROTOCOL,
+    rules=BOOK_RULES,
     workers: int = 2,
     cache=None,
 ) -> list[dict]:
@@ -140,13 +139,13 @@ def evaluate(
         Sensor noise (m).
     params : RobotParams, optional
     path : callable with t_end
-    protocol : Protocol
+    rules : Rules
     workers : int
         Worker processes (1, or strategies that cannot be pickled: run here).
     cache : None, True or path, optional
         A folder to keep the rows in (``True``: ``$XDG_CACHE_HOME/twolink``, else
         ``~/.cache/twolink``); only when every strategy is given by name or is an object of a
-        twolink class (such as :class:`~twolink.avoidance.protocol.Nominal`). The key hashes the
+        twolink class (such as :class:`~twolink.avoidance.strategy.Nominal`). The key hashes the
         arguments, the parameters and every source file of twolink, so editing any module
         recomputes.
 
@@ -171,17 +170,19 @@ def evaluate(
     _check_count(n)
     p = params_or_default(params)
     strategies = tuple(strategies)
+    if not isinstance(rules, Rules):
+        raise ParameterError(f"rules must be a Rules (e.g. BOOK_RULES), got {type(rules).__name__}")
     for s in strategies:
-        as_strategy(s, protocol)  # a clear error now rather than in a worker
+        rules.strategy(s)  # a clear error now rather than in a worker
     keys = [_strategy_key(s) for s in strategies]
     path_file = None
     if cache not in (None, False) and None not in keys:
-        path_file = _cache_file(cache, (n, keys, seed0, noise, p, pickle.dumps(path), repr(protocol)))
+        path_file = _cache_file(cache, (n, keys, seed0, noise, p, pickle.dumps(path), repr(rules)))
         rows = _read(path_file)
         if rows is not None:
             return rows
-    protocol = _with_joint_gains(protocol, p)  # designed here once, not once per worker process
-    jobs = [(seed0 + i, strategies, noise, p, path, protocol) for i in range(n)]
+    rules = _with_joint_gains(rules, p)  # designed here once, not once per worker process
+    jobs = [(seed0 + i, strategies, noise, p, path, rules) for i in range(n)]
     try:
         pickle.dumps(jobs[:1])
     except (pickle.PicklingError, AttributeError, TypeError):

@@ -13,7 +13,7 @@ A stop holds the arm where it is (zero velocity reference; the joint PID holds i
 
 After the strategy has answered, :meth:`FailsafeLayer.limit` bounds the task velocity the arm is
 commanded: a command faster than ``max_speed`` is scaled down to that speed (same direction), so
-no answer of a strategy (nor a far-away :class:`~twolink.avoidance.protocol.NewReference`) can
+no answer of a strategy (nor a far-away :class:`~twolink.avoidance.strategy.NewReference`) can
 make the joint loop diverge; the result counts those periods (``clamped``).
 """
 
@@ -22,14 +22,10 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
-import numpy as np
-
+from .. import _core
 from ..errors import ParameterError
-from ..geometry import Circle
-from ..kinematics import joint_positions
-from ..params import RobotParams
 
-__all__ = ["FailsafeOptions", "FailsafeLayer", "arm_clearance_at", "arm_clearances"]
+__all__ = ["FailsafeOptions", "FailsafeLayer"]
 
 
 @dataclass(frozen=True)
@@ -77,65 +73,6 @@ class FailsafeOptions:
             raise ParameterError(f"FailsafeOptions.max_speed must be a finite speed > 0 (m/s), got {v!r}")
 
 
-def _seg_dist(px, py, ax, ay, bx, by) -> float:
-    ux, uy = bx - ax, by - ay
-    t = ((px - ax) * ux + (py - ay) * uy) / (ux * ux + uy * uy)
-    t = 0.0 if t < 0.0 else 1.0 if t > 1.0 else t
-    return math.hypot(px - ax - t * ux, py - ay - t * uy)
-
-
-def arm_clearance_at(elbow, tip, circle: Circle) -> float:
-    """Clearance (m) of both links (base-elbow, elbow-tip) to ``circle``, on plain floats.
-
-    The scalar form of :func:`twolink.geometry.arm_clearance` for one pose, for per-period loops.
-
-    Parameters
-    ----------
-    elbow, tip : pair of float
-        Elbow and end-effector positions (m).
-    circle : Circle
-
-    Examples
-    --------
-    >>> round(arm_clearance_at((1.0, 0.0), (1.6, 0.0), Circle(1.3, 0.3, 0.1)), 12)
-    0.2
-    """
-    (ex, ey), (x, y), cx, cy = elbow, tip, circle.x, circle.y
-    return min(_seg_dist(cx, cy, 0.0, 0.0, ex, ey), _seg_dist(cx, cy, ex, ey, x, y)) - circle.r
-
-
-def arm_clearances(q, circle: Circle, p: RobotParams) -> np.ndarray:
-    """:func:`twolink.geometry.arm_clearance` (the smallest over both links) of many poses, in fewer array passes.
-
-    The same arithmetic element by element, so the same numbers; for the planner's and the
-    runner's checks of whole paths.
-
-    Parameters
-    ----------
-    q : array_like, shape (..., 2)
-    circle : Circle
-    p : RobotParams
-
-    Examples
-    --------
-    >>> from twolink.geometry import arm_clearance
-    >>> q, c = np.array([[0.0, 0.0], [0.3, 1.2]]), Circle(1.0, 0.5, 0.2)
-    >>> bool(np.array_equal(arm_clearances(q, c, RobotParams()), arm_clearance(q, c, RobotParams())))
-    True
-    """
-    pts = joint_positions(q, p)
-    ex, ey, tx, ty = pts[..., 1, 0], pts[..., 1, 1], pts[..., 2, 0], pts[..., 2, 1]
-    cx, cy = circle.x, circle.y
-    n2 = ex * ex + ey * ey  # link 1, from the base (0, 0) to the elbow
-    s = np.minimum(np.maximum((cx * ex + cy * ey) / np.where(n2 > 0, n2, 1.0), 0.0), 1.0)  # np.clip, without its wrapper
-    d1 = np.hypot(cx - s * ex, cy - s * ey)
-    ux, uy = tx - ex, ty - ey  # link 2
-    n2 = ux * ux + uy * uy
-    s = np.minimum(np.maximum(((cx - ex) * ux + (cy - ey) * uy) / np.where(n2 > 0, n2, 1.0), 0.0), 1.0)
-    d2 = np.hypot(cx - (ex + s * ux), cy - (ey + s * uy))
-    return np.minimum(d1 - circle.r, d2 - circle.r)
-
-
 class FailsafeLayer:
     """The fail-safe layer of one run: :meth:`check` every robot period, before the strategy is asked.
 
@@ -170,16 +107,16 @@ class FailsafeLayer:
         """
         o = self.options
         brake = o.brake_time * obs.speed
-        prev, self._prev = self._prev, (obs.elbow, (obs.x, obs.y))
+        prev, self._prev = self._prev, (*obs.elbow, obs.x, obs.y)
         if obs.d is not None and obs.d < o.d_stop + brake:
             return f"d < {o.d_stop * 1000:g} mm" + (" + braking distance" if o.brake_time > 0 else "")
         est = None if obs.estimate is None else obs.estimate.circle
         if not o.links or est is None:
             return None
-        clr = arm_clearance_at(obs.elbow, (obs.x, obs.y), est)
+        clr = min(_core.link_clearances(*obs.elbow, obs.x, obs.y, est.x, est.y, est.r))
         if clr >= o.link_margin + brake:
             return None
-        closing = prev is not None and clr < arm_clearance_at(*prev, est) - 1e-9
+        closing = prev is not None and clr < min(_core.link_clearances(*prev, est.x, est.y, est.r)) - 1e-9
         return "link clearance" if closing else None
 
     def limit(self, vx: float, vy: float) -> tuple[float, float, bool]:

@@ -8,6 +8,7 @@ from .._validate import params_or_default
 from ..geometry import Circle, arm_clearance, dead_zone_radius, tangent_angles, via_point
 from ..params import RobotParams
 from ..trajectory import TRAJECTORY_A
+from .scenarios import CASES, nominal_poses
 
 __all__ = [
     "draw_obstacle",
@@ -215,7 +216,6 @@ def plot_cases(examples: dict, params: RobotParams | None = None, *, path=TRAJEC
     import matplotlib.pyplot as plt
 
     from ..plotting import COLORS, draw_arm, draw_workspace
-    from .scenarios import nominal_poses
 
     p = params_or_default(params)
     qn = nominal_poses(p, path)
@@ -388,8 +388,6 @@ def plot_outcomes(table: dict, rows: list[dict]):
     3
     """
     import matplotlib.pyplot as plt
-
-    from .scenarios import CASES
 
     fig, axes = plt.subplots(1, 3, figsize=(12, 3.4))
     names = list(dict.fromkeys(r["strategy"] for r in rows))

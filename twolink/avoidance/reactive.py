@@ -20,9 +20,9 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
+from .. import _core
 from ..errors import ParameterError
 from ..geometry import Circle
-from .failsafe import arm_clearance_at
 
 __all__ = ["ReactiveOptions", "Reactive", "project_onto_constraints", "link_barriers"]
 
@@ -146,9 +146,7 @@ def link_barriers(obs, circle: Circle, gamma: float, keep: float, active: float 
     for link in (0, 1):
         (ax, ay), (bx, by) = pts[link], pts[link + 1]
         ux, uy = bx - ax, by - ay
-        s = ((circle.x - ax) * ux + (circle.y - ay) * uy) / (ux * ux + uy * uy)
-        s = 0.0 if s < 0.0 else 1.0 if s > 1.0 else s
-        dx, dy = circle.x - ax - s * ux, circle.y - ay - s * uy
+        s, dx, dy = _core.segment_offset(ax, ay, bx, by, circle.x, circle.y)
         dist = math.hypot(dx, dy)
         h = dist - circle.r - keep
         if h > active or dist == 0.0:
@@ -227,7 +225,11 @@ class Reactive:
                     self.side, self.stuck = -self.side, 0
             rows.append((nx, ny, bound))
         est = None if obs.estimate is None else obs.estimate.circle
-        if o.link_barriers and est is not None and arm_clearance_at(obs.elbow, (obs.x, obs.y), est) < o.keep + 0.15:
+        if (
+            o.link_barriers
+            and est is not None
+            and min(_core.link_clearances(*obs.elbow, obs.x, obs.y, est.x, est.y, est.r)) < o.keep + 0.15
+        ):
             rows += link_barriers(obs, est, o.gamma, o.link_keep)
         vx, vy = project_onto_constraints((vx, vy), rows)
         sp = math.hypot(vx, vy)

@@ -24,12 +24,11 @@ import numpy as np
 
 from .._validate import params_or_default
 from ..errors import ParameterError, TwolinkError, UnreachableError
-from ..geometry import Circle, via_point
+from ..geometry import Circle, arm_clearance, via_point
 from ..kinematics import ik
 from ..params import RobotParams
 from ..trajectory import CubicTrajectory
-from .failsafe import arm_clearances
-from .protocol import NewReference, Stop
+from .strategy import NewReference, Stop
 
 __all__ = ["ReplanOptions", "Detour", "plan_detour", "has_detour", "path_poses", "Replan"]
 
@@ -259,7 +258,7 @@ def _passing(t0, p0, v0, circle: Circle, goal, t_goal: float, p: RobotParams, o:
                 continue
             traj = _candidate(t0, p0, v0, D, goal, t_goal)
             q = path_poses(traj.evaluate(np.linspace(t0, t_goal, samples))[0], p, o.joint_margin)
-            clr = float(arm_clearances(q, circle, p).min()) if q is not None else -np.inf
+            clr = float(arm_clearance(q, circle, p).min()) if q is not None else -np.inf
             if not o.check_plan:
                 yield side, o.margin * k, D, traj, clr
                 return
@@ -338,7 +337,7 @@ class Replan:
         in_dead_zone = o.dead_zone_fit and math.hypot(fc.x, fc.y) - fc.r < s.dead_zone
         levels = list(dict.fromkeys((unsure, unsure / 2, 0.0)))
         circles = [fc.inflated(u) if u > 0 else fc for u in levels]
-        clear = [q_rest is not None and float(arm_clearances(q_rest, c, s.params).min()) >= o.plan_clearance for c in circles]
+        clear = [q_rest is not None and float(arm_clearance(q_rest, c, s.params).min()) >= o.plan_clearance for c in circles]
         if clear[0]:
             return "clear", obs.v_nominal
         for c in [] if in_dead_zone else circles:  # plan around the widest circle that allows a detour

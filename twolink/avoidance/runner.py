@@ -4,8 +4,8 @@ Every robot period (10 ms) :func:`run_avoidance` senses, maps and estimates, ask
 then the strategy, bounds the commanded speed, and turns the answer into the joint velocity
 reference of the joint PID (eq. 29's command, damped least squares). An exception raised by the
 strategy comes back as a :class:`~twolink.errors.StrategyError` that names the strategy, the time
-and the observation. The options are grouped per concern in a
-:class:`Protocol`; :data:`BOOK_PROTOCOL` is the book's, :data:`REPORT_PROTOCOL` the report's.
+and the observation. The options of a run are grouped per concern in its :class:`Rules`:
+:data:`BOOK_RULES` are the book's, :data:`REPORT_RULES` the report's.
 """
 
 from __future__ import annotations
@@ -21,23 +21,23 @@ from .._validate import params_or_default
 from ..control import REPORT_GAINS_WITH_G, JointPID, PIDGains, design_gains
 from ..conversion import DampingRule, damping_mode
 from ..errors import ParameterError, SimulationDiverged, StrategyError, TwolinkError
-from ..geometry import Circle, CircleFit, dead_zone_radius
+from ..geometry import Circle, CircleFit, arm_clearance, dead_zone_radius
 from ..params import RobotParams
 from ..sim import JointLoop, SimResult, sample_reference
-from ..taskspace import REPORT_TASK_GAINS_WITH_G, TaskPIGains, start_configuration
+from ..taskspace import REPORT_TASK_GAINS_WITH_G, TaskPIGains, TaskSpacePI, start_configuration
 from ..trajectory import TRAJECTORY_A, CubicTrajectory
 from .estimate import EstimateOptions, Estimator
-from .failsafe import FailsafeLayer, FailsafeOptions, arm_clearances
-from .protocol import NewReference, Observation, Setup, Stop, as_strategy, strategy_name, velocity_of
-from .reactive import ReactiveOptions
-from .replan import ReplanOptions
+from .failsafe import FailsafeLayer, FailsafeOptions
+from .reactive import Reactive, ReactiveOptions
+from .replan import Replan, ReplanOptions
 from .sensor import NO_READING, ObstacleMap, Sensor
+from .strategy import NewReference, Observation, Setup, Stop, declared_members
 
 __all__ = [
     "ControlOptions",
-    "Protocol",
-    "BOOK_PROTOCOL",
-    "REPORT_PROTOCOL",
+    "Rules",
+    "BOOK_RULES",
+    "REPORT_RULES",
     "OUTCOMES",
     "AvoidanceResult",
     "run_avoidance",
@@ -62,11 +62,20 @@ class ControlOptions:
         How long the run goes on after the path's end (s).
     goal_tol : float
         "Reached" means within this distance (m) of the goal at the end.
+    hold : float
+        Robot period (s): the strategy is asked, and the joint velocity reference refreshed,
+        every ``hold``; the course's 10 ms. The run's length is rounded to whole periods.
+    barrier_margin : float
+        Distance (rad) inside each joint limit where a strategy's joint barrier (its
+        ``joint_barrier`` rate) stops the joint: it approaches ``limit - barrier_margin`` no
+        faster than the rate times the distance left.
 
     Examples
     --------
     >>> ControlOptions().settle, ControlOptions(joint_gains=REPORT_GAINS_WITH_G).joint_gains.Kp
     (1.0, (200.0, 37.5))
+    >>> ControlOptions().hold, ControlOptions().barrier_margin
+    (0.01, 0.01)
     """
 
     joint_gains: PIDGains | None = None
@@ -74,6 +83,8 @@ class ControlOptions:
     damping: float | DampingRule = 1e-2
     settle: float = 1.0
     goal_tol: float = 0.01
+    hold: float = 0.01
+    barrier_margin: float = 0.01
 
     def __post_init__(self) -> None:
         if self.joint_gains is not None and not isinstance(self.joint_gains, PIDGains):
@@ -85,15 +96,17 @@ class ControlOptions:
             isinstance(d, (int, float)) and not isinstance(d, bool) and math.isfinite(d) and d > 0
         ):
             raise ParameterError(f"damping must be a DampingRule or a finite lambda > 0 (m), got {d!r}")
-        for name in ("settle", "goal_tol"):
+        for name in ("settle", "goal_tol", "barrier_margin"):
             v = getattr(self, name)
             if not (isinstance(v, (int, float)) and math.isfinite(v) and v >= 0):
                 raise ParameterError(f"ControlOptions.{name} must be a finite number >= 0, got {v!r}")
+        if not (isinstance(self.hold, (int, float)) and math.isfinite(self.hold) and self.hold > 0):
+            raise ParameterError(f"ControlOptions.hold must be a finite period > 0 s, got {self.hold!r}")
 
 
 @dataclass(frozen=True)
-class Protocol:
-    """All options of a run, one frozen dataclass per concern.
+class Rules:
+    """The rules of a run (how it senses, stops, plans and is controlled), one frozen dataclass per concern.
 
     Parameters
     ----------
@@ -107,7 +120,7 @@ class Protocol:
 
     Examples
     --------
-    >>> REPORT_PROTOCOL.estimate.fit_method, BOOK_PROTOCOL.estimate.fit_method
+    >>> REPORT_RULES.estimate.fit_method, BOOK_RULES.estimate.fit_method
     ('kasa', 'geometric')
     """
 
@@ -117,16 +130,46 @@ class Protocol:
     reactive: ReactiveOptions = ReactiveOptions()
     control: ControlOptions = ControlOptions()
 
+    def strategy(self, strategy):
+        """The strategy object of a run: ``"replan"`` or ``"reactive"`` built with these rules' options, or your object.
 
-#: The book's protocol: every check on, the designed joint gains, 1 s to settle after the path.
-BOOK_PROTOCOL = Protocol()
+        Your object is checked against :class:`~twolink.avoidance.strategy.Strategy` once, here.
 
-#: The report's protocol, as the book reads the report: Kåsa fit of the first 50 points with no
+        Parameters
+        ----------
+        strategy : str or object
+
+        Examples
+        --------
+        >>> type(BOOK_RULES.strategy("reactive")).__name__
+        'Reactive'
+        >>> BOOK_RULES.strategy(42)
+        Traceback (most recent call last):
+        ...
+        twolink.errors.ContractError: strategy int lacks the required member(s) 'command' \
+(declared members: command, reset, name, joint_barrier, case)
+        """
+        if isinstance(strategy, str):
+            if strategy == "replan":
+                return Replan(self.replan)
+            if strategy == "reactive":
+                return Reactive(self.reactive)
+            raise StrategyError(
+                f"strategy must be 'replan', 'reactive' or an object with a method command(obs); got {strategy!r}"
+            )
+        declared_members(strategy)
+        return strategy
+
+
+#: The book's rules: every check on, the designed joint gains, 1 s to settle after the path.
+BOOK_RULES = Rules()
+
+#: The report's rules, as the book reads the report: Kåsa fit of the first 50 points with no
 #: check of the arc or of the fit, one decision, the secant via point with the 0.025 m margin and
 #: the shift rule, no check of the new path, the dead-zone rule on every mapped point, only the
 #: end-effector's bare 5 mm fail-safe, the report's joint gains, and the run ends with the path (5 s).
 #: (The book's speed bound, ``FailsafeOptions.max_speed``, stays: none of the report's runs reaches it.)
-REPORT_PROTOCOL = Protocol(
+REPORT_RULES = Rules(
     estimate=EstimateOptions(fit_method="kasa", min_points=50, min_arc=0.0, sigma_max=math.inf, consistency=False, refit=False),
     failsafe=FailsafeOptions(brake_time=0.0, links=False),
     replan=ReplanOptions(
@@ -159,10 +202,10 @@ class AvoidanceResult:
     t_stop, t_fit : float or None
         When the arm was stopped; when the (last) fit was accepted.
     case : str or None
-        The strategy's last decision, if it has a ``case`` attribute (``"replan"``).
+        The strategy's last decision, if it declares ``case`` (``"replan"``).
     fit : CircleFit or None
     detour : object or None
-        What the last :class:`~twolink.avoidance.protocol.NewReference` carried.
+        What the last :class:`~twolink.avoidance.strategy.NewReference` carried.
     decisions : int
         Fits accepted.
     mapped : (m, 2) the mapped obstacle points (eq. 33)
@@ -170,7 +213,7 @@ class AvoidanceResult:
     strategy : str
     sim : SimResult at 1 ms
     clamped : int
-        Robot periods in which the command was faster than ``protocol.failsafe.max_speed`` and was
+        Robot periods in which the command was faster than ``rules.failsafe.max_speed`` and was
         scaled down to it (0 for every run of the built-in strategies).
 
     Examples
@@ -207,119 +250,167 @@ class AvoidanceResult:
     clamped: int = 0
 
 
-class _Episode:
-    """The state of one run: the joint loop, the reference, the map, the estimate and the PI's integral."""
+class _Reference:
+    """The reference being followed, sampled on the robot clock ``k hold``; its rows from period ``start`` on as plain floats.
 
-    def __init__(self, p: RobotParams, path, protocol: Protocol, sensor: Sensor, strategy):
-        c = protocol.control
-        t_path = getattr(path, "t_end", None)
-        if not (isinstance(t_path, (int, float)) and math.isfinite(t_path) and t_path > 0):
-            raise ParameterError(f"path must be a reference with a finite t_end > 0 (e.g. a CubicTrajectory), got {path!r:.80}")
-        self.p, self.c, self.sensor, self.name = p, c, sensor, strategy_name(strategy)
-        self.failsafe, self.clamped = FailsafeLayer(protocol.failsafe), 0
-        gains = c.joint_gains if c.joint_gains is not None else design_gains(p)
-        t_end = round((t_path + c.settle) / 0.01) * 0.01
-        q0, sample = _sampled(path, p)
-        self.loop = JointLoop(JointPID(gains, gravity_compensation=True), q0, t_end=t_end, params=p, joint_limits=True)
-        n, h = self.loop.n_periods, self.loop.hold
-        self.tk = np.arange(n + 1) * h
-        self.ref_pos, self.ref_vel, goal = sample(n, h)
-        self.setup = Setup(p, path, goal, float(t_path), h, dead_zone_radius(p))
-        self.reference, self.k, self.n, self.row0 = path, 0, n, 0
-        self.mode, self.da, self.db = damping_mode(c.damping)
-        self.ix = self.iy = 0.0
-        self.map, self.estimator = ObstacleMap(sensor.range), Estimator(protocol.estimate, sensor.noise)
-        self.ds, self.ths = np.full(n + 1, NO_READING), np.full(n + 1, NO_READING)
-        self.stop_reason = self.t_stop = self.detour = None
-        self.diverged = self.finished = False
-        gamma = getattr(strategy, "joint_barrier", None)
-        if gamma is not None and (isinstance(gamma, bool) or not (isinstance(gamma, numbers.Real) and 0 < gamma < math.inf)):
-            raise StrategyError(
-                f"strategy {self.name!r}: joint_barrier must be None or a finite rate > 0 (1/s), got {gamma!r}", self.name
-            )
-        lim = p.limits.tolist()
-        self.barrier = (
-            None if gamma is None else (float(gamma), lim[0][0] + 0.01, lim[1][0] + 0.01, lim[0][1] - 0.01, lim[1][1] - 0.01)
-        )
-        # per-period constants and the reference as plain floats: numpy scalars cost more than they compute here
-        g = c.task_gains
-        self.consts = (p.L1, p.L2, h, g.Kp[0], g.Kp[1], g.Ki[0], g.Ki[1])
-        self.goal_xy, self.t_arrive = (float(goal[0]), float(goal[1])), float(t_path) - 1e-9
-        self.ref_rows = self._rows(0)
-        self.pi = (0.0, 0.0, 0.0, 0.0)  # this period's eq. 29 command (vx, vy, ix, iy), set by observe
+    ``pos``, ``vel`` (n+1, 2) keep the whole run's reference (the path, then each new reference
+    from the period it arrived); ``row(k)`` is ``(x, y, vx, vy)`` at period ``k`` (plain floats:
+    numpy scalars cost more than they compute here).
+    """
+
+    def __init__(self, path, pos: np.ndarray, vel: np.ndarray):
+        self.path, self.pos, self.vel = path, pos, vel
+        self.start, self.rows = 0, self._rows(0)
 
     def _rows(self, k: int) -> list:
-        """The reference from period ``k`` on as rows ``[x, y, vx, vy]`` of plain floats (index ``i - k``)."""
-        return np.column_stack([self.ref_pos[k:], self.ref_vel[k:]]).tolist()
+        return np.column_stack([self.pos[k:], self.vel[k:]]).tolist()
 
-    def _pi(self, x: float, y: float):
-        """Eq. 29 for the current reference: ``(vx, vy, ix, iy)``, the integral not yet committed."""
-        xr, yr, vxr, vyr = self.ref_rows[self.k - self.row0]
-        _, _, h, kpx, kpy, kix, kiy = self.consts
-        return _core.task_pi(xr - x, yr - y, self.ix, self.iy, vxr, vyr, kpx, kpy, kix, kiy, h)
+    def row(self, k: int) -> list:
+        return self.rows[k - self.start]
+
+    def follow(self, reference, k: int, tk: np.ndarray) -> None:
+        """Follow ``reference`` from period ``k`` on (sampled at the instants ``tk[k:]``)."""
+        self.pos[k:], self.vel[k:] = sample_reference(reference, tk[k:])
+        self.path, self.start, self.rows = reference, k, self._rows(k)
+
+    def stay(self, k: int, x: float, y: float) -> None:
+        """Stand still at ``(x, y)`` from period ``k`` on (a stop)."""
+        self.pos[k:], self.vel[k:] = (x, y), 0.0
+
+
+@dataclass(frozen=True)
+class _JointBarrier:
+    """A strategy's joint barrier: each joint approaches ``lo``/``hi`` (rad, the limits less the margin) no faster than ``rate`` times the distance left."""
+
+    rate: float
+    lo: tuple[float, float]
+    hi: tuple[float, float]
+
+    @classmethod
+    def of(cls, name: str, rate, p: RobotParams, margin: float) -> _JointBarrier | None:
+        if rate is None:
+            return None
+        if isinstance(rate, bool) or not (isinstance(rate, numbers.Real) and 0 < rate < math.inf):
+            raise StrategyError(f"strategy {name!r}: joint_barrier must be None or a finite rate > 0 (1/s), got {rate!r}", name)
+        (lo1, hi1), (lo2, hi2) = p.limits.tolist()
+        return cls(float(rate), (lo1 + margin, lo2 + margin), (hi1 - margin, hi2 - margin))
+
+    def limit(self, r1: float, r2: float, q1: float, q2: float) -> tuple[float, float]:
+        """The joint velocity reference ``(r1, r2)`` (rad/s) at the joint angles ``(q1, q2)``, barrier applied."""
+        g, (lo1, lo2), (hi1, hi2) = self.rate, self.lo, self.hi
+        return min(max(r1, g * (lo1 - q1)), g * (hi1 - q1)), min(max(r2, g * (lo2 - q2)), g * (hi2 - q2))
+
+
+class _Episode:
+    """The state of one run: the joint loop, the reference, the task-space PI, the map, the estimate and the fail-safes."""
+
+    def __init__(self, p: RobotParams, path, rules: Rules, sensor: Sensor, name: str, joint_barrier):
+        c = rules.control
+        try:
+            t_path = path.t_end
+        except AttributeError:
+            t_path = None
+        if not (isinstance(t_path, (int, float)) and math.isfinite(t_path) and t_path > 0):
+            raise ParameterError(f"path must be a reference with a finite t_end > 0 (e.g. a CubicTrajectory), got {path!r:.80}")
+        self.L1, self.L2, self.control, self.sensor, self.name = p.L1, p.L2, c, sensor, name
+        self.failsafe, self.clamped = FailsafeLayer(rules.failsafe), 0
+        gains = c.joint_gains if c.joint_gains is not None else design_gains(p)
+        q0, sample = _sampled(path, p)
+        t_end = round((t_path + c.settle) / c.hold) * c.hold
+        self.loop = JointLoop(
+            JointPID(gains, gravity_compensation=True), q0, t_end=t_end, hold=c.hold, params=p, joint_limits=True
+        )
+        self.n, self.period = self.loop.n_periods, self.loop.hold
+        self.tk = np.arange(self.n + 1) * self.period
+        pos, vel, goal = sample(self.n, self.period)
+        self.ref = _Reference(path, pos, vel)
+        self.pi = TaskSpacePI(c.task_gains, period=self.period)  # eq. 29, its integral kept between periods
+        self.damping = damping_mode(c.damping)
+        self.setup = Setup(p, path, goal, float(t_path), self.period, dead_zone_radius(p))
+        self.map, self.estimator = ObstacleMap(sensor.range), Estimator(rules.estimate, sensor.noise)
+        self.ds, self.ths = np.full(self.n + 1, NO_READING), np.full(self.n + 1, NO_READING)
+        self.barrier = _JointBarrier.of(name, joint_barrier, p, c.barrier_margin)
+        self.goal_xy, self.t_arrive = (float(goal[0]), float(goal[1])), float(t_path) - 1e-9
+        self.k, self.stop_reason, self.t_stop, self.detour = 0, None, None, None
+        self.diverged = self.finished = False
 
     def observe(self) -> Observation:
         """Sense, map (eq. 33), estimate, and the nominal command: this period's :class:`Observation`."""
-        k, (L1, L2, h, *_) = self.k, self.consts
+        k, L1 = self.k, self.L1
         q1, q2, qd1, qd2 = self.loop.state
-        x, y, j00, j01, j10, j11 = _core.fk_jac(L1, L2, q1, q2)
+        x, y, j00, j01, j10, j11 = _core.fk_jac(L1, self.L2, q1, q2)
         d, th = self.sensor.read(x, y)
         self.ds[k], self.ths[k] = d, th
         self.map.add(x, y, d, th)
-        t = k * h
+        t = k * self.period
         est = self.estimator.update(k, t, self.map, d)
-        self.pi = self._pi(x, y)
-        xr, yr, vxr, vyr = self.ref_rows[k - self.row0]
+        xr, yr, vxr, vyr = self.ref.row(k)
         seen = d < NO_READING
         return Observation(
-            t, k, (q1, q2), (qd1, qd2), x, y, d if seen else None, th if seen else None,
-            (L1 * math.cos(q1), L1 * math.sin(q1)),
-            math.hypot(j00 * qd1 + j01 * qd2, j10 * qd1 + j11 * qd2), (j00, j01, j10, j11),
-            xr, yr, vxr, vyr, self.pi[:2], self.map, est, self.reference, self.setup,
-        )  # fmt: skip
+            t=t,
+            k=k,
+            q=(q1, q2),
+            qd=(qd1, qd2),
+            x=x,
+            y=y,
+            d=d if seen else None,
+            theta=th if seen else None,
+            elbow=(L1 * math.cos(q1), L1 * math.sin(q1)),
+            speed=math.hypot(j00 * qd1 + j01 * qd2, j10 * qd1 + j11 * qd2),
+            jacobian=(j00, j01, j10, j11),
+            x_ref=xr,
+            y_ref=yr,
+            vx_ref=vxr,
+            vy_ref=vyr,
+            v_nominal=self.pi.peek(xr - x, yr - y, vxr, vyr),  # eq. 29, its integral committed in act
+            map=self.map,
+            estimate=est,
+            reference=self.ref.path,
+            setup=self.setup,
+        )
 
     def act(self, answer, obs: Observation) -> None:
         """Carry out the answer: stop, switch to a new reference, or command a task velocity for one period."""
         if isinstance(answer, Stop):
             return self.hold(str(answer.reason), obs)
         if isinstance(answer, NewReference):
-            k = self.k
-            try:
-                self.ref_pos[k:], self.ref_vel[k:] = sample_reference(answer.reference, self.tk[k:])
-            except TwolinkError as exc:
-                raise StrategyError(
-                    f"strategy {self.name!r}: the NewReference returned at t = {obs.t:.4g} s: {exc}", self.name, obs.t
-                ) from exc
-            self.ref_rows, self.row0 = self._rows(k), k
-            self.reference, self.detour = answer.reference, answer.detour
-            vx, vy, ix, iy = self._pi(obs.x, obs.y)  # the new reference's eq. 29 command
-            if not (math.isfinite(vx) and math.isfinite(vy)):
-                raise StrategyError(
-                    f"strategy {self.name!r}: the NewReference returned at t = {obs.t:.4g} s gives a non-finite command "
-                    f"({vx!r}, {vy!r}) m/s (a reference too far away)",
-                    self.name,
-                    obs.t,
-                )
-        else:  # observe's eq. 29 step (same reference, same state): commit its integral
-            _, _, ix, iy = self.pi
-            vx, vy = velocity_of(answer, self.name, obs.t)
+            vx, vy = self._follow(answer, obs)
+        else:  # observe's eq. 29 step (same reference, same state) is the one committed
+            vx, vy = _velocity(answer, self.name, obs.t)
         vx, vy, clamped = self.failsafe.limit(vx, vy)  # no faster than max_speed
         self.clamped += clamped
-        self.ix, self.iy = ix, iy
+        self.pi.commit()
         j00, j01, j10, j11 = obs.jacobian
-        r1, r2, _, _, _ = _core.task_to_joint(j00, j01, j10, j11, vx, vy, self.mode, self.da, self.db)
+        r1, r2, _, _, _ = _core.task_to_joint(j00, j01, j10, j11, vx, vy, *self.damping)
         if self.barrier is not None:  # approach the joint limits no faster than gamma times the distance left
-            g, lo1, lo2, hi1, hi2 = self.barrier
-            q1, q2 = obs.q
-            r1 = min(max(r1, g * (lo1 - q1)), g * (hi1 - q1))
-            r2 = min(max(r2, g * (lo2 - q2)), g * (hi2 - q2))
+            r1, r2 = self.barrier.limit(r1, r2, *obs.q)
         self._advance(r1, r2)
-        if not self.finished and self.k * self.consts[2] >= self.t_arrive:
-            L1, L2 = self.consts[:2]
+        if not self.finished and self.k * self.period >= self.t_arrive:
             q1, q2, _, _ = self.loop.state
-            x, y, *_ = _core.fk_jac(L1, L2, q1, q2)
-            if math.hypot(x - self.goal_xy[0], y - self.goal_xy[1]) < self.c.goal_tol:
+            x, y, *_ = _core.fk_jac(self.L1, self.L2, q1, q2)
+            if math.hypot(x - self.goal_xy[0], y - self.goal_xy[1]) < self.control.goal_tol:
                 self.hold(None, None)  # arrived: hold at the goal to the end
+
+    def _follow(self, answer: NewReference, obs: Observation) -> tuple[float, float]:
+        """Switch to the answer's reference; its eq. 29 command for this period."""
+        k = self.k
+        try:
+            self.ref.follow(answer.reference, k, self.tk)
+        except TwolinkError as exc:
+            raise StrategyError(
+                f"strategy {self.name!r}: the NewReference returned at t = {obs.t:.4g} s: {exc}", self.name, obs.t
+            ) from exc
+        self.detour = answer.detour
+        xr, yr, vxr, vyr = self.ref.row(k)
+        vx, vy = self.pi.peek(xr - obs.x, yr - obs.y, vxr, vyr)
+        if not (math.isfinite(vx) and math.isfinite(vy)):
+            raise StrategyError(
+                f"strategy {self.name!r}: the NewReference returned at t = {obs.t:.4g} s gives a non-finite command "
+                f"({vx!r}, {vy!r}) m/s (a reference too far away)",
+                self.name,
+                obs.t,
+            )
+        return vx, vy
 
     def _advance(self, r1: float, r2: float) -> None:
         try:
@@ -334,14 +425,33 @@ class _Episode:
         """Zero velocity reference to the end of the run (the joint PID holds the arm)."""
         k = self.k
         if reason is not None:
-            self.stop_reason, self.t_stop = reason, k * self.loop.hold
-            self.ref_pos[k:], self.ref_vel[k:] = (obs.x, obs.y), 0.0
+            self.stop_reason, self.t_stop = reason, k * self.period
+            self.ref.stay(k, obs.x, obs.y)
         try:
             if self.n > k:
                 self.loop.step(np.zeros(2), n=self.n - k)
         except SimulationDiverged:
             self.diverged = True
         self.finished = True
+
+
+def _velocity(answer, name: str, t: float) -> tuple[float, float]:
+    """Check that a strategy's answer is a finite task velocity ``(vx, vy)`` (m/s) at time ``t`` (s); return it as floats."""
+    try:
+        vx, vy = answer
+        vx, vy = float(vx), float(vy)
+    except (TypeError, ValueError):
+        raise StrategyError(
+            f"strategy {name!r}: command(obs) must return (vx, vy) in m/s, Stop(reason) or NewReference(reference); "
+            f"got {type(answer).__name__} {answer!r:.60} at t = {t:.4g} s",
+            name,
+            t,
+        ) from None
+    if not (math.isfinite(vx) and math.isfinite(vy)):
+        raise StrategyError(
+            f"strategy {name!r}: command(obs) returned a non-finite velocity ({vx!r}, {vy!r}) at t = {t:.4g} s", name, t
+        )
+    return vx, vy
 
 
 _SAMPLED: dict = {}
@@ -381,12 +491,12 @@ def run_avoidance(
     path=TRAJECTORY_A,
     noise: float = 0.0,
     sensor_range: float = 0.35,
-    protocol: Protocol = BOOK_PROTOCOL,
+    rules: Rules = BOOK_RULES,
 ) -> AvoidanceResult:
     """Run Task 5 around a hidden ``circle`` with ``strategy`` along ``path``.
 
     Each robot period: sense and map (eq. 33), update the estimate, check the fail-safes, ask the
-    strategy, command the joints. The run lasts the path plus ``protocol.control.settle``.
+    strategy, command the joints. The run lasts the path plus ``rules.control.settle``.
 
     Parameters
     ----------
@@ -394,7 +504,7 @@ def run_avoidance(
         The true obstacle (only the :class:`~twolink.avoidance.sensor.Sensor` sees it).
     params : RobotParams, optional
     strategy : "replan", "reactive" or an object with ``command(obs)``
-        See :mod:`twolink.avoidance.protocol`.
+        See :class:`~twolink.avoidance.strategy.Strategy`; checked once, before the run.
     seed : int, optional
         Seed of the sensor noise.
     path : callable
@@ -403,8 +513,8 @@ def run_avoidance(
         Sensor noise (m, standard deviation on ``d``).
     sensor_range : float
         0.35 m as in the course.
-    protocol : Protocol
-        :data:`BOOK_PROTOCOL` or :data:`REPORT_PROTOCOL`, or your own.
+    rules : Rules
+        :data:`BOOK_RULES` or :data:`REPORT_RULES`, or your own.
 
     Returns
     -------
@@ -412,8 +522,10 @@ def run_avoidance(
 
     Raises
     ------
+    twolink.errors.ContractError
+        If the strategy has no ``command``, or a misspelt member (``joint_barier``).
     twolink.errors.StrategyError
-        If the strategy has no ``command``, answers what the protocol does not allow, or raises.
+        If the strategy answers what the runner does not allow, or raises.
     RunTooLong
         If the run has more than :data:`twolink.sim.MAX_SAMPLES` samples.
 
@@ -426,18 +538,20 @@ def run_avoidance(
     >>> run_avoidance(c, strategy="reactive").outcome
     'reached'
     """
-    if not isinstance(protocol, Protocol):
-        raise ParameterError(f"protocol must be a Protocol (e.g. BOOK_PROTOCOL), got {type(protocol).__name__}")
+    if not isinstance(rules, Rules):
+        raise ParameterError(f"rules must be a Rules (e.g. BOOK_RULES), got {type(rules).__name__}")
     p = params_or_default(params)
-    strat = as_strategy(strategy, protocol)
+    strat = rules.strategy(strategy)
+    has = declared_members(strat)
+    name = str(strat.name) if "name" in has else type(strat).__name__
     sensor = Sensor(circle, range=sensor_range, noise=noise, seed=seed)
-    run = _Episode(p, path, protocol, sensor, strat)
+    run = _Episode(p, path, rules, sensor, name, strat.joint_barrier if "joint_barrier" in has else None)
     check = run.failsafe.check
-    if callable(getattr(strat, "reset", None)):
+    if "reset" in has:
         try:
             strat.reset(run.setup)
         except Exception as exc:
-            raise _raised(strat, "reset(setup)", None, exc) from exc
+            raise _raised(strat, name, "reset(setup)", None, exc) from exc
     while not run.finished:
         obs = run.observe()  # sense, map, estimate, nominal command
         reason = check(obs)
@@ -447,14 +561,14 @@ def run_avoidance(
             try:
                 answer = strat.command(obs)
             except Exception as exc:
-                raise _raised(strat, "command(obs)", obs, exc) from exc
+                raise _raised(strat, name, "command(obs)", obs, exc) from exc
         run.act(answer, obs)  # stop, new reference, or one period at a task velocity (at most max_speed)
-    return _result(run, circle, strat)
+    return _result(run, circle, name, strat.case if "case" in has else None)
 
 
-def _raised(strat, call: str, obs: Observation | None, exc: Exception) -> StrategyError:
+def _raised(strat, name: str, call: str, obs: Observation | None, exc: Exception) -> StrategyError:
     """The :class:`StrategyError` for an exception the strategy raised in ``call``: who, when, what it saw."""
-    name, cls = strategy_name(strat), type(strat)
+    cls = type(strat)
     who = f"{name!r} ({cls.__name__})" if name != cls.__name__ else repr(name)
     if cls.__repr__ is not object.__repr__:
         text = repr(strat)
@@ -476,17 +590,22 @@ def _raised(strat, call: str, obs: Observation | None, exc: Exception) -> Strate
     )
 
 
-def _result(run: _Episode, circle: Circle, strat) -> AvoidanceResult:
-    sim = run.loop.result()
-    step, c = run.loop.n_sub, run.c
-    m = (sim.t.size - 1) // step + 1  # robot instants available (fewer after a divergence)
+def _clearances(sim: SimResult, circle: Circle) -> np.ndarray:
+    """The arm's clearance (m) at every 1 ms step; -inf after a divergence."""
     ok = np.isfinite(sim.q).all(axis=1)
     if ok.all():  # no divergence: the same numbers without the masked copies
-        clr_all = arm_clearances(sim.q, circle, sim.params)
-    else:
-        clr_all = np.full(sim.t.size, -np.inf)
-        clr_all[ok] = arm_clearances(sim.q[ok], circle, sim.params)
-    qs, xs, ys, tk = sim.q[::step], sim.x[::step], sim.y[::step], run.tk[:m]
+        return arm_clearance(sim.q, circle, sim.params)
+    clr = np.full(sim.t.size, -np.inf)
+    clr[ok] = arm_clearance(sim.q[ok], circle, sim.params)
+    return clr
+
+
+def _result(run: _Episode, circle: Circle, name: str, case: str | None) -> AvoidanceResult:
+    sim = run.loop.result()
+    step, c = run.loop.n_sub, run.control
+    m = (sim.t.size - 1) // step + 1  # robot instants available (fewer after a divergence)
+    clr_all = _clearances(sim, circle)
+    xs, ys, tk = sim.x[::step], sim.y[::step], run.tk[:m]
     ds, ths = run.ds[:m], run.ths[:m]
     exact = Sensor(circle, range=run.sensor.range)  # the readings after a stop or arrival, for the plots
     xl, yl = xs.tolist(), ys.tolist()
@@ -512,8 +631,29 @@ def _result(run: _Episode, circle: Circle, strat) -> AvoidanceResult:
         outcome, stop_reason = "stopped", f"goal not reached by t = {tk[-1]:g} s"
     est = run.estimator
     return AvoidanceResult(
-        tk, qs, xs, ys, ds, ths, run.ref_pos[:m, 0].copy(), run.ref_pos[:m, 1].copy(), clr_all[::step].copy(),
-        outcome, stop_reason, min_clr, float(np.nanmin(circle.distance(sim.x, sim.y))), t_goal, run.t_stop, est.t_fit,
-        getattr(strat, "case", None), est.fit, run.detour, est.accepted, run.map.points.copy(), circle,
-        strategy_name(strat), sim, run.clamped,
-    )  # fmt: skip
+        t=tk,
+        q=sim.q[::step],
+        x=xs,
+        y=ys,
+        d=ds,
+        theta=ths,
+        x_ref=run.ref.pos[:m, 0].copy(),
+        y_ref=run.ref.pos[:m, 1].copy(),
+        clearance=clr_all[::step].copy(),
+        outcome=outcome,
+        stop_reason=stop_reason,
+        min_clearance=min_clr,
+        min_tip_distance=float(np.nanmin(circle.distance(sim.x, sim.y))),
+        t_goal=t_goal,
+        t_stop=run.t_stop,
+        t_fit=est.t_fit,
+        case=case,
+        fit=est.fit,
+        detour=run.detour,
+        decisions=est.accepted,
+        mapped=run.map.points.copy(),
+        circle=circle,
+        strategy=name,
+        sim=sim,
+        clamped=run.clamped,
+    )

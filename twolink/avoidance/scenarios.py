@@ -8,17 +8,17 @@ public; :func:`random_obstacle` is the book's documented, seeded stand-in.
 from __future__ import annotations
 
 import math
+from dataclasses import replace
 
 import numpy as np
 
 from .._validate import params_or_default
 from ..errors import ParameterError
-from ..geometry import Circle, dead_zone_radius
+from ..geometry import Circle, arm_clearance, dead_zone_radius
 from ..kinematics import fk, ik
 from ..params import RobotParams
 from ..sim import sample_reference
 from ..trajectory import TRAJECTORY_A
-from .failsafe import arm_clearances
 from .replan import ReplanOptions, has_detour
 
 __all__ = ["CASES", "nominal_poses", "nominal_clearance", "classify", "random_obstacle"]
@@ -68,7 +68,7 @@ def nominal_clearance(circle: Circle, params: RobotParams | None = None, path=TR
     0.685
     """
     p = params_or_default(params)
-    return float(arm_clearances(nominal_poses(p, path), circle, p).min())
+    return float(arm_clearance(nominal_poses(p, path), circle, p).min())
 
 
 def classify(
@@ -108,8 +108,6 @@ def classify(
 
 def _planning(path, p: RobotParams, clear_margin: float = 0.03, options: ReplanOptions | None = None) -> tuple:
     """What :func:`classify` needs besides the circle: ``(clear_margin, dead-zone radius, t0, p0, goal, t1, options)``."""
-    from dataclasses import replace
-
     t0, t1 = float(getattr(path, "t_start", 0.0)), float(path.t_end)
     ends = sample_reference(path, np.array([t0, t1]))[0].copy()
     ends.setflags(write=False)  # shared by every candidate of a generator
@@ -182,9 +180,9 @@ class _Generator:
         centre = (1 - w) * self.xy[i - 1] + w * self.xy[i] + h * self.left[i]
         circle = Circle(float(centre[0]), float(centre[1]), float(r))
         p = self.p
-        if float(arm_clearances(self.qn[[0, -1]], circle, p).min()) < 0.05:
+        if float(arm_clearance(self.qn[[0, -1]], circle, p).min()) < 0.05:
             return circle, None
-        clr = arm_clearances(self.qn, circle, p)  # along the undisturbed path: nominal_clearance is its minimum
+        clr = arm_clearance(self.qn, circle, p)  # along the undisturbed path: nominal_clearance is its minimum
         if not _seen_in_time(circle, clr, self.xe, self.ye, self.lag, 0.35):
             return circle, None
         return circle, _classify(circle, p, float(clr.min()), self.planning)

@@ -1,8 +1,9 @@
-"""The strategy protocol: what a strategy sees every robot period, and what it may answer.
+"""The strategy's contract: what a strategy sees every robot period, what it may answer, and what it declares.
 
-A *strategy* is any object with a method ``command(obs)``. Every robot period (10 ms) the runner
-(:func:`~twolink.avoidance.runner.run_avoidance`) builds an :class:`Observation` and, unless a
-fail-safe has stopped the arm, asks ``strategy.command(obs)``. The answer is one of
+A *strategy* is any object that follows :class:`Strategy`: it has a method ``command(obs)``.
+Every robot period (10 ms) the runner (:func:`~twolink.avoidance.runner.run_avoidance`) builds
+an :class:`Observation` and, unless a fail-safe has stopped the arm, asks ``strategy.command(obs)``.
+The answer is one of
 
 * a task velocity ``(vx, vy)`` (m/s), e.g. ``obs.v_nominal`` to ignore the obstacle;
 * :class:`Stop` ``(reason)``: hold the arm where it is to the end of the run;
@@ -15,23 +16,23 @@ answer, and any exception the strategy raises, stop the run with a
 :class:`~twolink.errors.StrategyError` that names the strategy and the time (for an exception:
 also the observation, and the original exception as its ``__cause__``).
 
-Optional members, read if present: ``name`` (str, for tables), ``reset(setup)`` (called with the
-:class:`Setup` at the start of every run: clear any state there), and ``joint_barrier`` (a rate
-:math:`\\gamma` in 1/s: the runner then lets the joints approach their limits no faster than
-:math:`\\gamma` times the distance left).
+The optional members (``name``, ``reset``, ``joint_barrier``, ``case``) are written out in
+:class:`Strategy`. The runner checks a strategy once, before the run: a missing ``command``, or a
+member whose name is close to a declared one but not equal (``joint_barier``), is refused with a
+:class:`~twolink.errors.ContractError`, so a misspelt optional member is never silently ignored.
 """
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass
+from typing import Protocol
 
 import numpy as np
 
-from ..errors import StrategyError
+from .._validate import conform
 from ..params import RobotParams
 
-__all__ = ["Setup", "Observation", "Stop", "NewReference", "Nominal", "StrategyError", "as_strategy", "strategy_name"]
+__all__ = ["Setup", "Observation", "Stop", "NewReference", "Strategy", "Nominal"]
 
 
 @dataclass(frozen=True)
@@ -184,6 +185,85 @@ class NewReference:
     detour: object = None
 
 
+class Strategy(Protocol):
+    """The avoidance strategy's contract (an extension point): ``command`` is required, the rest optional.
+
+    The runner checks a strategy against it once, before the run (:func:`declared_members`).
+
+    Attributes
+    ----------
+    name : str, optional
+        Shown in the result's ``strategy`` and in the tables (default: the class name).
+    joint_barrier : float or None, optional
+        A rate :math:`\\gamma` (1/s): the runner then lets the joints approach their limits (less
+        ``ControlOptions.barrier_margin``) no faster than :math:`\\gamma` times the distance left.
+        None or absent: no barrier.
+    case : str or None, optional
+        The strategy's last decision (e.g. :class:`~twolink.avoidance.replan.Replan`'s
+        ``"avoidable"``), read once at the end of the run into the result's ``case``.
+
+    Examples
+    --------
+    >>> class Straight:
+    ...     def command(self, obs):
+    ...         return obs.v_nominal
+    >>> sorted(declared_members(Straight())), sorted(declared_members(Nominal()))
+    ([], ['name'])
+    """
+
+    def command(self, obs: Observation):
+        """The answer for this robot period (required).
+
+        Parameters
+        ----------
+        obs : Observation
+
+        Returns
+        -------
+        (float, float), Stop or NewReference
+            A task velocity ``(vx, vy)`` (m/s), a :class:`Stop` or a :class:`NewReference`.
+        """
+
+    def reset(self, setup: Setup) -> None:
+        """Called with the :class:`Setup` at the start of every run, before the first ``command`` (optional): clear any state here.
+
+        Parameters
+        ----------
+        setup : Setup
+        """
+
+
+#: The members :class:`Strategy` declares: the required method, the optional methods, the optional attributes.
+_REQUIRED, _OPTIONAL, _ATTRIBUTES = ("command",), ("reset",), ("name", "joint_barrier", "case")
+
+
+def declared_members(strategy) -> frozenset[str]:
+    """Check ``strategy`` once against :class:`Strategy`; return the optional members it has.
+
+    Parameters
+    ----------
+    strategy : object
+
+    Raises
+    ------
+    twolink.errors.ContractError
+        If it has no method ``command``, or a member whose name is close to a declared one but not equal.
+
+    Examples
+    --------
+    >>> class Barrier:
+    ...     joint_barier = 4.0
+    ...     def command(self, obs):
+    ...         return obs.v_nominal
+    >>> declared_members(Barrier())
+    Traceback (most recent call last):
+    ...
+    twolink.errors.ContractError: strategy Barrier has a member 'joint_barier': did you mean 'joint_barrier'? \
+(declared members: command, reset, name, joint_barrier, case)
+    """
+    return conform(strategy, "strategy", _REQUIRED, _OPTIONAL, _ATTRIBUTES)
+
+
 class Nominal:
     """The strategy that ignores the obstacle: it always returns ``obs.v_nominal``.
 
@@ -205,78 +285,3 @@ class Nominal:
         obs : Observation
         """
         return obs.v_nominal
-
-
-def strategy_name(strategy) -> str:
-    """The strategy's ``name`` (its class name if it has none).
-
-    Parameters
-    ----------
-    strategy : str or object
-
-    Examples
-    --------
-    >>> strategy_name("replan"), strategy_name(Nominal())
-    ('replan', 'nominal')
-    """
-    if isinstance(strategy, str):
-        return strategy
-    return str(getattr(strategy, "name", type(strategy).__name__))
-
-
-def as_strategy(strategy, protocol):
-    """A strategy object for ``strategy``: ``"replan"``, ``"reactive"`` (built with ``protocol``'s options) or an object with ``command``.
-
-    Parameters
-    ----------
-    strategy : str or object
-    protocol : Protocol
-
-    Examples
-    --------
-    >>> from twolink.avoidance import BOOK_PROTOCOL
-    >>> type(as_strategy("reactive", BOOK_PROTOCOL)).__name__
-    'Reactive'
-    >>> as_strategy(42, BOOK_PROTOCOL)
-    Traceback (most recent call last):
-    ...
-    twolink.errors.StrategyError: strategy must be 'replan', 'reactive' or an object with a method command(obs); got int
-    """
-    if isinstance(strategy, str):
-        from .reactive import Reactive
-        from .replan import Replan
-
-        if strategy == "replan":
-            return Replan(protocol.replan)
-        if strategy == "reactive":
-            return Reactive(protocol.reactive)
-        raise StrategyError(f"strategy must be 'replan', 'reactive' or an object with a method command(obs); got {strategy!r}")
-    if not callable(getattr(strategy, "command", None)):
-        raise StrategyError(
-            f"strategy must be 'replan', 'reactive' or an object with a method command(obs); got {type(strategy).__name__}"
-        )
-    return strategy
-
-
-def velocity_of(answer, name: str, t: float = math.nan) -> tuple[float, float]:
-    """Check that a strategy's answer is a finite task velocity ``(vx, vy)``; return it as floats.
-
-    Raises
-    ------
-    StrategyError
-        If it is not a pair of numbers, or not finite (at time ``t``, s).
-    """
-    at = "" if math.isnan(t) else f" at t = {t:.4g} s"
-    try:
-        vx, vy = answer
-        vx, vy = float(vx), float(vy)
-    except (TypeError, ValueError):
-        raise StrategyError(
-            f"strategy {name!r}: command(obs) must return (vx, vy) in m/s, Stop(reason) or NewReference(reference); "
-            f"got {type(answer).__name__} {answer!r:.60}{at}",
-            name,
-            t,
-        ) from None
-    if not (math.isfinite(vx) and math.isfinite(vy)):
-        raise StrategyError(f"strategy {name!r}: command(obs) returned a non-finite velocity ({vx!r}, {vy!r}){at}", name, t)
-    return vx, vy
