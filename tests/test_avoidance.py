@@ -1,4 +1,4 @@
-"""Chapter 5: the avoidance package (sensor, estimate, fail-safes, strategy protocol, runner, generator, evaluation)."""
+"""Chapter 5: the avoidance package (sensor, estimate, fail-safes, strategy contract, runner, generator, evaluation)."""
 
 from __future__ import annotations
 
@@ -15,11 +15,11 @@ from hypothesis import strategies as st
 
 import twolink.avoidance as av
 from twolink.avoidance import (
-    BOOK_PROTOCOL,
+    BOOK_RULES,
     CASES,
     NO_READING,
     OUTCOMES,
-    REPORT_PROTOCOL,
+    REPORT_RULES,
     Circle,
     ControlOptions,
     EstimateOptions,
@@ -29,6 +29,7 @@ from twolink.avoidance import (
     ObstacleMap,
     Sensor,
     Stop,
+    Strategy,
     StrategyError,
     classify,
     evaluate,
@@ -39,9 +40,10 @@ from twolink.avoidance import (
     summarize,
 )
 from twolink.avoidance.estimate import largest_consistent_disc
-from twolink.errors import ParameterError
+from twolink.errors import ContractError, ParameterError
 from twolink.geometry import arm_clearance, dead_zone_radius, segment_distance
 from twolink.params import RobotParams
+from twolink.taskspace import REPORT_TASK_GAINS_WITH_G
 from twolink.trajectory import TRAJECTORY_A, CubicTrajectory
 
 from .arms import ARMS
@@ -115,7 +117,7 @@ def test_fit_is_accepted_only_on_enough_arc():
     long = _feed(np.linspace(2.0, 2.0 + math.radians(40), 30), c, Estimator(EstimateOptions()), ObstacleMap())
     assert long.fit is not None and long.fit.circle.r == pytest.approx(0.15, abs=1e-6)
     # the report's options accept the short arc (no arc check) once 50 points are in
-    rep = _feed(np.linspace(2.0, 2.0 + math.radians(8), 60), c, Estimator(REPORT_PROTOCOL.estimate), ObstacleMap())
+    rep = _feed(np.linspace(2.0, 2.0 + math.radians(8), 60), c, Estimator(REPORT_RULES.estimate), ObstacleMap())
     assert rep.fit is not None and rep.fit.method == "kasa"
 
 
@@ -125,11 +127,15 @@ def test_options_reject_bad_values():
             EstimateOptions(**bad)
     with pytest.raises(ParameterError, match="damping"):
         ControlOptions(damping=0.0)
-    with pytest.raises(ParameterError, match="protocol"):
-        run_avoidance(FAR, protocol={"fit_method": "kasa"})
+    with pytest.raises(ParameterError, match="rules must be a Rules"):
+        run_avoidance(FAR, rules={"fit_method": "kasa"})
+    with pytest.raises(ParameterError, match="hold"):
+        ControlOptions(hold=0.0)
+    with pytest.raises(ParameterError, match="barrier_margin"):
+        ControlOptions(barrier_margin=-0.01)
 
 
-# ---------------------------------------------------------------------------------- the runner and the protocol
+# ------------------------------------------------------------------- the runner and the strategy contract
 
 
 def test_run_starts_on_the_path_and_settles_without_a_time_cap():
@@ -137,11 +143,11 @@ def test_run_starts_on_the_path_and_settles_without_a_time_cap():
 
     res = run_avoidance(FAR)
     assert res.q[0] == pytest.approx(start_configuration(TRAJECTORY_A), abs=1e-12)
-    assert res.t[-1] == pytest.approx(TRAJECTORY_A.t_end + BOOK_PROTOCOL.control.settle)
+    assert res.t[-1] == pytest.approx(TRAJECTORY_A.t_end + BOOK_RULES.control.settle)
     assert res.outcome == "reached" and res.stop_reason is None and res.fit is None
     assert np.all(res.d == NO_READING)
     err = np.hypot(res.x - 1.485, res.y - 0.041)
-    assert err[res.t >= res.t_goal].max() < BOOK_PROTOCOL.control.goal_tol  # it stays at the goal to the end
+    assert err[res.t >= res.t_goal].max() < BOOK_RULES.control.goal_tol  # it stays at the goal to the end
 
 
 def test_nominal_run_is_the_task_space_loop_of_chapter_4():
@@ -149,7 +155,7 @@ def test_nominal_run_is_the_task_space_loop_of_chapter_4():
     from twolink.control import JointPID, design_gains
     from twolink.taskspace import REPORT_TASK_GAINS_WITH_G, run_task_space
 
-    res = run_avoidance(FAR, strategy=Nominal(), protocol=BOOK_PROTOCOL)
+    res = run_avoidance(FAR, strategy=Nominal(), rules=BOOK_RULES)
     k = int(round(TRAJECTORY_A.t_end / 0.01))  # before the arrival hold
     ts = run_task_space(
         TRAJECTORY_A, JointPID(design_gains(RobotParams()), gravity_compensation=True), REPORT_TASK_GAINS_WITH_G, damping=1e-2
@@ -183,9 +189,9 @@ def test_bad_strategy_answers_give_clear_errors(answer):
 def test_bad_strategies_are_refused():
     with pytest.raises(StrategyError, match="replan"):
         run_avoidance(FAR, strategy="teleport")
-    with pytest.raises(StrategyError, match="command"):
+    with pytest.raises(ContractError, match="command"):
         run_avoidance(FAR, strategy=object())
-    with pytest.raises(StrategyError):
+    with pytest.raises(ContractError):
         evaluate(1, strategies=[object()], workers=1)
 
 
@@ -196,20 +202,20 @@ def test_non_finite_or_misshapen_velocities_are_clear_errors_with_the_time(answe
     assert info.value.strategy == "_Bad" and info.value.time == 0.0
 
 
-def _with_max_speed(v, protocol=BOOK_PROTOCOL):
-    return replace(protocol, failsafe=replace(protocol.failsafe, max_speed=v))
+def _with_max_speed(v, rules=BOOK_RULES):
+    return replace(rules, failsafe=replace(rules.failsafe, max_speed=v))
 
 
-@pytest.mark.parametrize("protocol", [BOOK_PROTOCOL, REPORT_PROTOCOL], ids=["book", "report"])
-def test_a_huge_command_is_clamped_and_does_not_diverge(protocol):
-    res = run_avoidance(FAR, strategy=_Bad((1e6, 0.0)), protocol=protocol)  # the issue's case
+@pytest.mark.parametrize("rules", [BOOK_RULES, REPORT_RULES], ids=["book", "report"])
+def test_a_huge_command_is_clamped_and_does_not_diverge(rules):
+    res = run_avoidance(FAR, strategy=_Bad((1e6, 0.0)), rules=rules)  # the issue's case
     assert res.outcome != "diverged" and np.isfinite(res.sim.q).all()
     assert res.clamped == res.t.size - 1  # every period the strategy was asked: it always asks for 1e6 m/s
-    if protocol is BOOK_PROTOCOL:  # until the arm is stretched out: about the bound (the joint loop overshoots a little)
+    if rules is BOOK_RULES:  # until the arm is stretched out: about the bound (the joint loop overshoots a little)
         v = np.hypot(np.diff(res.x), np.diff(res.y)) / np.diff(res.t)
-        assert v[:20].max() < 1.5 * protocol.failsafe.max_speed
+        assert v[:20].max() < 1.5 * rules.failsafe.max_speed
     # the clamp is what saves it: with the bound out of the way the same strategy diverges at once (about 10 ms)
-    off = run_avoidance(FAR, strategy=_Bad((1e6, 0.0)), protocol=_with_max_speed(1e12, protocol))
+    off = run_avoidance(FAR, strategy=_Bad((1e6, 0.0)), rules=_with_max_speed(1e12, rules))
     assert off.outcome == "diverged" and off.sim.t[-1] <= 0.02
 
 
@@ -321,6 +327,80 @@ def test_a_bad_joint_barrier_is_refused(gamma):
         run_avoidance(FAR, strategy=Barrier())
 
 
+def test_a_misspelt_optional_member_is_refused_with_did_you_mean():
+    class Barrier(Nominal):
+        joint_barier = 4.0  # joint_barrier, misspelt: it would be silently ignored by a probe
+
+    with pytest.raises(ContractError, match="'joint_barier': did you mean 'joint_barrier'"):
+        run_avoidance(FAR, strategy=Barrier())
+
+    class Resets(Nominal):
+        def rest(self, setup): ...
+
+    with pytest.raises(ContractError, match="did you mean 'reset'"):
+        evaluate(1, strategies=(Resets(),), workers=1)  # refused up front, not in a worker
+
+
+def test_a_strategy_without_command_is_refused_before_the_run():
+    class Commander:
+        name = "no command"
+
+        def comand(self, obs):
+            return obs.v_nominal
+
+    for bad, what in ((object(), "lacks the required member"), (Commander(), "did you mean 'command'")):
+        with pytest.raises(ContractError, match=what):
+            run_avoidance(FAR, strategy=bad)
+    with pytest.raises(StrategyError, match="'replan', 'reactive'"):
+        run_avoidance(FAR, strategy="replann")
+
+
+def test_the_declared_optional_members_are_used():
+    calls = []
+
+    class Declares(Nominal):
+        name, case, joint_barrier = "declares", "mine", 4.0
+
+        def reset(self, setup):
+            calls.append(setup.t_path)
+
+    res = run_avoidance(FAR, strategy=Declares())
+    assert (res.strategy, res.case, calls) == ("declares", "mine", [TRAJECTORY_A.t_end])
+
+    class Straight:
+        def command(self, obs):
+            return obs.v_nominal
+
+    assert run_avoidance(FAR, strategy=Straight()).strategy == "Straight" and "command" in Strategy.__dict__
+
+
+def test_the_joint_barrier_margin_is_an_option():
+    class Pushy(Nominal):
+        joint_barrier = 50.0
+
+        def command(self, obs):
+            return (obs.v_nominal[0] - 0.5, obs.v_nominal[1])  # drags the arm toward the base: q2 to its limit
+
+    hi = RobotParams().q2_limits[1]
+    for margin in (0.01, 0.1):
+        res = run_avoidance(
+            FAR, strategy=Pushy(), rules=replace(BOOK_RULES, control=replace(BOOK_RULES.control, barrier_margin=margin))
+        )
+        assert res.q[:, 1].max() < hi - 0.8 * margin
+
+
+def test_the_runners_task_space_pi_peek_and_commit_are_step():
+    from twolink.taskspace import TaskSpacePI
+
+    a, b = TaskSpacePI(REPORT_TASK_GAINS_WITH_G), TaskSpacePI(REPORT_TASK_GAINS_WITH_G)
+    rng = np.random.default_rng(3)
+    for ex, ey, vx, vy in rng.normal(size=(50, 4)) * 0.1:
+        b.peek(9.0, -9.0, 1.0, 1.0)  # a command that is not applied leaves nothing behind
+        assert b.peek(ex, ey, vx, vy) == a.step(ex, ey, vx, vy)
+        b.commit()
+        assert np.array_equal(a.integral, b.integral)
+
+
 @pytest.mark.parametrize("n", [-1, 0, 2.5, 2.0, True, "3", None])
 def test_evaluate_refuses_a_number_of_obstacles_that_is_not_a_positive_integer(n):
     with pytest.raises(ParameterError, match=r"n \(the number of obstacles\) must be an integer >= 1"):
@@ -377,9 +457,9 @@ def test_any_other_path():
 def test_the_report_protocol_ends_with_the_path_and_uses_the_reports_gains():
     from twolink.control import REPORT_GAINS_WITH_G
 
-    res = run_avoidance(FAR, protocol=REPORT_PROTOCOL)
+    res = run_avoidance(FAR, rules=REPORT_RULES)
     assert res.t[-1] == pytest.approx(TRAJECTORY_A.t_end)
-    assert REPORT_PROTOCOL.control.joint_gains == REPORT_GAINS_WITH_G
+    assert REPORT_RULES.control.joint_gains == REPORT_GAINS_WITH_G
 
 
 # ---------------------------------------------------------------------------------- fail-safes and strategies
@@ -466,18 +546,23 @@ def test_evaluate_cache_reads_back_the_same_rows_and_keys_on_the_arguments(tmp_p
 # ---------------------------------------------------------------------------------- shape of the package
 
 
-def _functions():
+def _functions(stubs: bool = True):
+    """Every function of the package, with its module's name; ``stubs=False`` leaves out the members a Protocol declares."""
     root = Path(av.__file__).parent
     for f in sorted(root.glob("*.py")):
         tree = ast.parse(f.read_text())
+        declared = set()
+        for cls in ast.walk(tree):
+            if isinstance(cls, ast.ClassDef) and any(getattr(b, "id", None) == "Protocol" for b in cls.bases):
+                declared.update(id(fn) for fn in cls.body)
         for node in ast.walk(tree):
-            if isinstance(node, (ast.FunctionDef, ast.AsyncFunctionDef)):
+            if isinstance(node, (ast.FunctionDef, ast.AsyncFunctionDef)) and (stubs or id(node) not in declared):
                 yield f.name, node
 
 
 def test_every_parameter_is_read():
     unread = []
-    for fname, fn in _functions():
+    for fname, fn in _functions(stubs=False):
         names = {n.id for n in ast.walk(fn) if isinstance(n, ast.Name)}
         args = fn.args
         for a in [*args.posonlyargs, *args.args, *args.kwonlyargs]:

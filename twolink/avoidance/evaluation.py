@@ -108,9 +108,11 @@ def _write(path: Path, rows: list) -> None:
     os.replace(tmp, path)  # atomic: a concurrent reader sees the old state or the whole file
 
 
-def _check_count(n) -> None:
+def _check(n, rules) -> None:
     if not (isinstance(n, (int, np.integer)) and not isinstance(n, bool) and n >= 1):
         raise ParameterError(f"n (the number of obstacles) must be an integer >= 1, got {n!r}")
+    if not isinstance(rules, Rules):
+        raise ParameterError(f"rules must be a Rules (e.g. BOOK_RULES), got {type(rules).__name__}")
 
 
 def evaluate(
@@ -167,11 +169,9 @@ def evaluate(
     [('avoidable', 'replan', 'reached'), ('avoidable', 'reactive', 'reached'),
      ('clear', 'replan', 'reached'), ('clear', 'reactive', 'reached')]
     """
-    _check_count(n)
+    _check(n, rules)
     p = params_or_default(params)
     strategies = tuple(strategies)
-    if not isinstance(rules, Rules):
-        raise ParameterError(f"rules must be a Rules (e.g. BOOK_RULES), got {type(rules).__name__}")
     for s in strategies:
         rules.strategy(s)  # a clear error now rather than in a worker
     keys = [_strategy_key(s) for s in strategies]

@@ -523,9 +523,7 @@ def run_avoidance(
     Raises
     ------
     twolink.errors.ContractError
-        If the strategy has no ``command``, or a misspelt member (``joint_barier``).
-    twolink.errors.StrategyError
-        If the strategy answers what the runner does not allow, or raises.
+        If the strategy has no ``command`` or a misspelt member; StrategyError if it answers what is not allowed, or raises.
     RunTooLong
         If the run has more than :data:`twolink.sim.MAX_SAMPLES` samples.
 
@@ -546,7 +544,6 @@ def run_avoidance(
     name = str(strat.name) if "name" in has else type(strat).__name__
     sensor = Sensor(circle, range=sensor_range, noise=noise, seed=seed)
     run = _Episode(p, path, rules, sensor, name, strat.joint_barrier if "joint_barrier" in has else None)
-    check = run.failsafe.check
     if "reset" in has:
         try:
             strat.reset(run.setup)
@@ -554,7 +551,7 @@ def run_avoidance(
             raise _raised(strat, name, "reset(setup)", None, exc) from exc
     while not run.finished:
         obs = run.observe()  # sense, map, estimate, nominal command
-        reason = check(obs)
+        reason = run.failsafe.check(obs)
         if reason is not None:
             answer = Stop(reason)
         else:
