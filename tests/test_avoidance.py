@@ -39,7 +39,7 @@ from twolink.avoidance import (
     run_avoidance,
     summarize,
 )
-from twolink.avoidance.estimate import largest_consistent_disc
+from twolink.avoidance.estimate import _largest_consistent_disc
 from twolink.errors import ContractError, ParameterError
 from twolink.geometry import arm_clearance, dead_zone_radius, segment_distance
 from twolink.params import RobotParams
@@ -93,7 +93,7 @@ def test_largest_consistent_disc_is_tangent_and_overlaps_no_free_disc(angle, fre
     N, n = np.array([0.2, 0.1]), np.array([math.cos(angle), math.sin(angle)])
     # keep only free discs that do not already contain N (a reading never maps a point inside a free disc)
     free = [f for f in free if math.hypot(N[0] - f[0], N[1] - f[1]) >= f[2]]
-    c = largest_consistent_disc(N, n, free, 0.2)
+    c = _largest_consistent_disc(N, n, free, 0.2)
     assert c.r <= 0.2 + 1e-12
     assert math.hypot(c.x - N[0], c.y - N[1]) == pytest.approx(c.r, abs=1e-9)  # tangent at N
     for x, y, b in free:

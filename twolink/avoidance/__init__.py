@@ -27,7 +27,7 @@ from ..geometry import Circle
 from .estimate import Estimate, EstimateOptions, Estimator
 from .evaluation import FALSE_STOP_CLEARANCE, evaluate, summarize, within_runs
 from .failsafe import FailsafeLayer, FailsafeOptions
-from .plots import draw_dead_zone, draw_obstacle, plot_avoidance
+from .plots import plot_avoidance
 from .reactive import Reactive, ReactiveOptions
 from .replan import Detour, Replan, ReplanOptions, plan_detour
 from .runner import BOOK_RULES, OUTCOMES, REPORT_RULES, AvoidanceResult, ControlOptions, Rules, run_avoidance
@@ -74,7 +74,5 @@ __all__ = [
     "summarize",
     "within_runs",
     "FALSE_STOP_CLEARANCE",
-    "draw_obstacle",
-    "draw_dead_zone",
     "plot_avoidance",
 ]

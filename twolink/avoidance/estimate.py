@@ -27,7 +27,7 @@ from ..errors import ParameterError
 from ..geometry import Circle, CircleFit, DegenerateFitError, arc_span, fit_circle
 from .sensor import ObstacleMap
 
-__all__ = ["EstimateOptions", "Estimate", "Estimator", "largest_consistent_disc"]
+__all__ = ["EstimateOptions", "Estimate", "Estimator"]
 
 
 @dataclass(frozen=True)
@@ -115,7 +115,7 @@ def _consistent(c: Circle, pts: np.ndarray, normals: np.ndarray, max_angle: floa
     return bool(np.mean(cosang >= math.cos(max_angle)) >= 0.9)
 
 
-def largest_consistent_disc(point, normal, free, r_max: float, slack: float = 0.0) -> Circle:
+def _largest_consistent_disc(point, normal, free, r_max: float, slack: float = 0.0) -> Circle:
     r"""The largest disc tangent at ``point`` (centre ahead along ``normal``) that no free disc overlaps.
 
     A free disc (centre P, radius b) holds no obstacle point. The disc of radius r centred at
@@ -136,9 +136,9 @@ def largest_consistent_disc(point, normal, free, r_max: float, slack: float = 0.
 
     Examples
     --------
-    >>> largest_consistent_disc((1.0, 0.0), (1.0, 0.0), [], 0.2).r
+    >>> _largest_consistent_disc((1.0, 0.0), (1.0, 0.0), [], 0.2).r
     0.2
-    >>> round(largest_consistent_disc((1.0, 0.0), (1.0, 0.0), [(1.2, 0.3, 0.2)], 0.2).r, 4)
+    >>> round(_largest_consistent_disc((1.0, 0.0), (1.0, 0.0), [(1.2, 0.3, 0.2)], 0.2).r, 4)
     0.1125
     """
     N0, N1 = float(point[0]), float(point[1])
@@ -254,4 +254,4 @@ class Estimator:
     def _running(self, m: ObstacleMap) -> None:
         """The largest disc the readings allow, tangent at the newest mapped point (never too small)."""
         x, y, nx, ny = m.newest()
-        self._circle = largest_consistent_disc((x, y), (nx, ny), m.free[-300::3], self.o.r_assumed, 3 * self.noise + 1e-3)
+        self._circle = _largest_consistent_disc((x, y), (nx, ny), m.free[-300::3], self.o.r_assumed, 3 * self.noise + 1e-3)

@@ -11,8 +11,6 @@ from ..trajectory import TRAJECTORY_A
 from .scenarios import CASES, nominal_poses
 
 __all__ = [
-    "draw_obstacle",
-    "draw_dead_zone",
     "plot_avoidance",
     "plot_distances",
     "plot_cases",
@@ -23,10 +21,10 @@ __all__ = [
     "show_source",
 ]
 
-WINDOW = ((0.3, 1.75), (-0.15, 1.3))
+_WINDOW = ((0.3, 1.75), (-0.15, 1.3))
 
 
-def _finish(ax, window=WINDOW, xlabel=True) -> None:
+def _finish(ax, window=_WINDOW, xlabel=True) -> None:
     ax.set_aspect("equal")
     ax.set_xlim(*window[0])
     ax.set_ylim(*window[1])
@@ -35,7 +33,7 @@ def _finish(ax, window=WINDOW, xlabel=True) -> None:
     ax.set_ylabel("$y_0$ (m)")
 
 
-def draw_obstacle(ax, circle: Circle, *, label: str | None = "obstacle", **kw):
+def _draw_obstacle(ax, circle: Circle, *, label: str | None = "obstacle", **kw):
     """Draw a circle (filled, the obstacle colour by default) on ``ax``; returns the patch.
 
     Parameters
@@ -50,7 +48,7 @@ def draw_obstacle(ax, circle: Circle, *, label: str | None = "obstacle", **kw):
     --------
     >>> import matplotlib.pyplot as plt
     >>> _, ax = plt.subplots()
-    >>> draw_obstacle(ax, Circle(1.0, 0.5, 0.1)).get_radius()
+    >>> _draw_obstacle(ax, Circle(1.0, 0.5, 0.1)).get_radius()
     0.1
     """
     import matplotlib.patches as mpatches
@@ -64,7 +62,7 @@ def draw_obstacle(ax, circle: Circle, *, label: str | None = "obstacle", **kw):
     return patch
 
 
-def draw_dead_zone(ax, params: RobotParams | None = None, *, label: str | None = "dead zone / reach"):
+def _draw_dead_zone(ax, params: RobotParams | None = None, *, label: str | None = "dead zone / reach"):
     """Shade the dead zone :math:`r < \\sqrt{L_1^2+L_2^2}` and draw the outer reach :math:`L_1 + L_2`.
 
     A sketch of the report's picture (two circles, ignoring the limits of :math:`q_1`); the
@@ -80,7 +78,7 @@ def draw_dead_zone(ax, params: RobotParams | None = None, *, label: str | None =
     --------
     >>> import matplotlib.pyplot as plt
     >>> _, ax = plt.subplots()
-    >>> draw_dead_zone(ax)
+    >>> _draw_dead_zone(ax)
     >>> len(ax.patches)
     2
     """
@@ -97,7 +95,7 @@ def draw_dead_zone(ax, params: RobotParams | None = None, *, label: str | None =
     ax.add_patch(mpatches.Circle((0, 0), p.L1 + p.L2, fill=False, edgecolor=COLORS["limit"], lw=0.8, ls="--"))
 
 
-def plot_avoidance(res, *, ax=None, every: float = 0.5, window=WINDOW, title: str | None = None, path=TRAJECTORY_A, legend=True):
+def plot_avoidance(res, *, ax=None, every: float = 0.5, window=_WINDOW, title: str | None = None, path=TRAJECTORY_A, legend=True):
     """XY plot of a run: workspace, obstacle, mapped points, the fit, the via point, the paths and arm snapshots.
 
     Parameters
@@ -127,7 +125,7 @@ def plot_avoidance(res, *, ax=None, every: float = 0.5, window=WINDOW, title: st
         _, ax = plt.subplots(figsize=(5.2, 5.2))
     p = res.sim.params
     draw_workspace(ax, p)
-    draw_obstacle(ax, res.circle)
+    _draw_obstacle(ax, res.circle)
     ax.plot(*path(np.linspace(0, path.t_end, 100))[0].T, ls="--", color=COLORS["ref"], lw=1.0, label="nominal path")
     idx = res.sim.indices_every(every)
     stop_i = None if res.t_stop is None else int(round(res.t_stop / res.sim.dt))
@@ -145,7 +143,7 @@ def plot_avoidance(res, *, ax=None, every: float = 0.5, window=WINDOW, title: st
     if len(res.mapped):
         ax.plot(res.mapped[:, 0], res.mapped[:, 1], ".", color="k", ms=2.5, label="mapped points")
     if res.fit is not None:
-        draw_obstacle(
+        _draw_obstacle(
             ax, res.fit.circle, label=f"fit ({res.fit.method})", fill=False, ls=":", lw=1.5, alpha=1.0, edgecolor=COLORS["j1"]
         )
     ax.plot(res.x, res.y, color=COLORS["path"], lw=1.4, label="end-effector")
@@ -223,7 +221,7 @@ def plot_cases(examples: dict, params: RobotParams | None = None, *, path=TRAJEC
     xy = path(np.linspace(0, path.t_end, 100))[0]
     for ax, (case, circle) in zip(axes[0], examples.items()):
         draw_workspace(ax, p)
-        draw_obstacle(ax, circle)
+        _draw_obstacle(ax, circle)
         for q in qn[::10]:
             draw_arm(ax, q, p, alpha=0.35, lw=1.5)
         ax.plot(xy[:, 0], xy[:, 1], color=COLORS["path"], label="the path")
@@ -259,7 +257,7 @@ def plot_sensor(circle: Circle, point, d: float, theta: float, *, ax=None):
         _, ax = plt.subplots(figsize=(5, 4))
     P = np.asarray(point, dtype=float)
     N = P + d * np.array([np.cos(theta), np.sin(theta)])
-    draw_obstacle(ax, circle)
+    _draw_obstacle(ax, circle)
     ax.add_patch(plt.Circle(P, 0.35, fill=False, ls=":", color="0.5", label="sensor range 0.35 m"))
     ax.plot(*P, "o", color=COLORS["path"], label="end-effector")
     ax.annotate("", N, P, arrowprops=dict(arrowstyle="->", color="k"))
@@ -307,8 +305,8 @@ def plot_via_steps(B, C, circle: Circle, margin: float = 0.025):
     fig, axes = plt.subplots(1, 4, figsize=(12, 3.4), sharey=True)
     steps = ["1: circle + margin", "2: tangent from B", "3: tangent from C", "4: D, and the report's variants"]
     for k, (ax, title) in enumerate(zip(axes, steps)):
-        draw_obstacle(ax, circle, label=None)
-        draw_obstacle(ax, big, label=None, fill=False, ls="--", alpha=1.0)
+        _draw_obstacle(ax, circle, label=None)
+        _draw_obstacle(ax, big, label=None, fill=False, ls="--", alpha=1.0)
         ax.plot(*np.c_[B, C], ":", color="0.5")
         for P, name in ((B, "B"), (C, "C")):
             ax.plot(*P, "ko", ms=4)

@@ -24,7 +24,7 @@ from .. import _core
 from ..errors import ParameterError
 from ..geometry import Circle
 
-__all__ = ["ReactiveOptions", "Reactive", "project_onto_constraints", "link_barriers"]
+__all__ = ["ReactiveOptions", "Reactive"]
 
 
 @dataclass(frozen=True)
@@ -69,7 +69,7 @@ class ReactiveOptions:
                 raise ParameterError(f"ReactiveOptions.{name} must be a finite number >= 0, got {v!r}")
 
 
-def project_onto_constraints(v, rows) -> tuple[float, float]:
+def _project_onto_constraints(v, rows) -> tuple[float, float]:
     """``argmin |u - v|^2`` subject to ``a0 u0 + a1 u1 <= b`` for each row ``(a0, a1, b)``, in 2-D.
 
     Enumerates the active sets (none, one, two rows), as the problem is tiny; plain floats.
@@ -81,7 +81,7 @@ def project_onto_constraints(v, rows) -> tuple[float, float]:
 
     Examples
     --------
-    >>> project_onto_constraints((1.0, 1.0), [(1.0, 0.0, 0.5)])
+    >>> _project_onto_constraints((1.0, 1.0), [(1.0, 0.0, 0.5)])
     (0.5, 1.0)
     """
     v0, v1 = float(v[0]), float(v[1])
@@ -115,7 +115,7 @@ def _feasible(u0: float, u1: float, rows, tol: float) -> bool:
     return True
 
 
-def link_barriers(obs, circle: Circle, gamma: float, keep: float, active: float = 0.15) -> list:
+def _link_barriers(obs, circle: Circle, gamma: float, keep: float, active: float = 0.15) -> list:
     r"""Barrier rows ``(a0, a1, b)`` on the task velocity that keep both links ``keep`` from ``circle``.
 
     For the point c of a link nearest the centre, with unit normal n toward it and
@@ -127,12 +127,6 @@ def link_barriers(obs, circle: Circle, gamma: float, keep: float, active: float 
     obs : Observation
     circle : Circle
     gamma, keep, active : float
-
-    Examples
-    --------
-    >>> from twolink.avoidance import run_avoidance
-    >>> link_barriers.__name__
-    'link_barriers'
     """
     j00, j01, j10, j11 = obs.jacobian
     det = j00 * j11 - j01 * j10
@@ -230,8 +224,8 @@ class Reactive:
             and est is not None
             and min(_core.link_clearances(*obs.elbow, obs.x, obs.y, est.x, est.y, est.r)) < o.keep + 0.15
         ):
-            rows += link_barriers(obs, est, o.gamma, o.link_keep)
-        vx, vy = project_onto_constraints((vx, vy), rows)
+            rows += _link_barriers(obs, est, o.gamma, o.link_keep)
+        vx, vy = _project_onto_constraints((vx, vy), rows)
         sp = math.hypot(vx, vy)
         if sp > o.v_max:
             vx, vy = vx * o.v_max / sp, vy * o.v_max / sp

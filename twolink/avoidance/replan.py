@@ -30,7 +30,7 @@ from ..params import RobotParams
 from ..trajectory import CubicTrajectory
 from .strategy import NewReference, Stop
 
-__all__ = ["ReplanOptions", "Detour", "plan_detour", "has_detour", "path_poses", "Replan"]
+__all__ = ["ReplanOptions", "Detour", "plan_detour", "has_detour", "Replan"]
 
 
 @dataclass(frozen=True)
@@ -117,7 +117,7 @@ class Detour:
     clearance: float
 
 
-def path_poses(path_xy: np.ndarray, p: RobotParams, joint_margin: float = 0.0) -> np.ndarray | None:
+def _path_poses(path_xy: np.ndarray, p: RobotParams, joint_margin: float = 0.0) -> np.ndarray | None:
     """Elbow-down joint angles along a task-space path, or None if a point is unreachable or within ``joint_margin`` of a limit.
 
     Parameters
@@ -129,9 +129,9 @@ def path_poses(path_xy: np.ndarray, p: RobotParams, joint_margin: float = 0.0) -
 
     Examples
     --------
-    >>> path_poses(np.array([[1.2, 0.5]]), RobotParams()).shape
+    >>> _path_poses(np.array([[1.2, 0.5]]), RobotParams()).shape
     (1, 2)
-    >>> path_poses(np.array([[3.0, 0.0]]), RobotParams()) is None
+    >>> _path_poses(np.array([[3.0, 0.0]]), RobotParams()) is None
     True
     """
     try:
@@ -257,7 +257,7 @@ def _passing(t0, p0, v0, circle: Circle, goal, t_goal: float, p: RobotParams, o:
             except TwolinkError:
                 continue
             traj = _candidate(t0, p0, v0, D, goal, t_goal)
-            q = path_poses(traj.evaluate(np.linspace(t0, t_goal, samples))[0], p, o.joint_margin)
+            q = _path_poses(traj.evaluate(np.linspace(t0, t_goal, samples))[0], p, o.joint_margin)
             clr = float(arm_clearance(q, circle, p).min()) if q is not None else -np.inf
             if not o.check_plan:
                 yield side, o.margin * k, D, traj, clr
@@ -333,7 +333,7 @@ class Replan:
         o, s, fc = self.options, obs.setup, fit.circle
         unsure = min(o.uncertainty * (fit.sigma_r + fit.sigma_center), 0.1)
         rest = obs.reference(np.append(np.arange(obs.t, s.t_path, 0.05), s.t_path))[0]
-        q_rest = path_poses(rest, s.params, o.joint_margin)
+        q_rest = _path_poses(rest, s.params, o.joint_margin)
         in_dead_zone = o.dead_zone_fit and math.hypot(fc.x, fc.y) - fc.r < s.dead_zone
         levels = list(dict.fromkeys((unsure, unsure / 2, 0.0)))
         circles = [fc.inflated(u) if u > 0 else fc for u in levels]
