@@ -89,7 +89,7 @@ class ContractError(ParameterError):
 
 
 class StrategyError(ParameterError):
-    """An avoidance strategy is not usable, returned what the protocol does not allow, or raised.
+    """An avoidance strategy is not usable, returned what its contract does not allow, or raised.
 
     When the strategy's own code raised, the error names the strategy, the time and the
     observation, and its ``__cause__`` is the original exception.

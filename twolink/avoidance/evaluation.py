@@ -79,7 +79,10 @@ def _strategy_key(s) -> str | None:
     cls = type(s)
     if not cls.__module__.startswith("twolink."):
         return None
-    state = repr(sorted(vars(s).items())) if hasattr(s, "__dict__") else repr(s)
+    try:
+        state = repr(sorted(vars(s).items()))
+    except TypeError:  # no __dict__ (slots)
+        state = repr(s)
     return None if " at 0x" in state else f"{cls.__module__}.{cls.__qualname__}{state}"
 
 

@@ -8,6 +8,7 @@ from .._validate import params_or_default
 from ..geometry import Circle, arm_clearance, dead_zone_radius, tangent_angles, via_point
 from ..params import RobotParams
 from ..trajectory import TRAJECTORY_A
+from .replan import Detour
 from .scenarios import CASES, nominal_poses
 
 __all__ = [
@@ -134,7 +135,7 @@ def plot_avoidance(res, *, ax=None, every: float = 0.5, window=_WINDOW, title: s
             break
         draw_arm(ax, res.sim.q[i], p, alpha=0.2 + 0.6 * m / max(1, len(idx) - 1), lw=1.8)
     det = res.detour
-    if det is not None and hasattr(det, "trajectory"):
+    if isinstance(det, Detour):  # what the built-in re-planner carries in its NewReference
         tr = det.trajectory
         ax.plot(
             *tr(np.linspace(tr.t_start, tr.t_end, 100))[0].T, color=COLORS["j2"], lw=1.0, ls="-.", label="re-planned reference"
