@@ -43,7 +43,6 @@ from twolink.avoidance.estimate import _largest_consistent_disc
 from twolink.errors import ContractError, ParameterError
 from twolink.geometry import arm_clearance, dead_zone_radius, segment_distance
 from twolink.params import RobotParams
-from twolink.taskspace import REPORT_TASK_GAINS_WITH_G
 from twolink.trajectory import TRAJECTORY_A, CubicTrajectory
 
 from .arms import ARMS
@@ -392,7 +391,8 @@ def test_the_joint_barrier_margin_is_an_option():
 def test_the_runners_task_space_pi_peek_and_commit_are_step():
     from twolink.taskspace import TaskSpacePI
 
-    a, b = TaskSpacePI(REPORT_TASK_GAINS_WITH_G), TaskSpacePI(REPORT_TASK_GAINS_WITH_G)
+    gains = BOOK_RULES.control.task_gains  # the report's, with G
+    a, b = TaskSpacePI(gains), TaskSpacePI(gains)
     rng = np.random.default_rng(3)
     for ex, ey, vx, vy in rng.normal(size=(50, 4)) * 0.1:
         b.peek(9.0, -9.0, 1.0, 1.0)  # a command that is not applied leaves nothing behind

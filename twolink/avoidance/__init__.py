@@ -1,19 +1,20 @@
 """Task 5: avoiding an unknown circular obstacle (Chapter 5), as a small package.
 
-Its modules, in the order they import each other (each imports only modules above it; read
-them top-down):
+Its modules, in the order they import each other (each imports only modules above it, none
+imports sideways or up, not even inside a function; read them top-down):
 
 1. :mod:`~twolink.avoidance.sensor`: the course's sensor and the map of eq. 33;
 2. :mod:`~twolink.avoidance.estimate`: the obstacle estimate (fits accepted on enough arc);
-3. :mod:`~twolink.avoidance.strategy`: the strategy's contract, :class:`Strategy`: what it sees
+3. :mod:`~twolink.avoidance.failsafe`: the fail-safe layer around every strategy;
+4. :mod:`~twolink.avoidance.reactive`: the reactive strategy (a barrier filter);
+5. :mod:`~twolink.avoidance.strategy`: the strategy's contract, :class:`Strategy`: what it sees
    (:class:`Observation`) and may answer (:class:`Stop`, :class:`NewReference`);
-4. :mod:`~twolink.avoidance.failsafe`: the fail-safe layer around every strategy;
-5. :mod:`~twolink.avoidance.replan` and :mod:`~twolink.avoidance.reactive`: the two built-in strategies;
-6. :mod:`~twolink.avoidance.runner`: one run, with its options grouped in :class:`Rules`
-   (:data:`BOOK_RULES`, :data:`REPORT_RULES`);
+6. :mod:`~twolink.avoidance.replan`: the re-planning strategy (it answers with those);
 7. :mod:`~twolink.avoidance.scenarios`: the cases and the seeded obstacle generator;
-8. :mod:`~twolink.avoidance.evaluation`: the seeded Monte Carlo and its summary;
-9. :mod:`~twolink.avoidance.plots`: the chapter's figures.
+8. :mod:`~twolink.avoidance.runner`: one run, with its options grouped in :class:`Rules`
+   (:data:`BOOK_RULES`, :data:`REPORT_RULES`); it builds the two built-in strategies by name;
+9. :mod:`~twolink.avoidance.evaluation`: the seeded Monte Carlo and its summary;
+10. :mod:`~twolink.avoidance.plots`: the chapter's figures.
 
 Examples
 --------

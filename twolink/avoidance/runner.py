@@ -549,9 +549,10 @@ def run_avoidance(
             strat.reset(run.setup)
         except Exception as exc:
             raise _raised(strat, name, "reset(setup)", None, exc) from exc
+    check = run.failsafe.check
     while not run.finished:
         obs = run.observe()  # sense, map, estimate, nominal command
-        reason = run.failsafe.check(obs)
+        reason = check(obs)
         if reason is not None:
             answer = Stop(reason)
         else:
