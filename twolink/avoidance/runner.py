@@ -326,11 +326,13 @@ class _Episode:
         self.ref = _Reference(path, pos, vel)
         self.pi = TaskSpacePI(c.task_gains, period=self.period)  # eq. 29, its integral kept between periods
         self.damping = damping_mode(c.damping)
-        self.setup = Setup(p, path, goal, float(t_path), self.period, dead_zone_radius(p))
+        self.setup = Setup(
+            params=p, path=path, goal=goal, t_path=float(t_path), period=self.period, dead_zone=dead_zone_radius(p)
+        )
         self.map, self.estimator = ObstacleMap(sensor.range), Estimator(rules.estimate, sensor.noise)
         self.ds, self.ths = np.full(self.n + 1, NO_READING), np.full(self.n + 1, NO_READING)
         self.barrier = _JointBarrier.of(name, joint_barrier, p, c.barrier_margin)
-        self.goal_xy, self.t_arrive = (float(goal[0]), float(goal[1])), float(t_path) - 1e-9
+        self.goal_xy, self.t_arrive = (float(goal[0]), float(goal[1])), float(t_path) - 1e-9  # 1 ns: round-off of k * period
         self.k, self.stop_reason, self.t_stop, self.detour = 0, None, None, None
         self.diverged = self.finished = False
 
