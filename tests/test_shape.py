@@ -26,10 +26,7 @@ MAX_FUNCTION_LINES = 80
 
 # Entries: (check, "module path relative to twolink/", "qualified name or detail"). Empty: the package has no
 # known violation; add one only with a comment saying why and who removes it.
-KNOWN_VIOLATIONS: set[tuple[str, str, str]] = {
-    # as_strategy builds the book's strategies inside a function: removed by the avoidance engineer
-    ("upward_import", "avoidance/protocol.py", "twolink.avoidance.replan"),
-}
+KNOWN_VIOLATIONS: set[tuple[str, str, str]] = set()
 
 #: The total reading order of ``twolink``, bottom up: floors, and within a floor the listed order. A module may
 #: import only modules ranked strictly before it (at module level, inside a function or under ``TYPE_CHECKING``).
@@ -50,7 +47,7 @@ SUBPACKAGES: dict[str, list[str]] = {
         "estimate",
         "failsafe",
         "reactive",
-        "protocol",
+        "strategy",
         "replan",
         "scenarios",
         "runner",
