@@ -273,8 +273,6 @@ def test_python_controller_divergence_and_loop_api():
             return 5000.0 * (qd_ref - qd) - 1e3 * qd  # far beyond the sampled loop's limit
 
     loop = JointLoop(Wild(), q0=(0.0, 0.0), t_end=2.0)
-    with pytest.raises(ParameterError, match="only a JointPID"):
-        loop.kernel_arrays()
     with pytest.raises(SimulationDiverged):
         for _ in range(loop.n_periods):
             loop.step_period(0.5, 0.0)
@@ -299,14 +297,14 @@ def _too_long_runs():
     from twolink.batch import batch_simulate, ku_sweep, pulse_reference, step_experiment
     from twolink.control import REPORT_GAINS_WITH_G
     from twolink.sweep import sweep_gains
-    from twolink.taskspace import REPORT_TASK_GAINS_WITH_G, prepare_task_loop, run_task_space
+    from twolink.taskspace import REPORT_TASK_GAINS_WITH_G, TaskLoop, run_task_space
 
     pid = JointPID(REPORT_GAINS_WITH_G)
     return {
         "simulate": lambda: simulate((0.0, 0.0), t_end=1e9),
         "simulate with a reference": lambda: simulate((0.0, 0.0), t_end=1e9, controller=pid, reference=JOINT_TRAJECTORY),
         "JointLoop at a tiny dt": lambda: JointLoop(pid, (0.0, 0.0), t_end=1.0, dt=1e-12),
-        "prepare_task_loop": lambda: prepare_task_loop(TRAJECTORY_A, pid, t_end=1e9),
+        "TaskLoop": lambda: TaskLoop(TRAJECTORY_A, pid, t_end=1e9),
         "run_task_space": lambda: run_task_space(TRAJECTORY_A, pid, REPORT_TASK_GAINS_WITH_G, t_end=1e9),
         "sweep_gains": lambda: sweep_gains(TRAJECTORY_A, pid, [0.0, 1.0], [0.0], t_end=1e9),
         "run_avoidance": lambda: run_avoidance(Circle(5.0, 5.0, 0.1), path=_LongPath()),

@@ -11,7 +11,7 @@ from hypothesis import strategies as st
 
 from twolink._core import fk_jac, task_pi, task_to_joint
 from twolink.control import REPORT_GAINS_MODEL_FREE, REPORT_GAINS_WITH_G, JointPID, PIDGains
-from twolink.errors import ParameterError, ShapeError, TwolinkError, UnreachableError
+from twolink.errors import ContractError, ParameterError, ShapeError, TwolinkError, UnreachableError
 from twolink.kinematics import fk, ik, jacobian
 from twolink.reference import JointReference
 from twolink.sim import simulate
@@ -22,6 +22,7 @@ from twolink.taskspace import (
     REPORT_TASK_GAINS_WITH_G,
     DampingRule,
     SingularJacobianError,
+    TaskController,
     TaskPIGains,
     TaskSpacePI,
     TaskSpaceResult,
@@ -204,6 +205,42 @@ def test_plain_inverse_at_exact_singularity_is_reported():
     assert not res.completed and "singular" in res.failure and res.t_cmd.size == 0
     res = run_task_space(still, WITH_G, REPORT_TASK_GAINS_WITH_G, q0=(0.0, 0.0), joint_limits=False, damping=0.05)
     assert res.completed and np.all(np.isfinite(res.qd_cmd))
+
+
+def test_task_controller_contract_and_the_python_loop_is_the_compiled_one():
+    """Any TaskController runs in the Python loop; eq. 29 run there gives the compiled run, bit for bit."""
+
+    class Wrapped:  # the book's PI behind the protocol, so that run_task_space takes the Python loop
+        def __init__(self):
+            self.pi = TaskSpacePI(REPORT_TASK_GAINS_MODEL_FREE)
+
+        def step(self, ex, ey, vx_ref, vy_ref):
+            return self.pi.step(ex, ey, vx_ref, vy_ref)
+
+        def reset(self):
+            self.pi.reset()
+
+    for damping in (None, DEFAULT_DAMPING):
+        w = Wrapped()
+        w.pi.integral = (1.0, 1.0)  # reset() is called before the run
+        a = run_task_space(TRAJECTORY_B, MODEL_FREE, w, q0=(0.3, 1.4), damping=damping, on_failure="stop")
+        pi = TaskSpacePI(REPORT_TASK_GAINS_MODEL_FREE)
+        b = run_task_space(TRAJECTORY_B, MODEL_FREE, pi, q0=(0.3, 1.4), damping=damping, on_failure="stop")
+        assert a.gains is None and b.gains == REPORT_TASK_GAINS_MODEL_FREE and a.failure == b.failure
+        for name in ("ex", "ey", "v_cmd", "qd_cmd", "lam", "sigma_min", "t_cmd"):
+            assert np.array_equal(getattr(a, name), getattr(b, name)), name
+        assert np.array_equal(a.sim.q, b.sim.q) and np.array_equal(w.pi.integral, pi.integral)
+
+    class Misspelt:
+        def step(self, ex, ey, vx_ref, vy_ref):
+            return vx_ref, vy_ref
+
+        def rest(self):
+            pass
+
+    with pytest.raises(ContractError, match="'rest': did you mean 'reset'"):
+        run_task_space(TRAJECTORY_A, WITH_G, Misspelt(), t_end=0.1)
+    assert isinstance(Misspelt(), TaskController) and not isinstance(object(), TaskController)
 
 
 def test_bad_inputs_raise_clear_errors():

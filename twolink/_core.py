@@ -287,6 +287,45 @@ def task_to_joint(j00, j01, j10, j11, vx, vy, mode, a, b):
     return j00 * w1 + j10 * w2, j01 * w1 + j11 * w2, lam, smin, det
 
 
+@njit(cache=True, nogil=True)
+def task_period(n, joint, clock, task, ref, log):
+    """Robot period ``n`` of the task-space loop (Chapter 4): eq. 29 around 10 ms of the joint loop.
+
+    ``joint`` is the joint loop's arrays ``(P, M, x, cs, tau, G, ff, q, qd, tq)`` (as in :func:`run_periods`),
+    ``clock`` its ``(n_sub, dt, n_rk, limits_on, lock1, lock2)``, and ``task`` the outer loop's
+    ``(L1, L2, pr, vr, k, ti, mode, a, b)``: the model's link lengths, the task reference at the robot
+    instants (position and velocity rows), eq. 29's ``k = (K_Px, K_Py, K_Ix, K_Iy, T)`` and its running
+    integral ``ti`` (updated in place), and the conversion of :func:`task_to_joint`. ``ref`` (1, 2) is scratch;
+    ``log[n]`` gets ``vx vy qd1_ref qd2_ref lambda sigma_min``.
+
+    Returns -1 when the period ran; -2 when the plain inverse met a singular Jacobian (nothing was applied);
+    else the output index where the joint loop diverged (:func:`run_periods`).
+    """
+    P, M, x, cs, tau, G, ff, q, qd, tq = joint
+    n_sub, dt, n_rk, limits_on, lock1, lock2 = clock
+    L1, L2, pr, vr, k, ti, mode, a, b = task
+    px, py, j00, j01, j10, j11 = fk_jac(L1, L2, x[0], x[1])  # where the hand is, and J
+    ex, ey = pr[n, 0] - px, pr[n, 1] - py
+    vx, vy, ti[0], ti[1] = task_pi(ex, ey, ti[0], ti[1], vr[n, 0], vr[n, 1], k[0], k[1], k[2], k[3], k[4])  # eq. 29
+    r1, r2, lam, smin, det = task_to_joint(j00, j01, j10, j11, vx, vy, mode, a, b)  # J^-1 v or damped least squares
+    log[n, 0], log[n, 1], log[n, 2], log[n, 3], log[n, 4], log[n, 5] = vx, vy, r1, r2, lam, smin
+    if (lam == 0.0 and abs(det) < DET_TOL) or not (math.isfinite(r1) and math.isfinite(r2)):
+        return -2
+    ref[0, 0], ref[0, 1] = r1, r2  # held for one robot period by the joint loop:
+    return run_periods(P, M, x, cs, tau, ref, G, ff, n_sub, dt, n_rk, limits_on, lock1, lock2, q, qd, tq, n * n_sub)
+
+
+@njit(cache=True, nogil=True)
+def task_run(joint, clock, task, log):
+    """:func:`task_period` for the periods ``0 .. len(log) - 1``, up to the first failure: ``(periods run, status)``."""
+    ref = np.zeros((1, 2))
+    for n in range(log.shape[0]):
+        status = task_period(n, joint, clock, task, ref, log)
+        if status != -1:
+            return n, status
+    return log.shape[0], -1
+
+
 # ---------------------------------------------------------------------------------------------
 # The plant step for joint controllers written in Python (twolink.sim.JointLoop's other path)
 # ---------------------------------------------------------------------------------------------

@@ -27,7 +27,7 @@ from typing import Protocol, runtime_checkable
 
 import numpy as np
 
-from . import _core
+from . import _core, _pack
 from ._validate import pair_array, params_or_default, positive_time
 from .control import JointPID, zero_torque
 from .errors import ParameterError, RunTooLong, ShapeError, SimulationDiverged
@@ -315,7 +315,6 @@ class JointLoop:
             )
         self.params = params_or_default(params)
         self.plant = self.params if plant is None else params_or_default(plant)
-        model = controller.model if self.compiled and controller.model is not None else self.params
         self.n_sub = steps_per_period(dt, hold)
         if not (math.isfinite(t_end) and t_end > 0):
             raise ParameterError(f"t_end must be a finite time > 0 s, got {t_end!r}")
@@ -339,21 +338,12 @@ class JointLoop:
                 )
         self.controller, self.dt, self.hold, self.n_periods = controller, float(dt), float(hold), int(n_periods)
         self.joint_limits, self.lock, self.rk_substeps = bool(joint_limits), lock, int(rk_substeps)
-        self._P, self._M = self.plant.as_array(), model.as_array()
-        if self.compiled:
-            self._gains, self._ff = controller.gain_array(), controller.feedforward_flags()
-        else:
-            self._gains, self._ff = np.zeros((3, 2)), np.zeros(2)
-            if callable(getattr(controller, "reset", None)):
-                controller.reset()
-        self._x = np.array([q0[0], q0[1], qd0[0], qd0[1]], dtype=float)
-        self._cs = np.zeros(_core.CS_SIZE)
-        self._tau = np.zeros(2)
-        N = self.n_periods * self.n_sub
-        self._q, self._qd, self._out_tau = np.empty((N + 1, 2)), np.empty((N + 1, 2)), np.zeros((N + 1, 2))
-        self._q[0], self._qd[0] = q0, qd0
-        self._qd_ref_held = np.zeros((self.n_periods, 2))
-        self._q_ref_held = None
+        if not self.compiled and callable(getattr(controller, "reset", None)):
+            controller.reset()
+        self._a = _pack.JointArrays(
+            self.plant, self.params, controller if self.compiled else None, q0, qd0,
+            self.n_periods, self.n_sub, self.dt, self.rk_substeps, self.joint_limits, lock,
+        )  # fmt: skip
         self._ref1 = np.zeros((1, 2))
         self.k = 0  # robot periods done
         self._bad = -1  # output index of the first invalid sample after a divergence
@@ -366,23 +356,23 @@ class JointLoop:
     @property
     def q(self) -> np.ndarray:
         """Current joint angles (rad), a copy."""
-        return self._x[:2].copy()
+        return self._a.x[:2].copy()
 
     @property
     def qd(self) -> np.ndarray:
         """Current joint velocities (rad/s), a copy."""
-        return self._x[2:].copy()
+        return self._a.x[2:].copy()
 
     @property
     def state(self) -> tuple[float, float, float, float]:
         """Current state ``(q1, q2, qd1, qd2)`` as plain floats (cheap: for per-period Python loops)."""
-        x = self._x
+        x = self._a.x
         return float(x[0]), float(x[1]), float(x[2]), float(x[3])
 
     @property
     def tau(self) -> np.ndarray:
         """The torque currently held on the plant (N m), a copy."""
-        return self._tau.copy()
+        return self._a.tau.copy()
 
     @property
     def done(self) -> bool:
@@ -393,36 +383,6 @@ class JointLoop:
     def diverged(self) -> bool:
         """Whether the run stopped at a divergence (see :meth:`result`, which then holds the samples up to it)."""
         return self._bad >= 0
-
-    def kernel_arrays(self) -> dict[str, np.ndarray]:
-        """Copies of the arrays the compiled loop runs on, for callers that batch it in their own kernels.
-
-        Keys: ``plant`` and ``model`` (:meth:`RobotParams.as_array`), ``gains`` (3, 2) rows Kp, Ki, Kd,
-        ``ff`` (2,) gravity feed-forward flags, ``x`` (4,) the current state.
-
-        Raises
-        ------
-        ParameterError
-            If the controller is not a :class:`~twolink.control.JointPID` (only the PID is compiled).
-
-        Examples
-        --------
-        >>> from twolink.control import JointPID, PIDGains
-        >>> loop = JointLoop(JointPID(PIDGains(Kp=(200, 37.5))), q0=(0.0, 0.0), t_end=0.05)
-        >>> sorted(loop.kernel_arrays()), loop.kernel_arrays()["gains"].shape
-        (['ff', 'gains', 'model', 'plant', 'x'], (3, 2))
-        """
-        if not self.compiled:
-            raise ParameterError(
-                f"only a JointPID runs in the compiled kernels; this loop's controller is a {type(self.controller).__name__}"
-            )
-        return {
-            "plant": self._P.copy(),
-            "model": self._M.copy(),
-            "gains": self._gains.copy(),
-            "ff": self._ff.copy(),
-            "x": self._x.copy(),
-        }
 
     def step(self, qd_ref, n: int = 1, *, q_ref=None) -> None:
         """Advance ``n`` robot periods with the velocity reference(s) ``qd_ref``, shape (2,) or (n, 2).
@@ -488,13 +448,16 @@ class JointLoop:
         self._run(buf)
 
     def _run(self, ref: np.ndarray, q_ref: np.ndarray | None = None) -> None:
-        n = ref.shape[0]
-        bad = self._run_compiled(ref) if self.compiled else self._run_python(ref, q_ref)
-        self._qd_ref_held[self.k : self.k + n] = ref
+        bad = self._a.periods(ref, self.k * self.n_sub) if self.compiled else self._run_python(ref, q_ref)
+        self._ran(ref.shape[0], bad)
+
+    def _ran(self, n: int, bad: int) -> None:
+        """Book-keeping after the kernels ran ``n`` robot periods (``bad``: -1, or the first invalid sample)."""
         if bad >= 0:
             self._bad = int(bad)
+            a = self._a
             raise SimulationDiverged(
-                f"simulation diverged at t = {bad * self.dt:.4g} s (q = {self._q[bad]}, qd = {self._qd[bad]}): "
+                f"simulation diverged at t = {bad * self.dt:.4g} s (q = {a.q[bad]}, qd = {a.qd[bad]}): "
                 f"joint speed exceeded {_core.MAX_SPEED:g} rad/s or became non-finite; "
                 "lower the gains, or shorten dt/hold",
                 time=bad * self.dt,
@@ -504,7 +467,8 @@ class JointLoop:
     def _run_python(self, ref: np.ndarray, q_ref: np.ndarray | None) -> int:
         """The :class:`JointController` schedule in Python around the compiled plant step; returns run_periods' status."""
         torque, name = self.controller.torque, type(self.controller).__name__
-        x, P, tau, dt, n_sub = self._x, self._P, self._tau, self.dt, self.n_sub
+        a = self._a
+        x, P, tau, dt, n_sub = a.x, a.P, a.tau, self.dt, self.n_sub
         n_rk, limits, (lock1, lock2) = self.rk_substeps, self.joint_limits, self.lock
         idx = self.k * n_sub
         for n in range(ref.shape[0]):
@@ -515,36 +479,14 @@ class JointLoop:
                 u1, u2 = _torque_pair(torque(t, x[:2].copy(), x[2:].copy(), qr, r), name, t)
                 if s == 0:
                     tau[0], tau[1] = u1, u2
-                self._out_tau[idx] = tau
+                a.tq[idx] = tau
                 ok = _core.integrate_step(P, x, tau[0], tau[1], dt, n_rk, limits, lock1, lock2)
                 idx += 1
-                self._q[idx], self._qd[idx] = x[:2], x[2:]
+                a.q[idx], a.qd[idx] = x[:2], x[2:]
                 if not ok:
                     return idx
-        self._out_tau[idx] = tau
+        a.tq[idx] = tau
         return -1
-
-    def _run_compiled(self, ref: np.ndarray) -> int:
-        return _core.run_periods(
-            self._P,
-            self._M,
-            self._x,
-            self._cs,
-            self._tau,
-            ref,
-            self._gains,
-            self._ff,
-            self.n_sub,
-            self.dt,
-            self.rk_substeps,
-            self.joint_limits,
-            self.lock[0],
-            self.lock[1],
-            self._q,
-            self._qd,
-            self._out_tau,
-            self.k * self.n_sub,
-        )
 
     def result(self, q_ref=None, qd_ref=None) -> SimResult:
         """The run so far as a :class:`SimResult` (references optional, sampled like ``t``).
@@ -553,7 +495,7 @@ class JointLoop:
         sample (a partial run), so the growth before the divergence can be plotted.
         """
         m = self._bad + 1 if self._bad >= 0 else self.k * self.n_sub + 1
-        q, qd, tau = self._q[:m].copy(), self._qd[:m].copy(), self._out_tau[:m].copy()
+        q, qd, tau = self._a.q[:m].copy(), self._a.qd[:m].copy(), self._a.tq[:m].copy()
         x, y = np.full(m, np.nan), np.full(m, np.nan)
         ok = np.isfinite(q).all(axis=1)
         x[ok], y[ok] = fk(q[ok], self.plant)

@@ -14,54 +14,34 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from . import _core
+from . import _core, _pack
 from ._core import njit
 from ._validate import finite_array
 from .control import JointPID
 from .errors import ParameterError, ShapeError
 from .params import RobotParams
-from .taskspace import damping_mode, prepare_task_loop
+from .taskspace import TaskLoop
 
 __all__ = ["GainSweep", "sweep_gains", "plot_gain_map"]
 
 
 @njit(cache=True, nogil=True)
-def _batch_kernel(P, M, jg, ff, n_sub, dt, limits_on, q0, pr, vr, pos, L1, L2, hold, mode, da, db, kps, kis, out):
-    """The loop of :func:`~twolink.taskspace.run_task_space` for many task gains, compiled; ``out[i] = (rms, max, final, status)``.
+def _sweep_kernel(joint0, clock, task0, pos, ks, out):
+    """:func:`twolink._core.task_run` from the same start for every row of eq. 29's numbers ``ks``; ``out[i] = (rms, max, final, status)``.
 
-    ``status`` is 0 (completed), 1 (singular Jacobian with the plain inverse) or 2 (diverged).
-    The arithmetic is the same as the Python loop's, operation for operation.
+    ``joint0`` and ``task0`` are the tuples of :func:`twolink._core.task_period` before the first period
+    (their state arrays are copied for each run). ``status`` is 0 (completed), 1 (singular Jacobian with
+    the plain inverse) or 2 (diverged). The errors are those of the plant's hand at every controller step.
     """
-    n_per = pr.shape[0]
-    N = n_per * n_sub
-    q = np.empty((N + 1, 2))
-    qd = np.empty((N + 1, 2))
-    tq = np.zeros((N + 1, 2))
-    ref = np.zeros((1, 2))
-    for i in range(kps.shape[0]):
-        x = np.array([q0[0], q0[1], 0.0, 0.0])
-        cs = np.zeros(_core.CS_SIZE)
-        tau = np.zeros(2)
-        q[0, 0], q[0, 1], qd[0, 0], qd[0, 1] = q0[0], q0[1], 0.0, 0.0
-        ix = 0.0
-        iy = 0.0
-        status = 0
-        for n in range(n_per):
-            px, py, j00, j01, j10, j11 = _core.fk_jac(L1, L2, x[0], x[1])
-            vx, vy, ix, iy = _core.task_pi(
-                pr[n, 0] - px, pr[n, 1] - py, ix, iy, vr[n, 0], vr[n, 1], kps[i, 0], kps[i, 1], kis[i, 0], kis[i, 1], hold
-            )
-            r1, r2, lam, smin, det = _core.task_to_joint(j00, j01, j10, j11, vx, vy, mode, da, db)
-            if (lam == 0.0 and abs(det) < _core.DET_TOL) or not (math.isfinite(r1) and math.isfinite(r2)):
-                status = 1
-                break
-            ref[0, 0], ref[0, 1] = r1, r2
-            bad = _core.run_periods(P, M, x, cs, tau, ref, jg, ff, n_sub, dt, 1, limits_on, False, False, q, qd, tq, n * n_sub)
-            if bad >= 0:
-                status = 2
-                break
-        if status != 0:
-            out[i, 0], out[i, 1], out[i, 2], out[i, 3] = math.nan, math.nan, math.nan, float(status)
+    P, M, x0, cs0, tau0, G, ff, q, qd, tq = joint0
+    L1, L2, pr, vr, _, ti0, mode, a, b = task0
+    log = np.zeros((pr.shape[0], 6))
+    N = q.shape[0] - 1
+    for i in range(ks.shape[0]):
+        joint = (P, M, x0.copy(), cs0.copy(), tau0.copy(), G, ff, q, qd, tq)
+        _, status = _core.task_run(joint, clock, (L1, L2, pr, vr, ks[i], ti0.copy(), mode, a, b), log)
+        if status != -1:
+            out[i, 0], out[i, 1], out[i, 2], out[i, 3] = math.nan, math.nan, math.nan, 1.0 if status == -2 else 2.0
             continue
         ss = 0.0
         mx = 0.0
@@ -198,42 +178,32 @@ def sweep_gains(
         raise ParameterError(f"workers must be an integer >= 1, got {workers!r}")
     if not isinstance(joint_controller, JointPID):
         raise ShapeError(f"joint_controller must be a twolink.control.JointPID, got {type(joint_controller).__name__}")
-    mode, da, db = damping_mode(damping)
-    tl = prepare_task_loop(
+    tl = TaskLoop(
         reference, joint_controller, params=params, plant=plant, q0=q0, t_end=t_end, dt=dt, hold=hold, joint_limits=joint_limits
     )
-    p, loop, pos = tl.params, tl.loop, tl.pos
-    n_sub = loop.n_sub
-    pr, vr = tl.robot_samples()
     KP, KI = np.meshgrid(kp, ki)  # (nKi, nKp)
-    kps = np.stack([KP.ravel(), y_scale * KP.ravel()], axis=1)
-    kis = np.stack([KI.ravel(), y_scale * KI.ravel()], axis=1)
-    out = np.zeros((kps.shape[0], 4))
-    arrays = loop.kernel_arrays()
-    args = (
-        arrays["plant"],
-        arrays["model"],
-        arrays["gains"],
-        arrays["ff"],
-        n_sub,
-        loop.dt,
-        loop.joint_limits,
-        arrays["x"][:2].copy(),
-        pr,
-        vr,
-        pos,
-        p.L1,
-        p.L2,
-        loop.hold,
-        mode,
-        da,
-        db,
-    )
-    chunks = np.array_split(np.arange(kps.shape[0]), min(kps.shape[0], 4 * int(workers)))
+    ks = np.stack([KP.ravel(), y_scale * KP.ravel(), KI.ravel(), y_scale * KI.ravel(), np.full(KP.size, tl.hold)], axis=1)
+    out = np.zeros((ks.shape[0], 4))
+    pr, vr = tl.robot_samples()
+    task0 = (tl.params.L1, tl.params.L2, pr, vr, ks[0], np.zeros(2), *_pack.conversion(damping))
+    chunks = np.array_split(np.arange(ks.shape[0]), min(ks.shape[0], 4 * int(workers)))
 
-    def work(idx):
+    def work(idx):  # each thread its own arrays: the loop's start and outputs
         res = np.zeros((idx.size, 4))
-        _batch_kernel(*args, np.ascontiguousarray(kps[idx]), np.ascontiguousarray(kis[idx]), res)
+        a = _pack.JointArrays(
+            tl.plant,
+            tl.params,
+            tl.controller,
+            tl.q,
+            tl.qd,
+            tl.n_periods,
+            tl.n_sub,
+            tl.dt,
+            tl.rk_substeps,
+            tl.joint_limits,
+            tl.lock,
+        )
+        _sweep_kernel(a.joint, a.clock, task0, tl.pos, np.ascontiguousarray(ks[idx]), res)
         out[idx] = res
 
     if workers == 1:
@@ -244,13 +214,13 @@ def sweep_gains(
             list(ex.map(work, chunks))
     shape = KP.shape
     return GainSweep(
-        kp,
-        ki,
-        out[:, 0].reshape(shape).copy(),
-        out[:, 1].reshape(shape).copy(),
-        out[:, 2].reshape(shape).copy(),
-        out[:, 3].reshape(shape).astype(int),
-        float(y_scale),
+        Kp=kp,
+        Ki=ki,
+        rms_error=out[:, 0].reshape(shape).copy(),
+        max_error=out[:, 1].reshape(shape).copy(),
+        final_error=out[:, 2].reshape(shape).copy(),
+        status=out[:, 3].reshape(shape).astype(int),
+        y_scale=float(y_scale),
     )
 
 

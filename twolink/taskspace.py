@@ -25,14 +25,15 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from typing import Protocol, runtime_checkable
 
 import numpy as np
 
-from . import _core
-from ._validate import pair_array, params_or_default, positive_time
+from . import _core, _pack
+from ._validate import conform, pair_array, params_or_default, positive_time
 
 # The conversion lives in twolink.conversion; these names stay importable from here as well.
-from .conversion import DEFAULT_DAMPING, DET_TOL, DampingRule, damping_mode, joint_velocity, singular_values  # noqa: F401
+from .conversion import DEFAULT_DAMPING, DampingRule, joint_velocity, singular_values  # noqa: F401
 from .errors import ParameterError, SimulationDiverged, TwolinkError
 from .kinematics import ik
 from .params import RobotParams
@@ -47,9 +48,9 @@ __all__ = [
     "SingularJacobianError",
     "start_configuration",
     "run_task_space",
-    "task_space_loop",
+    "TaskController",
     "TaskLoop",
-    "prepare_task_loop",
+    "task_space_loop",
 ]
 
 
@@ -228,16 +229,58 @@ def start_configuration(reference, params: RobotParams | None = None, *, elbow: 
     return ik(pos[0, 0], pos[0, 1], p, elbow=elbow)
 
 
-@dataclass(frozen=True)
-class TaskLoop:
-    """A joint loop set up for a task-space run, with the task reference sampled on its clock.
+@runtime_checkable
+class TaskController(Protocol):
+    r"""What a task controller must provide: ``step(ex, ey, vx_ref, vy_ref) -> (vx, vy)``; optionally ``reset()``.
+
+    **Members.** Required: :meth:`step`. Optional: ``reset()``. :func:`run_task_space` checks a
+    controller once, up front (:func:`twolink._validate.conform`): a missing ``step``, a member that
+    is not a method, or a member whose name is close to a declared one but not equal (``rest`` for
+    ``reset``) is refused with a :class:`~twolink.errors.ContractError`.
+
+    **When it is called.** ``reset()`` once before the run, if the controller has it. ``step`` once
+    per robot period, at :math:`t_n = n\,\text{hold}`, with the task error :math:`e = p_{ref}(t_n) - p`
+    (m) and the reference velocity (m/s), all plain floats; it returns the commanded task velocity
+    (m/s) that the conversion turns into the joint velocity reference of the next robot period.
+    :class:`TaskSpacePI` (eq. 29) is the book's implementation; :func:`run_task_space` runs it in the
+    compiled period :func:`twolink._core.task_period`, any other one in :func:`task_space_loop`.
+
+    Examples
+    --------
+    A pure proportional law (the PI without its integral):
+
+    >>> class TaskP:
+    ...     def step(self, ex, ey, vx_ref, vy_ref):
+    ...         return vx_ref + 2.0 * ex, vy_ref + 1.0 * ey
+    >>> from twolink.control import JointPID, REPORT_GAINS_WITH_G
+    >>> from twolink.trajectory import TRAJECTORY_A
+    >>> res = run_task_space(TRAJECTORY_A, JointPID(REPORT_GAINS_WITH_G), TaskP(), t_end=1.0)
+    >>> res.completed, res.gains is None
+    (True, True)
+    """
+
+    def step(self, ex: float, ey: float, vx_ref: float, vy_ref: float) -> tuple[float, float]:
+        """The commanded task velocity ``(vx, vy)`` (m/s) for the error ``(ex, ey)`` (m) and the reference velocity (m/s)."""
+        ...
+
+
+#: The members of a TaskController: required, and optional (``reset()``: start a new run, e.g. zero an integral).
+_TASK_REQUIRED, _TASK_OPTIONAL = ("step",), ("reset",)
+
+
+class TaskLoop(JointLoop):
+    """The joint loop of a task-space run, with the task reference sampled on its clock.
+
+    A :class:`twolink.sim.JointLoop` (not yet stepped) with the end-effector reference at every
+    controller step; :func:`run_task_space` makes one and runs it (:meth:`run_pi` or :func:`task_space_loop`).
+
+    Parameters
+    ----------
+    reference, joint_controller, params, plant, q0, t_end, dt, hold, joint_limits
+        As in :func:`run_task_space`.
 
     Attributes
     ----------
-    params : RobotParams
-        The controller's model (its kinematics give fk and the Jacobian).
-    loop : JointLoop
-        The joint loop, not yet stepped.
     pos, vel : ndarray, shape (N+1, 2)
         Task reference position (m) and velocity (m/s) at every controller step.
 
@@ -245,84 +288,66 @@ class TaskLoop:
     --------
     >>> from twolink.control import JointPID, REPORT_GAINS_WITH_G
     >>> from twolink.trajectory import TRAJECTORY_A
-    >>> tl = prepare_task_loop(TRAJECTORY_A, JointPID(REPORT_GAINS_WITH_G), t_end=1.0)
-    >>> tl.loop.n_periods, tl.pos.shape, tl.robot_samples()[0].shape
+    >>> tl = TaskLoop(TRAJECTORY_A, JointPID(REPORT_GAINS_WITH_G), t_end=1.0)
+    >>> tl.n_periods, tl.pos.shape, tl.robot_samples()[0].shape
     (100, (1001, 2), (100, 2))
     """
 
-    params: RobotParams
-    loop: JointLoop
-    pos: np.ndarray
-    vel: np.ndarray
+    def __init__(
+        self,
+        reference,
+        joint_controller,
+        *,
+        params: RobotParams | None = None,
+        plant: RobotParams | None = None,
+        q0=None,
+        t_end: float | None = None,
+        dt: float = 1e-3,
+        hold: float = 1e-2,
+        joint_limits: bool = True,
+    ):
+        p = params_or_default(params)
+        if t_end is None:
+            t_end = getattr(reference, "t_end", None)
+            if t_end is None:
+                raise ParameterError("t_end is required when the reference has no t_end attribute")
+        q0 = start_configuration(reference, p) if q0 is None else q0
+        super().__init__(
+            joint_controller, q0, t_end=float(t_end), params=p, plant=plant, dt=dt, hold=hold, joint_limits=joint_limits
+        )
+        self.pos, self.vel = sample_reference(reference, np.arange(self.n_periods * self.n_sub + 1) * self.dt)
 
     def robot_samples(self) -> tuple[np.ndarray, np.ndarray]:
         """The reference ``(pos, vel)`` at the robot instants ``t_n = n hold`` (one row per robot period)."""
-        n_sub, n = self.loop.n_sub, self.loop.n_periods
+        n_sub, n = self.n_sub, self.n_periods
         return np.ascontiguousarray(self.pos[::n_sub][:n]), np.ascontiguousarray(self.vel[::n_sub][:n])
 
+    def run_pi(self, pi: TaskSpacePI, damping: DampingRule | float | None, log: np.ndarray) -> bool:
+        """Run the whole loop with ``pi`` compiled (:func:`twolink._core.task_period`): True if it completed.
 
-def prepare_task_loop(
-    reference,
-    joint_controller,
-    *,
-    params: RobotParams | None = None,
-    plant: RobotParams | None = None,
-    q0=None,
-    t_end: float | None = None,
-    dt: float = 1e-3,
-    hold: float = 1e-2,
-    joint_limits: bool = True,
-) -> TaskLoop:
-    """The set-up shared by :func:`run_task_space` and :func:`twolink.sweep.sweep_gains`.
-
-    Parameters
-    ----------
-    reference, joint_controller, params, plant, q0, t_end, dt, hold, joint_limits
-        As in :func:`run_task_space`.
-
-    Returns
-    -------
-    TaskLoop
-
-    Examples
-    --------
-    >>> from twolink.control import gravity_compensation
-    >>> from twolink.trajectory import TRAJECTORY_A
-    >>> tl = prepare_task_loop(TRAJECTORY_A, gravity_compensation())
-    >>> tl.loop.n_periods, tl.loop.k
-    (500, 0)
-    """
-    p = params_or_default(params)
-    if t_end is None:
-        t_end = getattr(reference, "t_end", None)
-        if t_end is None:
-            raise ParameterError("t_end is required when the reference has no t_end attribute")
-    if q0 is None:
-        q0 = start_configuration(reference, p)
-    loop = JointLoop(joint_controller, q0, t_end=float(t_end), params=p, plant=plant, dt=dt, hold=hold, joint_limits=joint_limits)
-    t = np.arange(loop.n_periods * loop.n_sub + 1) * loop.dt
-    pos, vel = sample_reference(reference, t)
-    return TaskLoop(p, loop, pos, vel)
-
-
-def _task_controller(gains, period: float):
-    """``gains`` as a task controller: a TaskPIGains becomes a TaskSpacePI; an object with ``step`` is used as it is."""
-    if isinstance(gains, TaskPIGains):
-        return TaskSpacePI(gains, period=period)
-    if not callable(getattr(gains, "step", None)):
-        raise ParameterError(
-            "gains must be a TaskPIGains or a task controller with a method step(ex, ey, vx_ref, vy_ref) -> (vx, vy) "
-            f"(e.g. a TaskSpacePI), got {type(gains).__name__}"
+        ``log`` (n_periods, 6) gets ``vx vy qd1_ref qd2_ref lambda sigma_min`` of every period run.
+        False means the plain inverse met a singular Jacobian (the loop stops before that period);
+        a divergence raises :class:`~twolink.errors.SimulationDiverged`, as :meth:`step` does.
+        ``pi.integral`` is left at its value after the last period, as stepping ``pi`` leaves it.
+        """
+        if not self.compiled or self.k:
+            raise ParameterError("run_pi needs a fresh loop whose joint controller is a JointPID (the compiled one)")
+        pr, vr = self.robot_samples()
+        k, ti = _pack.task_gains(pi.gains, pi.period), pi.integral
+        n, status = _core.task_run(
+            self._a.joint, self._a.clock, (self.params.L1, self.params.L2, pr, vr, k, ti, *_pack.conversion(damping)), log
         )
-    if callable(getattr(gains, "reset", None)):
-        gains.reset()
-    return gains
+        pi.integral = ti
+        self._ran(n, -1)  # the periods that ran
+        if status >= 0:
+            self._ran(0, status)  # the joint loop diverged in period n: raises SimulationDiverged
+        return status == -1
 
 
 def run_task_space(
     reference,
     joint_controller,
-    gains,
+    gains: TaskPIGains | TaskController,
     *,
     params: RobotParams | None = None,
     plant: RobotParams | None = None,
@@ -331,7 +356,7 @@ def run_task_space(
     dt: float = 1e-3,
     hold: float = 1e-2,
     joint_limits: bool = True,
-    damping=None,
+    damping: DampingRule | float | None = None,
     on_failure: str = "raise",
 ) -> TaskSpaceResult:
     r"""Run the task-space PI loop (eq. 29) around the joint controller.
@@ -341,7 +366,9 @@ def run_task_space(
     turns the error :math:`e = p_{ref}(t_n) - p` into the commanded task velocity
     :math:`v_C = \dot p_{ref}(t_n) + K_P e + K_I \sum e\,\text{hold}` (:meth:`TaskSpacePI.step`);
     :math:`\dot q_{ref} = J^{-1} v_C` or damped least squares (:func:`twolink._core.task_to_joint`)
-    is handed to the joint loop for one robot period (:meth:`twolink.sim.JointLoop.step_period`).
+    is handed to the joint loop for one robot period. With a :class:`TaskSpacePI` (or task gains)
+    and the PID inner loop the whole run is compiled (:func:`twolink._core.task_period`, the same
+    period the gain sweep runs); any other :class:`TaskController` runs in :func:`task_space_loop`.
 
     Parameters
     ----------
@@ -351,9 +378,9 @@ def run_task_space(
     joint_controller : JointPID or JointController
         The inner joint-velocity loop, e.g. ``JointPID(REPORT_GAINS_WITH_G)``
         (any :class:`twolink.sim.JointController` works too).
-    gains : TaskPIGains or task controller
+    gains : TaskPIGains or TaskController
         Task-space gains, e.g. :data:`REPORT_TASK_GAINS_WITH_G` (run as a :class:`TaskSpacePI`),
-        or any object with ``step(ex, ey, vx_ref, vy_ref) -> (vx, vy)`` (and optionally ``reset()``).
+        or any :class:`TaskController`.
     params, plant : RobotParams, optional
         Model and simulated robot, as in :class:`twolink.sim.JointLoop`. The controller's
         kinematics (forward kinematics and Jacobian) use ``params``.
@@ -370,8 +397,8 @@ def run_task_space(
         ``None`` (or 0): the plain inverse :math:`J^{-1}` of the report (eq. 24); a number:
         constant damping :math:`\lambda` (m); a :class:`DampingRule`: variable damping.
     on_failure : {"raise", "stop"}
-        What to do when the plain inverse meets a singular Jacobian (:math:`|\det J| <`
-        :data:`DET_TOL`) or the simulation diverges: raise (:class:`SingularJacobianError` or
+        What to do when the plain inverse meets a singular Jacobian (:math:`|\det J| < 10^{-9}`
+        m^2/rad^2) or the simulation diverges: raise (:class:`SingularJacobianError` or
         :class:`~twolink.errors.SimulationDiverged`), or stop and return the run so far with
         ``failure`` set. Never a silent NaN.
 
@@ -389,24 +416,38 @@ def run_task_space(
     """
     if on_failure not in ("raise", "stop"):
         raise ParameterError(f"on_failure must be 'raise' or 'stop', got {on_failure!r}")
-    conversion = damping_mode(damping)
-    tl = prepare_task_loop(
+    tl = TaskLoop(
         reference, joint_controller, params=params, plant=plant, q0=q0, t_end=t_end, dt=dt, hold=hold, joint_limits=joint_limits
     )
-    return task_space_loop(tl, _task_controller(gains, tl.loop.hold), conversion, on_failure)
+    task = TaskSpacePI(gains, period=tl.hold) if isinstance(gains, TaskPIGains) else gains
+    if "reset" in conform(task, "task controller (or TaskPIGains)", _TASK_REQUIRED, _TASK_OPTIONAL):
+        task.reset()
+    if not (isinstance(task, TaskSpacePI) and tl.compiled):
+        return task_space_loop(tl, task, damping, on_failure)
+    log, failure = np.zeros((tl.n_periods, 6)), None
+    try:
+        if not tl.run_pi(task, damping, log):
+            failure = _singular(tl, on_failure)
+    except SimulationDiverged as exc:
+        failure = _diverged(exc, on_failure)
+    return _task_result(tl, log, task.gains, failure)
 
 
-def task_space_loop(tl: TaskLoop, task, conversion: tuple[int, float, float], on_failure: str = "raise") -> TaskSpaceResult:
-    """The outer loop of :func:`run_task_space`, on a prepared :class:`TaskLoop` (Chapter 4 shows this code).
+def task_space_loop(
+    tl: TaskLoop, task: TaskController, damping: DampingRule | float | None = None, on_failure: str = "raise"
+) -> TaskSpaceResult:
+    """The outer loop of :func:`run_task_space` in Python, for any :class:`TaskController` (Chapter 4 shows this code).
+
+    The same robot period as :func:`twolink._core.task_period`, with ``task.step`` in place of eq. 29.
 
     Parameters
     ----------
     tl : TaskLoop
-        The joint loop and the sampled task reference (:func:`prepare_task_loop`).
-    task : TaskSpacePI or task controller
-        Any object with ``step(ex, ey, vx_ref, vy_ref) -> (vx, vy)``, called once per robot period.
-    conversion : tuple of (int, float, float)
-        :func:`~twolink.conversion.damping_mode` of the ``damping`` argument.
+        The joint loop and the sampled task reference, not yet stepped.
+    task : TaskController
+        Its ``step(ex, ey, vx_ref, vy_ref) -> (vx, vy)`` is called once per robot period.
+    damping : None, float or DampingRule
+        The conversion, as in :func:`run_task_space`.
     on_failure : {"raise", "stop"}
         As in :func:`run_task_space`.
 
@@ -418,33 +459,36 @@ def task_space_loop(tl: TaskLoop, task, conversion: tuple[int, float, float], on
     --------
     >>> from twolink.control import gravity_compensation
     >>> from twolink.trajectory import TRAJECTORY_A
-    >>> tl = prepare_task_loop(TRAJECTORY_A, gravity_compensation(), t_end=0.5)
-    >>> res = task_space_loop(tl, TaskSpacePI(REPORT_TASK_GAINS_WITH_G), damping_mode(None))
+    >>> tl = TaskLoop(TRAJECTORY_A, gravity_compensation(), t_end=0.5)
+    >>> res = task_space_loop(tl, TaskSpacePI(REPORT_TASK_GAINS_WITH_G))
     >>> res.t_cmd.size, res.completed
     (50, True)
     """
-    loop, L1, L2 = tl.loop, tl.params.L1, tl.params.L2
+    conversion, (L1, L2) = _pack.conversion(damping), (tl.params.L1, tl.params.L2)
     pr, vr = tl.robot_samples()
-    log = []  # per robot period: vx, vy, qd1_ref, qd2_ref, lambda, sigma_min
-    failure = None
-    for n in range(loop.n_periods):
-        q1, q2, _, _ = loop.state
+    log, failure = np.zeros((tl.n_periods, 6)), None  # per robot period: vx, vy, qd1_ref, qd2_ref, lambda, sigma_min
+    for n in range(tl.n_periods):
+        q1, q2, _, _ = tl.state
         x, y, j00, j01, j10, j11 = _core.fk_jac(L1, L2, q1, q2)  # where the hand is, and J
-        vx, vy = task.step(pr[n, 0] - x, pr[n, 1] - y, vr[n, 0], vr[n, 1])  # eq. 29
+        vx, vy = task.step(pr[n, 0] - x, pr[n, 1] - y, vr[n, 0], vr[n, 1])  # eq. 29, or your own law
         r1, r2, lam, smin, det = _core.task_to_joint(j00, j01, j10, j11, vx, vy, *conversion)  # J^-1 v or DLS
-        log.append((vx, vy, r1, r2, lam, smin))
-        if lam == 0.0 and abs(det) < DET_TOL or not (math.isfinite(r1) and math.isfinite(r2)):
-            failure = _singular(n * loop.hold, q2, det, on_failure)
+        log[n] = vx, vy, r1, r2, lam, smin
+        if lam == 0.0 and abs(det) < _core.DET_TOL or not (math.isfinite(r1) and math.isfinite(r2)):
+            failure = _singular(tl, on_failure)
             break
         try:
-            loop.step_period(r1, r2)  # one robot period (10 ms) of the joint loop
+            tl.step_period(r1, r2)  # one robot period (10 ms) of the joint loop
         except SimulationDiverged as exc:
             failure = _diverged(exc, on_failure)
             break
-    return _task_result(tl, np.array(log).reshape(-1, 6), n if failure else loop.n_periods, getattr(task, "gains", None), failure)
+    return _task_result(tl, log, task.gains if isinstance(task, TaskSpacePI) else None, failure)
 
 
-def _singular(t: float, q2: float, det: float, on_failure: str) -> str:
+def _singular(tl: TaskLoop, on_failure: str) -> str:
+    """The plain inverse at a singular Jacobian, at the loop's current state: raise, or the message for ``failure``."""
+    q1, q2, _, _ = tl.state
+    _, _, j00, j01, j10, j11 = _core.fk_jac(tl.params.L1, tl.params.L2, q1, q2)
+    t, det = tl.t, j00 * j11 - j01 * j10
     msg = (
         f"singular Jacobian at t = {t:.4g} s (q2 = {math.degrees(q2):.4g} deg, det J = {det:.3g}): "
         "the plain inverse J^-1 does not exist there; use damping (a DampingRule)"
@@ -460,24 +504,22 @@ def _diverged(exc: SimulationDiverged, on_failure: str) -> str:
     return str(exc)
 
 
-def _task_result(tl: TaskLoop, log: np.ndarray, n: int, gains, failure: str | None) -> TaskSpaceResult:
-    """The run so far as a TaskSpaceResult: ``n`` commands were computed (the last one not applied after a failure)."""
-    loop = tl.loop
-    sim = loop.result()
+def _task_result(tl: TaskLoop, log: np.ndarray, gains: TaskPIGains | None, failure: str | None) -> TaskSpaceResult:
+    """The run so far as a TaskSpaceResult: one command per robot period run (a command not applied is dropped)."""
+    sim, k = tl.result(), tl.k
     m = sim.t.size
     x_ref, y_ref = tl.pos[:m, 0].copy(), tl.pos[:m, 1].copy()
-    k = max(n, loop.k)
     return TaskSpaceResult(
-        sim,
-        x_ref,
-        y_ref,
-        x_ref - sim.x,
-        y_ref - sim.y,
-        np.arange(k) * loop.hold,
-        log[:k, 0:2].copy(),
-        log[:k, 2:4].copy(),
-        log[:k, 4].copy(),
-        log[:k, 5].copy(),
-        gains,
-        failure,
+        sim=sim,
+        x_ref=x_ref,
+        y_ref=y_ref,
+        ex=x_ref - sim.x,
+        ey=y_ref - sim.y,
+        t_cmd=np.arange(k) * tl.hold,
+        v_cmd=log[:k, 0:2].copy(),
+        qd_cmd=log[:k, 2:4].copy(),
+        lam=log[:k, 4].copy(),
+        sigma_min=log[:k, 5].copy(),
+        gains=gains,
+        failure=failure,
     )
