@@ -13,7 +13,9 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from twolink.batch import batch_simulate, joint_tracking_metrics, ku_sweep, pulse_reference, step_experiment, step_summary
+from twolink.batch import _batch_simulate as batch_simulate
+from twolink.batch import _pulse_reference as pulse_reference
+from twolink.batch import joint_tracking_metrics, ku_sweep, step_experiment, step_summary
 from twolink.control import REPORT_GAINS_WITH_G, JointPID, PIDGains, effective_inertia, predicted_ultimate
 from twolink.errors import ParameterError, ShapeError
 from twolink.sim import JointLoop, simulate
@@ -67,7 +69,7 @@ def test_batch_rejects_bad_gains(bad):
 def test_batch_runs_without_numba_with_the_same_numbers():
     """The pure-Python fallback (TWOLINK_NO_NUMBA=1) gives the compiled results."""
     code = (
-        "import json, numpy as np; from twolink.batch import batch_simulate, HAVE_NUMBA; "
+        "import json, numpy as np; from twolink._core import HAVE_NUMBA; from twolink.batch import _batch_simulate as batch_simulate; "
         "b = batch_simulate(np.array([[[150, 30], [2, 1], [0.1, 0.01]]] * 2, float), (0.2, 0.4), np.full((5, 2), 0.3)); "
         "print(json.dumps([HAVE_NUMBA, b.q[1].tolist()]))"
     )
@@ -182,7 +184,7 @@ def test_chapter2_exercise_solutions_agree_with_simulation():
 def test_fallback_agrees_at_the_joint_limits_and_with_one_start_per_run():
     """Compiled and pure Python agree where the clamp and the anti-windup act, with one start per run."""
     code = (
-        "import json, numpy as np; from twolink.batch import batch_simulate; "
+        "import json, numpy as np; from twolink.batch import _batch_simulate as batch_simulate; "
         "ref = np.r_[np.full((40, 2), 0.8), np.full((40, 2), -0.8)]; "
         "b = batch_simulate(np.array([[[150, 30], [900, 150], [0, 0]]] * 2, float), [(0.9, 1.3), (-0.9, -1.3)], ref, "
         "joint_limits=True); print(json.dumps(b.q.tolist()))"

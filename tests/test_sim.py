@@ -294,7 +294,9 @@ class _LongPath:
 
 def _too_long_runs():
     from twolink.avoidance import Circle, run_avoidance
-    from twolink.batch import batch_simulate, ku_sweep, pulse_reference, step_experiment
+    from twolink.batch import _batch_simulate as batch_simulate
+    from twolink.batch import _pulse_reference as pulse_reference
+    from twolink.batch import ku_sweep, step_experiment
     from twolink.control import REPORT_GAINS_WITH_G
     from twolink.sweep import sweep_gains
     from twolink.taskspace import REPORT_TASK_GAINS_WITH_G, TaskLoop, run_task_space

@@ -10,7 +10,7 @@ import numpy as np
 import pytest
 
 from twolink import control
-from twolink.batch import batch_simulate
+from twolink.batch import _batch_simulate as batch_simulate
 from twolink.control import REPORT_GAINS_WITH_G, JointPID, PIDGains
 from twolink.dynamics import mass_matrix
 from twolink.errors import ParameterError, ShapeError

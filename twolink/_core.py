@@ -182,7 +182,7 @@ def run_periods(P, M, x, cs, tau, qd_ref, gains, ff, n_sub, dt, n_rk, limits_on,
 
 @njit(cache=True, parallel=True)
 def run_batch(P, M, x0, qd_ref, gains, ff, n_sub, dt, n_rk, limits_on, lock1, lock2, out_q, out_qd, out_tau, status):
-    """:func:`run_periods` for many gain settings in parallel (used by :func:`twolink.batch.batch_simulate`).
+    """:func:`run_periods` for many gain settings in parallel (the batch of joint runs of :mod:`twolink.batch`).
 
     Run ``i`` starts from ``x0[i]`` (4,) with a fresh PID state and uses ``gains[i]`` (3, 2) and ``ff[i]`` (2,);
     its outputs go to ``out_q[i]`` etc. (sample 0 included) and ``status[i]`` gets run_periods' return value.

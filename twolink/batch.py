@@ -1,8 +1,8 @@
 r"""Many closed-loop runs at once, and the Ziegler-Nichols experiments of Chapter 2.
 
-:func:`batch_simulate` runs the very loop of :func:`twolink.sim.simulate` (the compiled
-:func:`twolink._core.run_periods`) for many gain settings in parallel (numba ``prange``, one run
-per thread at a time). Without numba the same source runs as plain Python, one run after the other.
+:func:`ku_sweep` runs the very loop of :func:`twolink.sim.simulate` (the compiled
+:func:`twolink._core.run_periods`) for many gains in parallel (:func:`twolink._core.run_batch`, numba
+``prange``, one run per thread at a time). Without numba the same source runs as plain Python, one run after the other.
 
 The step experiment
 -------------------
@@ -43,24 +43,17 @@ from .params import RobotParams
 from .sim import JointLoop, SimResult, check_samples, steps_per_period
 
 __all__ = [
-    "BatchResult",
-    "batch_simulate",
-    "pulse_reference",
-    "step_controller",
     "step_experiment",
     "SweepResult",
     "ku_sweep",
     "step_summary",
     "joint_tracking_metrics",
-    "HAVE_NUMBA",
 ]
-
-HAVE_NUMBA = _core.HAVE_NUMBA
 
 
 @dataclass(frozen=True)
-class BatchResult:
-    """Runs of :func:`batch_simulate`, sampled at every controller step.
+class _BatchResult:
+    """Runs of :func:`_batch_simulate`, sampled at every controller step.
 
     Attributes
     ----------
@@ -74,7 +67,7 @@ class BatchResult:
 
     Examples
     --------
-    >>> b = batch_simulate([PIDGains(Kp=(200.0, 37.5))], (0.0, 0.0), np.zeros((2, 2)))
+    >>> b = _batch_simulate([PIDGains(Kp=(200.0, 37.5))], (0.0, 0.0), np.zeros((2, 2)))
     >>> b.q.shape, b.diverged.tolist()
     ((1, 21, 2), [False])
     """
@@ -90,7 +83,7 @@ class BatchResult:
         return self.diverged_at >= 0
 
 
-def batch_simulate(
+def _batch_simulate(
     gains,
     q0,
     qd_ref,
@@ -104,7 +97,7 @@ def batch_simulate(
     joint_limits: bool = False,
     lock=(False, False),
     rk_substeps: int = 1,
-) -> BatchResult:
+) -> _BatchResult:
     """Simulate the joint PID loop for many gain settings at once (same physics as :func:`twolink.sim.simulate`).
 
     Parameters
@@ -124,7 +117,7 @@ def batch_simulate(
 
     Returns
     -------
-    BatchResult
+    _BatchResult
         A run that diverges is marked (``diverged_at``) and ``nan`` from there on; the others are unaffected.
 
     Examples
@@ -134,7 +127,7 @@ def batch_simulate(
     >>> from twolink.control import REPORT_GAINS_WITH_G, JointPID
     >>> from twolink.sim import JointLoop
     >>> ref = np.full((20, 2), 0.1)
-    >>> b = batch_simulate([REPORT_GAINS_WITH_G] * 3, (0.0, 0.0), ref)
+    >>> b = _batch_simulate([REPORT_GAINS_WITH_G] * 3, (0.0, 0.0), ref)
     >>> loop = JointLoop(JointPID(REPORT_GAINS_WITH_G), (0.0, 0.0), t_end=0.2)
     >>> loop.step(ref, n=20)
     >>> bool(np.array_equal(b.q[2], loop.result().q))
@@ -190,7 +183,7 @@ def batch_simulate(
     )
     for i in np.flatnonzero(status >= 0):  # make everything after a divergence nan, not half-written
         out_q[i, status[i] :] = out_qd[i, status[i] :] = out_tau[i, status[i] :] = np.nan
-    return BatchResult(np.arange(N + 1) * float(dt), out_q, out_qd, out_tau, status)
+    return _BatchResult(np.arange(N + 1) * float(dt), out_q, out_qd, out_tau, status)
 
 
 # --------------------------------------------------------------------------------------------
@@ -205,7 +198,7 @@ def _check_joint(joint, other):
         raise ParameterError(f"other must be 'free' (its PID off, weight carried by G) or 'locked', got {other!r}")
 
 
-def pulse_reference(n_periods: int, joint: int, size: float, hold: float) -> np.ndarray:
+def _pulse_reference(n_periods: int, joint: int, size: float, hold: float) -> np.ndarray:
     """Per-period velocity references of a position step of ``size`` rad on ``joint``: ``size/hold`` for one period.
 
     Parameters
@@ -221,7 +214,7 @@ def pulse_reference(n_periods: int, joint: int, size: float, hold: float) -> np.
 
     Examples
     --------
-    >>> pulse_reference(3, 2, np.radians(1.0), 0.01).round(4)
+    >>> _pulse_reference(3, 2, np.radians(1.0), 0.01).round(4)
     array([[0.    , 1.7453],
            [0.    , 0.    ],
            [0.    , 0.    ]])
@@ -233,29 +226,6 @@ def pulse_reference(n_periods: int, joint: int, size: float, hold: float) -> np.
     ref = np.zeros((int(n_periods), 2))
     ref[0, joint - 1] = size / hold
     return ref
-
-
-def step_controller(joint: int, Kp: float, Ki: float = 0.0, Kd: float = 0.0) -> tuple[np.ndarray, np.ndarray]:
-    """``(gains (3, 2), feedforward (2,))`` of the step experiment: PID on ``joint`` only, G(q) on both.
-
-    Parameters
-    ----------
-    joint : {1, 2}
-        The tested joint (the other joint's PID is off).
-    Kp, Ki, Kd : float
-        Its gains, finite and >= 0.
-
-    Examples
-    --------
-    >>> g, ff = step_controller(2, 40.0, Ki=1.0)
-    >>> g.tolist(), ff.tolist()
-    ([[0.0, 40.0], [0.0, 1.0], [0.0, 0.0]], [1.0, 1.0])
-    """
-    _check_joint(joint, "free")
-    g = np.zeros((3, 2))
-    g[:, joint - 1] = Kp, Ki, Kd
-    PIDGains(Kp=float(Kp), Ki=float(Ki), Kd=float(Kd))  # validates
-    return g, np.ones(2)
 
 
 def step_experiment(
@@ -307,14 +277,17 @@ def step_experiment(
     from .errors import SimulationDiverged
 
     _check_joint(joint, other)
-    g, ff = step_controller(joint, Kp, Ki, Kd)
+
+    def on_joint(v):  # the tested joint's gain; the other joint's PID is off
+        return (float(v), 0.0) if joint == 1 else (0.0, float(v))
+
     lock = (False, other == "locked") if joint == 1 else (other == "locked", False)
-    pid = JointPID(PIDGains(Kp=tuple(g[0]), Ki=tuple(g[1]), Kd=tuple(g[2])), gravity_compensation=True)
+    pid = JointPID(PIDGains(Kp=on_joint(Kp), Ki=on_joint(Ki), Kd=on_joint(Kd)), gravity_compensation=True)
     positive_time(t_end, "t_end")
     steps_per_period(dt, hold)  # checks dt and hold before t_end / hold
     n_periods = max(1, math.ceil(t_end / hold - 1e-9))  # whole robot periods covering t_end
     loop = JointLoop(pid, q0, t_end=n_periods * hold, params=params, dt=dt, hold=hold, lock=lock)
-    ref = pulse_reference(loop.n_periods, joint, math.radians(size_deg), hold)
+    ref = _pulse_reference(loop.n_periods, joint, math.radians(size_deg), hold)
     n_sub = steps_per_period(dt, hold)
     qd_ref = np.repeat(ref, n_sub, axis=0)
     qd_ref = np.vstack([qd_ref, qd_ref[-1:]])
@@ -436,10 +409,10 @@ def ku_sweep(
     G = np.zeros((kp.size, 3, 2))
     G[:, 0, j] = kp
     lock = (False, other == "locked") if joint == 1 else (other == "locked", False)
-    b = batch_simulate(
+    b = _batch_simulate(
         G,
         q0,
-        pulse_reference(n_periods, joint, math.radians(size_deg), hold),
+        _pulse_reference(n_periods, joint, math.radians(size_deg), hold),
         feedforward=(1.0, 1.0),
         params=params,
         dt=dt,

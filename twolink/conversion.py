@@ -4,12 +4,11 @@ A commanded task velocity :math:`v` becomes a joint velocity reference by the re
 eq. 24, :math:`\dot q = J^{-1} v`, where :math:`J` exists and is invertible; near the
 straight-arm singularity (:math:`\det J = L_1 L_2 \sin q_2 = 0`) the book uses damped least
 squares, :math:`\dot q = J^T (J J^T + \lambda^2 I)^{-1} v`, with the one damping rule
-:class:`DampingRule` (:data:`DEFAULT_DAMPING` in the feedback loops, :data:`REFERENCE_DAMPING`
-for a joint reference, which must stay the derivative of its inverse kinematics).
+:class:`DampingRule` (:data:`DEFAULT_DAMPING` in the feedback loops; a joint reference,
+:class:`twolink.reference.JointReference`, damps only at the singularity itself).
 
 The arithmetic exists once, compiled: :func:`twolink._core.task_to_joint`. Every loop calls
-it (the task-space loop, the gain sweep, avoidance); :func:`joint_velocity` is its vectorised
-form and :func:`damping_mode` turns a ``damping`` argument into its ``(mode, a, b)``.
+it (the task-space loop, the gain sweep, avoidance); :func:`joint_velocity` is its vectorised form.
 """
 
 from __future__ import annotations
@@ -19,14 +18,11 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from . import _core
+from . import _core, _pack
 from ._validate import finite_array, pair_array
 from .errors import ParameterError, ShapeError
 
-__all__ = ["joint_velocity", "singular_values", "DampingRule", "DEFAULT_DAMPING", "REFERENCE_DAMPING", "damping_mode", "DET_TOL"]
-
-#: Smallest ``|det J|`` (m^2/rad^2) the plain inverse accepts; below it the run reports a singular Jacobian.
-DET_TOL = _core.DET_TOL
+__all__ = ["joint_velocity", "singular_values", "DampingRule", "DEFAULT_DAMPING"]
 
 
 def joint_velocity(J, v, damping=None) -> np.ndarray:
@@ -44,7 +40,7 @@ def joint_velocity(J, v, damping=None) -> np.ndarray:
         Task velocities (m/s).
     damping : None, float or DampingRule
         ``None`` or 0: the plain inverse (eq. 24); a number: constant :math:`\lambda` (m);
-        a :class:`DampingRule`: variable damping (:func:`damping_mode`).
+        a :class:`DampingRule`: variable damping.
 
     Returns
     -------
@@ -55,7 +51,7 @@ def joint_velocity(J, v, damping=None) -> np.ndarray:
     ------
     ParameterError
         For bad ``damping``, or for the plain inverse at a singular Jacobian
-        (:math:`|\det J| <` :data:`DET_TOL`).
+        (:math:`|\det J| < 10^{-9}` m^2/rad^2, :data:`twolink._core.DET_TOL`).
 
     Examples
     --------
@@ -65,7 +61,7 @@ def joint_velocity(J, v, damping=None) -> np.ndarray:
     >>> joint_velocity(J, [0.0, 1.0], damping=1e-6).round(6)
     array([ 1., -1.])
     """
-    mode, a, b = damping_mode(damping)
+    mode, a, b = _pack.conversion(damping)
     J = finite_array(J, "J")
     v = pair_array(v, "v")
     if J.shape[-2:] != (2, 2):
@@ -75,7 +71,7 @@ def joint_velocity(J, v, damping=None) -> np.ndarray:
     vr = np.ascontiguousarray(np.broadcast_to(v, shape + (2,)).reshape(-1, 2))
     out = np.empty((Jr.shape[0], 5))
     _core.task_to_joint_rows(Jr, vr, mode, a, b, out)
-    if np.any((out[:, 2] == 0.0) & (np.abs(out[:, 4]) < DET_TOL)):
+    if np.any((out[:, 2] == 0.0) & (np.abs(out[:, 4]) < _core.DET_TOL)):
         raise ParameterError("the Jacobian is singular (sin q2 = 0): use damping > 0 (a number or a DampingRule)")
     return out[:, :2].reshape(shape + (2,))
 
@@ -175,44 +171,3 @@ class DampingRule:
 
 #: The book's default singularity-robust conversion (the feedback loops of Chapters 4-5).
 DEFAULT_DAMPING = DampingRule()
-#: The same rule for a joint *reference* (:class:`twolink.reference.JointReference`): its velocity must be
-#: the derivative of its inverse kinematics wherever :math:`J^{-1}` exists, so it damps only at the
-#: singularity itself (:math:`\sigma_{min} < 10^{-3}` m/rad).
-REFERENCE_DAMPING = DampingRule(epsilon=1e-3, lambda_max=1e-3)
-
-
-def damping_mode(damping) -> tuple[int, float, float]:
-    """The conversion ``damping`` as the ``(mode, a, b)`` of the compiled :func:`twolink._core.task_to_joint`.
-
-    Parameters
-    ----------
-    damping : None, float or DampingRule
-        ``None`` or 0: the plain inverse; a number: constant damping :math:`\\lambda` (m);
-        a :class:`DampingRule`: variable damping.
-
-    Returns
-    -------
-    tuple of (int, float, float)
-        ``(0, 0, 0)`` plain inverse; ``(1, lambda, 0)`` constant damping;
-        ``(2, epsilon, lambda_max)`` the rule.
-
-    Raises
-    ------
-    ParameterError
-        For anything else (a negative or non-finite lambda, a string, ...).
-
-    Examples
-    --------
-    >>> damping_mode(None), damping_mode(0.01), damping_mode(DampingRule(0.05, 0.02))
-    ((0, 0.0, 0.0), (1, 0.01, 0.0), (2, 0.05, 0.02))
-    """
-    if damping is None:
-        return 0, 0.0, 0.0
-    if isinstance(damping, DampingRule):
-        return 2, damping.epsilon, damping.lambda_max
-    if isinstance(damping, (int, float, np.floating, np.integer)) and not isinstance(damping, bool):
-        lam = float(damping)
-        if not (math.isfinite(lam) and lam >= 0):
-            raise ParameterError(f"damping must be None, a DampingRule or a finite lambda >= 0 m, got {damping!r}")
-        return (0, 0.0, 0.0) if lam == 0.0 else (1, lam, 0.0)
-    raise ParameterError(f"damping must be None (plain inverse), a DampingRule or a constant lambda >= 0 (m), got {damping!r}")

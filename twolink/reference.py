@@ -31,7 +31,7 @@ one grid interval are not seen as crossings).
 
 Near the singular pose :math:`q_2 = 0` (arm straight, :math:`\det J = L_1 L_2 \sin q_2 = 0`)
 the inverse Jacobian is replaced by damped least squares with the book's one damping rule
-(:class:`twolink.conversion.DampingRule`) set to :data:`twolink.conversion.REFERENCE_DAMPING`:
+(:class:`twolink.conversion.DampingRule`) with :math:`\varepsilon = \lambda_{max} = 10^{-3}`:
 exactly :math:`J^{-1}` while :math:`\sigma_{min}(J) \ge 10^{-3}` m/rad, so the velocity
 reference is the derivative of the IK wherever that exists and stays finite at the singularity.
 """
@@ -43,7 +43,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from ._validate import finite_array, pair_array, params_or_default
-from .conversion import REFERENCE_DAMPING, joint_velocity
+from .conversion import DampingRule, joint_velocity
 from .errors import ShapeError, UnreachableError
 from .kinematics import ELBOW_BRANCHES, LIMIT_TOL, fk, ik_trajectory, jacobian, project_to_workspace
 from .params import RobotParams
@@ -54,13 +54,16 @@ __all__ = ["POLICIES", "JointReference", "joint_reference", "tracking_metrics", 
 #: Accepted values of ``policy``.
 POLICIES = ("hold", "project")
 
+#: The damping rule of a joint reference: its velocity must be the derivative of its inverse kinematics
+#: wherever :math:`J^{-1}` exists, so it damps only at the singularity itself (sigma_min < 1e-3 m/rad).
+_DAMPING = DampingRule(epsilon=1e-3, lambda_max=1e-3)
 _GRID = 20000  # grid intervals for locating workspace crossings
 _BISECT = 60
 
 
 def _inverse_jacobian_velocity(q, v, p: RobotParams) -> np.ndarray:
-    """:math:`J(q)^{-1} v`, damped only at the singularity (the one rule, :data:`~twolink.conversion.REFERENCE_DAMPING`)."""
-    return joint_velocity(jacobian(q, p), v, damping=REFERENCE_DAMPING)
+    """:math:`J(q)^{-1} v`, damped only at the singularity (the one rule, with ``_DAMPING``)."""
+    return joint_velocity(jacobian(q, p), v, damping=_DAMPING)
 
 
 @dataclass(frozen=True, eq=False)

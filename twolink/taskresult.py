@@ -75,7 +75,7 @@ class TrackingMetrics:
         }
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, kw_only=True)
 class TaskSpaceResult:
     """A run of the task-space loop (or of a joint-space-only run, :meth:`from_joint_run`).
 
@@ -191,18 +191,16 @@ class TaskSpaceResult:
         idx = idx[idx < sim.t.size - 1]  # commands are computed at the start of each robot period
         sv = singular_values(jacobian(sim.q_ref[idx], p))[:, 1]
         return cls(
-            sim,
-            pos[:, 0].copy(),
-            pos[:, 1].copy(),
-            pos[:, 0] - sim.x,
-            pos[:, 1] - sim.y,
-            sim.t[idx].copy(),
-            vel[idx].copy(),
-            sim.qd_ref[idx].copy(),
-            np.zeros(idx.size),
-            sv,
-            None,
-            None,
+            sim=sim,
+            x_ref=pos[:, 0].copy(),
+            y_ref=pos[:, 1].copy(),
+            ex=pos[:, 0] - sim.x,
+            ey=pos[:, 1] - sim.y,
+            t_cmd=sim.t[idx].copy(),
+            v_cmd=vel[idx].copy(),
+            qd_cmd=sim.qd_ref[idx].copy(),
+            lam=np.zeros(idx.size),
+            sigma_min=sv,
         )
 
 

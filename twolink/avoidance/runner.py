@@ -16,10 +16,10 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from .. import _core
+from .. import _core, _pack
 from .._validate import params_or_default
 from ..control import REPORT_GAINS_WITH_G, JointPID, PIDGains, design_gains
-from ..conversion import DampingRule, damping_mode
+from ..conversion import DampingRule
 from ..errors import ParameterError, SimulationDiverged, StrategyError, TwolinkError
 from ..geometry import Circle, CircleFit, dead_zone_radius
 from ..params import RobotParams
@@ -226,7 +226,7 @@ class _Episode:
         self.ref_pos, self.ref_vel, goal = sample(n, h)
         self.setup = Setup(p, path, goal, float(t_path), h, dead_zone_radius(p))
         self.reference, self.k, self.n, self.row0 = path, 0, n, 0
-        self.mode, self.da, self.db = damping_mode(c.damping)
+        self.mode, self.da, self.db = _pack.conversion(c.damping)
         self.ix = self.iy = 0.0
         self.map, self.estimator = ObstacleMap(sensor.range), Estimator(protocol.estimate, sensor.noise)
         self.ds, self.ths = np.full(n + 1, NO_READING), np.full(n + 1, NO_READING)
