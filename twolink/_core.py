@@ -96,6 +96,47 @@ def rk4(P, q1, q2, w1, w2, t1, t2, h, lock1, lock2):
     return nq1, nq2, nw1, nw2
 
 
+@njit(cache=True, nogil=True)
+def clamp_limits(P, q1, q2, w1, w2):
+    """The course's joint-limit clamp: a joint beyond its limit is put on it and its outward velocity zeroed."""
+    if q1 > P[11]:
+        q1 = P[11]
+        if w1 > 0.0:
+            w1 = 0.0
+    elif q1 < P[10]:
+        q1 = P[10]
+        if w1 < 0.0:
+            w1 = 0.0
+    if q2 > P[13]:
+        q2 = P[13]
+        if w2 > 0.0:
+            w2 = 0.0
+    elif q2 < P[12]:
+        q2 = P[12]
+        if w2 < 0.0:
+            w2 = 0.0
+    return q1, q2, w1, w2
+
+
+@njit(cache=True, nogil=True)
+def integrate_step(P, x, t1, t2, dt, n_rk, limits_on, lock1, lock2):
+    """Advance the plant state ``x`` (4,) in place over one controller step ``dt`` with the torque ``(t1, t2)`` held.
+
+    ``n_rk`` RK4 steps, each followed by the joint-limit clamp when ``limits_on``: one controller step
+    of :func:`run_periods`, and the plant step of a joint controller written in Python
+    (:class:`twolink.sim.JointLoop`'s other path). Returns True while the state is valid (finite,
+    joint speeds below :data:`MAX_SPEED`).
+    """
+    q1, q2, w1, w2 = x[0], x[1], x[2], x[3]
+    h = dt / n_rk
+    for _ in range(n_rk):
+        q1, q2, w1, w2 = rk4(P, q1, q2, w1, w2, t1, t2, h, lock1, lock2)
+        if limits_on:
+            q1, q2, w1, w2 = clamp_limits(P, q1, q2, w1, w2)
+    x[0], x[1], x[2], x[3] = q1, q2, w1, w2
+    return abs(w1) < MAX_SPEED and abs(w2) < MAX_SPEED and abs(q1) < 1e6 and abs(q2) < 1e6
+
+
 @njit(cache=True)
 def run_periods(P, M, x, cs, tau, qd_ref, gains, ff, n_sub, dt, n_rk, limits_on, lock1, lock2, out_q, out_qd, out_tau, offset):
     """Advance the closed loop over ``len(qd_ref)`` robot periods.
@@ -121,13 +162,12 @@ def run_periods(P, M, x, cs, tau, qd_ref, gains, ff, n_sub, dt, n_rk, limits_on,
     int
         ``-1`` on success, else the output index of the first invalid sample.
     """
-    q1, q2, w1, w2 = x[0], x[1], x[2], x[3]
-    h = dt / n_rk
     q1lo, q1hi, q2lo, q2hi = P[10], P[11], P[12], P[13]
     idx = offset
     for n in range(qd_ref.shape[0]):
         r1, r2 = qd_ref[n, 0], qd_ref[n, 1]
         for s in range(n_sub):
+            q1, q2, w1, w2 = x[0], x[1], x[2], x[3]
             e1, e2 = r1 - w1, r2 - w2
             if cs[CS_STARTED] == 0.0:
                 # first step: no previous error yet, so the integral starts at 0 and the difference at 0
@@ -151,32 +191,12 @@ def run_periods(P, M, x, cs, tau, qd_ref, gains, ff, n_sub, dt, n_rk, limits_on,
                     u2 += ff[1] * f2
                 tau[0], tau[1] = u1, u2
             out_tau[idx, 0], out_tau[idx, 1] = tau[0], tau[1]
-            for _ in range(n_rk):
-                q1, q2, w1, w2 = rk4(P, q1, q2, w1, w2, tau[0], tau[1], h, lock1, lock2)
-                if limits_on:
-                    if q1 > q1hi:
-                        q1 = q1hi
-                        if w1 > 0.0:
-                            w1 = 0.0
-                    elif q1 < q1lo:
-                        q1 = q1lo
-                        if w1 < 0.0:
-                            w1 = 0.0
-                    if q2 > q2hi:
-                        q2 = q2hi
-                        if w2 > 0.0:
-                            w2 = 0.0
-                    elif q2 < q2lo:
-                        q2 = q2lo
-                        if w2 < 0.0:
-                            w2 = 0.0
+            ok = integrate_step(P, x, tau[0], tau[1], dt, n_rk, limits_on, lock1, lock2)
             idx += 1
-            out_q[idx, 0], out_q[idx, 1], out_qd[idx, 0], out_qd[idx, 1] = q1, q2, w1, w2
-            if not (abs(w1) < MAX_SPEED and abs(w2) < MAX_SPEED and abs(q1) < 1e6 and abs(q2) < 1e6):
-                x[0], x[1], x[2], x[3] = q1, q2, w1, w2
+            out_q[idx, 0], out_q[idx, 1], out_qd[idx, 0], out_qd[idx, 1] = x[0], x[1], x[2], x[3]
+            if not ok:
                 return idx
     out_tau[idx, 0], out_tau[idx, 1] = tau[0], tau[1]
-    x[0], x[1], x[2], x[3] = q1, q2, w1, w2
     return -1
 
 
@@ -324,51 +344,6 @@ def task_run(joint, clock, task, log):
         if status != -1:
             return n, status
     return log.shape[0], -1
-
-
-# ---------------------------------------------------------------------------------------------
-# The plant step for joint controllers written in Python (twolink.sim.JointLoop's other path)
-# ---------------------------------------------------------------------------------------------
-
-
-@njit(cache=True, nogil=True)
-def clamp_limits(P, q1, q2, w1, w2):
-    """The course's joint-limit clamp: a joint beyond its limit is put on it and its outward velocity zeroed."""
-    if q1 > P[11]:
-        q1 = P[11]
-        if w1 > 0.0:
-            w1 = 0.0
-    elif q1 < P[10]:
-        q1 = P[10]
-        if w1 < 0.0:
-            w1 = 0.0
-    if q2 > P[13]:
-        q2 = P[13]
-        if w2 > 0.0:
-            w2 = 0.0
-    elif q2 < P[12]:
-        q2 = P[12]
-        if w2 < 0.0:
-            w2 = 0.0
-    return q1, q2, w1, w2
-
-
-@njit(cache=True, nogil=True)
-def integrate_step(P, x, t1, t2, dt, n_rk, limits_on, lock1, lock2):
-    """Advance the plant state ``x`` (4,) in place over one controller step ``dt`` with the torque ``(t1, t2)`` held.
-
-    The same arithmetic as one controller step of :func:`run_periods`: ``n_rk`` RK4 steps, each
-    followed by the joint-limit clamp when ``limits_on``. Returns True while the state is valid
-    (finite, joint speeds below :data:`MAX_SPEED`).
-    """
-    q1, q2, w1, w2 = x[0], x[1], x[2], x[3]
-    h = dt / n_rk
-    for _ in range(n_rk):
-        q1, q2, w1, w2 = rk4(P, q1, q2, w1, w2, t1, t2, h, lock1, lock2)
-        if limits_on:
-            q1, q2, w1, w2 = clamp_limits(P, q1, q2, w1, w2)
-    x[0], x[1], x[2], x[3] = q1, q2, w1, w2
-    return abs(w1) < MAX_SPEED and abs(w2) < MAX_SPEED and abs(q1) < 1e6 and abs(q2) < 1e6
 
 
 @njit(cache=True, nogil=True)
