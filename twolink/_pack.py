@@ -52,13 +52,6 @@ def task_gains(gains, period: float) -> np.ndarray:
     return np.array([*gains.Kp, *gains.Ki, float(period)])
 
 
-def pid(controller) -> tuple[np.ndarray, np.ndarray]:
-    """A :class:`~twolink.control.JointPID` as ``(gains (3, 2), feedforward (2,))``: rows Kp, Ki, Kd, disabled joints zeroed."""
-    on = np.array(controller.enabled, dtype=float)
-    ff = [g and e for g, e in zip(controller.gravity_compensation, controller.enabled)]
-    return np.array([controller.gains.Kp, controller.gains.Ki, controller.gains.Kd]) * on, np.array(ff, dtype=float)
-
-
 class JointArrays:
     """The flat arrays and numbers one joint loop runs on: what :func:`twolink._core.run_periods` reads and writes.
 
@@ -80,7 +73,11 @@ class JointArrays:
     def __init__(self, plant: RobotParams, params: RobotParams, controller, q0, qd0, n_periods, n_sub, dt, n_rk, limits, lock):
         model = params if controller is None or controller.model is None else controller.model
         self.P, self.M = plant.as_array(), model.as_array()
-        self.G, self.ff = (np.zeros((3, 2)), np.zeros(2)) if controller is None else pid(controller)
+        self.G, self.ff = np.zeros((3, 2)), np.zeros(2)
+        if controller is not None:  # a JointPID: rows Kp, Ki, Kd; a disabled joint gets zero gains and no feed-forward
+            on = np.array(controller.enabled, dtype=float)
+            self.G = np.array([controller.gains.Kp, controller.gains.Ki, controller.gains.Kd], dtype=float) * on
+            self.ff = np.array(controller.gravity_compensation, dtype=float) * on
         self.x = np.array([q0[0], q0[1], qd0[0], qd0[1]], dtype=float)
         self.cs, self.tau = np.zeros(_core.CS_SIZE), np.zeros(2)
         samples = n_periods * n_sub + 1

@@ -2,9 +2,9 @@ r"""A gain sweep of the task-space loop (Chapter 4, "Going further: gain maps").
 
 :func:`sweep_gains` runs the loop of :func:`~twolink.taskspace.run_task_space` for every point
 of a ``(K_P, K_I)`` grid, compiled and on several threads; :func:`plot_gain_map` draws the
-result. The compiled loop calls the same helpers as the Python loop
-(:func:`twolink._core.fk_jac`, :func:`twolink._core.task_pi`, :func:`twolink._core.task_to_joint`
-and :func:`twolink._core.run_periods`), so each grid point is the run ``run_task_space`` makes.
+result. Every grid point runs the compiled period of the task-space loop that
+:func:`~twolink.taskspace.run_task_space` runs for the book's PI (:func:`twolink._core.task_period`),
+so each grid point is the run ``run_task_space`` makes.
 """
 
 from __future__ import annotations
