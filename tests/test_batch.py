@@ -16,8 +16,9 @@ from hypothesis import strategies as st
 from twolink.batch import _batch_simulate as batch_simulate
 from twolink.batch import _pulse_reference as pulse_reference
 from twolink.batch import joint_tracking_metrics, ku_sweep, step_experiment, step_summary
-from twolink.control import REPORT_GAINS_WITH_G, JointPID, PIDGains, effective_inertia, predicted_ultimate
+from twolink.control import effective_inertia, predicted_ultimate
 from twolink.errors import ParameterError, ShapeError
+from twolink.gains import REPORT_GAINS_WITH_G, JointPID, PIDGains
 from twolink.sim import JointLoop, simulate
 
 gains_st = st.tuples(

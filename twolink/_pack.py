@@ -48,7 +48,7 @@ def conversion(damping) -> tuple[int, float, float]:
 
 
 def task_gains(gains, period: float) -> np.ndarray:
-    """Eq. 29's numbers ``(K_Px, K_Py, K_Ix, K_Iy, T)`` of a :class:`~twolink.taskspace.TaskPIGains` and the period ``T``."""
+    """Eq. 29's numbers ``(K_Px, K_Py, K_Ix, K_Iy, T)`` of a :class:`~twolink.gains.TaskPIGains` and the period ``T``."""
     return np.array([*gains.Kp, *gains.Ki, float(period)])
 
 
@@ -63,7 +63,7 @@ class JointArrays:
 
     Examples
     --------
-    >>> from twolink.control import JointPID, REPORT_GAINS_WITH_G
+    >>> from twolink.gains import JointPID, REPORT_GAINS_WITH_G
     >>> p = RobotParams()
     >>> a = JointArrays(p, p, JointPID(REPORT_GAINS_WITH_G), (0.1, 0.2), (0.0, 0.0), 1, 10, 1e-3, 1, True, (False, False))
     >>> a.G.shape, a.ff.tolist(), a.q[0].tolist(), a.q.shape, a.clock

@@ -10,20 +10,15 @@ from __future__ import annotations
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 
-import matplotlib
+import matplotlib.pyplot as plt
+import numpy as np
 
-matplotlib.use("Agg") if matplotlib.get_backend().lower() in ("", "agg") else None
-import matplotlib.pyplot as plt  # noqa: E402
-import numpy as np  # noqa: E402
-
-from .kinematics import joint_positions, workspace_arcs, workspace_boundary  # noqa: E402
-from .params import RobotParams  # noqa: E402
-from .player import animation_player, render_frames  # noqa: E402
+from .kinematics import joint_positions, workspace_arcs, workspace_boundary
+from .params import RobotParams
+from .player import animation_player, render_frames
 
 __all__ = [
     "COLORS",
-    "STYLE",
-    "use_style",
     "plot_joints",
     "plot_torques",
     "plot_task",
@@ -50,7 +45,7 @@ COLORS = {
     "path": "#00798c",
 }
 
-STYLE = {
+_STYLE = {
     "figure.figsize": (7.0, 3.2),
     "figure.dpi": 100,
     "savefig.dpi": 100,
@@ -65,19 +60,19 @@ STYLE = {
 }
 
 
-def use_style() -> None:
+def _use_style() -> None:
     """Apply the book's matplotlib style (called on import of this module).
 
     Examples
     --------
-    >>> use_style()
+    >>> _use_style()
     >>> plt.rcParams["axes.grid"]
     True
     """
-    plt.rcParams.update(STYLE)
+    plt.rcParams.update(_STYLE)
 
 
-use_style()
+_use_style()
 
 
 def _deg(a):

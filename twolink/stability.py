@@ -16,32 +16,28 @@ RK4 applied to a linear system with a held input is itself a linear map, and lin
 the nonlinear plant gives RK4 of the linearised plant, so the map below is the derivative of the
 simulator's period map, not an approximation of it by a different integrator.
 
-The public names are also importable from :mod:`twolink.control`.
+It reads the gains of :mod:`twolink.gains` and is read by :mod:`twolink.control`, whose
+:func:`~twolink.control.design_gains` chooses gains with it.
 """
 
 from __future__ import annotations
 
-import functools
 import math
 from dataclasses import dataclass
 
 import numpy as np
 
-from ._validate import params_or_default
+from ._validate import params_or_default, steps_per_period
 from .dynamics import mass_matrix
 from .errors import ParameterError, ShapeError
+from .gains import JointPID, PIDGains
 from .params import RobotParams
 
 __all__ = [
-    "gravity_stiffness",
-    "period_map",
     "loop_eigenvalues",
     "loop_spectral_radius",
-    "StabilityMap",
-    "stability_map",
     "WorkspaceMap",
     "workspace_map",
-    "design_gains",
     "pid_step",
     "joint_period_map",
 ]
@@ -71,7 +67,7 @@ def pid_step(e, e_prev, integral, gains, dt: float):
 
     Examples
     --------
-    >>> from twolink.control import PIDGains
+    >>> from twolink.gains import PIDGains
     >>> u, E = pid_step([0.1, 0.0], [0.0, 0.0], [0.0, 0.0], PIDGains(Kp=100, Ki=10, Kd=0.1), 1e-3)
     >>> u.round(6).tolist(), E.tolist()
     ([20.0, 0.0], [0.0, 0.0])
@@ -116,8 +112,6 @@ def joint_period_map(Kp: float, Kd: float, J: float, dt: float, hold: float) -> 
 
 def _gain_matrix(gains, gravity_compensation) -> tuple[np.ndarray, np.ndarray]:
     """(3, 2) gains and (2,) feed-forward flags from a PIDGains or a JointPID."""
-    from .control import JointPID, PIDGains
-
     if isinstance(gains, JointPID):
         if gains.model is not None:
             raise ParameterError("loop_spectral_radius models model = plant; pass a JointPID without a separate model")
@@ -140,15 +134,13 @@ def _poses(q) -> np.ndarray:
 
 
 def _check_times(dt, hold, rk_substeps) -> int:
-    from .sim import steps_per_period
-
     n_sub = steps_per_period(dt, hold)
     if not (isinstance(rk_substeps, (int, np.integer)) and rk_substeps >= 1):
         raise ParameterError(f"rk_substeps must be an integer >= 1, got {rk_substeps!r}")
     return n_sub
 
 
-def gravity_stiffness(q, params: RobotParams | None = None) -> np.ndarray:
+def _gravity_stiffness(q, params: RobotParams | None = None) -> np.ndarray:
     r"""The gravity stiffness :math:`K_g = \partial G/\partial q` (N m/rad), shape ``(..., 2, 2)``.
 
     With :math:`s_1 = \sin q_1`, :math:`s_{12} = \sin(q_1+q_2)`:
@@ -169,7 +161,7 @@ def gravity_stiffness(q, params: RobotParams | None = None) -> np.ndarray:
     >>> from twolink.dynamics import gravity
     >>> q, h = np.array([0.3, -0.7]), 1e-6
     >>> fd = np.stack([(gravity(q + h * e) - gravity(q - h * e)) / (2 * h) for e in np.eye(2)], axis=1)
-    >>> bool(np.allclose(gravity_stiffness(q), fd, atol=1e-7))
+    >>> bool(np.allclose(_gravity_stiffness(q), fd, atol=1e-7))
     True
     """
     p = params_or_default(params)
@@ -195,7 +187,7 @@ def _rk4_maps(F: np.ndarray, B: np.ndarray, h: float, n_rk: int) -> tuple[np.nda
     return Pz, Pu
 
 
-def period_map(
+def _period_map(
     q,
     gains,
     params: RobotParams | None = None,
@@ -240,9 +232,9 @@ def period_map(
     (eq. ``eq-sampled-pole`` of Chapter 2, both joints):
 
     >>> from dataclasses import replace
-    >>> from twolink.control import PIDGains
+    >>> from twolink.gains import PIDGains
     >>> p = replace(RobotParams(), g=0.0, friction=0.0)
-    >>> Phi = period_map((0.0, 0.5), PIDGains(Kp=(100.0, 20.0)), p)
+    >>> Phi = _period_map((0.0, 0.5), PIDGains(Kp=(100.0, 20.0)), p)
     >>> A = mass_matrix((0.0, 0.5), p)
     >>> bool(np.allclose(Phi[:2, :2], np.eye(2) - 0.01 * np.linalg.solve(A, np.diag([100.0, 20.0]))))
     True
@@ -257,7 +249,7 @@ def period_map(
 
 
 def _period_maps(qq, G, ff, p: RobotParams, dt: float, n_sub: int, n_rk: int) -> np.ndarray:
-    """:func:`period_map` for poses ``qq`` (n, 2) with per-pose gains ``G`` (n, 3, 2) of one zero pattern of K_I."""
+    """:func:`_period_map` for poses ``qq`` (n, 2) with per-pose gains ``G`` (n, 3, 2) of one zero pattern of K_I."""
     n = qq.shape[0]
     Kp, Ki, Kd = G[:, 0], G[:, 1], G[:, 2]  # (n, 2) each
     ki_on = Ki[0] > 0
@@ -265,7 +257,7 @@ def _period_maps(qq, G, ff, p: RobotParams, dt: float, n_sub: int, n_rk: int) ->
         raise ParameterError("all gain rows must have K_I > 0 on the same joints")
     A = mass_matrix(qq, p)
     Ainv = np.linalg.inv(A)
-    Kg = gravity_stiffness(qq, p)
+    Kg = _gravity_stiffness(qq, p)
     # without feed-forward the integral carries the weight: E* = G(q*)/Ki, so E is shifted by W dq
     no_ff = ff == 0.0
     stuck = no_ff & ~ki_on
@@ -313,7 +305,7 @@ def _period_maps(qq, G, ff, p: RobotParams, dt: float, n_sub: int, n_rk: int) ->
 
 
 def loop_eigenvalues(q, gains, params: RobotParams | None = None, **kwargs) -> np.ndarray:
-    """Eigenvalues of :func:`period_map`, sorted by decreasing modulus, shape ``(..., m)``.
+    """Eigenvalues of the one-period map :math:`\\Phi` of the sampled loop, sorted by decreasing modulus, shape ``(..., m)``.
 
     Parameters
     ----------
@@ -324,16 +316,16 @@ def loop_eigenvalues(q, gains, params: RobotParams | None = None, **kwargs) -> n
     params : RobotParams, optional
         The arm (course defaults).
     **kwargs
-        ``dt``, ``hold``, ``gravity_compensation``, ``rk_substeps`` as in :func:`period_map`.
+        ``dt``, ``hold``, ``gravity_compensation``, ``rk_substeps`` as in :func:`loop_spectral_radius`.
 
     Examples
     --------
-    >>> from twolink.control import REPORT_GAINS_WITH_G
+    >>> from twolink.gains import REPORT_GAINS_WITH_G
     >>> lam = loop_eigenvalues(np.radians([-15.0, 0.0]), REPORT_GAINS_WITH_G)
     >>> lam.shape, round(float(abs(lam[0])), 2)
     ((6,), 1.4)
     """
-    lam = np.linalg.eigvals(period_map(q, gains, params, **kwargs))
+    lam = np.linalg.eigvals(_period_map(q, gains, params, **kwargs))
     order = np.argsort(-np.abs(lam), axis=-1, kind="stable")
     return np.take_along_axis(lam, order, axis=-1)
 
@@ -369,15 +361,16 @@ def loop_spectral_radius(
     :math:`\tfrac{d}{dt}(E + q) = \dot q_{ref} = 0`). They say *where* the arm comes to rest,
     not *whether*. They are removed structurally: the state is written relative to the pose at
     the start of the period, :math:`p = q - q_n`, which restarts at 0 each period, so
-    :math:`q_n` never enters :func:`period_map` (a 6 by 6 map). A joint with :math:`K_I = 0`
+    :math:`q_n` never enters the map (a 6 by 6 map). A joint with :math:`K_I = 0`
     also drops its integral, whose eigenvalue 1 is bookkeeping that feeds nothing back.
 
     Parameters
     ----------
     q : array_like, shape (2,) or (n, 2)
         Rest pose(s) (rad).
-    gains : PIDGains or JointPID
-        Joint gains (a ``JointPID`` brings its own feed-forward flags).
+    gains : PIDGains or JointPID, or a list of PIDGains
+        Joint gains (a ``JointPID`` brings its own feed-forward flags). A list evaluates several
+        gain settings at once (with :math:`K_I > 0` on the same joints in all of them).
     params : RobotParams, optional
         The arm (course defaults).
     dt, hold : float
@@ -390,13 +383,14 @@ def loop_spectral_radius(
     Returns
     -------
     float or ndarray, shape (n,)
+        For a list of ``k`` gains: shape ``(k,)`` or ``(k, n)``.
 
     Examples
     --------
     The report's gains with :math:`G` at :math:`q_1 = -15°` (unstable with the arm stretched),
     and with :math:`K_D = 0`:
 
-    >>> from twolink.control import REPORT_GAINS_WITH_G, PIDGains
+    >>> from twolink.gains import REPORT_GAINS_WITH_G, PIDGains
     >>> q = np.radians([[-15.0, 0.0], [-15.0, 45.0], [-15.0, 50.0]])
     >>> loop_spectral_radius(q, REPORT_GAINS_WITH_G).round(3)
     array([1.4  , 1.103, 1.048])
@@ -407,106 +401,43 @@ def loop_spectral_radius(
     >>> no_d = PIDGains(Kp=REPORT_GAINS_WITH_G.Kp, Ki=REPORT_GAINS_WITH_G.Ki)
     >>> np.abs(loop_eigenvalues(q[1], no_d)[:3]).round(4)
     array([1.    , 1.    , 0.9823])
+
+    Several gain settings at once, one row each:
+
+    >>> loop_spectral_radius(q[:2], [REPORT_GAINS_WITH_G, no_d]).round(3)
+    array([[1.4  , 1.103],
+           [1.278, 1.   ]])
     """
+    if isinstance(gains, list):
+        return _radii(q, gains, params, dt, hold, gravity_compensation, rk_substeps)
     lam = np.linalg.eigvals(
-        period_map(q, gains, params, dt=dt, hold=hold, gravity_compensation=gravity_compensation, rk_substeps=rk_substeps)
+        _period_map(q, gains, params, dt=dt, hold=hold, gravity_compensation=gravity_compensation, rk_substeps=rk_substeps)
     )
     return np.abs(lam).max(axis=-1)
 
 
-# --------------------------------------------------------------------------------------------
-# maps over the elbow angle and gain scale, and over the workspace
-# --------------------------------------------------------------------------------------------
-
-
-def _scaled(gains, s: float):
-    from .control import JointPID, PIDGains
-
-    if isinstance(gains, JointPID):
-        g = gains.gains
-        return JointPID(PIDGains(*(np.array(g.as_array()) * s)), gains.gravity_compensation, gains.model, gains.enabled)
-    return PIDGains(*(gains.as_array() * s))
-
-
-@dataclass(frozen=True)
-class StabilityMap:
-    """:func:`loop_spectral_radius` over the elbow angle and a common scale of all gains.
-
-    Attributes
-    ----------
-    q2 : (n2,) elbow angles (rad)
-    scale : (ns,) factors multiplying K_P, K_I and K_D together
-    rho : (ns, n2) spectral radius
-    q1 : the shoulder angle of every pose (rad)
-
-    Examples
-    --------
-    >>> from twolink.control import REPORT_GAINS_WITH_G
-    >>> m = stability_map(REPORT_GAINS_WITH_G, q2=np.radians([0.0, 90.0]), scale=[0.5, 1.0])
-    >>> m.rho.shape, bool(m.rho[1, 0] > 1 > m.rho[0, 1])
-    ((2, 2), True)
-    """
-
-    q2: np.ndarray
-    scale: np.ndarray
-    rho: np.ndarray
-    q1: float
-
-    def stable_q2(self, scale_index: int) -> np.ndarray:
-        """The elbow angles where the loop is stable (rho < 1) at ``scale[scale_index]``."""
-        return self.q2[self.rho[scale_index] < 1.0]
-
-
-def stability_map(
-    gains,
-    params: RobotParams | None = None,
-    *,
-    q2=None,
-    scale=None,
-    q1: float = 0.0,
-    dt: float = 1e-3,
-    hold: float = 1e-2,
-    gravity_compensation=True,
-) -> StabilityMap:
-    """The spectral radius of the sampled loop over (elbow angle, gain scale).
-
-    Parameters
-    ----------
-    gains : PIDGains or JointPID
-        The gains at scale 1.
-    params : RobotParams, optional
-        The arm (course defaults).
-    q2 : array_like, optional
-        Elbow angles (rad); default 181 angles over the arm's q2 limits.
-    scale : array_like, optional
-        Factors for all gains together; default 0.05 to 1.5.
-    q1 : float
-        Shoulder angle (rad); it enters through the gravity stiffness only.
-    dt, hold, gravity_compensation
-        As in :func:`loop_spectral_radius`.
-
-    Returns
-    -------
-    StabilityMap
-
-    Examples
-    --------
-    Scaling the report's gains down makes the stretched arm stable:
-
-    >>> from twolink.control import REPORT_GAINS_WITH_G
-    >>> m = stability_map(REPORT_GAINS_WITH_G, q2=[0.0], scale=[0.5, 1.0])
-    >>> bool(m.rho[0, 0] < 1 < m.rho[1, 0])
-    True
-    """
+def _radii(q, gains: list, params, dt, hold, gravity_compensation, rk_substeps) -> np.ndarray:
+    """:func:`loop_spectral_radius` of each of several gains at the poses ``q``, in chunks of about 20000 maps."""
     p = params_or_default(params)
-    q2 = np.linspace(*p.q2_limits, 181) if q2 is None else np.asarray(q2, dtype=float).ravel()
-    scale = np.linspace(0.05, 1.5, 30) if scale is None else np.asarray(scale, dtype=float).ravel()
-    if np.any(~np.isfinite(scale)) or np.any(scale < 0):
-        raise ParameterError(f"scale must be finite and >= 0, got {scale!r}")
-    q = np.stack([np.full_like(q2, float(q1)), q2], axis=1)
-    kw = dict(dt=dt, hold=hold, gravity_compensation=gravity_compensation)
-    rho = np.array([loop_spectral_radius(q, _scaled(gains, s), p, **kw) for s in scale])
-    return StabilityMap(q2, scale, rho, float(q1))
+    n_sub = _check_times(dt, hold, rk_substeps)
+    rows = [_gain_matrix(g, gravity_compensation) for g in gains]
+    if not rows or any(not np.array_equal(ff, rows[0][1]) for _, ff in rows):
+        raise ParameterError("gains must be a non-empty list whose entries all have the same gravity feed-forward flags")
+    G, ff = np.stack([g for g, _ in rows]), rows[0][1]
+    q = _poses(q)
+    qq = q.reshape(-1, 2)
+    k, m = G.shape[0], qq.shape[0]
+    out, step = np.empty((k, m)), max(1, 20000 // m)
+    for s in range(0, k, step):
+        g = G[s : s + step]
+        Phi = _period_maps(np.tile(qq, (g.shape[0], 1)), np.repeat(g, m, axis=0), ff, p, float(dt), n_sub, int(rk_substeps))
+        out[s : s + g.shape[0]] = np.abs(np.linalg.eigvals(Phi)).max(axis=-1).reshape(g.shape[0], m)
+    return out if q.ndim == 2 else out[:, 0]
+
+
+# --------------------------------------------------------------------------------------------
+# the map over the workspace
+# --------------------------------------------------------------------------------------------
 
 
 @dataclass(frozen=True)
@@ -522,7 +453,7 @@ class WorkspaceMap:
 
     Examples
     --------
-    >>> from twolink.control import REPORT_GAINS_WITH_G
+    >>> from twolink.gains import REPORT_GAINS_WITH_G
     >>> w = workspace_map(REPORT_GAINS_WITH_G, n=(5, 7))
     >>> w.rho.shape, round(float(np.degrees(w.q_worst[1])), 1)
     ((5, 7), 0.0)
@@ -562,8 +493,10 @@ def workspace_map(
 
     Examples
     --------
-    >>> w = workspace_map(design_gains(), n=(5, 7))
-    >>> bool(w.worst <= 0.9)
+    The report's gains are unstable somewhere within the joint limits:
+
+    >>> from twolink.gains import REPORT_GAINS_WITH_G
+    >>> bool(workspace_map(REPORT_GAINS_WITH_G, n=(5, 7)).worst > 1)
     True
     """
     p = params_or_default(params)
@@ -575,105 +508,3 @@ def workspace_map(
     rho = loop_spectral_radius(Q, gains, p, dt=dt, hold=hold, gravity_compensation=gravity_compensation).reshape(n1, n2)
     i = int(np.argmax(rho))
     return WorkspaceMap(q1, q2, rho, float(rho.flat[i]), Q[i].copy())
-
-
-# --------------------------------------------------------------------------------------------
-# gains designed from the arm
-# --------------------------------------------------------------------------------------------
-
-
-def _worst_of_designs(J, omega, ratio, zeta, p: RobotParams, dt: float, hold: float, n=(5, 13)) -> np.ndarray:
-    """Largest radius over an ``n`` grid of the joint-limit box for each PI design (omega, ratio, zeta) (arrays)."""
-    w = np.stack([omega, omega * ratio], axis=-1)  # (k, 2)
-    J = np.asarray(J, dtype=float)
-    G = np.stack([2 * zeta[:, None] * w * J, w**2 * J, 0 * w], axis=1)  # (k, 3, 2)
-    q1, q2 = np.linspace(*p.q1_limits, n[0]), np.linspace(*p.q2_limits, n[1])
-    Q = np.stack(np.meshgrid(q1, q2, indexing="ij"), axis=-1).reshape(-1, 2)
-    k, m = G.shape[0], Q.shape[0]
-    out = np.empty(k)
-    n_sub = _check_times(dt, hold, 1)
-    for s in range(0, k, max(1, 20000 // m)):  # chunks of about 20000 matrices
-        g = G[s : s + max(1, 20000 // m)]
-        Phi = _period_maps(np.tile(Q, (g.shape[0], 1)), np.repeat(g, m, axis=0), np.ones(2), p, dt, n_sub, 1)
-        out[s : s + g.shape[0]] = np.abs(np.linalg.eigvals(Phi)).max(axis=-1).reshape(g.shape[0], m).max(axis=1)
-    return out
-
-
-def design_gains(
-    params: RobotParams | None = None,
-    *,
-    hold: float = 1e-2,
-    dt: float = 1e-3,
-    zeta: float | None = None,
-    rho_max: float = 0.9,
-):
-    r"""PI gains on the velocity error designed from the arm and checked with the sampled-loop model.
-
-    The design is Chapter 2's "sound tuning": with gravity fed forward, P and I on the velocity
-    error make each joint a mass-spring-damper in the position error, so
-    :math:`K_P = 2\zeta\omega_j J_j`, :math:`K_I = \omega_j^2 J_j` (as :func:`twolink.control.pd_position_gains`),
-    with :math:`J_j` the diagonal of :math:`A(q)` at the middle of the elbow's range. No D term:
-    computed on the 1 ms difference and held for a whole period, it feeds back last period's torque.
-    The natural frequencies and the damping are chosen by the model: first a common
-    :math:`\omega_n` (with :math:`\zeta = 1`), then, on a grid around it, :math:`\omega_1`, the
-    ratio :math:`\omega_2/\omega_1` and :math:`\zeta` together: the design whose largest spectral
-    radius over the joint-limit box (a 5 by 13 grid, corners included) is smallest. The result is
-    checked on a finer 25 by 73 grid (:func:`workspace_map`).
-
-    Parameters
-    ----------
-    params : RobotParams, optional
-        The arm (course defaults).
-    hold, dt : float
-        Robot and controller periods (s).
-    zeta : float, optional
-        Damping ratio of the position loop, > 0; default: chosen by the model between 0.6 and 1.4.
-    rho_max : float
-        The largest spectral radius allowed anywhere within the joint limits.
-
-    Returns
-    -------
-    PIDGains
-
-    Raises
-    ------
-    ParameterError
-        If no natural frequency keeps the radius below ``rho_max`` everywhere.
-
-    Examples
-    --------
-    >>> g = design_gains()
-    >>> bool(workspace_map(g, n=(25, 73)).worst <= 0.9), g.Kd
-    (True, (0.0, 0.0))
-    """
-    p = params_or_default(params)
-    if zeta is not None and not (isinstance(zeta, (int, float)) and math.isfinite(zeta) and zeta > 0):
-        raise ParameterError(f"zeta must be None (chosen by the model) or a finite number > 0, got {zeta!r}")
-    if not (isinstance(rho_max, (int, float)) and 0 < rho_max <= 1):
-        raise ParameterError(f"rho_max must lie in (0, 1], got {rho_max!r}")
-    _check_times(dt, hold, 1)
-    return _design(p, float(hold), float(dt), None if zeta is None else float(zeta), float(rho_max))
-
-
-@functools.lru_cache(maxsize=32)
-def _design(p: RobotParams, hold: float, dt: float, zeta: float | None, rho_max: float):
-    from .control import PIDGains
-
-    A = mass_matrix((0.0, 0.5 * sum(p.q2_limits)), p)
-    J = (float(A[0, 0]), float(A[1, 1]))
-    # 1. a common natural frequency with zeta = 1, omega_n T from 0.02 to 2
-    om = np.geomspace(0.02, 2.0, 41) / hold
-    omega = om[int(np.argmin(_worst_of_designs(J, om, np.ones_like(om), np.ones_like(om), p, dt, hold)))]
-    # 2. around it: frequency, joint 2's frequency relative to joint 1's, damping ratio, all at once
-    zs = np.linspace(0.6, 1.3, 6) if zeta is None else np.array([zeta])
-    W, R, Z = (a.ravel() for a in np.meshgrid(omega * np.geomspace(0.6, 1.5, 11), np.geomspace(0.6, 1.7, 9), zs))
-    k = int(np.argmin(_worst_of_designs(J, W, R, Z, p, dt, hold)))
-    w = np.array([W[k], W[k] * R[k]])
-    gains = PIDGains(Kp=tuple(2 * Z[k] * w * J), Ki=tuple(w**2 * np.asarray(J)))
-    check = workspace_map(gains, p, n=(25, 73), dt=dt, hold=hold)
-    if check.worst > rho_max:
-        raise ParameterError(
-            f"no PI design keeps the spectral radius <= {rho_max} within the joint limits at a {hold:g} s hold "
-            f"(best: {check.worst:.3f}); allow a larger rho_max or shorten the hold"
-        )
-    return gains

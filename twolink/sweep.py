@@ -17,8 +17,8 @@ import numpy as np
 from . import _core, _pack
 from ._core import njit
 from ._validate import finite_array
-from .control import JointPID
 from .errors import ParameterError, ShapeError
+from .gains import JointPID
 from .params import RobotParams
 from .taskspace import TaskLoop
 
@@ -160,7 +160,7 @@ def sweep_gains(
 
     Examples
     --------
-    >>> from twolink.control import JointPID, REPORT_GAINS_WITH_G
+    >>> from twolink.gains import REPORT_GAINS_WITH_G, JointPID
     >>> from twolink.trajectory import TRAJECTORY_A
     >>> sw = sweep_gains(TRAJECTORY_A, JointPID(REPORT_GAINS_WITH_G), [0.0, 1.0], [0.0, 0.02], t_end=1.0)
     >>> sw.rms_error.shape, bool(sw.rms_error[0, 1] < sw.rms_error[0, 0])
@@ -177,7 +177,7 @@ def sweep_gains(
     if not (isinstance(workers, (int, np.integer)) and workers >= 1):
         raise ParameterError(f"workers must be an integer >= 1, got {workers!r}")
     if not isinstance(joint_controller, JointPID):
-        raise ShapeError(f"joint_controller must be a twolink.control.JointPID, got {type(joint_controller).__name__}")
+        raise ShapeError(f"joint_controller must be a twolink.gains.JointPID, got {type(joint_controller).__name__}")
     tl = TaskLoop(
         reference, joint_controller, params=params, plant=plant, q0=q0, t_end=t_end, dt=dt, hold=hold, joint_limits=joint_limits
     )
