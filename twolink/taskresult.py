@@ -18,6 +18,7 @@ from .errors import ShapeError
 from .gains import TaskPIGains
 from .kinematics import jacobian
 from .params import RobotParams
+from .reference import JointReference
 from .sim import SimResult, sample_reference
 
 __all__ = ["TrackingMetrics", "TaskSpaceResult", "plot_task_error"]
@@ -181,8 +182,9 @@ class TaskSpaceResult:
         """
         if not isinstance(sim, SimResult) or sim.q_ref is None or sim.qd_ref is None:
             raise ShapeError("sim must be a twolink.sim.SimResult of a run with a reference (sim.q_ref, sim.qd_ref)")
-        p = params_or_default(params if params is not None else getattr(reference, "params", None))
-        task = getattr(reference, "trajectory", reference)
+        joint = isinstance(reference, JointReference)
+        p = params_or_default(reference.params if params is None and joint else params)
+        task = reference.trajectory if joint else reference
         pos, vel = sample_reference(task, sim.t)
         idx = sim.robot_instants
         idx = idx[idx < sim.t.size - 1]  # commands are computed at the start of each robot period
