@@ -134,6 +134,12 @@ def integrate_step(P, x, t1, t2, dt, n_rk, limits_on, lock1, lock2):
         if limits_on:
             q1, q2, w1, w2 = clamp_limits(P, q1, q2, w1, w2)
     x[0], x[1], x[2], x[3] = q1, q2, w1, w2
+    return valid(q1, q2, w1, w2)
+
+
+@njit(cache=True, nogil=True)
+def valid(q1, q2, w1, w2):
+    """Whether a state is still valid: finite, and both joint speeds below :data:`MAX_SPEED`."""
     return abs(w1) < MAX_SPEED and abs(w2) < MAX_SPEED and abs(q1) < 1e6 and abs(q2) < 1e6
 
 
@@ -162,12 +168,13 @@ def run_periods(P, M, x, cs, tau, qd_ref, gains, ff, n_sub, dt, n_rk, limits_on,
     int
         ``-1`` on success, else the output index of the first invalid sample.
     """
+    q1, q2, w1, w2 = x[0], x[1], x[2], x[3]
+    h = dt / n_rk
     q1lo, q1hi, q2lo, q2hi = P[10], P[11], P[12], P[13]
     idx = offset
     for n in range(qd_ref.shape[0]):
         r1, r2 = qd_ref[n, 0], qd_ref[n, 1]
         for s in range(n_sub):
-            q1, q2, w1, w2 = x[0], x[1], x[2], x[3]
             e1, e2 = r1 - w1, r2 - w2
             if cs[CS_STARTED] == 0.0:
                 # first step: no previous error yet, so the integral starts at 0 and the difference at 0
@@ -191,12 +198,17 @@ def run_periods(P, M, x, cs, tau, qd_ref, gains, ff, n_sub, dt, n_rk, limits_on,
                     u2 += ff[1] * f2
                 tau[0], tau[1] = u1, u2
             out_tau[idx, 0], out_tau[idx, 1] = tau[0], tau[1]
-            ok = integrate_step(P, x, tau[0], tau[1], dt, n_rk, limits_on, lock1, lock2)
+            for _ in range(n_rk):  # the plant over one controller step, as integrate_step (on plain floats here)
+                q1, q2, w1, w2 = rk4(P, q1, q2, w1, w2, tau[0], tau[1], h, lock1, lock2)
+                if limits_on:
+                    q1, q2, w1, w2 = clamp_limits(P, q1, q2, w1, w2)
             idx += 1
-            out_q[idx, 0], out_q[idx, 1], out_qd[idx, 0], out_qd[idx, 1] = x[0], x[1], x[2], x[3]
-            if not ok:
+            out_q[idx, 0], out_q[idx, 1], out_qd[idx, 0], out_qd[idx, 1] = q1, q2, w1, w2
+            if not valid(q1, q2, w1, w2):
+                x[0], x[1], x[2], x[3] = q1, q2, w1, w2
                 return idx
     out_tau[idx, 0], out_tau[idx, 1] = tau[0], tau[1]
+    x[0], x[1], x[2], x[3] = q1, q2, w1, w2
     return -1
 
 
