@@ -223,7 +223,7 @@ class TaskLoop(JointLoop):
     """The joint loop of a task-space run, with the task reference sampled on its clock.
 
     A :class:`twolink.sim.JointLoop` (not yet stepped) with the end-effector reference at every
-    controller step; :func:`run_task_space` makes one and runs it (:meth:`run_pi` or :func:`task_space_loop`).
+    controller step; :func:`run_task_space` makes one and runs it (compiled for the book's PI, else :func:`task_space_loop`).
 
     Parameters
     ----------
@@ -273,7 +273,7 @@ class TaskLoop(JointLoop):
         n_sub, n = self.n_sub, self.n_periods
         return np.ascontiguousarray(self.pos[::n_sub][:n]), np.ascontiguousarray(self.vel[::n_sub][:n])
 
-    def run_pi(self, pi: TaskSpacePI, damping: DampingRule | float | None, log: np.ndarray) -> bool:
+    def _run_pi(self, pi: TaskSpacePI, damping: DampingRule | float | None, log: np.ndarray) -> bool:
         """Run the whole loop with ``pi`` compiled (:func:`twolink._core.task_period`): True if it completed.
 
         ``log`` (n_periods, 6) gets ``vx vy qd1_ref qd2_ref lambda sigma_min`` of every period run.
@@ -282,7 +282,7 @@ class TaskLoop(JointLoop):
         ``pi.integral`` is left at its value after the last period, as stepping ``pi`` leaves it.
         """
         if not self.compiled or self.k:
-            raise ParameterError("run_pi needs a fresh loop whose joint controller is a JointPID (the compiled one)")
+            raise ParameterError("the compiled task-space run needs a fresh loop whose joint controller is a JointPID")
         pr, vr = self.robot_samples()
         k, ti = _pack.task_gains(pi.gains, pi.period), pi.integral
         n, status = _core.task_run(
@@ -377,7 +377,7 @@ def run_task_space(
         return task_space_loop(tl, task, damping, on_failure)
     log, failure = np.zeros((tl.n_periods, 6)), None
     try:
-        if not tl.run_pi(task, damping, log):
+        if not tl._run_pi(task, damping, log):
             failure = _singular(tl, on_failure)
     except SimulationDiverged as exc:
         failure = _diverged(exc, on_failure)
