@@ -52,6 +52,23 @@ def task_gains(gains, period: float) -> np.ndarray:
     return np.array([*gains.Kp, *gains.Ki, float(period)])
 
 
+def pid(controller) -> tuple[np.ndarray, np.ndarray]:
+    """A :class:`~twolink.gains.JointPID` as ``(G, ff)``: gains (3, 2), rows Kp, Ki, Kd, and the gravity feed-forward flags (2,).
+
+    A disabled joint gets zero gains and no feed-forward.
+
+    Examples
+    --------
+    >>> from twolink.gains import JointPID, REPORT_GAINS_WITH_G
+    >>> G, ff = pid(JointPID(REPORT_GAINS_WITH_G, enabled=(True, False)))
+    >>> G[0].tolist(), ff.tolist()
+    ([200.0, 0.0], [1.0, 0.0])
+    """
+    on = np.array(controller.enabled, dtype=float)
+    G = np.array([controller.gains.Kp, controller.gains.Ki, controller.gains.Kd], dtype=float) * on
+    return G, np.array(controller.gravity_compensation, dtype=float) * on
+
+
 class JointArrays:
     """The flat arrays and numbers one joint loop runs on: what :func:`twolink._core.run_periods` reads and writes.
 
@@ -73,11 +90,7 @@ class JointArrays:
     def __init__(self, plant: RobotParams, params: RobotParams, controller, q0, qd0, n_periods, n_sub, dt, n_rk, limits, lock):
         model = params if controller is None or controller.model is None else controller.model
         self.P, self.M = plant.as_array(), model.as_array()
-        self.G, self.ff = np.zeros((3, 2)), np.zeros(2)
-        if controller is not None:  # a JointPID: rows Kp, Ki, Kd; a disabled joint gets zero gains and no feed-forward
-            on = np.array(controller.enabled, dtype=float)
-            self.G = np.array([controller.gains.Kp, controller.gains.Ki, controller.gains.Kd], dtype=float) * on
-            self.ff = np.array(controller.gravity_compensation, dtype=float) * on
+        self.G, self.ff = (np.zeros((3, 2)), np.zeros(2)) if controller is None else pid(controller)
         self.x = np.array([q0[0], q0[1], qd0[0], qd0[1]], dtype=float)
         self.cs, self.tau = np.zeros(_core.CS_SIZE), np.zeros(2)
         samples = n_periods * n_sub + 1

@@ -93,8 +93,8 @@ class JointPID:
 
     Examples
     --------
-    >>> JointPID(REPORT_GAINS_WITH_G).feedforward_flags()
-    array([1., 1.])
+    >>> JointPID(REPORT_GAINS_WITH_G).gravity_compensation, JointPID(REPORT_GAINS_WITH_G, False).gravity_compensation
+    ((True, True), (False, False))
     """
 
     gains: PIDGains = PIDGains()
@@ -115,14 +115,6 @@ class JointPID:
         object.__setattr__(self, "gravity_compensation", gc)
         object.__setattr__(self, "enabled", en)
 
-    def gain_array(self) -> np.ndarray:
-        """``(3, 2)`` gains with disabled joints zeroed."""
-        return self.gains.as_array() * np.array(self.enabled, dtype=float)
-
-    def feedforward_flags(self) -> np.ndarray:
-        """1.0 for each joint that adds the gravity feed-forward, else 0.0."""
-        return np.array([g and e for g, e in zip(self.gravity_compensation, self.enabled)], dtype=float)
-
 
 def gravity_compensation(model: RobotParams | None = None) -> JointPID:
     """The Task 1 feed-forward :math:`\\tau = G(q)` of ``model``, evaluated every controller step and held.
@@ -134,8 +126,9 @@ def gravity_compensation(model: RobotParams | None = None) -> JointPID:
 
     Examples
     --------
-    >>> gravity_compensation().feedforward_flags()
-    array([1., 1.])
+    >>> pid = gravity_compensation()
+    >>> pid.gravity_compensation, pid.gains == PIDGains()
+    ((True, True), True)
     """
     return JointPID(PIDGains(), gravity_compensation=True, model=model)
 

@@ -27,6 +27,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from . import _pack
 from ._validate import params_or_default, steps_per_period
 from .dynamics import mass_matrix
 from .errors import ParameterError, ShapeError
@@ -115,7 +116,7 @@ def _gain_matrix(gains, gravity_compensation) -> tuple[np.ndarray, np.ndarray]:
     if isinstance(gains, JointPID):
         if gains.model is not None:
             raise ParameterError("loop_spectral_radius models model = plant; pass a JointPID without a separate model")
-        return gains.gain_array(), gains.feedforward_flags()
+        return _pack.pid(gains)
     if not isinstance(gains, PIDGains):
         raise ParameterError(f"gains must be a PIDGains or a JointPID, got {type(gains).__name__}")
     gc = gravity_compensation
