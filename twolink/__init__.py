@@ -5,7 +5,7 @@ lower floor, or earlier on its own floor (``tests/test_shape.py`` holds this), s
 be read knowing only what comes before it.
 
 0. :mod:`~twolink.errors`, :mod:`~twolink.params` (:class:`RobotParams`), ``_validate`` (input
-   checks) and ``_core`` (the compiled kernels);
+   checks), ``_core`` (the compiled kernels) and ``_pack`` (the course's objects as the kernels' flat arrays);
 1. :mod:`~twolink.gains` (the controllers' settings and the joint controller's contract),
    :mod:`~twolink.kinematics`, :mod:`~twolink.dynamics`, :mod:`~twolink.trajectory`,
    :mod:`~twolink.response`, :mod:`~twolink.symbolic`, :mod:`~twolink.player`;

@@ -96,6 +96,53 @@ def rk4(P, q1, q2, w1, w2, t1, t2, h, lock1, lock2):
     return nq1, nq2, nw1, nw2
 
 
+@njit(cache=True, nogil=True)
+def clamp_limits(P, q1, q2, w1, w2):
+    """The course's joint-limit clamp: a joint beyond its limit is put on it and its outward velocity zeroed."""
+    if q1 > P[11]:
+        q1 = P[11]
+        if w1 > 0.0:
+            w1 = 0.0
+    elif q1 < P[10]:
+        q1 = P[10]
+        if w1 < 0.0:
+            w1 = 0.0
+    if q2 > P[13]:
+        q2 = P[13]
+        if w2 > 0.0:
+            w2 = 0.0
+    elif q2 < P[12]:
+        q2 = P[12]
+        if w2 < 0.0:
+            w2 = 0.0
+    return q1, q2, w1, w2
+
+
+@njit(cache=True, nogil=True)
+def integrate_step(P, x, t1, t2, dt, n_rk, limits_on, lock1, lock2):
+    """Advance the plant state ``x`` (4,) in place over one controller step ``dt`` with the torque ``(t1, t2)`` held.
+
+    ``n_rk`` RK4 steps, each followed by the joint-limit clamp when ``limits_on``: one controller step
+    of :func:`run_periods`, and the plant step of a joint controller written in Python
+    (:class:`twolink.sim.JointLoop`'s other path). Returns True while the state is valid (finite,
+    joint speeds below :data:`MAX_SPEED`).
+    """
+    q1, q2, w1, w2 = x[0], x[1], x[2], x[3]
+    h = dt / n_rk
+    for _ in range(n_rk):
+        q1, q2, w1, w2 = rk4(P, q1, q2, w1, w2, t1, t2, h, lock1, lock2)
+        if limits_on:
+            q1, q2, w1, w2 = clamp_limits(P, q1, q2, w1, w2)
+    x[0], x[1], x[2], x[3] = q1, q2, w1, w2
+    return valid(q1, q2, w1, w2)
+
+
+@njit(cache=True, nogil=True)
+def valid(q1, q2, w1, w2):
+    """Whether a state is still valid: finite, and both joint speeds below :data:`MAX_SPEED`."""
+    return abs(w1) < MAX_SPEED and abs(w2) < MAX_SPEED and abs(q1) < 1e6 and abs(q2) < 1e6
+
+
 @njit(cache=True)
 def run_periods(P, M, x, cs, tau, qd_ref, gains, ff, n_sub, dt, n_rk, limits_on, lock1, lock2, out_q, out_qd, out_tau, offset):
     """Advance the closed loop over ``len(qd_ref)`` robot periods.
@@ -151,28 +198,13 @@ def run_periods(P, M, x, cs, tau, qd_ref, gains, ff, n_sub, dt, n_rk, limits_on,
                     u2 += ff[1] * f2
                 tau[0], tau[1] = u1, u2
             out_tau[idx, 0], out_tau[idx, 1] = tau[0], tau[1]
-            for _ in range(n_rk):
+            for _ in range(n_rk):  # the plant over one controller step, as integrate_step (on plain floats here)
                 q1, q2, w1, w2 = rk4(P, q1, q2, w1, w2, tau[0], tau[1], h, lock1, lock2)
                 if limits_on:
-                    if q1 > q1hi:
-                        q1 = q1hi
-                        if w1 > 0.0:
-                            w1 = 0.0
-                    elif q1 < q1lo:
-                        q1 = q1lo
-                        if w1 < 0.0:
-                            w1 = 0.0
-                    if q2 > q2hi:
-                        q2 = q2hi
-                        if w2 > 0.0:
-                            w2 = 0.0
-                    elif q2 < q2lo:
-                        q2 = q2lo
-                        if w2 < 0.0:
-                            w2 = 0.0
+                    q1, q2, w1, w2 = clamp_limits(P, q1, q2, w1, w2)
             idx += 1
             out_q[idx, 0], out_q[idx, 1], out_qd[idx, 0], out_qd[idx, 1] = q1, q2, w1, w2
-            if not (abs(w1) < MAX_SPEED and abs(w2) < MAX_SPEED and abs(q1) < 1e6 and abs(q2) < 1e6):
+            if not valid(q1, q2, w1, w2):
                 x[0], x[1], x[2], x[3] = q1, q2, w1, w2
                 return idx
     out_tau[idx, 0], out_tau[idx, 1] = tau[0], tau[1]
@@ -182,7 +214,7 @@ def run_periods(P, M, x, cs, tau, qd_ref, gains, ff, n_sub, dt, n_rk, limits_on,
 
 @njit(cache=True, parallel=True)
 def run_batch(P, M, x0, qd_ref, gains, ff, n_sub, dt, n_rk, limits_on, lock1, lock2, out_q, out_qd, out_tau, status):
-    """:func:`run_periods` for many gain settings in parallel (used by :func:`twolink.batch.batch_simulate`).
+    """:func:`run_periods` for many gain settings in parallel (the batch of joint runs of :mod:`twolink.batch`).
 
     Run ``i`` starts from ``x0[i]`` (4,) with a fresh PID state and uses ``gains[i]`` (3, 2) and ``ff[i]`` (2,);
     its outputs go to ``out_q[i]`` etc. (sample 0 included) and ``status[i]`` gets run_periods' return value.
@@ -287,49 +319,43 @@ def task_to_joint(j00, j01, j10, j11, vx, vy, mode, a, b):
     return j00 * w1 + j10 * w2, j01 * w1 + j11 * w2, lam, smin, det
 
 
-# ---------------------------------------------------------------------------------------------
-# The plant step for joint controllers written in Python (twolink.sim.JointLoop's other path)
-# ---------------------------------------------------------------------------------------------
-
-
 @njit(cache=True, nogil=True)
-def clamp_limits(P, q1, q2, w1, w2):
-    """The course's joint-limit clamp: a joint beyond its limit is put on it and its outward velocity zeroed."""
-    if q1 > P[11]:
-        q1 = P[11]
-        if w1 > 0.0:
-            w1 = 0.0
-    elif q1 < P[10]:
-        q1 = P[10]
-        if w1 < 0.0:
-            w1 = 0.0
-    if q2 > P[13]:
-        q2 = P[13]
-        if w2 > 0.0:
-            w2 = 0.0
-    elif q2 < P[12]:
-        q2 = P[12]
-        if w2 < 0.0:
-            w2 = 0.0
-    return q1, q2, w1, w2
+def task_period(n, joint, clock, task, ref, log):
+    """Robot period ``n`` of the task-space loop (Chapter 4): eq. 29 around 10 ms of the joint loop.
 
+    ``joint`` is the joint loop's arrays ``(P, M, x, cs, tau, G, ff, q, qd, tq)`` (as in :func:`run_periods`),
+    ``clock`` its ``(n_sub, dt, n_rk, limits_on, lock1, lock2)``, and ``task`` the outer loop's
+    ``(L1, L2, pr, vr, k, ti, mode, a, b)``: the model's link lengths, the task reference at the robot
+    instants (position and velocity rows), eq. 29's ``k = (K_Px, K_Py, K_Ix, K_Iy, T)`` and its running
+    integral ``ti`` (updated in place), and the conversion of :func:`task_to_joint`. ``ref`` (1, 2) is scratch;
+    ``log[n]`` gets ``vx vy qd1_ref qd2_ref lambda sigma_min``.
 
-@njit(cache=True, nogil=True)
-def integrate_step(P, x, t1, t2, dt, n_rk, limits_on, lock1, lock2):
-    """Advance the plant state ``x`` (4,) in place over one controller step ``dt`` with the torque ``(t1, t2)`` held.
-
-    The same arithmetic as one controller step of :func:`run_periods`: ``n_rk`` RK4 steps, each
-    followed by the joint-limit clamp when ``limits_on``. Returns True while the state is valid
-    (finite, joint speeds below :data:`MAX_SPEED`).
+    Returns -1 when the period ran; -2 when the plain inverse met a singular Jacobian (nothing was applied);
+    else the output index where the joint loop diverged (:func:`run_periods`).
     """
-    q1, q2, w1, w2 = x[0], x[1], x[2], x[3]
-    h = dt / n_rk
-    for _ in range(n_rk):
-        q1, q2, w1, w2 = rk4(P, q1, q2, w1, w2, t1, t2, h, lock1, lock2)
-        if limits_on:
-            q1, q2, w1, w2 = clamp_limits(P, q1, q2, w1, w2)
-    x[0], x[1], x[2], x[3] = q1, q2, w1, w2
-    return abs(w1) < MAX_SPEED and abs(w2) < MAX_SPEED and abs(q1) < 1e6 and abs(q2) < 1e6
+    P, M, x, cs, tau, G, ff, q, qd, tq = joint
+    n_sub, dt, n_rk, limits_on, lock1, lock2 = clock
+    L1, L2, pr, vr, k, ti, mode, a, b = task
+    px, py, j00, j01, j10, j11 = fk_jac(L1, L2, x[0], x[1])  # where the hand is, and J
+    ex, ey = pr[n, 0] - px, pr[n, 1] - py
+    vx, vy, ti[0], ti[1] = task_pi(ex, ey, ti[0], ti[1], vr[n, 0], vr[n, 1], k[0], k[1], k[2], k[3], k[4])  # eq. 29
+    r1, r2, lam, smin, det = task_to_joint(j00, j01, j10, j11, vx, vy, mode, a, b)  # J^-1 v or damped least squares
+    log[n, 0], log[n, 1], log[n, 2], log[n, 3], log[n, 4], log[n, 5] = vx, vy, r1, r2, lam, smin
+    if (lam == 0.0 and abs(det) < DET_TOL) or not (math.isfinite(r1) and math.isfinite(r2)):
+        return -2
+    ref[0, 0], ref[0, 1] = r1, r2  # held for one robot period by the joint loop:
+    return run_periods(P, M, x, cs, tau, ref, G, ff, n_sub, dt, n_rk, limits_on, lock1, lock2, q, qd, tq, n * n_sub)
+
+
+@njit(cache=True, nogil=True)
+def task_run(joint, clock, task, log):
+    """:func:`task_period` for the periods ``0 .. len(log) - 1``, up to the first failure: ``(periods run, status)``."""
+    ref = np.zeros((1, 2))
+    for n in range(log.shape[0]):
+        status = task_period(n, joint, clock, task, ref, log)
+        if status != -1:
+            return n, status
+    return log.shape[0], -1
 
 
 @njit(cache=True, nogil=True)

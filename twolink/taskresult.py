@@ -18,6 +18,7 @@ from .errors import ShapeError
 from .gains import TaskPIGains
 from .kinematics import jacobian
 from .params import RobotParams
+from .reference import JointReference
 from .sim import SimResult, sample_reference
 
 __all__ = ["TrackingMetrics", "TaskSpaceResult", "plot_task_error"]
@@ -72,7 +73,7 @@ class TrackingMetrics:
         }
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, kw_only=True)
 class TaskSpaceResult:
     """A run of the task-space loop (or of a joint-space-only run, :meth:`from_joint_run`).
 
@@ -181,25 +182,24 @@ class TaskSpaceResult:
         """
         if not isinstance(sim, SimResult) or sim.q_ref is None or sim.qd_ref is None:
             raise ShapeError("sim must be a twolink.sim.SimResult of a run with a reference (sim.q_ref, sim.qd_ref)")
-        p = params_or_default(params if params is not None else getattr(reference, "params", None))
-        task = getattr(reference, "trajectory", reference)
+        joint = isinstance(reference, JointReference)
+        p = params_or_default(reference.params if params is None and joint else params)
+        task = reference.trajectory if joint else reference
         pos, vel = sample_reference(task, sim.t)
         idx = sim.robot_instants
         idx = idx[idx < sim.t.size - 1]  # commands are computed at the start of each robot period
         sv = singular_values(jacobian(sim.q_ref[idx], p))[:, 1]
         return cls(
-            sim,
-            pos[:, 0].copy(),
-            pos[:, 1].copy(),
-            pos[:, 0] - sim.x,
-            pos[:, 1] - sim.y,
-            sim.t[idx].copy(),
-            vel[idx].copy(),
-            sim.qd_ref[idx].copy(),
-            np.zeros(idx.size),
-            sv,
-            None,
-            None,
+            sim=sim,
+            x_ref=pos[:, 0].copy(),
+            y_ref=pos[:, 1].copy(),
+            ex=pos[:, 0] - sim.x,
+            ey=pos[:, 1] - sim.y,
+            t_cmd=sim.t[idx].copy(),
+            v_cmd=vel[idx].copy(),
+            qd_cmd=sim.qd_ref[idx].copy(),
+            lam=np.zeros(idx.size),
+            sigma_min=sv,
         )
 
 

@@ -16,10 +16,10 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from .. import _core
+from .. import _core, _pack
 from .._validate import params_or_default
 from ..control import design_gains
-from ..conversion import DampingRule, damping_mode
+from ..conversion import DampingRule
 from ..errors import ParameterError, SimulationDiverged, StrategyError, TwolinkError
 from ..gains import REPORT_GAINS_WITH_G, REPORT_TASK_GAINS_WITH_G, JointPID, PIDGains, TaskPIGains
 from ..geometry import Circle, CircleFit, arm_clearance, dead_zone_radius
@@ -326,7 +326,7 @@ class _Episode:
         pos, vel, goal = sample(self.n, self.period)
         self.ref = _Reference(path, pos, vel)
         self.pi = TaskSpacePI(c.task_gains, period=self.period)  # eq. 29, its integral kept between periods
-        self.damping = damping_mode(c.damping)
+        self.damping = _pack.conversion(c.damping)
         self.setup = Setup(
             params=p, path=path, goal=goal, t_path=float(t_path), period=self.period, dead_zone=dead_zone_radius(p)
         )
