@@ -1,42 +1,48 @@
-"""Exercises with automatic checks.
+"""Exercises with automatic checks, for practice.
 
-Each exercise has an id (``"1.2"`` = chapter 1, exercise 2), a reference solution computed
-with :mod:`twolink` for the current :class:`~twolink.RobotParams` defaults, and a tolerance.
-In a notebook the reader writes ``check("1.2", answer)``: it prints whether the answer is
-right (with a hint that says what is off) and returns ``True``/``False``.
+Each exercise has an id (``"1.2"`` = chapter 1, exercise 2). In a notebook the reader writes
+``check("1.2", answer)``: it prints one line, the verdict, and returns ``None`` (so a notebook cell
+does not echo a stray ``True`` or ``False``). :func:`verdict` gives the same verdict as text, without
+printing, and :func:`describe` says what an exercise asks for.
 
-Two kinds of exercise:
+* A **blank** (``None``, a function that still returns ``None``, an answer of the wrong kind)
+  gets "not yet" and what to write: the signature, what it returns, the units. No hint.
+* A **wrong** answer gets what is off, the likely mistake when the check can tell (degrees for
+  radians, a transposed matrix, the data of the wrong run), and a hint that points at the idea.
+* A **code** exercise is answered with a function. It is called on random inputs, on the course's
+  arm and on random other arms, and compared with the package's own result. A function that
+  calls the package's function for what the exercise asks you to write is refused, with the
+  name of that function: calls are watched while your function runs, and the names your
+  function uses are looked up before it runs.
+* Some exercises are **specifications** (gains to design, a strategy to write): the check runs
+  your answer and says which part of the specification it misses.
 
-* **numeric**: the answer is a number, an array, a bool or a string; it is compared with
-  the reference value;
-* **code**: the answer is a *function* with the signature the exercise states
-  (:attr:`Exercise.signature`). :func:`check` calls it and the package's reference on
-  random inputs (:attr:`Exercise.cases`, seeded) and reports the first input where they
-  differ.
+No answer is a plain ``True``, ``1`` or ``"yes"``: every exercise asks for a computed quantity,
+a function or an object. The reference solutions and the wrong answers the tests use are the
+instructor's (``instructor/solutions`` in the book's repository), not part of this package.
 
 The chapters' exercise cells follow nbgrader's conventions: the teacher's code sits between
-``### BEGIN SOLUTION`` and ``### END SOLUTION``, so that the student edition
-(``make student``) can blank it; a blank leaves ``None`` (numeric) or a function that
-returns ``None`` (code), and :func:`check` then says "not yet".
-
-The test suite runs every check against its solution (must pass), a plausible wrong answer
-(must fail) and answers of the wrong type (must fail with a message naming the type).
+``### BEGIN SOLUTION`` and ``### END SOLUTION``, which the student edition (``make student``)
+replaces by ``# YOUR CODE HERE``.
 """
 
 from __future__ import annotations
 
 import inspect
+import math
 from collections.abc import Callable
 from dataclasses import dataclass
 
 import numpy as np
 
-__all__ = ["Exercise", "EXERCISES", "register", "check", "solution", "verdict"]
+from . import _watch
+
+__all__ = ["check", "verdict", "describe", "exercise_ids"]
 
 
 @dataclass(frozen=True)
 class Exercise:
-    """One exercise with its reference solution.
+    """One exercise: what it asks, how it is checked (private to the package: no answers here).
 
     Parameters
     ----------
@@ -44,41 +50,43 @@ class Exercise:
         ``"chapter.number"``, e.g. ``"1.2"``.
     title : str
         Short description shown in the verdict.
-    solution : callable
-        ``solution()`` returns the reference answer (computed with twolink). For a code
-        exercise it returns the reference *function*.
+    ask : str
+        What to write: a value with its units, or a function's signature, returns and units.
+    expected : callable
+        ``expected()`` gives what the check compares with: a value, or for a code exercise the
+        package's function with the exercise's signature.
     atol, rtol : float
-        Tolerances for numeric answers (``numpy.allclose``); booleans and strings must match exactly.
+        Tolerances (``numpy.allclose``).
     hint : str
-        Shown when an answer is wrong.
-    wrong : callable, optional
-        ``wrong()`` returns a plausible wrong answer (a value, or a function for a code
-        exercise), used by the tests to show the check can fail.
+        Shown only after a wrong answer.
+    mistakes : callable, optional
+        ``mistakes()`` gives ``(message, wrong value)`` pairs of likely mistakes (numeric), or
+        ``(message, wrong function)`` pairs (code).
     cases : callable, optional
-        Makes this a code exercise: ``cases(rng)`` returns one tuple of arguments for the
-        reader's function, drawn with the ``numpy.random.Generator`` ``rng``.
-    signature : str
-        The function the reader writes, e.g. ``"ik_both(x, y, p) -> (q_down, q_up)"``.
+        Makes this a code exercise: ``cases(rng)`` returns one tuple of arguments.
+    forbidden : callable, optional
+        ``forbidden()`` gives the package functions this exercise asks the reader to write.
+    judge : callable, optional
+        A specification: ``judge(answer)`` returns ``None`` (met), ``("blank", text)`` or ``("wrong", text)``.
     n_cases : int
         How many random inputs a code exercise is checked on.
-
-    Examples
-    --------
-    >>> ex = Exercise("0.1", "one plus one", lambda: 2.0)
-    >>> ex.solution(), ex.is_code
-    (2.0, False)
+    allowed : callable, optional
+        ``allowed()`` gives helpers the reader may call although they call forbidden functions themselves.
     """
 
     id: str
     title: str
-    solution: Callable[[], object]
+    ask: str
+    expected: Callable[[], object] | None = None
     atol: float = 0.0
     rtol: float = 1e-3
     hint: str = ""
-    wrong: Callable[[], object] | None = None
+    mistakes: Callable[[], tuple] | None = None
     cases: Callable[[np.random.Generator], tuple] | None = None
-    signature: str = ""
+    forbidden: Callable[[], tuple] | None = None
+    judge: Callable[[object], tuple | None] | None = None
     n_cases: int = 20
+    allowed: Callable[[], tuple] | None = None
 
     @property
     def is_code(self) -> bool:
@@ -86,31 +94,34 @@ class Exercise:
         return self.cases is not None
 
 
-EXERCISES: dict[str, Exercise] = {}
+_REGISTRY: dict[str, Exercise] = {}
 
 
 def register(ex: Exercise) -> Exercise:
-    """Add ``ex`` to :data:`EXERCISES` (ids are unique).
-
-    Parameters
-    ----------
-    ex : Exercise
-
-    Examples
-    --------
-    >>> "1.1" in EXERCISES
-    True
-    """
-    if ex.id in EXERCISES:
+    """Add ``ex`` to the registry (ids are unique; a code exercise needs its forbidden functions)."""
+    if ex.id in _REGISTRY:
         raise ValueError(f"exercise {ex.id} is already registered")
-    if ex.is_code and not ex.signature:
-        raise ValueError(f"code exercise {ex.id} needs a signature")
-    EXERCISES[ex.id] = ex
+    if ex.is_code and ex.forbidden is None:
+        raise ValueError(f"code exercise {ex.id} must name the package functions it asks the reader to write")
+    if (ex.expected is None) == (ex.judge is None):
+        raise ValueError(f"exercise {ex.id} needs exactly one of expected and judge")
+    _REGISTRY[ex.id] = ex
     return ex
 
 
-def solution(ex_id: str):
-    """The reference answer of exercise ``ex_id`` (a function for a code exercise).
+def exercise_ids() -> list[str]:
+    """The ids of all exercises, in order.
+
+    Examples
+    --------
+    >>> exercise_ids()[:3]
+    ['1.1', '1.2', '1.3']
+    """
+    return sorted(_REGISTRY, key=lambda k: tuple(int(n) for n in k.split(".")))
+
+
+def describe(ex_id: str) -> str:
+    """What exercise ``ex_id`` asks you to write.
 
     Parameters
     ----------
@@ -118,22 +129,28 @@ def solution(ex_id: str):
 
     Examples
     --------
-    >>> solution("1.1").shape
-    (2,)
+    >>> describe("1.4")
+    'Exercise 1.4 (the inertia matrix A(q) from the centre-of-mass Jacobians): write inertia_matrix(q, p) -> A, a 2 x 2 array (kg m^2), q in rad'
     """
-    return _get(ex_id).solution()
+    ex = _get(ex_id)
+    return f"Exercise {ex.id} ({ex.title}): write {ex.ask}"
 
 
 def _get(ex_id: str) -> Exercise:
     try:
-        return EXERCISES[ex_id]
+        return _REGISTRY[ex_id]
     except KeyError:
-        raise ValueError(f"no exercise {ex_id!r}; known: {sorted(EXERCISES)}") from None
+        raise ValueError(f"no exercise {ex_id!r}; known: {exercise_ids()}") from None
+
+
+# ------------------------------------------------------------------ comparing values
 
 
 def _describe(value) -> str:
     if value is None:
         return "None"
+    if isinstance(value, (bool, np.bool_)):
+        return f"the truth value {bool(value)}"
     if isinstance(value, str):
         return f"the string {value[:40]!r}"
     if callable(value):
@@ -145,79 +162,81 @@ def _describe(value) -> str:
         return f"a {type(value).__name__}"
 
 
-def _expected(ref) -> str:
-    if isinstance(ref, (bool, np.bool_)):
-        return "True or False"
-    if isinstance(ref, str):
-        return "a string (one of the words the exercise names)"
-    shape = np.shape(ref)
-    return "a number" if shape == () else f"an array of shape {shape} (a list or numpy array)"
+def _shape_text(shape: tuple) -> str:
+    return "a number" if shape == () else f"an array of shape {shape} (a list, tuple or numpy array)"
 
 
-def _compare(a, ref, atol: float, rtol: float) -> str | None:
-    """``None`` if ``a`` matches ``ref``, else what is off."""
-    if isinstance(ref, (bool, np.bool_)):
-        if not isinstance(a, (bool, np.bool_)):
-            return f"expected {_expected(ref)}, got {_describe(a)}"
-        return None if bool(a) == bool(ref) else "the truth value is the other way round"
-    if isinstance(ref, str):
-        if not isinstance(a, str):
-            return f"expected {_expected(ref)}, got {_describe(a)}"
-        return None if a.strip().lower() == ref.lower() else f"{a!r} is not the right word"
-    if a is None or isinstance(a, (str, bytes, dict, set)) or callable(a):
-        return f"expected {_expected(ref)}, got {_describe(a)}"
+def _close(x, r, atol: float, rtol: float) -> bool:
+    try:
+        x, r = np.asarray(x, dtype=float), np.asarray(r, dtype=float)
+    except (TypeError, ValueError):
+        return False
+    return x.shape == r.shape and bool(np.all(np.isfinite(x))) and bool(np.allclose(x, r, atol=atol, rtol=rtol))
+
+
+def compare(a, ref, atol: float, rtol: float, mistakes=()) -> tuple[str, str] | None:
+    """``None`` if the number or array ``a`` matches ``ref``, else ``(kind, what is off)``; kind is "blank" or "wrong".
+
+    ``mistakes`` are ``(message, wrong value)`` pairs: an answer close to a wrong value gets its message.
+
+    Examples
+    --------
+    >>> compare([1.0, 2.0], np.array([1.0, 2.0]), 0.0, 1e-6) is None
+    True
+    >>> compare(True, 1.0, 0.0, 1e-6)
+    ('blank', 'expected a number, got the truth value True')
+    >>> compare(np.degrees(0.3), 0.3, 0.0, 1e-6)[1]
+    'this looks like degrees where radians were asked for (a factor 180/pi)'
+    """
+    if a is None:
+        return "blank", "nothing answered yet (the answer is still None)"
+    if isinstance(a, (bool, np.bool_, str, bytes, dict, set)) or callable(a):
+        return "blank", f"expected {_shape_text(np.shape(ref))}, got {_describe(a)}"
     try:
         x = np.asarray(a, dtype=float)
     except (TypeError, ValueError):
-        return f"expected {_expected(ref)}, got {_describe(a)} that is not numeric"
+        return "blank", f"expected {_shape_text(np.shape(ref))}, got {_describe(a)} that is not numeric"
     r = np.asarray(ref, dtype=float)
     if x.shape != r.shape:
-        return f"expected {_expected(ref)}, got shape {x.shape}"
+        return "blank", f"expected {_shape_text(r.shape)}, got {_shape_text(x.shape)}"
     if not np.all(np.isfinite(x)):
-        return "the answer holds NaN or inf"
+        return "wrong", "the answer holds NaN or inf"
     if np.allclose(x, r, atol=atol, rtol=rtol):
         return None
+    return "wrong", _what_is_off(x, r, atol, rtol, mistakes)
+
+
+def _what_is_off(x: np.ndarray, r: np.ndarray, atol: float, rtol: float, mistakes) -> str:
+    for message, wrong in mistakes:
+        if _close(x, wrong, atol, rtol):
+            return message
+    if r.ndim == 2 and x.shape == r.T.shape and np.allclose(x.T, r, atol=atol, rtol=rtol):
+        if np.allclose(r.T, -r, atol=atol, rtol=rtol):
+            return "the matrix is transposed (for this matrix that is also its negative: which index is the row?)"
+        return "the matrix is transposed"
     if np.allclose(-x, r, atol=atol, rtol=rtol):
         return "the sign is the other way round"
-    if r.ndim == 2 and x.shape == r.T.shape and np.allclose(x.T, r, atol=atol, rtol=rtol):
-        return "the matrix is transposed"
+    for factor, unit in ((180.0 / math.pi, "degrees where radians"), (math.pi / 180.0, "radians where degrees")):
+        if np.allclose(x, factor * r, atol=atol * factor, rtol=rtol):
+            return f"this looks like {unit} were asked for (a factor 180/pi)"
+    if r.size == 1:
+        return f"the value is too {'large' if float(x) > float(r) else 'small'}"
     big = np.abs(r) > 1e-12
-    if np.any(big):
-        k = float(np.ravel(x[big] / r[big])[0])
-        if k != 0.0 and np.allclose(x, k * r, atol=atol, rtol=rtol):
-            return f"off by a constant factor {k:.4g}"
+    if np.any(big) and np.all(np.abs(x[big]) > 1e-300):
+        k = np.ravel(x[big] / r[big])
+        if np.allclose(x, k[0] * r, atol=atol, rtol=rtol):
+            return f"off by a constant factor ({'too large' if abs(k[0]) > 1 else 'too small'}: a unit, or a factor left out?)"
     return "the value is off"
 
 
-def _check_code(ex: Exercise, fn) -> str | None:
-    if not callable(fn):
-        return f"expected a function {ex.signature}, got {_describe(fn)}"
-    ref_fn = ex.solution()
-    try:
-        inspect.signature(fn).bind(*ex.cases(np.random.default_rng(0)))
-    except TypeError as exc:
-        return f"the function must be callable as {ex.signature} ({exc})"
-    except ValueError:  # builtins without a signature
-        pass
-    rng = np.random.default_rng(12345)
-    for _ in range(ex.n_cases):
-        args = ex.cases(rng)
-        want = ref_fn(*args)
-        try:
-            got = fn(*args)
-        except NotImplementedError:
-            return "the function is still the blank (it raises NotImplementedError)"
-        except Exception as exc:  # the reader's code: report what it raised, where
-            return f"for the input {_show_args(args)} your function raised {type(exc).__name__}: {exc}"
-        if got is None:
-            return "your function returned None (is the body still the blank, or a return missing?)"
-        off = _compare(got, want, ex.atol, ex.rtol)
-        if off is not None:
-            return f"for the input {_show_args(args)}: {off} (expected {_fmt(want)}, got {_fmt(got)})"
-    return None
+# ------------------------------------------------------------------ code exercises
 
 
 def _fmt(v) -> str:
+    if v is None:
+        return "None"
+    if isinstance(v, str):
+        return repr(v)
     try:
         return np.array2string(np.asarray(v, dtype=float), precision=5, suppress_small=True, separator=", ")
     except (TypeError, ValueError):
@@ -225,11 +244,86 @@ def _fmt(v) -> str:
 
 
 def _show_args(args: tuple) -> str:
-    return "(" + ", ".join(_fmt(a) if not hasattr(a, "__dataclass_fields__") else type(a).__name__ for a in args) + ")"
+    return "(" + ", ".join(type(a).__name__ if hasattr(a, "__dataclass_fields__") else _fmt(a) for a in args) + ")"
+
+
+def _compare_result(got, want, ex: Exercise, wrongs) -> tuple[str, str] | None:
+    if want is None or isinstance(want, str):
+        if got == want or (isinstance(got, str) and isinstance(want, str) and got.strip().lower() == want):
+            return None
+        message = next((m for m, w in wrongs if w == got), None)
+        if want is None and message is None:
+            message = "nothing is in range here (d = theta = 1000): the answer is None"
+        return "wrong", message or "the answer is not the right one"
+    if got is None:
+        return "wrong", "your function returned None here"
+    return compare(got, want, ex.atol, ex.rtol, [(m, w) for m, w in wrongs if w is not None and not isinstance(w, str)])
+
+
+def _call_refused(ex: Exercise, fn, forbidden: dict) -> str | None:
+    """Why ``fn`` is refused before it runs: it is, or names, a function the exercise asks for."""
+    name = _watch.forbidden_name(fn, forbidden)
+    if name:
+        return f"this is {name} itself, the function this exercise asks you to write"
+    name = _watch.names_used(fn, forbidden)
+    if name:
+        return f"your function calls {name}, the function this exercise asks you to write"
+    try:
+        inspect.signature(fn).bind(*ex.cases(np.random.default_rng(0)))
+    except TypeError as exc:
+        return f"the function must be callable as {ex.ask.split(' -> ')[0]} ({exc})"
+    except ValueError:  # builtins without a signature
+        pass
+    return None
+
+
+def _check_code(ex: Exercise, fn) -> tuple[str, str] | None:
+    if not callable(fn):
+        return "blank", f"expected a function, got {_describe(fn)}"
+    forbidden = _watch.forbidden_table(ex.forbidden())
+    refused = _call_refused(ex, fn, forbidden)
+    if refused:
+        return ("blank" if refused.startswith("the function must") else "wrong"), refused
+    allowed = _watch.forbidden_table(ex.allowed()) if ex.allowed else None
+    ref_fn, rng = ex.expected(), np.random.default_rng(12345)
+    mistakes = ex.mistakes() if ex.mistakes else ()
+    for k in range(ex.n_cases):
+        args = ex.cases(rng)
+        want = ref_fn(*args)
+        with _watch.Watch(forbidden, allowed) as watch:
+            try:
+                got = fn(*args)
+            except NotImplementedError:
+                return "blank", "the function is still the blank (it raises NotImplementedError)"
+            except Exception as exc:  # the reader's code: report what it raised, where
+                got = exc
+        if watch.hit:
+            return "wrong", f"your function calls {watch.hit}, the function this exercise asks you to write"
+        if isinstance(got, Exception):
+            return "wrong", f"for the input {_show_args(args)} your function raised {type(got).__name__}: {got}"
+        if got is None and k == 0 and want is not None:
+            return "blank", "your function returned None (is the body still the blank, or a return missing?)"
+        off = _compare_result(got, want, ex, [(m, w(*args)) for m, w in mistakes])
+        if off is not None:
+            return off[0], f"for the input {_show_args(args)}: {off[1]} (expected {_fmt(want)}, got {_fmt(got)})"
+    return None
+
+
+# ------------------------------------------------------------------ the verdict
+
+
+def _evaluate(ex_id: str, answer) -> tuple[str, str] | None:
+    """``None`` if ``answer`` is right, else ``("blank" | "wrong", what is off)``."""
+    ex = _get(ex_id)
+    if ex.judge is not None:
+        return ex.judge(answer)
+    if ex.is_code:
+        return _check_code(ex, answer)
+    return compare(answer, ex.expected(), ex.atol, ex.rtol, ex.mistakes() if ex.mistakes else ())
 
 
 def verdict(ex_id: str, answer) -> str | None:
-    """What is off in ``answer`` to exercise ``ex_id``, or ``None`` if it is right (no printing).
+    """What is off in ``answer`` to exercise ``ex_id``, or ``None`` if it is right (no printing, no hint).
 
     Parameters
     ----------
@@ -238,48 +332,42 @@ def verdict(ex_id: str, answer) -> str | None:
 
     Examples
     --------
-    >>> verdict("1.1", solution("1.1")) is None
-    True
     >>> verdict("1.1", "forty")
-    "expected an array of shape (2,) (a list or numpy array), got the string 'forty'"
+    "expected an array of shape (2,) (a list, tuple or numpy array), got the string 'forty'"
+    >>> verdict("1.1", True)
+    'expected an array of shape (2,) (a list, tuple or numpy array), got the truth value True'
     """
-    ex = _get(ex_id)
-    if ex.is_code:
-        return _check_code(ex, answer)
-    return _compare(answer, ex.solution(), ex.atol, ex.rtol)
+    off = _evaluate(ex_id, answer)
+    return None if off is None else off[1]
 
 
-def check(ex_id: str, answer, *, quiet: bool = False) -> bool:
-    """Check ``answer`` to exercise ``ex_id``; prints a verdict and returns whether it is right.
+def check(ex_id: str, answer) -> None:
+    """Check ``answer`` to exercise ``ex_id`` and print the verdict (one line; returns nothing).
 
     Parameters
     ----------
     ex_id : str
         The exercise, e.g. ``"1.2"``.
     answer : object
-        The reader's answer: a number, array, bool or str as the exercise asks, or a
-        function for a code exercise.
-    quiet : bool
-        Do not print the verdict.
+        A number or array as the exercise asks, a function for a code exercise, or the object a
+        specification asks for.
 
     Examples
     --------
-    >>> check("1.1", solution("1.1"))
-    Exercise 1.1 (gravity torques at q = (45, 0) deg): correct.
-    True
     >>> check("1.1", None)
-    Exercise 1.1 (gravity torques at q = (45, 0) deg): not yet: expected an array of shape (2,) (a list or numpy array), got None.
-    False
+    Exercise 1.1 (gravity torques at q = (45, 0) deg): not yet: nothing answered yet (the answer is still None). Write [G1, G2] in N m.
+    >>> check("1.1", [1.0, 2.0])  # doctest: +ELLIPSIS
+    Exercise 1.1 (gravity torques at q = (45, 0) deg): not yet: the value is off. Hint: ...
     """
     ex = _get(ex_id)
-    off = verdict(ex_id, answer)
-    if not quiet:
-        if off is None:
-            print(f"Exercise {ex.id} ({ex.title}): correct.")
-        else:
-            hint = f" Hint: {ex.hint}" if ex.hint and answer is not None else ""
-            print(f"Exercise {ex.id} ({ex.title}): not yet: {off}.{hint}")
-    return off is None
+    off = _evaluate(ex_id, answer)
+    head = f"Exercise {ex.id} ({ex.title}):"
+    if off is None:
+        print(f"{head} correct.")
+    elif off[0] == "blank":
+        print(f"{head} not yet: {off[1]}. Write {ex.ask}.")
+    else:
+        print(f"{head} not yet: {off[1]}." + (f" Hint: {ex.hint}" if ex.hint else ""))
 
 
 from . import ch1, ch2, ch3, ch4, ch5  # noqa: E402,F401  (register the chapters' exercises)

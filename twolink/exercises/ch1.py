@@ -1,8 +1,8 @@
 """Exercises of Chapter 1 (registered on import of :mod:`twolink.exercises`).
 
 Numeric ones (1.1-1.3) are computed for the current :class:`~twolink.RobotParams` defaults, so
-they follow an instructor's arm. Code ones (1.4-1.6) check the reader's function against the
-package on random arms and poses.
+they follow an instructor's arm. Code ones (1.4-1.6) are checked on random poses of the course's
+arm and of random arms.
 """
 
 from __future__ import annotations
@@ -14,33 +14,38 @@ import numpy as np
 from . import Exercise, register
 
 
-def _ch1_gravity():
-    from ..dynamics import gravity
+def _course():
     from ..params import RobotParams
 
-    return gravity(np.radians([45.0, 0.0]), RobotParams())
+    return RobotParams()
 
 
-def _ch1_friction_loss():
+def _gravity_45(cos=np.cos, angle=np.radians(45.0)):
+    p = _course()
+    c1 = c12 = cos(angle)
+    g2 = p.g * p.m2 * p.rc2 * c12
+    return np.array([p.g * (p.m1 * p.rc1 + p.m2 * p.L1) * c1 + g2, g2])
+
+
+def _energy_change(friction: bool) -> float:
     from ..dynamics import energy
-    from ..params import RobotParams
     from ..sim import simulate
 
-    p = RobotParams()
+    p = _course() if friction else _replace(_course(), friction=0.0)
     res = simulate((0.0, 0.0), 5.0, params=p)
     T, V = energy(res.q, res.qd, p)
     return float((T[0] + V[0]) - (T[-1] + V[-1]))
 
 
-def _ch1_mismatch_torque():
+def _leftover():
+    """eq-leftover at q = (0, 0): the model's G minus the plant's (L1 0.5 % longer)."""
     from ..dynamics import gravity
-    from ..params import RobotParams
 
-    p = RobotParams()
-    return gravity([0.0, 0.0], _replace(p, L1=1.005 * p.L1)) - gravity([0.0, 0.0], p)
+    p = _course()
+    return gravity([0.0, 0.0], p) - gravity([0.0, 0.0], _replace(p, L1=1.005 * p.L1))
 
 
-def _random_arm(rng):
+def random_arm(rng):
     """A random physical arm (lengths, masses, COM offsets, inertias, g, friction) for the code exercises."""
     from ..params import RobotParams
 
@@ -59,8 +64,41 @@ def _random_arm(rng):
     )
 
 
+def arm(rng):
+    """Every other case the course's arm, else a random one."""
+    return _course() if rng.random() < 0.4 else random_arm(rng)
+
+
 def _pose_and_arm(rng):
-    return rng.uniform(-np.pi, np.pi, 2), _random_arm(rng)
+    return rng.uniform(-np.pi, np.pi, 2), arm(rng)
+
+
+def _dynamics_functions():
+    from .. import _core, dynamics, symbolic
+
+    return (
+        dynamics.mass_matrix,
+        dynamics.coriolis,
+        dynamics.gravity,
+        dynamics.forward_dynamics,
+        dynamics.inverse_dynamics,
+        dynamics.energy,
+        _core.accel,
+        symbolic.lambdify_dynamics,
+        *symbolic.lambdify_dynamics().values(),
+    )
+
+
+def _forbidden_inertia():
+    from .. import dynamics
+
+    return (*_dynamics_functions(), dynamics._inertia_terms)
+
+
+def _forbidden_not_mass_matrix():
+    from .. import dynamics
+
+    return tuple(f for f in _dynamics_functions() if f is not dynamics.mass_matrix)
 
 
 def _ref_inertia():
@@ -69,27 +107,10 @@ def _ref_inertia():
     return mass_matrix
 
 
-def _wrong_inertia():
-    from ..dynamics import mass_matrix
-
-    return lambda q, p: mass_matrix(q, _replace(p, I1=0.0, I2=0.0))  # the J_w^T I J_w terms left out
-
-
 def _ref_centrifugal():
     from ..symbolic import lambdify_dynamics
 
     return lambdify_dynamics()["C"]
-
-
-def _wrong_centrifugal():
-    from ..dynamics import mass_matrix
-
-    def no_third_term(q, p, eps=1e-6):  # b_{i,jk} = (a_ijk + a_ikj) / 2: the - a_jki term forgotten
-        dA = [(mass_matrix(q + e, p) - mass_matrix(q - e, p)) / (2 * eps) for e in np.eye(2) * eps]
-        b = lambda i, j, k: 0.5 * (dA[k][i, j] + dA[j][i, k])  # noqa: E731
-        return np.array([[b(0, 0, 0), b(0, 1, 1)], [b(1, 0, 0), b(1, 1, 1)]])
-
-    return no_third_term
 
 
 def _ref_gravity():
@@ -98,80 +119,115 @@ def _ref_gravity():
     return gravity
 
 
-def _wrong_gravity():
-    def no_elbow_term(q, p):  # link 2's weight acting at the elbow (the m2 L1 term) left out
-        g2 = p.g * p.m2 * p.rc2 * np.cos(q[0] + q[1])
-        return np.array([p.g * p.m1 * p.rc1 * np.cos(q[0]) + g2, g2])
+def _inertia_mistakes():
+    from ..dynamics import mass_matrix
 
-    return no_elbow_term
+    return (
+        (
+            "the rotational terms I_i J_wi^T J_wi are missing",
+            lambda q, p: mass_matrix(q, _replace(p, I1=0.0, I2=0.0)),
+        ),
+    )
+
+
+def _gravity_mistakes():
+    from ..dynamics import gravity
+
+    def no_elbow(q, p):
+        return gravity(q, p) - np.array([p.g * p.m2 * p.L1 * np.cos(q[0]), 0.0])
+
+    return (("link 2's weight acting at the elbow (through link 1) is missing from G1", no_elbow),)
 
 
 register(
     Exercise(
         "1.1",
         "gravity torques at q = (45, 0) deg",
-        _ch1_gravity,
+        "[G1, G2] in N m",
+        lambda: _gravity_45(),
         atol=1e-3,
-        hint="Use G1 = g (m1 rc1 + m2 L1) cos q1 + g m2 rc2 cos(q1 + q2), G2 = g m2 rc2 cos(q1 + q2), in N m.",
-        wrong=lambda: np.cos(np.radians(45.0)) * _ch1_gravity()[1] * np.array([1.0, 1.0]),
+        hint="G is the gradient of the potential energy: which centre-of-mass heights change when q1 turns, and when q2 "
+        "turns? Link 2's weight hangs on link 1 too.",
+        mistakes=lambda: (
+            ("45 went into the cosine as 45 rad: np.cos takes radians (np.radians(45))", _gravity_45(angle=45.0)),
+            (
+                "G2 is right, but link 2's weight acting at the elbow is missing from G1",
+                _gravity_45() - [_course().g * _course().m2 * _course().L1 * np.cos(np.radians(45.0)), 0.0],
+            ),
+        ),
     )
 )
 register(
     Exercise(
         "1.2",
-        "energy dissipated by friction in the 5 s free fall",
-        _ch1_friction_loss,
+        "energy dissipated by friction in the 5 s free swing",
+        "one number in J (positive: the energy lost)",
+        lambda: _energy_change(True),
         rtol=1e-3,
-        hint="Simulate zero torque from rest at (0, 0) and compare T + V at the start and the end (J).",
-        wrong=lambda: 0.0,
+        hint="With no torque, friction is the only force that does work: compare T + V at the first and the last sample of "
+        "the swing of Task 1a.",
+        mistakes=lambda: (
+            (
+                "that is the change of T + V of the frictionless run (`ideal`), which friction cannot drain: use the run `free` of Task 1a",
+                _energy_change(False),
+            ),
+        ),
     )
 )
 register(
     Exercise(
         "1.3",
         "torque error of the gravity model when L1 is 0.5 % longer, at q = (0, 0)",
-        _ch1_mismatch_torque,
+        "[joint 1, joint 2] in N m, the model's G minus the plant's, as in eq. (eq-leftover)",
+        _leftover,
         atol=1e-6,
-        hint="G of the plant minus G of the model, in N m; only the m2 L1 term changes.",
-        wrong=lambda: 2.0 * _ch1_mismatch_torque(),
+        hint="Which terms of G contain L1? Evaluate only their difference between the two arms.",
+        mistakes=lambda: (
+            ("that is the plant minus the model; eq. (eq-leftover) takes the model minus the plant", -_leftover()),
+        ),
     )
 )
 register(
     Exercise(
         "1.4",
         "the inertia matrix A(q) from the centre-of-mass Jacobians",
+        "inertia_matrix(q, p) -> A, a 2 x 2 array (kg m^2), q in rad",
         _ref_inertia,
         atol=1e-9,
         rtol=1e-9,
-        hint="A = m1 Jv1^T Jv1 + I1 Jw1^T Jw1 + m2 Jv2^T Jv2 + I2 Jw2^T Jw2; in the plane Jw1 = [1, 0], Jw2 = [1, 1].",
-        wrong=_wrong_inertia,
+        hint="Each link adds a translational part, its mass times Jv^T Jv, and a rotational part, its inertia times "
+        "Jw^T Jw; in the plane only the Z row of Jw is not zero.",
+        mistakes=_inertia_mistakes,
         cases=_pose_and_arm,
-        signature="inertia_matrix(q, p) -> 2x2 array (kg m^2)",
+        forbidden=_forbidden_inertia,
     )
 )
 register(
     Exercise(
         "1.5",
         "the centrifugal matrix C(q) from the Christoffel symbols of A(q)",
+        "centrifugal_matrix(q, p) -> C, a 2 x 2 array (kg m^2), q in rad (dynamics.mass_matrix may be used)",
         _ref_centrifugal,
         atol=1e-6,
         rtol=1e-6,
-        hint="b_{i,jk} = (a_ijk + a_ikj - a_jki) / 2 with a_ijk = d a_ij / d q_k; C = [[b_1,11, b_1,22], [b_2,11, b_2,22]].",
-        wrong=_wrong_centrifugal,
+        hint="C collects the symbols b_{i,jj}: row i is the joint whose torque it is, column j the joint whose speed is "
+        "squared. Each symbol needs three derivatives of A.",
         cases=_pose_and_arm,
-        signature="centrifugal_matrix(q, p) -> 2x2 array (kg m^2)",
+        forbidden=_forbidden_not_mass_matrix,
     )
 )
 register(
     Exercise(
         "1.6",
         "the gravity vector G(q) as the gradient of the potential energy",
+        "gravity_torques(q, p) -> G, an array of 2 (N m), q in rad, gravity along -Y0",
         _ref_gravity,
         atol=1e-6,
         rtol=1e-6,
-        hint="V = g (m1 y_c1 + m2 y_c2) with y_c1 = rc1 sin q1, y_c2 = L1 sin q1 + rc2 sin(q1 + q2); G = dV/dq.",
-        wrong=_wrong_gravity,
+        hint="Write the potential energy from the heights of the two centres of mass first, then differentiate it "
+        "with respect to each joint angle.",
+        mistakes=_gravity_mistakes,
         cases=_pose_and_arm,
-        signature="gravity_torques(q, p) -> array of 2 (N m)",
+        forbidden=_dynamics_functions,
     )
 )

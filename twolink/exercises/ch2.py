@@ -44,14 +44,20 @@ def _pid_cases(rng):
     return e, e_prev, E, g, float(rng.choice([1e-3, 2e-3]))
 
 
-def _pid_wrong():
+def _pid_mistakes():
     def current_error_in_integral(e, e_prev, integral, gains, dt):  # a plausible slip: E += e dt
         e, e_prev = np.asarray(e, dtype=float), np.asarray(e_prev, dtype=float)
         E = np.asarray(integral, dtype=float) + e * dt
         K = gains.as_array()
         return K[0] * e + K[1] * E + K[2] * (e - e_prev) / dt, E
 
-    return current_error_in_integral
+    return (("the integral takes this step's error; eq. (eq-discrete) adds the previous one", current_error_in_integral),)
+
+
+def _pid_forbidden():
+    from .. import _core, control
+
+    return (control.pid_step, _core.run_periods, _core.run_batch)
 
 
 def _map_cases(rng):
@@ -59,10 +65,69 @@ def _map_cases(rng):
     return float(rng.uniform(10, 400)), float(rng.uniform(0, 0.3)), float(rng.uniform(0.2, 3.0)), 1e-3, hold
 
 
-def _map_wrong():
+def _map_mistakes():
     from ..control import joint_period_map
 
-    return lambda Kp, Kd, J, dt, hold: joint_period_map(Kp, Kd, J, dt, hold + dt)  # one controller step too many
+    return (
+        (
+            "e_prev at the end of the period looks one controller step late: it is the error of the last step, at T - dt",
+            lambda Kp, Kd, J, dt, hold: joint_period_map(Kp, Kd, J, dt, hold + dt),
+        ),
+    )
+
+
+def _map_forbidden():
+    from .. import control
+
+    return (control.joint_period_map, control.loop_eigenvalues, control.loop_spectral_radius)
+
+
+def _kd_edge() -> float:
+    from scipy.optimize import brentq
+
+    from ..control import joint_period_map
+
+    rho = lambda kd: float(np.abs(np.linalg.eigvals(joint_period_map(150.0, kd, 1.5, 1e-3, 1e-2))).max())  # noqa: E731
+    return float(brentq(lambda kd: rho(kd) - 1.0, 0.0, 10.0, xtol=1e-12))
+
+
+#: The specification of Exercise 2.6: the 1 deg step of each joint (other joint free, from q = (0, 0),
+#: 10 ms hold, 1 ms PID, gravity fed forward) settles to 5 % within this time (s), with at most this overshoot (%),
+#: and rho < 1 at every pose of a grid over the joint limits.
+DESIGN_SPEC = {"settling_5": 0.025, "overshoot": 5.0}
+
+
+def judge_design(gains):
+    """Exercise 2.6: do the reader's joint gains meet :data:`DESIGN_SPEC` on this build's arm?"""
+    from ..batch import step_experiment
+    from ..control import PIDGains, design_gains, loop_spectral_radius
+    from ..params import RobotParams
+
+    if not isinstance(gains, PIDGains):
+        from . import _describe
+
+        return "blank", f"expected a twolink.control.PIDGains, got {_describe(gains)}"
+    p = RobotParams()
+    if np.allclose(gains.as_array(), design_gains(p).as_array()):
+        return "wrong", "these are design_gains' gains; the exercise asks for gains you choose by hand"
+    q = np.stack(np.meshgrid(np.linspace(*p.q1_limits, 7), np.linspace(*p.q2_limits, 13), indexing="ij"), -1).reshape(-1, 2)
+    rho = loop_spectral_radius(q, gains, p)
+    k = int(np.argmax(rho))
+    if rho[k] >= 1.0:
+        where = np.degrees(q[k]).round(0).tolist()
+        return "wrong", f"the loop is unstable: rho = {rho[k]:.3f} at q = {where} deg (the coupled joints, not one joint alone)"
+    problems = []
+    for j in (1, 2):
+        _, m = step_experiment(gains.Kp[j - 1], joint=j, Ki=gains.Ki[j - 1], Kd=gains.Kd[j - 1], params=p)
+        if m is None:
+            problems.append(f"joint {j}'s step diverges")
+            continue
+        if m.overshoot > DESIGN_SPEC["overshoot"]:
+            problems.append(f"joint {j}'s step overshoots by {m.overshoot:.1f} % (at most {DESIGN_SPEC['overshoot']:g} %)")
+        if not m.settling_5 <= DESIGN_SPEC["settling_5"]:
+            t = "never" if not np.isfinite(m.settling_5) else f"in {m.settling_5 * 1e3:.0f} ms"
+            problems.append(f"joint {j}'s step settles to 5 % {t} (within {DESIGN_SPEC['settling_5'] * 1e3:.0f} ms)")
+    return ("wrong", "; ".join(problems)) if problems else None
 
 
 def _ch2_deadbeat():
@@ -140,69 +205,99 @@ def _ch2_pose_band():
 register(
     Exercise(
         "2.1",
-        "Ku1 with joint 2 locked at q2 = 90 deg, 10 ms hold, in N m s/rad",
+        "Ku1 with joint 2 locked at q2 = 90 deg, 10 ms hold",
+        "one number in N m s/rad",
         _ch2_ku1_locked_bent,
         rtol=0.02,
-        hint="Use Ku = 2 J / T with J the inertia joint 1's torque sees when joint 2 cannot move: the entry a11 of A(q) at q2 = 90 deg.",
-        wrong=_ch2_ku1_free_bent,  # the free-joint Schur complement instead of a11
+        hint="Which inertia does joint 1's torque accelerate when joint 2 cannot move relative to link 1?",
+        mistakes=lambda: (
+            ("that is the value with joint 2 free (the Schur complement); here joint 2 is locked", _ch2_ku1_free_bent()),
+        ),
     )
 )
 register(
     Exercise(
         "2.2",
-        "deadbeat gain Kp2 (joint 1 free, q2 = 90 deg, 10 ms hold), in N m s/rad",
+        "deadbeat gain Kp2 (joint 1 free, q2 = 90 deg, 10 ms hold)",
+        "one number in N m s/rad",
         _ch2_deadbeat,
         rtol=0.01,
-        hint="Deadbeat means z = 1 - Kp T / J = 0; with joint 1 free J is the Schur complement a22 - a12^2 / a11.",
-        wrong=_ch2_deadbeat_locked,  # a22 / T: joint 1 treated as locked
+        hint="Deadbeat: the sampled pole of eq. (eq-sampled-pole) is zero. Which inertia does joint 2 see when joint 1 is free?",
+        mistakes=lambda: (("that is the gain with joint 1 locked (J = a22); here joint 1 is free", _ch2_deadbeat_locked()),),
     )
 )
 register(
     Exercise(
         "2.3",
-        "smallest omega_n (zeta = 1) with a model-free max joint error below 1 deg, in rad/s",
+        "smallest omega_n (zeta = 1) with a model-free max joint error below 1 deg",
+        "one number in rad/s (to within 0.25)",
         _ch2_smallest_omega,
         atol=0.25,
         rtol=0.0,
-        hint="The sag scales like G / Ki = G / (omega_n^2 J): raise omega_n until the model-free run stays within 1 deg.",
-        wrong=lambda: 20.0,  # the sound tuning of Section 3: about 1.2 deg model-free
+        hint="The sag shrinks as the integral gain grows: find where the model-free run's largest error crosses 1 deg.",
     )
 )
 register(
     Exercise(
         "2.4",
         "smallest elbow angle q2 in [0, 90] deg where Ku1 (joint 2 free) is within 5 % of its maximum",
+        "one number in deg",
         _ch2_pose_band,
         atol=0.1,
         rtol=0.0,
-        hint="Ku1 = 2 J1(q2) / T with J1 = a11 - a12^2 / a22; it is largest at q2 = 90 deg. Solve Ku1(q2) = 0.95 Ku1(90 deg).",
-        wrong=lambda: float(np.degrees(np.arccos(np.sqrt(0.95)))),  # 5 % of cos^2 q2 instead of 5 % of Ku
+        hint="Ku1 follows joint 1's free-joint inertia; solve for the angle where it is 95 % of its value at 90 deg.",
+        mistakes=lambda: (
+            ("that takes 5 % off cos^2 q2, not off Ku1 itself", float(np.degrees(np.arccos(np.sqrt(0.95))))),
+            ("that is in rad; the exercise asks for degrees", float(np.radians(_ch2_pose_band()))),
+        ),
     )
 )
 register(
     Exercise(
         "2.5",
-        "one step of the discrete PID: pid_step(e, e_prev, integral, gains, dt) -> (u, integral)",
+        "one step of the discrete PID",
+        "pid_step(e, e_prev, integral, gains, dt) -> (u, integral), each an array of 2 (N m and rad)",
         _pid_reference,
         atol=1e-9,
         rtol=1e-9,
-        hint="Update the integral with the previous error (E = E_prev + e_prev dt), then u = Kp e + Ki E + Kd (e - e_prev) / dt.",
-        wrong=_pid_wrong,
+        hint="Follow eq. (eq-discrete) term by term: which error goes into the integral, and when?",
+        mistakes=_pid_mistakes,
         cases=_pid_cases,
-        signature="pid_step(e, e_prev, integral, gains, dt) -> (u, integral)",
+        forbidden=_pid_forbidden,
     )
 )
 register(
     Exercise(
         "2.6",
+        "joint gains by hand to a specification",
+        "a PIDGains(Kp=(Kp1, Kp2), Ki=(Ki1, Ki2), Kd=(Kd1, Kd2)) in N m s/rad, N m/rad, N m s^2/rad",
+        judge=judge_design,
+        hint="One joint alone has the sampled pole z = 1 - Kp T / J: where does the error fall fastest without "
+        "alternating? Then test the coupled loop with rho (Section 4) and keep a margin.",
+    )
+)
+register(
+    Exercise(
+        "2.7",
         "the one-period map of one joint under P and D with the torque held",
+        "joint_map(Kp, Kd, J, dt, hold) -> Phi, a 2 x 2 array on (w, e_prev)",
         _map_reference,
         atol=1e-9,
         rtol=1e-9,
-        hint="The first step's torque -(Kp + Kd/dt) w - (Kd/dt) e_prev is held for T; e_prev at the end is the error "
-        "of the last controller step, at T - dt.",
-        wrong=_map_wrong,
+        hint="Work out the torque the first controller step computes and holds; the speed at the end follows, and so "
+        "does the error the last controller step of the period saw.",
+        mistakes=_map_mistakes,
         cases=_map_cases,
-        signature="joint_period_map(Kp, Kd, J, dt, hold) -> 2 x 2 array",
+        forbidden=_map_forbidden,
+    )
+)
+register(
+    Exercise(
+        "2.8",
+        "smallest Kd that makes rho > 1 for Kp = 150, J = 1.5 kg m^2, dt = 1 ms, hold = 10 ms",
+        "one number in N m s^2/rad",
+        _kd_edge,
+        rtol=1e-3,
+        hint="rho of your map grows with Kd: find where it crosses 1 (a root finder on rho - 1).",
     )
 )

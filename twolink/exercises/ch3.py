@@ -7,6 +7,7 @@ from dataclasses import replace as _replace
 import numpy as np
 
 from . import Exercise, register
+from .ch1 import arm
 
 
 def _course():
@@ -15,69 +16,24 @@ def _course():
     return RobotParams()
 
 
-def _reachable_target(rng: np.random.Generator) -> tuple:
-    """A random target strictly inside the annulus of the current arm, all around the base, with the arm."""
+def _pose_reaching(x: float, y: float) -> np.ndarray:
+    """The pose (deg) that reaches (x, y) within the joint limits (the first branch that does)."""
+    from ..kinematics import ik, within_limits
+
     p = _course()
-    lo, hi = abs(p.L1 - p.L2), p.L1 + p.L2
-    r = rng.uniform(lo + 0.02 * (hi - lo), hi - 0.02 * (hi - lo))
-    a = rng.uniform(-np.pi, np.pi)
-    return float(r * np.cos(a)), float(r * np.sin(a)), p
+    for elbow in ("down", "up"):
+        q = ik(x, y, p, elbow=elbow)
+        if bool(within_limits(q, p)):
+            return np.degrees(q)
+    return np.full(2, np.nan)
 
 
-def _ik_both_reference():
-    from ..kinematics import ik
-
-    def ik_both(x, y, p):
-        return ik(x, y, p, elbow="down"), ik(x, y, p, elbow="up")
-
-    return ik_both
-
-
-def _ik_both_report():
-    """The report's eq. 23 (arctan and arcsin): right for x > 0 only."""
-
-    def ik_both(x, y, p):
-        D = (x**2 + y**2 - p.L1**2 - p.L2**2) / (2 * p.L1 * p.L2)
-        q2 = np.arccos(np.clip(D, -1.0, 1.0))
-        alpha = np.arcsin(p.L2 * np.sin(abs(np.pi - q2)) / np.hypot(x, y))
-        beta = np.arctan(y / x)
-        return np.array([beta - alpha, q2]), np.array([beta + alpha, -q2])
-
-    return ik_both
-
-
-def _random_pose(rng: np.random.Generator) -> tuple:
-    return rng.uniform(-np.pi, np.pi, 2), _course()
-
-
-def _jacobian_reference():
-    from ..kinematics import jacobian
-
-    return lambda q, p: jacobian(q, p)
-
-
-def _jacobian_rc2():
-    """The report's eq. 26 slip: rc2 where L2 belongs."""
-
-    def jac(q, p):
-        q1, q2 = q
-        s1, c1, s12, c12 = np.sin(q1), np.cos(q1), np.sin(q1 + q2), np.cos(q1 + q2)
-        return np.array([[-p.L1 * s1 - p.rc2 * s12, -p.rc2 * s12], [p.L1 * c1 + p.rc2 * c12, p.rc2 * c12]])
-
-    return jac
-
-
-def _ch3_reachable():
-    from ..kinematics import reachable
-
-    return bool(reachable(0.2, 1.3))
-
-
-def _ch3_branch():
+def _other_pose(elbow: str) -> np.ndarray:
+    """The pose (deg) of branch ``elbow`` that puts the end-effector where q = (-20, -50) deg does."""
     from ..kinematics import fk, ik
 
-    q = np.radians([-20.0, -50.0])
-    return next(b for b in ("down", "up") if np.allclose(ik(*fk(q), elbow=b), q))
+    p = _course()
+    return np.degrees(ik(*fk(np.radians([-20.0, -50.0]), p), p, elbow=elbow))
 
 
 def _ch3_dead_zone_wide():
@@ -124,81 +80,174 @@ def _stable_factor(scale_all: bool) -> float:
     return float(brentq(worst, 0.05, hi, xtol=1e-6))
 
 
+def _target(rng: np.random.Generator) -> tuple:
+    """A random target inside the annulus of a random arm, not near the y axis (where "below the line" is ill-posed)."""
+    p = arm(rng)
+    lo, hi = abs(p.L1 - p.L2), p.L1 + p.L2
+    while True:
+        r = rng.uniform(lo + 0.05 * (hi - lo), hi - 0.05 * (hi - lo))
+        a = rng.uniform(-np.pi, np.pi)
+        if abs(np.cos(a)) > 0.2:
+            return float(r * np.cos(a)), float(r * np.sin(a)), p
+
+
+def _elbow_below(x, y, p):
+    """The IK solution whose elbow lies below the line through the base and (x, y)."""
+    from ..kinematics import ik
+
+    for elbow in ("down", "up"):
+        q = ik(x, y, p, elbow=elbow)
+        ex, ey = p.L1 * np.cos(q[0]), p.L1 * np.sin(q[0])
+        if ey < y / x * ex:
+            return q
+    return q
+
+
+def _ik_forbidden():
+    from .. import kinematics
+
+    return (kinematics.ik, kinematics.ik_trajectory, kinematics._ik_raw, kinematics.project_to_workspace)
+
+
+def _ik_mistakes():
+    from ..kinematics import ik
+
+    return (
+        (
+            'that is always the "down" branch; left of the base it puts the elbow above the line',
+            lambda x, y, p: ik(x, y, p, "down"),
+        ),
+    )
+
+
+def _point_case(rng):
+    p = arm(rng)
+    return rng.uniform(-np.pi, np.pi, 2), float(rng.uniform(0.0, p.L2)), p
+
+
+def _jac_point(q, s, p):
+    from .. import _core
+
+    return np.array(_core.fk_jac(p.L1, s, float(q[0]), float(q[1]))[2:]).reshape(2, 2)
+
+
+def _jac_forbidden():
+    from .. import _core, kinematics
+
+    return (kinematics.jacobian, _core.fk_jac)
+
+
+def _jac_mistakes():
+    from ..kinematics import jacobian
+
+    def s_in_second_column_only(q, s, p):
+        J = jacobian(q, p)
+        J[:, 1] *= s / p.L2
+        return J
+
+    return (("joint 1 turns link 2 too: its column needs s, not L2", s_in_second_column_only),)
+
+
 register(
     Exercise(
         "3.1",
-        "is (0.2, 1.3) m reachable under the joint limits?",
-        _ch3_reachable,
-        hint="A polar angle beyond 60 deg is not the end: the bent elbow lets link 2 reach past the q1 = 60 deg ray. Answer True or False.",
-        wrong=lambda: not _ch3_reachable(),
+        "the pose that reaches (0.2, 1.3) m within the joint limits",
+        "[q1, q2] in deg",
+        lambda: _pose_reaching(0.2, 1.3),
+        atol=0.05,
+        rtol=0.0,
+        hint="Of the two branches of eq. (eq-ch3-ik), only one keeps q1 inside its limit here: compute both and test them.",
+        mistakes=lambda: (
+            ("that pose reaches the point, but q1 is outside its limit: the other branch", _pose_reaching_other(0.2, 1.3)),
+        ),
     )
 )
 register(
     Exercise(
         "3.2",
-        'IK branch of the pose q = (-20, -50) deg, "down" or "up"',
-        _ch3_branch,
-        hint='The "down" branch is q2 = +arccos D >= 0, the "up" branch q2 = -arccos D <= 0. Answer "down" or "up".',
-        wrong=lambda: "down",
+        "the other branch's pose for the end-effector of q = (-20, -50) deg",
+        "[q1, q2] in deg",
+        lambda: _other_pose("down"),
+        atol=0.05,
+        rtol=0.0,
+        hint="First decide which branch q belongs to (the sign of q2), then solve eq. (eq-ch3-ik) for the same point with "
+        "the other sign.",
+        mistakes=lambda: (
+            ("changing the sign of q2 alone moves the end-effector: q1 changes too", np.array([-20.0, 50.0])),
+            ("that is the pose you started from", np.array([-20.0, -50.0])),
+        ),
     )
 )
 register(
     Exercise(
         "3.3",
-        "closest approach to the base with |q2| <= 120 deg, in m",
+        "closest approach to the base with |q2| <= 120 deg",
+        "one number in m",
         _ch3_dead_zone_wide,
         atol=1e-3,
         rtol=0.0,
-        hint="The end-effector is nearest the base at the largest |q2|: r = sqrt(L1^2 + L2^2 + 2 L1 L2 cos q2).",
-        wrong=lambda: float(np.hypot(_course().L1, _course().L2)),  # the dead zone of the 90 deg limit
+        hint="The distance from the base to the end-effector depends only on q2 (a triangle with sides L1 and L2): "
+        "at which allowed q2 is it smallest?",
+        mistakes=lambda: (("that is the dead zone of the 90 deg limit", float(np.hypot(_course().L1, _course().L2))),),
     )
 )
 register(
     Exercise(
         "3.4",
-        "total time trajectory B's target is out of reach of the elbow-down branch, in s",
+        "total time trajectory B's target is out of reach of the elbow-down branch",
+        "one number in s (2 decimals)",
         _ch3_time_out_of_reach,
         atol=0.01,
         rtol=0.0,
-        hint="Add up every interval where the target is not valid: the start outside the q1 = 60 deg edge and the dip into the dead zone.",
-        wrong=lambda: 0.51,  # only the start, forgetting the dead zone
+        hint="Add up every interval where the target is not valid: B starts outside, and it dips in somewhere else too.",
     )
 )
 register(
     Exercise(
         "3.5",
         "largest factor s on all of the report's gains keeping rho < 1 for q1 = 0, 0 <= q2 <= 90 deg",
+        "one number (no unit, 3 decimals)",
         lambda: _stable_factor(True),
         atol=2e-3,
         rtol=0.0,
-        hint="Scale Kp, Ki and Kd together; loop_spectral_radius is vectorised over poses; find where max rho - 1 changes sign.",
-        wrong=lambda: _stable_factor(False),  # scaling Kp only
+        hint="rho grows with s: find where the worst rho over the elbow angles crosses 1, scaling Kp, Ki and Kd together.",
+        mistakes=lambda: (("that scales Kp only; scale all three gains", _stable_factor(False)),),
     )
 )
 register(
     Exercise(
         "3.6",
-        "ik_both(x, y, p): both elbow solutions",
-        _ik_both_reference,
+        "the IK solution with the elbow below the line through base and target",
+        "ik_elbow_below(x, y, p) -> q, an array of 2 (rad), q1 in (-pi, pi]",
+        lambda: _elbow_below,
         atol=1e-9,
         rtol=0.0,
-        hint="q2 = +-arccos D; q1 = atan2(y, x) - atan2(L2 sin q2, L1 + L2 cos q2), wrapped into (-pi, pi]. "
-        "arctan(y/x) loses the quadrant for x < 0.",
-        wrong=_ik_both_report,
-        cases=_reachable_target,
-        signature="ik_both(x, y, p) -> (q_down, q_up)",
+        hint="Compute both branches; the elbow is at L1 (cos q1, sin q1). Compare its height with the line's at the same x.",
+        mistakes=_ik_mistakes,
+        cases=_target,
+        forbidden=_ik_forbidden,
     )
 )
 register(
     Exercise(
         "3.7",
-        "jac(q, p): the 2x2 end-effector Jacobian",
-        _jacobian_reference,
+        "the Jacobian of a point on link 2",
+        "jac_point(q, s, p) -> J, a 2 x 2 array (m/rad): d(x, y)/d(q1, q2) of the point s metres along link 2 from the elbow",
+        lambda: _jac_point,
         atol=1e-9,
         rtol=0.0,
-        hint="Column j is the derivative of (x, y) with respect to q_j; joint 2 moves only link 2, of length L2 (not rc2).",
-        wrong=_jacobian_rc2,
-        cases=_random_pose,
-        signature="jac(q, p) -> (2, 2) array",
+        hint="Write the point's position first (link 1, then s along link 2), then differentiate it by each joint angle.",
+        mistakes=_jac_mistakes,
+        cases=_point_case,
+        forbidden=_jac_forbidden,
     )
 )
+
+
+def _pose_reaching_other(x: float, y: float) -> np.ndarray:
+    from ..kinematics import ik, within_limits
+
+    p = _course()
+    qs = [ik(x, y, p, elbow=e) for e in ("down", "up")]
+    bad = [q for q in qs if not bool(within_limits(q, p))]
+    return np.degrees(bad[0]) if bad else np.full(2, np.nan)

@@ -1,37 +1,35 @@
 """Exercises of Chapter 4 (registered on import of :mod:`twolink.exercises`).
 
-In the order of the chapter: 4.1 one eq. 29 command by hand, 4.2 one eq. 29 step as code,
-4.3 the Jacobian as code, 4.4 the damping threshold, 4.5 the best final error beyond the reach,
-4.6 damped least squares as code, 4.7 a better gain setting.
+In the order of the chapter: 4.1 one eq. 29 command by hand, 4.2 eq. 29 with a speed limit and
+anti-windup (code), 4.4 the damping threshold, 4.5 the best final error beyond the reach, 4.6 what
+damped least squares leaves undone (code), 4.7 task gains to a specification. (There is no 4.3.)
 """
 
 from __future__ import annotations
 
 import numpy as np
 
-from . import Exercise, register
+from . import Exercise, _describe, register
 
 
-def _ch4_task_velocity():
-    from ..taskspace import REPORT_TASK_GAINS_MODEL_FREE, TaskSpacePI
+def _ch4_task_velocity(late: bool = False):
+    from ..taskspace import REPORT_TASK_GAINS_MODEL_FREE as g
 
-    pi = TaskSpacePI(REPORT_TASK_GAINS_MODEL_FREE, period=0.01)
-    pi.integral = np.array([0.002, -0.001])
-    return pi.command(p=(0.99, 0.52), p_ref=(1.00, 0.50), v_ref=(0.10, -0.20))
+    e = np.array([1.00, 0.50]) - np.array([0.99, 0.52])
+    integral = np.array([0.002, -0.001]) + (0.0 if late else e * 0.01)
+    return np.array([0.10, -0.20]) + np.asarray(g.Kp) * e + np.asarray(g.Ki) * integral
 
 
-def _task_pi_step(e, integral, v_ref, Kp, Ki, T):
-    """The package's eq. 29 step (:func:`twolink._core.task_pi`) in the exercise's signature."""
+def _task_pi_sat(e, integral, v_ref, Kp, Ki, T, v_max, *, wind_up: bool = False):
+    """eq. 29 with the command's length limited to v_max and the integral held while it is limited."""
     from .. import _core
 
     vx, vy, ix, iy = _core.task_pi(e[0], e[1], integral[0], integral[1], v_ref[0], v_ref[1], Kp[0], Kp[1], Ki[0], Ki[1], T)
-    return np.array([vx, vy]), np.array([ix, iy])
-
-
-def _task_pi_step_late(e, integral, v_ref, Kp, Ki, T):
-    """Plausible slip: the integral term uses the sum *before* this instant's e T is added."""
-    e, integral = np.asarray(e), np.asarray(integral)
-    return np.asarray(v_ref) + np.asarray(Kp) * e + np.asarray(Ki) * integral, integral + e * T
+    v, new = np.array([vx, vy]), np.array([ix, iy])
+    speed = float(np.hypot(vx, vy))
+    if speed <= v_max:
+        return v, new
+    return v * (v_max / speed), (new if wind_up else np.asarray(integral, dtype=float).copy())
 
 
 def _task_pi_cases(rng):
@@ -42,6 +40,23 @@ def _task_pi_cases(rng):
         rng.uniform(0.5, 60.0, 2),  # K_P (1/s)
         rng.uniform(0.1, 5.0, 2),  # K_I (1/s^2)
         float(rng.choice([0.01, 0.02])),  # T (s)
+        float(rng.uniform(0.2, 2.0)),  # v_max (m/s): about half the commands are limited
+    )
+
+
+def _task_pi_forbidden():
+    from .. import _core, taskspace
+
+    return (_core.task_pi, taskspace.TaskSpacePI.command, taskspace.TaskSpacePI.step)
+
+
+def _task_pi_mistakes():
+    return (
+        (
+            "while the command is limited the integral still grows (that is the windup to avoid)",
+            lambda *a: _task_pi_sat(*a, wind_up=True),
+        ),
+        ("the speed limit is missing", lambda *a: _task_pi_sat(*a[:6], np.inf)),
     )
 
 
@@ -64,143 +79,124 @@ def _ch4_reach_limit():
     return float(np.hypot(1.75, 0.40) - (p.L1 + p.L2))
 
 
-def _dls(J, v, epsilon, lambda_max):
-    """The package's conversion (:func:`twolink._core.task_to_joint` with a :class:`~twolink.conversion.DampingRule`)."""
-    from ..conversion import DampingRule, joint_velocity
+def _dls_residual(J, v, epsilon, lambda_max, *, squared: bool = True):
+    """What damped least squares leaves undone: v - J qd, with the damping rule (lambda instead of lambda^2 if not squared)."""
+    from ..conversion import DampingRule, joint_velocity, singular_values
 
-    return joint_velocity(J, v, damping=DampingRule(epsilon=epsilon, lambda_max=lambda_max))
-
-
-def _dls_lambda_not_squared(J, v, epsilon, lambda_max):
-    """Plausible slip: lambda instead of lambda^2 on the diagonal."""
-    from ..conversion import DampingRule, singular_values
-
-    J = np.asarray(J)
+    J, v = np.asarray(J, dtype=float), np.asarray(v, dtype=float)
+    if squared:
+        return v - J @ joint_velocity(J, v, damping=DampingRule(epsilon=epsilon, lambda_max=lambda_max))
     lam = DampingRule(epsilon=epsilon, lambda_max=lambda_max)(singular_values(J)[1])
-    return J.T @ np.linalg.solve(J @ J.T + lam * np.eye(2), v)
+    return v - J @ (J.T @ np.linalg.solve(J @ J.T + lam * np.eye(2), v))
 
 
 def _dls_cases(rng):
     from ..kinematics import jacobian
-    from ..params import RobotParams
+    from .ch1 import arm
 
-    p = RobotParams()
+    p = arm(rng)
     q2 = rng.choice([rng.uniform(-0.12, 0.12), rng.uniform(0.2, 2.5)])  # near and far from the singularity
     J = jacobian([rng.uniform(-1.0, 1.0), q2], p)
     return J, rng.uniform(-0.5, 0.5, 2), 0.05, float(rng.uniform(0.02, 0.1))
 
 
-def _jacobian(q1, q2, L1, L2):
-    """The package's Jacobian (:func:`twolink._core.fk_jac`) as a (2, 2) array."""
-    from .. import _core
+def _dls_forbidden():
+    from .. import _core, conversion
 
-    return np.array(_core.fk_jac(L1, L2, q1, q2)[2:]).reshape(2, 2)
-
-
-def _jacobian_wrong(q1, q2, L1, L2):
-    """Plausible slip: the first column forgets link 2's share."""
-    return np.array([[-L1 * np.sin(q1), -L2 * np.sin(q1 + q2)], [L1 * np.cos(q1), L2 * np.cos(q1 + q2)]])
+    return (conversion.joint_velocity, conversion.DampingRule.__call__, _core.task_to_joint, _core.task_to_joint_rows)
 
 
-def _jacobian_cases(rng):
-    return (
-        float(rng.uniform(-np.pi, np.pi)),
-        float(rng.uniform(-np.pi, np.pi)),
-        float(rng.uniform(0.3, 1.5)),
-        float(rng.uniform(0.3, 1.5)),
-    )
-
-
-def _ch4_design():
+def judge_task_gains(gains):
+    """Exercise 4.7: task gains with K_P <= 100/s on both axes and at most 2/3 of the report's RMS error (model-free)."""
     from ..control import REPORT_GAINS_MODEL_FREE, JointPID
     from ..taskspace import REPORT_TASK_GAINS_MODEL_FREE, TaskPIGains, run_task_space
     from ..trajectory import TRAJECTORY_A
 
+    if not isinstance(gains, TaskPIGains):
+        return "blank", f"expected a twolink.taskspace.TaskPIGains, got {_describe(gains)}"
+    if max(gains.Kp) > 100.0:
+        return "wrong", f"K_P = {tuple(float(k) for k in gains.Kp)} /s: the specification allows at most 100/s on each axis"
     inner = JointPID(REPORT_GAINS_MODEL_FREE, gravity_compensation=False)
-    Kp, Ki = 100.0, 5.0
-    rms = run_task_space(TRAJECTORY_A, inner, TaskPIGains(Kp=(Kp, 0.5 * Kp), Ki=(Ki, 0.5 * Ki))).metrics().rms_error
-    report = run_task_space(TRAJECTORY_A, inner, REPORT_TASK_GAINS_MODEL_FREE).metrics().rms_error
-    return bool(Kp <= 100.0 and rms <= 2 / 3 * report)
+    target = 2 / 3 * run_task_space(TRAJECTORY_A, inner, REPORT_TASK_GAINS_MODEL_FREE).metrics().rms_error
+    r = run_task_space(TRAJECTORY_A, inner, gains)
+    rms = r.metrics().rms_error if r.completed else float("inf")
+    if not rms <= target:
+        return "wrong", f"the RMS error is {rms * 1e3:.2f} mm; the specification asks for at most {target * 1e3:.2f} mm"
+    return None
 
 
 register(
     Exercise(
         "4.1",
-        "task velocity commanded by eq. 29, in m/s",
+        "task velocity commanded by eq. 29",
+        "(v_Cx, v_Cy) in m/s",
         _ch4_task_velocity,
         atol=1e-6,
         rtol=0.0,
-        hint="e = p_ref - p; add e T to the running sum *first*, then v_C = v_ref + K_P e + K_I (sum), per axis.",
-        wrong=lambda: np.array([0.602, -0.7005]),  # the integral before adding this instant's e T
+        hint="Form the error, then bring the running sum up to date for this instant before you use it.",
+        mistakes=lambda: (("the integral term uses the sum before this instant's e T was added", _ch4_task_velocity(late=True)),),
     )
 )
 register(
     Exercise(
         "4.2",
-        "one step of the task-space PI (eq. 29)",
-        lambda: _task_pi_step,
+        "eq. 29 with a speed limit and anti-windup",
+        "task_pi_sat(e, integral, v_ref, Kp, Ki, T, v_max) -> (v_C, integral_new), each an array of 2 (m/s, m s)",
+        lambda: _task_pi_sat,
         atol=1e-12,
         rtol=1e-12,
-        hint="Return (v_C, new integral): add e T to the integral first, then v_C = v_ref + K_P e + K_I integral, per axis.",
-        wrong=lambda: _task_pi_step_late,
+        hint="Compute eq. 29 as usual; if the command is longer than v_max, shorten it (same direction) and keep the "
+        "integral where it was.",
+        mistakes=_task_pi_mistakes,
         cases=_task_pi_cases,
-        signature="task_pi_step(e, integral, v_ref, Kp, Ki, T) -> (v_C, integral_new)",
+        forbidden=_task_pi_forbidden,
     )
 )
 register(
     Exercise(
         "4.4",
-        "elbow angle where sigma_min of J reaches epsilon = 0.05 m/rad, in deg",
+        "elbow angle where sigma_min of J reaches epsilon = 0.05 m/rad",
+        "one number in deg, between 0 and 90",
         _ch4_damping_threshold,
         atol=0.05,
         rtol=0.0,
-        hint="Solve sigma_min(J(0, q2)) = epsilon for q2 in (0, 90) deg, e.g. with scipy.optimize.brentq.",
-        wrong=lambda: float(np.degrees(np.arcsin(0.05 / 0.6))),  # |det J| = epsilon, forgetting sigma_max
+        hint="sigma_min grows with the elbow angle from 0 at the straight arm: find where it crosses epsilon.",
+        mistakes=lambda: (("that sets |det J| = epsilon, forgetting sigma_max", float(np.degrees(np.arcsin(0.05 / 0.6)))),),
     )
 )
 register(
     Exercise(
         "4.5",
-        "smallest possible final task error for a target at (1.75, 0.40) m, in m",
+        "smallest possible final task error for a target at (1.75, 0.40) m",
+        "one number in m",
         _ch4_reach_limit,
         atol=1e-3,
         rtol=0.0,
-        hint="The nearest reachable point lies on the circle r = L1 + L2 in the target's direction.",
-        wrong=lambda: 1.75 - 1.6,  # the x distance only
+        hint="Which reachable point is nearest to a target beyond the reach, and how far is it from the target?",
+        mistakes=lambda: (("that is the x distance only", 1.75 - 1.6),),
     )
 )
 register(
     Exercise(
         "4.6",
-        "damped least squares with the damping rule (eqs. dls and damping)",
-        lambda: _dls,
+        "what damped least squares leaves undone",
+        "dls_residual(J, v, epsilon, lambda_max) -> v - J qd, an array of 2 (m/s)",
+        lambda: _dls_residual,
         atol=1e-10,
         rtol=1e-9,
-        hint="lambda from sigma_min of J by the rule (0 when sigma_min >= epsilon); then qd = J^T (J J^T + lambda^2 I)^-1 v.",
-        wrong=lambda: _dls_lambda_not_squared,
+        hint="Choose lambda by the rule from sigma_min, convert with eq. (eq-dls), then see what J does with the result. "
+        "Far from the singularity nothing is left over.",
+        mistakes=lambda: (("lambda went on the diagonal, not lambda^2", lambda *a: _dls_residual(*a, squared=False)),),
         cases=_dls_cases,
-        signature="dls(J, v, epsilon, lambda_max) -> qd",
-    )
-)
-register(
-    Exercise(
-        "4.3",
-        "the Jacobian of the end-effector position",
-        lambda: _jacobian,
-        atol=1e-12,
-        rtol=1e-12,
-        hint="J[i, j] = d p_i / d q_j for p = (L1 cos q1 + L2 cos(q1+q2), L1 sin q1 + L2 sin(q1+q2)); q1 moves both links.",
-        wrong=lambda: _jacobian_wrong,
-        cases=_jacobian_cases,
-        signature="jacobian(q1, q2, L1, L2) -> J (2, 2)",
+        forbidden=_dls_forbidden,
     )
 )
 register(
     Exercise(
         "4.7",
-        "task gains with K_Px <= 100/s and at most 2/3 of the report's RMS error, model-free inner loop",
-        _ch4_design,
-        hint="Your gains do not meet the specification yet: the RMS error falls roughly like 1/K_P (see the map).",
-        wrong=lambda: False,
+        "task gains with K_P <= 100/s and at most 2/3 of the report's RMS error, model-free inner loop",
+        "a TaskPIGains(Kp=(Kpx, Kpy), Ki=(Kix, Kiy)) in 1/s and 1/s^2",
+        judge=judge_task_gains,
+        hint="The gain map shows how the RMS error falls with K_P; the specification caps it.",
     )
 )

@@ -1,68 +1,140 @@
 """Exercises of Chapter 5 (registered on import of :mod:`twolink.exercises`).
 
-* 5.1 (code): the Kåsa circle fit;
-* 5.2 (code): the tangent via point;
-* 5.3 (code): an avoidance strategy through the strategy protocol, scored on seeded obstacles by
+* 5.1 (code): eq. 33, from a sensor reading to a point of the map;
+* 5.2 (code): the case of an obstacle (clear, avoidable, blocking);
+* 5.3 (code): the Kåsa circle fit;
+* 5.4 (code): the tangent via point;
+* 5.5 (a strategy): an avoidance strategy of your own, scored on seeded obstacles by
   :func:`score_strategy`.
 """
 
 from __future__ import annotations
 
 import math
+from dataclasses import replace as _replace
 
 import numpy as np
 
-from . import Exercise, register
+from . import Exercise, _describe, register
 
 #: Seeds of the obstacles :func:`score_strategy` runs a strategy on.
 SCORE_SEEDS = tuple(range(10))
 
 
-def _kasa_reference(points):
-    from ..geometry import fit_circle
+def _near_course_arm(rng):
+    """The course's arm, or one near it (random_obstacle adapts to it; trajectory A stays reachable)."""
+    from ..params import RobotParams
 
-    c = fit_circle(points, "kasa").circle
-    return np.array([c.x, c.y, c.r])
-
-
-def _kasa_wrong(points):
-    """Centroid and mean distance to it: fine on a full circle, far too small on an arc."""
-    pts = np.asarray(points, dtype=float)
-    c = pts.mean(axis=0)
-    return np.array([c[0], c[1], float(np.hypot(*(pts - c).T).mean())])
+    p = RobotParams()
+    if rng.random() < 0.5:
+        return p
+    return _replace(p, L1=float(rng.uniform(0.95, 1.1)), L2=float(rng.uniform(0.55, 0.7)), m2=float(rng.uniform(0.6, 1.5)))
 
 
-def _kasa_cases(rng):
-    xc, yc, r = rng.uniform(-1, 1), rng.uniform(-1, 1), rng.uniform(0.05, 0.5)
-    a0 = rng.uniform(0, 2 * math.pi)
-    a = a0 + np.linspace(0, rng.uniform(math.radians(40), 2 * math.pi), int(rng.integers(8, 40)))
-    pts = np.column_stack([xc + r * np.cos(a), yc + r * np.sin(a)]) + rng.normal(0, 0.002 * r, (a.size, 2))
-    return (pts,)
+def _map_point(q, d, theta, p):
+    """eq. 33 at the end-effector of the pose q; None when nothing is in range."""
+    from ..avoidance.sensor import NO_READING
+    from ..kinematics import fk
+
+    if d >= NO_READING:
+        return None
+    x, y = fk(np.asarray(q, dtype=float), p)
+    return np.array([float(x) + d * math.cos(theta), float(y) + d * math.sin(theta)])
 
 
-def _via_reference(B, C, xc, yc, r):
-    from ..geometry import Circle, via_point
+def _map_cases(rng):
+    from ..avoidance.sensor import NO_READING
+    from .ch1 import arm
 
-    return via_point(B, C, Circle(xc, yc, r), 0.0, "left")
-
-
-def _via_wrong(B, C, xc, yc, r):
-    """A tangent point seen from B (the one nearer C), not where the two tangents meet."""
-    from ..geometry import Circle, tangent_angles
-
-    pts = [np.array([xc + r * math.cos(a), yc + r * math.sin(a)]) for a in tangent_angles(B, Circle(xc, yc, r))]
-    return min(pts, key=lambda P: float(np.hypot(*(P - np.asarray(C)))))
+    q, p = rng.uniform(-np.pi, np.pi, 2), arm(rng)
+    if rng.random() < 0.2:
+        return q, NO_READING, NO_READING, p
+    return q, float(rng.uniform(0.0, 0.35)), float(rng.uniform(-np.pi, np.pi)), p
 
 
-def _via_cases(rng):
-    while True:
-        B, C = rng.uniform(-2, 2, 2), rng.uniform(-2, 2, 2)
-        t = rng.uniform(0.3, 0.7)
-        n = np.array([-(C - B)[1], (C - B)[0]]) / np.hypot(*(C - B))
-        O = B + t * (C - B) + rng.uniform(-0.2, 0.2) * n  # noqa: E741
-        r = rng.uniform(0.1, 0.6)
-        if np.hypot(*(B - O)) > 1.5 * r and np.hypot(*(C - O)) > 1.5 * r and np.hypot(*(C - B)) > 1.0:
-            return B, C, float(O[0]), float(O[1]), float(r)
+def _map_forbidden():
+    from .. import _core, kinematics
+    from ..avoidance import sensor
+
+    return (sensor.ObstacleMap.add, kinematics.fk, kinematics.joint_positions, _core.fk_jac)
+
+
+def _map_mistakes():
+    def away(q, d, theta, p):
+        pt = _map_point(q, d, theta, p)
+        return None if pt is None else 2 * (pt - np.array([d * math.cos(theta), d * math.sin(theta)])) - pt
+
+    def rc2(q, d, theta, p):
+        return _map_point(q, d, theta, _replace(p, L2=p.rc2))
+
+    return (
+        ("the point lies on the wrong side: theta points from the end-effector to the obstacle", away),
+        ("the end-effector is at the end of link 2 (L2), not at its centre of mass", rc2),
+    )
+
+
+def detour_exists(circle, p) -> bool:
+    """Whether a checked detour around ``circle`` exists for trajectory A, planned from its start (for Exercise 5.2).
+
+    The planner of :func:`twolink.avoidance.plan_detour`, with a 3 cm clearance for the whole arm.
+
+    Parameters
+    ----------
+    circle : twolink.geometry.Circle
+    p : RobotParams
+
+    Examples
+    --------
+    >>> from twolink import RobotParams
+    >>> from twolink.geometry import Circle
+    >>> detour_exists(Circle(1.41, 0.43, 0.15), RobotParams())
+    True
+    """
+    from ..avoidance.replan import ReplanOptions, has_detour
+    from ..trajectory import TRAJECTORY_A
+
+    start, goal = TRAJECTORY_A.positions[0], TRAJECTORY_A.positions[-1]
+    o = ReplanOptions(plan_clearance=0.03, check_plan=True)
+    return bool(has_detour(0.0, start, (0.0, 0.0), circle, goal, float(TRAJECTORY_A.t_end), p, o))
+
+
+def _case_cases(rng):
+    from ..avoidance import random_obstacle
+
+    p = _near_course_arm(rng)
+    circle, _ = random_obstacle(int(rng.integers(0, 10**6)), p)
+    return circle, p
+
+
+def _case_reference(circle, p):
+    from ..avoidance import classify
+
+    return classify(circle, p)
+
+
+def _case_forbidden():
+    from .. import geometry
+    from ..avoidance import failsafe, scenarios
+
+    return (scenarios.classify, scenarios._classify, scenarios.nominal_clearance, failsafe.arm_clearances, geometry.arm_clearance)
+
+
+def _case_mistakes():
+    from ..avoidance.scenarios import nominal_poses
+    from ..geometry import dead_zone_radius
+    from ..kinematics import fk
+
+    def tip_only(circle, p):  # the report's habit: only the end-effector is watched
+        xe, ye = fk(nominal_poses(p), p)
+        if float(np.min(circle.distance(xe, ye))) >= 0.03:
+            return "clear"
+        if math.hypot(circle.x, circle.y) - circle.r < dead_zone_radius(p):
+            return "blocking"
+        return "avoidable" if detour_exists(circle, p) else "blocking"
+
+    return (
+        ("that decision watches the end-effector only; the links sweep the obstacles between radius L1 and the path", tip_only),
+    )
 
 
 def score_strategy(strategy, *, seeds=SCORE_SEEDS, quiet: bool = False) -> bool | None:
@@ -112,48 +184,183 @@ def score_strategy(strategy, *, seeds=SCORE_SEEDS, quiet: bool = False) -> bool 
     return bool(ok and (not avoidable or np.mean(avoidable) >= 0.5))
 
 
-def _strategy_reference():
-    from ..avoidance import Reactive
+def _kasa_reference(points):
+    from ..geometry import fit_circle
 
-    return score_strategy(Reactive(), quiet=True)
+    c = fit_circle(points, "kasa").circle
+    return np.array([c.x, c.y, c.r])
+
+
+def _kasa_centroid(points):
+    """Centroid and mean distance to it: fine on a full circle, far too small on an arc."""
+    pts = np.asarray(points, dtype=float)
+    c = pts.mean(axis=0)
+    return np.array([c[0], c[1], float(np.hypot(*(pts - c).T).mean())])
+
+
+def _kasa_cases(rng):
+    xc, yc, r = rng.uniform(-1, 1), rng.uniform(-1, 1), rng.uniform(0.05, 0.5)
+    a0 = rng.uniform(0, 2 * math.pi)
+    a = a0 + np.linspace(0, rng.uniform(math.radians(40), 2 * math.pi), int(rng.integers(8, 40)))
+    pts = np.column_stack([xc + r * np.cos(a), yc + r * np.sin(a)]) + rng.normal(0, 0.002 * r, (a.size, 2))
+    return (pts,)
+
+
+def _kasa_forbidden():
+    from .. import geometry
+
+    return (geometry.fit_circle, *(f for f in (getattr(geometry, n, None) for n in dir(geometry)) if _is_fit(f)))
+
+
+def _is_fit(f) -> bool:
+    return callable(f) and getattr(f, "__module__", "").startswith("twolink.geometry") and "fit" in getattr(f, "__name__", "")
+
+
+def _via_reference(B, C, xc, yc, r):
+    from ..geometry import Circle, via_point
+
+    return via_point(B, C, Circle(xc, yc, r), 0.0, "left")
+
+
+def _via_tangent_point(B, C, xc, yc, r):
+    """A tangent point seen from B (the one nearer C), not where the two tangents meet."""
+    from ..geometry import Circle, tangent_angles
+
+    pts = [np.array([xc + r * math.cos(a), yc + r * math.sin(a)]) for a in tangent_angles(B, Circle(xc, yc, r))]
+    return min(pts, key=lambda P: float(np.hypot(*(P - np.asarray(C)))))
+
+
+def _via_right(B, C, xc, yc, r):
+    from ..geometry import Circle, via_point
+
+    return via_point(B, C, Circle(xc, yc, r), 0.0, "right")
+
+
+def _via_cases(rng):
+    while True:
+        B, C = rng.uniform(-2, 2, 2), rng.uniform(-2, 2, 2)
+        t = rng.uniform(0.3, 0.7)
+        n = np.array([-(C - B)[1], (C - B)[0]]) / np.hypot(*(C - B))
+        O = B + t * (C - B) + rng.uniform(-0.2, 0.2) * n  # noqa: E741
+        r = rng.uniform(0.1, 0.6)
+        if np.hypot(*(B - O)) > 1.5 * r and np.hypot(*(C - O)) > 1.5 * r and np.hypot(*(C - B)) > 1.0:
+            return B, C, float(O[0]), float(O[1]), float(r)
+
+
+def _via_forbidden():
+    from .. import geometry
+
+    return (geometry.via_point,)
+
+
+def judge_strategy(strategy):
+    """Exercise 5.5: a strategy of the reader's own that passes :func:`score_strategy`'s bar."""
+    from .. import avoidance
+    from ..avoidance import reactive, replan
+    from . import _watch
+
+    if isinstance(strategy, (bool, int, float, str)) or strategy is None or not callable(getattr(strategy, "command", None)):
+        return "blank", f"expected a strategy object with a method command(obs), got {_describe(strategy)}"
+    if type(strategy).__module__.startswith("twolink"):
+        return "wrong", f"this is the book's {type(strategy).__name__}; the exercise asks for a strategy of your own"
+    book = [reactive.Reactive.command, *(getattr(replan.Replan, n) for n in ("command", "decide") if hasattr(replan.Replan, n))]
+    table = _watch.forbidden_table(book + [avoidance.Nominal.command])
+    example = _worked_example(type(strategy))
+    if example:
+        return "wrong", f"your strategy uses {example}, the chapter's worked example; write your own"
+    with _watch.Watch(table) as watch:
+        ok = score_strategy(strategy, quiet=False)
+    if watch.hit:
+        return "wrong", f"your strategy calls {watch.hit}, one of the book's strategies; write your own"
+    if ok is None:
+        return "wrong", "the strategy cannot run (see the line above)"
+    return None if ok else ("wrong", "it does not pass the bar (the lines above say where)")
+
+
+def _worked_example(cls) -> str | None:
+    """The chapter's worked example (a class named PotentialField), if ``cls`` is it, inherits it or calls it."""
+    if any(c.__name__ == "PotentialField" for c in cls.__mro__):
+        return "PotentialField"
+    for f in vars(cls).values():
+        code = getattr(f, "__code__", None)
+        if code is not None and "PotentialField" in code.co_names:
+            return "PotentialField"
+    return None
 
 
 register(
     Exercise(
         "5.1",
-        "the Kåsa fit: kasa_fit(points) -> (xc, yc, r)",
-        lambda: _kasa_reference,
-        atol=1e-6,
-        rtol=1e-6,
-        hint="Solve [x, y, 1] (D, E, F) = x^2 + y^2 by least squares (numpy.linalg.lstsq); then xc = D/2, yc = E/2, "
-        "r = sqrt(F + xc^2 + yc^2) with this sign convention.",
-        wrong=lambda: _kasa_wrong,
-        cases=_kasa_cases,
-        signature="kasa_fit(points) -> (xc, yc, r)",
+        "eq. 33: from a sensor reading to a point of the map",
+        "map_point(q, d, theta, p) -> (x_obs, y_obs) in m, or None when nothing is in range (d = theta = 1000)",
+        lambda: _map_point,
+        atol=1e-12,
+        rtol=1e-12,
+        hint="Where is the end-effector at the pose q? The reading says how far, and in which direction from there, the "
+        "nearest obstacle point lies.",
+        mistakes=_map_mistakes,
+        cases=_map_cases,
+        forbidden=_map_forbidden,
     )
 )
 register(
     Exercise(
         "5.2",
-        "the tangent via point on the left of B -> C: tangent_via_point(B, C, xc, yc, r) -> D",
-        lambda: _via_reference,
-        atol=1e-7,
-        rtol=1e-7,
-        hint="Take the tangent points on the left: from B at phi_B - acos(r/|BO|), from C at phi_C + acos(r/|CO|) "
-        "(phi: direction from O to the point); then eq. (eq-via) with Delta = wrap(theta_C - theta_B).",
-        wrong=lambda: _via_wrong,
-        cases=_via_cases,
-        signature="tangent_via_point(B, C, xc, yc, r) -> D",
-        n_cases=10,
+        "the case of an obstacle: clear, avoidable or blocking",
+        'classify_obstacle(circle, p) -> "clear", "avoidable" or "blocking"',
+        lambda: _case_reference,
+        hint="Three tests in turn: does the whole arm along A keep 3 cm from the circle; does the circle reach into the "
+        "dead zone; does a checked detour exist (detour_exists)?",
+        mistakes=_case_mistakes,
+        cases=_case_cases,
+        forbidden=_case_forbidden,
+        allowed=lambda: (detour_exists,),
+        n_cases=30,
     )
 )
 register(
     Exercise(
         "5.3",
-        "your avoidance strategy passes the arena's bar on seeds 0-9 (score_strategy)",
-        _strategy_reference,
+        "the Kåsa fit",
+        "kasa_fit(points) -> (xc, yc, r) in m, points an (n, 2) array",
+        lambda: _kasa_reference,
+        atol=1e-6,
+        rtol=1e-6,
+        hint="The model is linear in D, E and F: one equation per point, solved by least squares; then complete the "
+        "square to read off the centre and the radius.",
+        mistakes=lambda: (
+            ("that is the centroid of the points and their mean distance to it, not a circle fit", _kasa_centroid),
+        ),
+        cases=_kasa_cases,
+        forbidden=_kasa_forbidden,
+    )
+)
+register(
+    Exercise(
+        "5.4",
+        "the tangent via point on the left of B -> C",
+        "tangent_via_point(B, C, xc, yc, r) -> D, an array of 2 (m)",
+        lambda: _via_reference,
+        atol=1e-7,
+        rtol=1e-7,
+        hint="D is where two tangents meet, one from B and one from C, on the same side of the circle: find the two tangent "
+        "points on the left, then eq. (eq-via).",
+        mistakes=lambda: (
+            ("that is a tangent point, not where the two tangents meet", _via_tangent_point),
+            ("that passes on the right of B -> C", _via_right),
+        ),
+        cases=_via_cases,
+        forbidden=_via_forbidden,
+        n_cases=10,
+    )
+)
+register(
+    Exercise(
+        "5.5",
+        "your own avoidance strategy passes the arena's bar on seeds 0-9",
+        "an object of your class with a method command(obs) -> (vx, vy), Stop(reason) or NewReference(path)",
+        judge=judge_strategy,
         hint="No collision, the goal reached on every obstacle the arm passes 5 cm away, and on half of the avoidable ones: "
-        "push away from the reading only when it is close, and along the tangent, not straight back.",
-        wrong=lambda: False,
+        "decide from the reading when to deviate, and which way the links let the arm pass.",
     )
 )
