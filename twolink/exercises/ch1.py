@@ -20,11 +20,12 @@ def _course():
     return RobotParams()
 
 
-def _gravity_45(cos=np.cos, angle=np.radians(45.0)):
+def _gravity_45(angle: float | None = None, elbow: bool = True):
+    """G at q = (45 deg, 0); ``angle`` what went into the cosines (default 45 deg in rad); without the elbow term."""
     p = _course()
-    c1 = c12 = cos(angle)
+    c1 = c12 = np.cos(np.radians(45.0) if angle is None else angle)
     g2 = p.g * p.m2 * p.rc2 * c12
-    return np.array([p.g * (p.m1 * p.rc1 + p.m2 * p.L1) * c1 + g2, g2])
+    return np.array([p.g * (p.m1 * p.rc1 + (p.m2 * p.L1 if elbow else 0.0)) * c1 + g2, g2])
 
 
 def _energy_change(friction: bool) -> float:
@@ -152,7 +153,7 @@ register(
             ("45 went into the cosine as 45 rad: np.cos takes radians (np.radians(45))", _gravity_45(angle=45.0)),
             (
                 "G2 is right, but link 2's weight acting at the elbow is missing from G1",
-                _gravity_45() - [_course().g * _course().m2 * _course().L1 * np.cos(np.radians(45.0)), 0.0],
+                _gravity_45(elbow=False),
             ),
         ),
     )
