@@ -1,6 +1,6 @@
 """No exercise's answer is shown before the exercise: students predict or derive it, they do not look it up.
 
-For every registered numeric exercise (``twolink.exercises.EXERCISES``, not the code ones), its
+For every registered numeric exercise (``twolink.exercises._REGISTRY``, not the code ones or the specifications), its
 reference value is written the ways a page prints numbers (2, 3 and 4 significant digits; 1 to 3
 decimals; the rounded integer) and searched for in the chapter's built page (``_build/html``, which
 ``make test`` builds: the prose, the equations' TeX and every executed output, not the code cells' source,
@@ -25,7 +25,7 @@ import numpy as np
 import pytest
 
 from tests.browser.conftest import IN_CI
-from twolink.exercises import EXERCISES
+from twolink.exercises import _REGISTRY
 
 ROOT = Path(__file__).resolve().parents[1]
 HTML = ROOT / "_build" / "html"
@@ -85,8 +85,8 @@ def printed_forms(value: float) -> set[str]:
 
 def numeric_exercises() -> list[str]:
     out = []
-    for ex_id, ex in sorted(EXERCISES.items()):
-        if ex.is_code:
+    for ex_id, ex in sorted(_REGISTRY.items()):
+        if ex.is_code or ex.judge is not None:
             continue
         out.append(ex_id)
     return out
@@ -132,12 +132,12 @@ def built():
 
 @pytest.mark.parametrize("ex_id", numeric_exercises())
 def test_answer_is_not_shown_before_its_exercise(built, ex_id):
-    ex = EXERCISES[ex_id]
+    ex = _REGISTRY[ex_id]
     page = chapter_page(ex_id)
     assert page is not None, f"no chapter page for exercise {ex_id}"
     before = page_text_before_checks(page)
     assert ex_id in before, f"{page.name} never calls check({ex_id!r}, ...)"
-    value = ex.solution()
+    value = ex.expected()
     if isinstance(value, (bool, np.bool_, str)):
         return  # a yes/no or one-word answer cannot be searched for; the page must still ask it (above)
     text = before[ex_id]

@@ -1,35 +1,173 @@
-"""Every exercise check accepts its solution and rejects a wrong answer; every exercise is used in a notebook."""
+"""The exercise checks are honest: the instructor's solution passes, a plausible wrong answer and every guess fail,
+no code exercise is passed by a wrapper of the package's own function, and the feedback is what a student needs.
+
+The solutions and wrong answers live in ``instructor/solutions`` (not in the package a student installs).
+"""
 
 from __future__ import annotations
 
+import io
 import json
 import re
+from contextlib import redirect_stdout
 from pathlib import Path
 
+import numpy as np
 import pytest
 
-from twolink.exercises import EXERCISES, check, solution
+import twolink.exercises as exercises
+from instructor.solutions import SOLUTIONS, WRONG
+from twolink import RobotParams, dynamics
+from twolink.exercises import _REGISTRY, check, describe, exercise_ids, verdict
 
 ROOT = Path(__file__).resolve().parents[1]
+GUESSES = (True, False, None, 1, "yes")
+CODE = [i for i in exercise_ids() if _REGISTRY[i].is_code]
+SPECS = [i for i in exercise_ids() if _REGISTRY[i].judge is not None]
 
 
-@pytest.mark.parametrize("ex_id", sorted(EXERCISES))
-def test_check_accepts_solution_and_rejects_wrong(ex_id):
-    ex = EXERCISES[ex_id]
-    assert check(ex_id, solution(ex_id), quiet=True)
-    assert ex.wrong is not None, f"exercise {ex_id} needs a plausible wrong answer for this test"
-    assert not check(ex_id, ex.wrong(), quiet=True)
-    assert not check(ex_id, "not a number", quiet=True)
-    assert not check(ex_id, None, quiet=True)
+def printed(ex_id, answer) -> str:
+    out = io.StringIO()
+    with redirect_stdout(out):
+        assert check(ex_id, answer) is None  # a notebook cell echoes nothing
+    return out.getvalue()
 
 
-def test_each_chapter_has_three_checked_exercises():
+def test_every_exercise_has_a_solution_and_a_wrong_answer():
+    assert sorted(SOLUTIONS) == sorted(WRONG) == sorted(exercise_ids())
+
+
+@pytest.mark.parametrize("ex_id", exercise_ids())
+def test_solution_passes_wrong_answer_and_guesses_fail(ex_id):
+    assert verdict(ex_id, SOLUTIONS[ex_id]()) is None
+    assert verdict(ex_id, WRONG[ex_id]()) is not None
+    for guess in GUESSES:
+        assert verdict(ex_id, guess) is not None, f"{ex_id} is passed by the guess {guess!r}"
+
+
+@pytest.mark.parametrize("ex_id", CODE)
+def test_a_wrapper_of_the_package_reference_fails(ex_id):
+    reference = _REGISTRY[ex_id].expected()
+
+    def wrapper(*args):
+        return reference(*args)
+
+    off = verdict(ex_id, wrapper)
+    assert off is not None and "the function this exercise asks you to write" in off, off
+    assert verdict(ex_id, reference) is not None
+
+
+def test_the_wrapper_of_the_brief_names_the_function():
+    off = verdict("1.4", lambda q, p: dynamics.mass_matrix(q, p))
+    assert off == "your function calls twolink.dynamics.mass_matrix, the function this exercise asks you to write"
+    m = dynamics.mass_matrix
+
+    def hidden(q, p):  # the same, through a name of the reader's
+        return np.array(m(q, p))
+
+    assert "twolink.dynamics.mass_matrix" in verdict("1.4", hidden)
+
+
+def test_code_exercises_are_checked_on_other_arms():
+    course = RobotParams()
+    for ex_id in ("1.4", "1.5", "1.6", "3.6", "3.7", "5.1"):
+        rng = np.random.default_rng(12345)
+        arms = [next(a for a in _REGISTRY[ex_id].cases(rng) if isinstance(a, RobotParams)) for _ in range(20)]
+        assert any(a != course for a in arms) and any(a == course for a in arms), ex_id
+
+
+def test_specifications_refuse_the_books_answers():
+    from twolink.avoidance import Reactive
+    from twolink.control import design_gains
+    from twolink.taskspace import TaskPIGains
+
+    assert "design_gains" in verdict("2.6", design_gains(RobotParams()))
+    assert "at most 100/s" in verdict("4.7", TaskPIGains(Kp=(200.0, 100.0), Ki=(0.0, 0.0)))
+    assert "book's Reactive" in verdict("5.5", Reactive())
+
+    class Wrapped:
+        def __init__(self):
+            self.inner = Reactive()
+
+        def command(self, obs):
+            return self.inner.command(obs)
+
+    with redirect_stdout(io.StringIO()):
+        off = verdict("5.5", Wrapped())
+    assert "twolink.avoidance.reactive.Reactive.command" in off
+
+
+def test_a_blank_says_what_to_write_and_gives_no_hint():
+    for ex_id in exercise_ids():
+        text = printed(ex_id, None)
+        assert text.count("\n") == 1 and "not yet" in text and "Hint" not in text, text
+        assert f"Write {_REGISTRY[ex_id].ask}." in text
+
+
+def test_a_code_blank_is_not_yet():
+    def inertia_matrix(q, p):
+        """A(q)."""
+        # YOUR CODE HERE
+
+    text = printed("1.4", inertia_matrix)
+    assert "not yet" in text and "returned None" in text and "Hint" not in text and "inertia_matrix(q, p) -> A" in text
+
+
+def test_a_wrong_answer_gets_the_hint_and_the_likely_mistake():
+    text = printed("1.1", WRONG["1.1"]())
+    assert "45 rad" in text and "radians" in text and "factor" not in text and "Hint:" in text
+    assert "transposed" in verdict("1.5", WRONG["1.5"]())
+    assert "frictionless run" in verdict("1.2", WRONG["1.2"]())
+    assert "model minus the plant" in verdict("1.3", WRONG["1.3"]())
+    assert "degrees where radians" in verdict("3.6", lambda x, y, p: np.degrees(SOLUTIONS["3.6"]()(x, y, p)))
+
+
+def test_hints_do_not_print_formulas():
+    for ex_id in exercise_ids():
+        hint = _REGISTRY[ex_id].hint
+        assert hint, ex_id
+        assert not re.search(r"[A-Za-z_]\w* = [^,;]*[*/^+]", hint), f"{ex_id}'s hint prints a formula: {hint}"
+
+
+def test_the_package_hands_out_no_answer():
+    assert not hasattr(exercises, "solution") and not hasattr(exercises, "EXERCISES")
+    assert set(exercises.__all__) == {"check", "verdict", "describe", "exercise_ids"}
+    assert describe("1.4").startswith("Exercise 1.4 (")
+
+
+def notebook_sources() -> dict[str, list[dict]]:
+    return {nb.name: json.loads(nb.read_text())["cells"] for nb in sorted((ROOT / "notebooks").glob("*.ipynb"))}
+
+
+def test_every_exercise_is_checked_in_its_chapter():
     used = set()
-    for nb in sorted((ROOT / "notebooks").glob("*.ipynb")):
-        src = "".join("".join(c["source"]) for c in json.loads(nb.read_text())["cells"])
+    for name, cells in notebook_sources().items():
+        src = "".join("".join(c["source"]) for c in cells)
         ids = set(re.findall(r'check\("(\d+\.\d+)"', src))
-        chapter = nb.name.split("_")[0].lstrip("0")
-        assert len({i for i in ids if i.split(".")[0] == chapter}) >= 3, f"{nb.name}: fewer than three checked exercises"
-        assert ":::{dropdown} Solution" in src, f"{nb.name}: no solutions in dropdowns"
+        chapter = name.split("_")[0].lstrip("0")
+        assert len({i for i in ids if i.split(".")[0] == chapter}) >= 3, f"{name}: fewer than three checked exercises"
+        assert ":::{dropdown} Solution" in src, f"{name}: no solutions in dropdowns"
         used |= ids
-    assert used <= set(EXERCISES)
+    assert used == set(exercise_ids())
+
+
+WHY = {"ex-1.3-why": "01_equations_of_motion.ipynb", "ex-4.4-why": "04_task_space_pi.ipynb"}
+
+
+@pytest.mark.parametrize("grade_id", sorted(WHY))
+def test_why_questions_have_an_answer_cell(grade_id):
+    cells = notebook_sources()[WHY[grade_id]]
+    meta = [c["metadata"].get("nbgrader", {}) for c in cells if c["cell_type"] == "markdown"]
+    found = [m for m in meta if m.get("grade_id") == grade_id]
+    assert found == [
+        {
+            "grade_id": grade_id,
+            "solution": True,
+            "grade": True,
+            "points": 1,
+            "task": False,
+            "locked": False,
+            "schema_version": 3,
+            "cell_type": "markdown",
+        }
+    ]

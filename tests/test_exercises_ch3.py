@@ -4,10 +4,11 @@ from __future__ import annotations
 
 import numpy as np
 
+from instructor.solutions import SOLUTIONS, WRONG
 from twolink import RobotParams
 from twolink.control import REPORT_GAINS_WITH_G, JointPID, PIDGains, loop_spectral_radius, oscillation_growth
-from twolink.exercises import EXERCISES, solution
-from twolink.kinematics import fk
+from twolink.exercises import _REGISTRY
+from twolink.kinematics import fk, within_limits
 from twolink.sim import simulate
 
 
@@ -23,7 +24,7 @@ def _simulated_growth(gains: PIDGains, q) -> float:
 
 
 def test_stable_factor_is_where_the_simulated_loop_starts_to_grow():
-    s = solution("3.5")
+    s = SOLUTIONS["3.5"]()
     assert 0.05 < s < 1.0
     q = np.stack([np.zeros(91), np.radians(np.linspace(0.0, 90.0, 91))], -1)
     worst = q[int(np.argmax(loop_spectral_radius(q, _scaled(1.05 * s))))]
@@ -31,25 +32,36 @@ def test_stable_factor_is_where_the_simulated_loop_starts_to_grow():
     assert _simulated_growth(_scaled(0.95 * s), worst) < 1.0  # just below: the same pose decays
 
 
-def test_ik_both_reference_round_trips_and_the_report_form_fails_left_of_the_base():
-    ex, p = EXERCISES["3.6"], RobotParams()
+def test_poses_of_3_1_and_3_2_reach_their_points():
+    p = RobotParams()
+    q = np.radians(SOLUTIONS["3.1"]())
+    assert np.allclose(fk(q, p), (0.2, 1.3), atol=1e-12) and bool(within_limits(q, p))
+    assert not bool(within_limits(np.radians(WRONG["3.1"]()), p))
+    q_other, q0 = np.radians(SOLUTIONS["3.2"]()), np.radians([-20.0, -50.0])
+    assert np.allclose(fk(q_other, p), fk(q0, p), atol=1e-12) and q_other[1] > 0 > q0[1]
+
+
+def test_elbow_below_puts_the_elbow_below_the_line_and_reaches_the_target():
+    ex = _REGISTRY["3.6"]
     rng = np.random.default_rng(3)
-    ref, report = ex.solution(), ex.wrong()
-    for _ in range(50):
-        x, y, _ = ex.cases(rng)
-        q_down, q_up = ref(x, y, p)
-        assert q_down[1] >= 0 >= q_up[1]
-        for q in (q_down, q_up):
-            assert np.allclose(fk(q, p), (x, y), atol=1e-12)
-        if x < -0.05:
-            assert not np.allclose(np.asarray(report(x, y, p)), np.asarray((q_down, q_up)), atol=1e-6)
+    sol = SOLUTIONS["3.6"]()
+    for _ in range(100):
+        x, y, p = ex.cases(rng)
+        q = sol(x, y, p)
+        assert np.allclose(fk(q, p), (x, y), atol=1e-9)
+        elbow = p.L1 * np.array([np.cos(q[0]), np.sin(q[0])])
+        assert elbow[1] < y / x * elbow[0]
 
 
-def test_jacobian_reference_against_central_differences():
-    ex, p = EXERCISES["3.7"], RobotParams()
+def test_jacobian_of_a_point_on_link_2_against_central_differences():
+    ex = _REGISTRY["3.7"]
     rng, h = np.random.default_rng(4), 1e-6
-    jac = ex.solution()
+    jac = SOLUTIONS["3.7"]()
+
+    def point(q, s, p):
+        return np.array([p.L1 * np.cos(q[0]) + s * np.cos(q[0] + q[1]), p.L1 * np.sin(q[0]) + s * np.sin(q[0] + q[1])])
+
     for _ in range(50):
-        q, _ = ex.cases(rng)
-        fd = np.stack([(np.stack(fk(q + h * e, p)) - np.stack(fk(q - h * e, p))) / (2 * h) for e in np.eye(2)], -1)
-        assert np.allclose(jac(q, p), fd, atol=1e-8)
+        q, s, p = ex.cases(rng)
+        fd = np.stack([(point(q + h * e, s, p) - point(q - h * e, s, p)) / (2 * h) for e in np.eye(2)], -1)
+        assert np.allclose(jac(q, s, p), fd, atol=1e-8)

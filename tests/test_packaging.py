@@ -60,3 +60,40 @@ def test_notebooks_are_stripped():
         [sys.executable, str(ROOT / "tools" / "strip_outputs.py"), "--check", *nbs], capture_output=True, text=True
     )
     assert proc.returncode == 0, proc.stdout
+
+
+def test_the_wheel_holds_no_answers(tmp_path):
+    """The package a student installs has the checks but not the instructor's solutions (``instructor/``)."""
+    import zipfile
+
+    src = tmp_path / "src"
+    files = subprocess.run(
+        ["git", "ls-files", "--cached", "--others", "--exclude-standard"], cwd=ROOT, capture_output=True, text=True
+    )
+    for rel in files.stdout.split():
+        if rel.startswith(("twolink/", "instructor/")) or rel in ("pyproject.toml", "README.md"):
+            (src / rel).parent.mkdir(parents=True, exist_ok=True)
+            (src / rel).write_bytes((ROOT / rel).read_bytes())
+    out = subprocess.run(
+        [
+            sys.executable,
+            "-m",
+            "pip",
+            "wheel",
+            "--no-deps",
+            "--no-build-isolation",
+            "--no-index",
+            "-q",
+            "-w",
+            str(tmp_path),
+            str(src),
+        ],
+        capture_output=True,
+        text=True,
+    )
+    assert out.returncode == 0, out.stderr[-2000:]
+    (wheel,) = tmp_path.glob("twolink-*.whl")
+    names = zipfile.ZipFile(wheel).namelist()
+    assert any(n.startswith("twolink/exercises/") for n in names)
+    assert not [n for n in names if n.startswith("instructor/") or "/solutions" in n], names
+    assert not any("def solution(" in zipfile.ZipFile(wheel).read(n).decode() for n in names if n.endswith(".py"))
