@@ -55,6 +55,24 @@ def test_student_notebook_blanks_regions_and_drops_solution_cells():
     assert len(teacher.cells) == 5 and "return 2 * x" in teacher.cells[1].source  # the source is untouched
 
 
+def test_student_notebook_drops_test_markers_and_blanks_answer_cells():
+    why = {"grade_id": "ex-0.1-why", "solution": True, "grade": True, "points": 1, "task": False, "locked": False}
+    teacher = new_notebook(
+        cells=[
+            new_code_cell("# NBVAL_CHECK_OUTPUT\nprint(1)", outputs=[nbformat.v4.new_output("stream", text="1\n")]),
+            new_code_cell(
+                "  # NBVAL_IGNORE_OUTPUT\nx = 2", metadata={"tags": ["nbval-ignore-output", "hide-input"], "nbval": {}}
+            ),
+            new_markdown_cell(
+                "Because the teacher says so.", metadata={"nbgrader": {**why, "schema_version": 3, "cell_type": "markdown"}}
+            ),
+        ]
+    )
+    out = student.student_notebook(teacher)
+    assert [c.source for c in out.cells] == ["print(1)", "x = 2", student.ANSWER_STUB]
+    assert out.cells[1].metadata == {"tags": ["hide-input"]} and not out.cells[0].outputs
+
+
 def test_make_student_writes_every_notebook(tmp_path):
     assert student.main(["--out", str(tmp_path)]) == 0
     written = sorted(p.relative_to(tmp_path) for p in tmp_path.rglob("*.ipynb"))
@@ -64,6 +82,12 @@ def test_make_student_writes_every_notebook(tmp_path):
         for cell in nb.cells:
             assert "### BEGIN SOLUTION" not in cell.source, f"{path.name}: a solution region is left"
             assert "solution" not in cell.metadata.get("tags", []), f"{path.name}: a solution cell is left"
+            assert "NBVAL" not in cell.source and "nbval" not in cell.metadata, f"{path.name}: a test marker is left"
+            assert not any(t.startswith("nbval") for t in cell.metadata.get("tags", [])), f"{path.name}: an nbval tag is left"
+            assert not cell.get("outputs"), f"{path.name}: an output is left"
+        teacher = nbformat.read(ROOT / path.relative_to(tmp_path), as_version=4)
+        answers = [c for c in teacher.cells if c.cell_type == "markdown" and c.metadata.get("nbgrader", {}).get("solution")]
+        assert sum(c.source == student.ANSWER_STUB for c in nb.cells) == len(answers), f"{path.name}: an answer cell is not blank"
 
 
 # ------------------------------------------------------------------ executing the student edition

@@ -8,7 +8,11 @@ Built from the same sources as the book, with nbgrader's own conventions and pre
   "not yet" until the student fills it in;
 * markdown cells tagged ``solution`` (the ``:::{dropdown} Solution`` explanations) are removed
   (nbconvert's ``TagRemovePreprocessor``);
-* outputs are cleared; the launch cell stays, so the edition runs on Binder/Colab/JupyterHub.
+* markdown answer cells (nbgrader metadata ``"solution": true``, e.g. ``ex-1.3-why``) become
+  ``YOUR ANSWER HERE``;
+* outputs are cleared, and the test tooling's markers go (``# NBVAL_CHECK_OUTPUT`` and the other
+  ``# NBVAL_`` comment lines, ``nbval`` metadata and tags); the launch cell stays, so the edition
+  runs on Binder/Colab/JupyterHub.
 
 Writes ``_build/student/<folder>/<notebook>.ipynb`` for every notebook of ``notebooks/`` and
 ``book/`` (only those that have something to blank or drop are changed beyond their outputs).
@@ -19,6 +23,7 @@ Usage: ``python tools/student.py [--out DIR] [NOTEBOOK ...]``.
 from __future__ import annotations
 
 import argparse
+import re
 import sys
 from pathlib import Path
 
@@ -29,6 +34,8 @@ OUT = ROOT / "_build" / "student"
 BEGIN, END = "### BEGIN SOLUTION", "### END SOLUTION"
 STUB = "# YOUR CODE HERE"
 SOLUTION_TAG = "solution"
+ANSWER_STUB = "YOUR ANSWER HERE"
+NBVAL_LINE = re.compile(r"^[ \t]*# NBVAL_[A-Z_]+[^\n]*(\n|$)", re.MULTILINE)
 
 
 def _preprocessors():
@@ -37,7 +44,7 @@ def _preprocessors():
 
     return [
         TagRemovePreprocessor(remove_cell_tags={SOLUTION_TAG}, enabled=True),
-        ClearSolutions(code_stub={"python": STUB}, enforce_metadata=False),
+        ClearSolutions(code_stub={"python": STUB}, text_stub=ANSWER_STUB, enforce_metadata=False),
         ClearOutputPreprocessor(),
     ]
 
@@ -51,7 +58,22 @@ def student_notebook(nb: nbformat.NotebookNode) -> nbformat.NotebookNode:
         out, resources = pre.preprocess(out, resources)
     for cell in out.cells:
         cell.get("metadata", {}).pop("nbgrader", None)  # we do not use nbgrader's grade ids
+        strip_test_markers(cell)
     return out
+
+
+def strip_test_markers(cell) -> None:
+    """Remove the test tooling's markers from one cell (in place): ``# NBVAL_`` lines, nbval metadata and tags."""
+    if cell.cell_type == "code":
+        cell.source = NBVAL_LINE.sub("", cell.source)
+    meta = cell.get("metadata", {})
+    meta.pop("nbval", None)
+    tags = [t for t in meta.get("tags", []) if not t.startswith("nbval")]
+    if "tags" in meta:
+        if tags:
+            meta["tags"] = tags
+        else:
+            meta.pop("tags")
 
 
 def solution_regions(source: str) -> list[str]:
