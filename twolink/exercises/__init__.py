@@ -287,7 +287,8 @@ def _check_code(ex: Exercise, fn) -> tuple[str, str] | None:
     allowed = _watch.forbidden_table(ex.allowed()) if ex.allowed else None
     ref_fn, rng = ex.expected(), np.random.default_rng(12345)
     mistakes = ex.mistakes() if ex.mistakes else ()
-    for k in range(ex.n_cases):
+    nothing = True  # every call so far returned None
+    for _ in range(ex.n_cases):
         args = ex.cases(rng)
         want = ref_fn(*args)
         with _watch.Watch(forbidden, allowed) as watch:
@@ -301,7 +302,8 @@ def _check_code(ex: Exercise, fn) -> tuple[str, str] | None:
             return "wrong", f"your function calls {watch.hit}, the function this exercise asks you to write"
         if isinstance(got, Exception):
             return "wrong", f"for the input {_show_args(args)} your function raised {type(got).__name__}: {got}"
-        if got is None and k == 0 and want is not None:
+        nothing = nothing and got is None
+        if nothing and want is not None:
             return "blank", "your function returned None (is the body still the blank, or a return missing?)"
         off = _compare_result(got, want, ex, [(m, w(*args)) for m, w in mistakes])
         if off is not None:

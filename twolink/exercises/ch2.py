@@ -272,7 +272,7 @@ register(
         "joint gains by hand to a specification",
         "a PIDGains(Kp=(Kp1, Kp2), Ki=(Ki1, Ki2), Kd=(Kd1, Kd2)) in N m s/rad, N m/rad, N m s^2/rad",
         judge=judge_design,
-        hint="One joint alone has the sampled pole z = 1 - Kp T / J: where does the error fall fastest without "
+        hint="One joint alone has the sampled pole of eq. (eq-sampled-pole): where does the error fall fastest without "
         "alternating? Then test the coupled loop with rho (Section 4) and keep a margin.",
     )
 )

@@ -273,7 +273,7 @@ def judge_strategy(strategy):
     if watch.hit:
         return "wrong", f"your strategy calls {watch.hit}, one of the book's strategies; write your own"
     if ok is None:
-        return "wrong", "the strategy cannot run (see the line above)"
+        return "blank", "the strategy cannot run (the line above says why)"
     return None if ok else ("wrong", "it does not pass the bar (the lines above say where)")
 
 
