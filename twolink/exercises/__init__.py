@@ -35,7 +35,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from . import _watch
+from . import watch as _watch
 
 __all__ = ["check", "verdict", "describe", "exercise_ids"]
 
@@ -146,7 +146,7 @@ def _get(ex_id: str) -> Exercise:
 # ------------------------------------------------------------------ comparing values
 
 
-def _describe(value) -> str:
+def describe_value(value) -> str:
     if value is None:
         return "None"
     if isinstance(value, (bool, np.bool_)):
@@ -191,11 +191,11 @@ def compare(a, ref, atol: float, rtol: float, mistakes=()) -> tuple[str, str] | 
     if a is None:
         return "blank", "nothing answered yet (the answer is still None)"
     if isinstance(a, (bool, np.bool_, str, bytes, dict, set)) or callable(a):
-        return "blank", f"expected {_shape_text(np.shape(ref))}, got {_describe(a)}"
+        return "blank", f"expected {_shape_text(np.shape(ref))}, got {describe_value(a)}"
     try:
         x = np.asarray(a, dtype=float)
     except (TypeError, ValueError):
-        return "blank", f"expected {_shape_text(np.shape(ref))}, got {_describe(a)} that is not numeric"
+        return "blank", f"expected {_shape_text(np.shape(ref))}, got {describe_value(a)} that is not numeric"
     r = np.asarray(ref, dtype=float)
     if x.shape != r.shape:
         return "blank", f"expected {_shape_text(r.shape)}, got {_shape_text(x.shape)}"
@@ -279,7 +279,7 @@ def _call_refused(ex: Exercise, fn, forbidden: dict) -> str | None:
 
 def _check_code(ex: Exercise, fn) -> tuple[str, str] | None:
     if not callable(fn):
-        return "blank", f"expected a function, got {_describe(fn)}"
+        return "blank", f"expected a function, got {describe_value(fn)}"
     forbidden = _watch.forbidden_table(ex.forbidden())
     refused = _call_refused(ex, fn, forbidden)
     if refused:

@@ -91,9 +91,8 @@ def _dynamics_functions():
 
 
 def _forbidden_inertia():
-    from .. import dynamics
 
-    return (*_dynamics_functions(), dynamics._inertia_terms)
+    return _dynamics_functions()
 
 
 def _forbidden_not_mass_matrix():

@@ -104,9 +104,9 @@ def judge_design(gains):
     from ..params import RobotParams
 
     if not isinstance(gains, PIDGains):
-        from . import _describe
+        from . import describe_value
 
-        return "blank", f"expected a twolink.control.PIDGains, got {_describe(gains)}"
+        return "blank", f"expected a twolink.control.PIDGains, got {describe_value(gains)}"
     p = RobotParams()
     if np.allclose(gains.as_array(), design_gains(p).as_array()):
         return "wrong", "these are design_gains' gains; the exercise asks for gains you choose by hand"

@@ -106,7 +106,7 @@ def _elbow_below(x, y, p):
 def _ik_forbidden():
     from .. import kinematics
 
-    return (kinematics.ik, kinematics.ik_trajectory, kinematics._ik_raw, kinematics.project_to_workspace)
+    return (kinematics.ik, kinematics.ik_trajectory, kinematics.project_to_workspace)
 
 
 def _ik_mistakes():

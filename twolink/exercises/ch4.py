@@ -9,7 +9,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from . import Exercise, _describe, register
+from . import Exercise, describe_value, register
 
 
 def _ch4_task_velocity(late: bool = False):
@@ -113,7 +113,7 @@ def judge_task_gains(gains):
     from ..trajectory import TRAJECTORY_A
 
     if not isinstance(gains, TaskPIGains):
-        return "blank", f"expected a twolink.taskspace.TaskPIGains, got {_describe(gains)}"
+        return "blank", f"expected a twolink.taskspace.TaskPIGains, got {describe_value(gains)}"
     if max(gains.Kp) > 100.0:
         return "wrong", f"K_P = {tuple(float(k) for k in gains.Kp)} /s: the specification allows at most 100/s on each axis"
     inner = JointPID(REPORT_GAINS_MODEL_FREE, gravity_compensation=False)

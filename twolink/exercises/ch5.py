@@ -15,7 +15,7 @@ from dataclasses import replace as _replace
 
 import numpy as np
 
-from . import Exercise, _describe, register
+from . import Exercise, describe_value, register
 
 #: Seeds of the obstacles :func:`score_strategy` runs a strategy on.
 SCORE_SEEDS = tuple(range(10))
@@ -116,7 +116,7 @@ def _case_forbidden():
     from .. import geometry
     from ..avoidance import failsafe, scenarios
 
-    return (scenarios.classify, scenarios._classify, scenarios.nominal_clearance, failsafe.arm_clearances, geometry.arm_clearance)
+    return (scenarios.classify, scenarios.nominal_clearance, failsafe.arm_clearances, geometry.arm_clearance)
 
 
 def _case_mistakes():
@@ -257,10 +257,10 @@ def judge_strategy(strategy):
     """Exercise 5.5: a strategy of the reader's own that passes :func:`score_strategy`'s bar."""
     from .. import avoidance
     from ..avoidance import reactive, replan
-    from . import _watch
+    from . import watch as _watch
 
     if isinstance(strategy, (bool, int, float, str)) or strategy is None or not callable(getattr(strategy, "command", None)):
-        return "blank", f"expected a strategy object with a method command(obs), got {_describe(strategy)}"
+        return "blank", f"expected a strategy object with a method command(obs), got {describe_value(strategy)}"
     if type(strategy).__module__.startswith("twolink"):
         return "wrong", f"this is the book's {type(strategy).__name__}; the exercise asks for a strategy of your own"
     book = [reactive.Reactive.command, *(getattr(replan.Replan, n) for n in ("command", "decide") if hasattr(replan.Replan, n))]

@@ -142,6 +142,6 @@ class Watch:
         sys.setprofile(self._profile)
         return self
 
-    def __exit__(self, *exc):
+    def __exit__(self, *_exc):
         sys.setprofile(self._old)
         return False
