@@ -104,6 +104,10 @@ def test_a_blank_says_what_to_write_and_gives_no_hint():
         assert f"Write {_REGISTRY[ex_id].ask}." in text
 
 
+def test_a_right_answer_prints_one_line():
+    assert printed("1.1", SOLUTIONS["1.1"]()) == "Exercise 1.1 (gravity torques at q = (45, 0) deg): correct.\n"
+
+
 def test_a_code_blank_is_not_yet():
     def inertia_matrix(q, p):
         """A(q)."""

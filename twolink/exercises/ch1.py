@@ -147,7 +147,7 @@ register(
         lambda: _gravity_45(),
         atol=1e-3,
         hint="G is the gradient of the potential energy: which centre-of-mass heights change when q1 turns, and when q2 "
-        "turns? Link 2's weight hangs on link 1 too.",
+        "turns? Link 2's weight hangs on link 1 too, and np.cos takes radians.",
         mistakes=lambda: (
             ("45 went into the cosine as 45 rad: np.cos takes radians (np.radians(45))", _gravity_45(angle=45.0)),
             (
