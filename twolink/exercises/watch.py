@@ -5,7 +5,9 @@ Two looks, because compiled kernels (numba dispatchers) do not show up in a prof
 * before the function runs, the names it uses (its globals, closures, defaults, and attributes of
   the modules it names, following helper functions the reader wrote) are looked up;
 * while it runs, :class:`Watch` (``sys.setprofile``) records every call of a forbidden
-  function's code object, whoever makes the call.
+  function's code object, whoever makes the call; a forbidden compiled kernel is replaced, for
+  that time, by a Python stand-in in its module (the package calls its kernels as ``_core.name``),
+  which records the call and runs the kernel.
 """
 
 from __future__ import annotations
@@ -24,9 +26,12 @@ def _name(f) -> str:
 
 def forbidden_table(funcs) -> dict:
     """``{"ids": {id(obj): name}, "codes": {code: name}}`` of the functions (and their compiled forms)."""
-    ids, codes = {}, {}
+    ids, codes, kernels = {}, {}, []
     for f in funcs:
         name = _name(f)
+        module = sys.modules.get(getattr(getattr(f, "py_func", None), "__module__", None) or "")
+        if module is not None and getattr(module, f.__name__, None) is f:
+            kernels.append((module, f.__name__, f, name))
         for obj in (f, getattr(f, "py_func", None), getattr(f, "__func__", None), getattr(f, "__wrapped__", None)):
             if obj is None:
                 continue
@@ -34,7 +39,7 @@ def forbidden_table(funcs) -> dict:
             code = getattr(obj, "__code__", None)
             if code is not None:
                 codes[code] = name
-    return {"ids": ids, "codes": codes, "keep": list(funcs)}  # keep: the ids stay valid
+    return {"ids": ids, "codes": codes, "kernels": kernels, "keep": list(funcs)}  # keep: the ids stay valid
 
 
 def forbidden_name(obj, table: dict) -> str | None:
@@ -124,7 +129,7 @@ class Watch:
     """Records (``.hit``) the first call of a forbidden function while active (a context manager)."""
 
     def __init__(self, table: dict, allowed: dict | None = None):
-        self.codes, self.ids, self.hit = table["codes"], table["ids"], None
+        self.codes, self.ids, self.kernels, self.hit = table["codes"], table["ids"], table["kernels"], None
         self.allowed, self.inside = (allowed or {"codes": {}})["codes"], 0  # calls made by an allowed helper are its own
 
     def _profile(self, frame, event, arg):
@@ -137,11 +142,23 @@ class Watch:
             elif event == "c_call":
                 self.hit = self.ids.get(id(arg))
 
+    def _stand_in(self, kernel, name: str):
+        def stand_in(*args, **kwargs):
+            if self.hit is None and self.inside == 0:
+                self.hit = name
+            return kernel(*args, **kwargs)
+
+        return stand_in
+
     def __enter__(self):
+        for module, attr, kernel, name in self.kernels:
+            setattr(module, attr, self._stand_in(kernel, name))
         self._old = sys.getprofile()
         sys.setprofile(self._profile)
         return self
 
     def __exit__(self, *_exc):
         sys.setprofile(self._old)
+        for module, attr, kernel, _name in self.kernels:
+            setattr(module, attr, kernel)
         return False
