@@ -126,6 +126,13 @@ def test_a_wrong_answer_gets_the_hint_and_the_likely_mistake():
     assert "degrees where radians" in verdict("3.6", lambda x, y, p: np.degrees(SOLUTIONS["3.6"]()(x, y, p)))
 
 
+def test_an_array_where_none_is_due_is_a_clear_verdict():
+    def always_a_point(q, d, theta, p):
+        return np.array(SOLUTIONS["5.1"]()(q, min(d, 0.3), theta, p))
+
+    assert "nothing is in range here" in verdict("5.1", always_a_point)
+
+
 def test_hints_do_not_print_formulas():
     for ex_id in exercise_ids():
         hint = _REGISTRY[ex_id].hint

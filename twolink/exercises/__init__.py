@@ -249,9 +249,9 @@ def _show_args(args: tuple) -> str:
 
 def _compare_result(got, want, ex: Exercise, wrongs) -> tuple[str, str] | None:
     if want is None or isinstance(want, str):
-        if got == want or (isinstance(got, str) and isinstance(want, str) and got.strip().lower() == want):
+        if (want is None and got is None) or (isinstance(got, str) and isinstance(want, str) and got.strip().lower() == want):
             return None
-        message = next((m for m, w in wrongs if w == got), None)
+        message = next((m for m, w in wrongs if isinstance(w, str) and isinstance(got, str) and w == got.strip().lower()), None)
         if want is None and message is None:
             message = "nothing is in range here (d = theta = 1000): the answer is None"
         return "wrong", message or "the answer is not the right one"
