@@ -38,7 +38,7 @@ ITEMS = [
         expected=lambda q, p: dynamics.gravity(q, p),
         atol=1e-9,
         rtol=1e-6,
-        forbidden=("twolink.dynamics.gravity", "twolink.control.gravity_compensation", "twolink.symbolic.lambdify_dynamics"),
+        forbidden=("twolink.dynamics.gravity", "twolink.gains.gravity_compensation", "twolink.symbolic.lambdify_dynamics"),
     ),
     Item(
         id="1.tau_e0",
