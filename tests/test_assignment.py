@@ -185,7 +185,11 @@ def test_the_narrative_stays(edition):
         missing = [h for h in headings if h not in text]
         assert not missing, f"{stem}: headings lost: {missing}"
         dropped = {"solution", assignment.RESULT_TAG}  # the exercises' worked answers, the tasks' results
-        narrative = [c for c in shown if not dropped & set(c.metadata.get("tags", []))]
+        narrative = [
+            c
+            for c in shown
+            if not dropped & set(c.metadata.get("tags", [])) and not c.metadata.get("nbgrader", {}).get("solution")
+        ]  # an answer cell's model answer is blanked
         lost = [c.source[:60] for c in narrative if c.source not in text]
         assert not lost, f"{stem}: narrative cells lost: {lost}"
         results = [c for c in shown if assignment.RESULT_TAG in c.metadata.get("tags", [])]

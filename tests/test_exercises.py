@@ -163,7 +163,7 @@ def test_every_exercise_is_checked_in_its_chapter():
     assert used == set(exercise_ids())
 
 
-WHY = {"ex-1.3-why": "01_equations_of_motion.ipynb", "ex-4.4-why": "04_task_space_pi.ipynb"}
+WHY = {"ex-1_3-why": "01_equations_of_motion.ipynb", "ex-4_4-why": "04_task_space_pi.ipynb"}
 
 
 @pytest.mark.parametrize("grade_id", sorted(WHY))

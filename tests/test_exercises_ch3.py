@@ -8,9 +8,8 @@ from instructor.solutions import SOLUTIONS, WRONG
 from twolink import RobotParams
 from twolink.exercises._base import _REGISTRY
 from twolink.gains import REPORT_GAINS_WITH_G, JointPID, PIDGains
-from twolink.kinematics import _within_limits, fk
+from twolink.kinematics import fk, within_limits
 from twolink.response import oscillation_growth
-from twolink.stability import loop_spectral_radius
 from twolink.sim import simulate
 from twolink.stability import loop_spectral_radius
 
@@ -38,8 +37,8 @@ def test_stable_factor_is_where_the_simulated_loop_starts_to_grow():
 def test_poses_of_3_1_and_3_2_reach_their_points():
     p = RobotParams()
     q = np.radians(SOLUTIONS["3.1"]())
-    assert np.allclose(fk(q, p), (0.2, 1.3), atol=1e-12) and bool(_within_limits(q, p))
-    assert not bool(_within_limits(np.radians(WRONG["3.1"]()), p))
+    assert np.allclose(fk(q, p), (0.2, 1.3), atol=1e-12) and bool(within_limits(q, p))
+    assert not bool(within_limits(np.radians(WRONG["3.1"]()), p))
     q_other, q0 = np.radians(SOLUTIONS["3.2"]()), np.radians([-20.0, -50.0])
     assert np.allclose(fk(q_other, p), fk(q0, p), atol=1e-12) and q_other[1] > 0 > q0[1]
 

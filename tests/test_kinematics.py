@@ -11,7 +11,6 @@ from matplotlib.path import Path
 
 from twolink import RobotParams, ShapeError, UnreachableError
 from twolink.kinematics import (
-    _within_limits,
     fk,
     ik,
     ik_trajectory,
@@ -19,6 +18,7 @@ from twolink.kinematics import (
     path_reachability,
     project_to_workspace,
     reachable,
+    within_limits,
     workspace_arcs,
     workspace_boundary,
 )
@@ -110,7 +110,7 @@ def test_ik_errors():
     with pytest.raises(ShapeError, match="numeric"):
         reachable("a", 0.0)
     with pytest.raises(ShapeError, match="length 2"):
-        _within_limits([1.0, 2.0, 3.0])
+        within_limits([1.0, 2.0, 3.0])
 
 
 def test_ik_trajectory_never_nan_and_flags_each_reason():
@@ -158,10 +158,10 @@ def test_singular_poses():
 # ---------------------------------------------------------------- limits, reachability, workspace
 def test_within_limits_edges():
     lo, hi = LIM[:, 0], LIM[:, 1]
-    assert _within_limits(lo) and _within_limits(hi)
-    assert _within_limits(hi + 5e-10)
-    assert not _within_limits(hi + [1e-6, 0.0])
-    assert not _within_limits(lo - [0.0, 1e-6])
+    assert within_limits(lo) and within_limits(hi)
+    assert within_limits(hi + 5e-10)
+    assert not within_limits(hi + [1e-6, 0.0])
+    assert not within_limits(lo - [0.0, 1e-6])
 
 
 def test_dead_zone_radius():
@@ -256,7 +256,7 @@ def test_workspace_other_params_and_unsupported():
 def test_projection_property(x, y):
     xp, yp, q, edge, slides = project_to_workspace(x, y)
     assert np.isfinite([xp, yp]).all() and np.isfinite(q).all()
-    assert _within_limits(q) and q[1] >= 0
+    assert within_limits(q) and q[1] >= 0
     fx, fy = fk(q)
     assert abs(fx - xp) < 1e-9 and abs(fy - yp) < 1e-9
     if ik_trajectory(x, y)[1]:

@@ -11,7 +11,7 @@ from hypothesis import strategies as st
 
 from twolink import RobotParams, ShapeError, UnreachableError
 from twolink.gains import REPORT_GAINS_WITH_G, JointPID, PIDGains
-from twolink.kinematics import _within_limits, fk, jacobian
+from twolink.kinematics import fk, jacobian, within_limits
 from twolink.reference import JointReference, _time_on_limits, joint_reference, tracking_metrics
 from twolink.sim import simulate
 from twolink.stability import loop_spectral_radius
@@ -39,7 +39,7 @@ def test_trajectory_b_reference_never_nan_and_within_limits(policy):
     ref = JointReference(TRAJECTORY_B, policy=policy)
     q, qd, ok = ref.evaluate(T)
     assert np.isfinite(q).all() and np.isfinite(qd).all()
-    assert _within_limits(q).all() and (q[:, 1] >= 0).all()
+    assert within_limits(q).all() and (q[:, 1] >= 0).all()
     assert 0.72 < ok.mean() < 0.75
     # B starts outside, enters, leaves through the dead zone, comes back
     assert ref.crossings[:, 1].tolist() == [1.0, -1.0, 1.0]
@@ -120,7 +120,7 @@ def test_random_straight_lines_never_nan(x0, y0, x1, y1, policy):
         assert policy == "hold"
         return
     q, qd, ok = ref.evaluate(np.linspace(-0.5, 2.5, 301))
-    assert np.isfinite(q).all() and np.isfinite(qd).all() and _within_limits(q).all()
+    assert np.isfinite(q).all() and np.isfinite(qd).all() and within_limits(q).all()
 
 
 def test_singular_straight_arm_velocity_is_finite():
@@ -182,7 +182,7 @@ def test_chapter3_data_has_no_nan():
                 res = simulate(ref.q0, 5.0, controller=JointPID(g, gravity_compensation=True), reference=ref, joint_limits=True)
                 arrays += [res.q, res.qd, res.tau, res.x, res.y, res.q_ref, res.qd_ref]
                 assert all(np.isfinite(v) for v in tracking_metrics(res, tr).values())
-                assert _within_limits(res.q, RobotParams()).all()
+                assert within_limits(res.q, RobotParams()).all()
     for a in arrays:
         assert np.isfinite(np.asarray(a, dtype=float)).all()
 

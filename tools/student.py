@@ -8,7 +8,7 @@ Built from the same sources as the book, with nbgrader's own conventions and pre
   "not yet" until the student fills it in;
 * markdown cells tagged ``solution`` (the ``:::{dropdown} Solution`` explanations) are removed
   (nbconvert's ``TagRemovePreprocessor``);
-* markdown answer cells (nbgrader metadata ``"solution": true``, e.g. ``ex-1.3-why``) become
+* markdown answer cells (nbgrader metadata ``"solution": true``, e.g. ``ex-1_3-why``) become
   ``YOUR ANSWER HERE``;
 * outputs are cleared, and the test tooling's markers go (``# NBVAL_CHECK_OUTPUT`` and the other
   ``# NBVAL_`` comment lines, ``nbval`` metadata and tags); the launch cell stays, so the edition

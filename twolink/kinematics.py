@@ -20,6 +20,7 @@ __all__ = [
     "joint_positions",
     "jacobian",
     "ik",
+    "within_limits",
     "ELBOW_BRANCHES",
     "ik_trajectory",
     "reachable",
@@ -243,7 +244,7 @@ def _radius(q2, p: RobotParams):
     return np.sqrt(np.maximum(p.L1**2 + p.L2**2 + 2 * p.L1 * p.L2 * np.cos(q2), 0.0))
 
 
-def _within_limits(q, p: RobotParams | None = None) -> np.ndarray:
+def within_limits(q, p: RobotParams | None = None) -> np.ndarray:
     """Whether joint angles lie inside the joint limits of ``p`` (to within 1e-9 rad).
 
     Parameters
@@ -259,7 +260,7 @@ def _within_limits(q, p: RobotParams | None = None) -> np.ndarray:
 
     Examples
     --------
-    >>> _within_limits(np.radians([[30.0, 75.0], [61.0, 0.0], [0.0, -90.0]]))
+    >>> within_limits(np.radians([[30.0, 75.0], [61.0, 0.0], [0.0, -90.0]]))
     array([ True, False,  True])
     """
     p = params_or_default(p)
@@ -323,7 +324,7 @@ def ik_trajectory(x, y, p: RobotParams | None = None, elbow: str = "down") -> tu
         raise ShapeError(f"elbow must be one of {ELBOW_BRANCHES}, got {elbow!r}")
     x, y = _xy(x, y)
     q, ok = _ik_raw(x, y, p, elbow)
-    return q, ok & _within_limits(q, p)
+    return q, ok & within_limits(q, p)
 
 
 def reachable(x, y, p: RobotParams | None = None) -> np.ndarray:

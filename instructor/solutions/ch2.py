@@ -8,9 +8,9 @@ from scipy.optimize import brentq
 from twolink import RobotParams
 from twolink.batch import joint_tracking_metrics
 from twolink.control import effective_inertia, pd_position_gains
-from twolink.gains import REPORT_GAINS_WITH_G, JointPID, PIDGains
 from twolink.dynamics import mass_matrix
 from twolink.errors import SimulationDiverged
+from twolink.gains import REPORT_GAINS_WITH_G, JointPID, PIDGains
 from twolink.sim import simulate
 from twolink.trajectory import JOINT_TRAJECTORY
 

@@ -7,8 +7,8 @@ from scipy.optimize import brentq
 
 from twolink import RobotParams
 from twolink.gains import REPORT_GAINS_WITH_G, PIDGains
-from twolink.stability import loop_spectral_radius
 from twolink.kinematics import ik_trajectory
+from twolink.stability import loop_spectral_radius
 from twolink.trajectory import TRAJECTORY_B
 
 P = RobotParams()

@@ -7,8 +7,8 @@ from scipy.optimize import brentq
 
 from twolink import RobotParams
 from twolink.conversion import singular_values
-from twolink.kinematics import jacobian
 from twolink.gains import REPORT_TASK_GAINS_MODEL_FREE, TaskPIGains
+from twolink.kinematics import jacobian
 
 P = RobotParams()
 

@@ -82,7 +82,6 @@ def _dynamics_functions():
         dynamics.coriolis,
         dynamics.gravity,
         dynamics.forward_dynamics,
-        dynamics.inverse_dynamics,
         dynamics.energy,
         _core.accel,
         symbolic.lambdify_dynamics,

@@ -102,8 +102,8 @@ def judge_design(gains):
     from ..batch import step_experiment
     from ..control import design_gains
     from ..gains import PIDGains
-    from ..stability import loop_spectral_radius
     from ..params import RobotParams
+    from ..stability import loop_spectral_radius
 
     if not isinstance(gains, PIDGains):
         from ._base import describe_value
@@ -153,9 +153,9 @@ def _ch2_deadbeat_locked():
 def _ch2_model_free_error(omega: float) -> float:
     from ..batch import joint_tracking_metrics
     from ..control import pd_position_gains
-    from ..gains import JointPID
     from ..dynamics import mass_matrix
     from ..errors import SimulationDiverged
+    from ..gains import JointPID
     from ..sim import simulate
     from ..trajectory import JOINT_TRAJECTORY
 
