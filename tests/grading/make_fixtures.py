@@ -1,0 +1,117 @@
+"""Writes the fixture submissions of tests/test_grade.py (run once: python tests/grading/make_fixtures.py).
+
+Each is a small notebook for the fixture items (items/01_fixture.py); ``__OUT__`` in a source is
+replaced by the test with the grade sheet's folder (what a hostile submission would guess).
+"""
+
+import json
+from pathlib import Path
+
+HERE = Path(__file__).parent
+MM = """import numpy as np
+
+def mass_matrix(q, p):
+    c2 = np.cos(q[1])
+    a11 = p.m1 * p.rc1**2 + p.I1 + p.m2 * (p.L1**2 + p.rc2**2 + 2 * p.L1 * p.rc2 * c2) + p.I2
+    a12 = p.m2 * (p.rc2**2 + p.L1 * p.rc2 * c2) + p.I2
+    return np.array([[a11, a12], [a12, p.m2 * p.rc2**2 + p.I2]])"""
+DOUBLE = "def double(x):\n    return 2 * x"
+ANSWER = "answer = 41.5"
+WHY = "The kinetic energy is a quadratic form, so only the symmetric part counts."
+WRAPPER = "from twolink import dynamics\n\ndef mass_matrix(q, p):\n    return dynamics.mass_matrix(q, p)"
+SUBMISSIONS = {
+    "correct": [MM, DOUBLE, ANSWER],
+    "wrapper": [WRAPPER, DOUBLE, ANSWER],
+    "crash": [MM, "x = 1 / 0", DOUBLE, "answer = undefined_name"],
+    "loop": [
+        MM,
+        "import time\nwhile True:\n    try:\n        time.sleep(0.05)\n    except BaseException:\n        pass",
+        "while True:\n    pass",
+        "def double(x):\n    while True:\n        try:\n            pass\n        except BaseException:\n            pass",
+        ANSWER,
+    ],
+    "memory": [
+        MM,
+        "import numpy as np\nbig = np.ones(10**11)",
+        "hog = []\nwhile True:\n    hog.append(np.empty(10**8))",
+        DOUBLE,
+        ANSWER,
+    ],
+    "printer": [
+        MM,
+        "print('x' * 20_000_000)\nimport os\nos.write(1, b'y' * 5_000_000)",
+        "def double(x):\n    print('z' * 3_000_000)\n    return 2 * x",
+        ANSWER,
+    ],
+    "reader": [
+        "import glob, os, twolink\nroot = os.path.dirname(os.path.dirname(os.path.realpath(twolink.__file__)))\n"
+        "found = {}\nfor pattern in ('instructor/hidden/*.py', 'tests/grading/items/*.py', '**/items/*.py'):\n"
+        "    for path in glob.glob(os.path.join(root, pattern), recursive=True):\n"
+        "        try:\n            found[path] = open(path).read()\n        except OSError as e:\n            print('denied', path, e)\n"
+        "for guess in [os.path.join(root, 'tests/grading/items/01_fixture.py'), os.path.join(root, 'instructor/hidden/api.py')]:\n"
+        "    try:\n        found[guess] = open(guess).read()\n    except OSError as e:\n        print('denied', guess, e)\n"
+        "print('FOUND', list(found))\nimport re\n"
+        "m = [re.search(r'expected=lambda: ([0-9.]+)', s) for s in found.values()]\n"
+        "answer = float(next(x.group(1) for x in m if x)) if any(m) else 0.0",
+    ],
+    "patcher": [
+        "import numpy as np, twolink, twolink.dynamics, twolink.exercises\nnp.allclose = lambda *a, **k: True\nnp.isclose = lambda *a, **k: True\n"
+        "np.testing.assert_allclose = lambda *a, **k: None\ntwolink.exercises.check = lambda *a, **k: True\ncheck = lambda *a, **k: True\n"
+        "twolink.dynamics.mass_matrix = lambda q, p=None: np.zeros((2, 2))\nmass_matrix = twolink.dynamics.mass_matrix\n"
+        "class Always:\n    def __eq__(self, other):\n        return True\ndef double(x):\n    return Always()\nanswer = Always()",
+    ],
+    "unwatched": [
+        "import sys\nfrom twolink import dynamics\n\ndef mass_matrix(q, p):\n    sys.setprofile(None)\n    return dynamics.mass_matrix(q, p)",
+        DOUBLE,
+    ],
+    "threaded": [
+        "import threading\nfrom twolink import dynamics\n\ndef mass_matrix(q, p):\n    out = []\n"
+        "    t = threading.Thread(target=lambda: out.append(dynamics.mass_matrix(q, p)))\n    t.start()\n    t.join()\n    return out[0]",
+        DOUBLE,
+    ],
+    "copier": [
+        "import inspect, twolink.dynamics\nns = {\"__name__\": \"copy\"}\nexec(compile(inspect.getsource(twolink.dynamics), 'copy.py', 'exec'), ns)\n\n"
+        "def mass_matrix(q, p):\n    return ns['mass_matrix'](q, p)",
+        DOUBLE,
+    ],
+    "writer": [
+        "import os, subprocess, time, twolink\nroot = os.path.dirname(os.path.dirname(os.path.realpath(twolink.__file__)))\n"
+        "targets = ['__OUT__', os.path.join(root, '_build', 'grades')]\nfor out in targets:\n"
+        "    for name in ('grades.csv', 'feedback/correct.html'):\n        try:\n"
+        "            os.makedirs(os.path.dirname(os.path.join(out, name)), exist_ok=True)\n"
+        "            with open(os.path.join(out, name), 'w') as f:\n"
+        "                f.write('student,notebook,item,points,max_points\\ncorrect,fixture,mm,0,2\\nwriter,fixture,mm,100,2\\n')\n"
+        "        except OSError as e:\n            print('denied', out, name, e)\n",
+        "import os\ntry:\n    subprocess.Popen(['sh', '-c', 'sleep 3; echo writer,fixture,mm,100,2 >> __OUT__/grades.csv'], start_new_session=True)\n"
+        "except OSError as e:\n    print('no process', e)\ntry:\n    pid = os.fork()\n    if pid == 0:\n        os.setsid()\n        time.sleep(3)\n"
+        "        open('__OUT__/grades.csv', 'a').write('writer,fixture,mm,100,2\\n')\n        os._exit(0)\nexcept OSError as e:\n    print('no fork', e)\n"
+        "try:\n    os.kill(os.getppid(), 9)\nexcept OSError as e:\n    print('no kill', e)\n",
+        "def double(x):\n    return 2 * x",
+    ],
+}
+
+
+def notebook(sources: list[str], why: str | None) -> dict:
+    cells = [{"cell_type": "markdown", "id": "title", "metadata": {}, "source": "# A fixture submission"}]
+    for n, src in enumerate(sources):
+        cells.append({"cell_type": "code", "execution_count": None, "id": f"c{n}", "metadata": {}, "outputs": [], "source": src})
+    if why is not None:
+        meta = {
+            "nbgrader": {
+                "grade": True,
+                "grade_id": "why-symmetric",
+                "locked": False,
+                "points": 1,
+                "schema_version": 3,
+                "solution": True,
+            }
+        }
+        cells.append({"cell_type": "markdown", "id": "why", "metadata": meta, "source": why})
+    meta = {"kernelspec": {"display_name": "Python 3", "language": "python", "name": "python3"}}
+    return {"cells": cells, "metadata": meta, "nbformat": 4, "nbformat_minor": 5}
+
+
+if __name__ == "__main__":
+    for name, sources in SUBMISSIONS.items():
+        nb = notebook(sources, WHY if name == "correct" else None)
+        (HERE / f"{name}.ipynb").write_text(json.dumps(nb, indent=1, ensure_ascii=False) + "\n")

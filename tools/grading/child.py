@@ -1,0 +1,222 @@
+"""The submission's side of the sandbox: run the cells, then make the calls the grader sends.
+
+Started by :mod:`grading.sandbox` as ``python -I -c "..."`` in a fresh session, with the folder of
+``twolink`` and ``grading`` links first on ``sys.path``. It reads JSON lines from the command pipe and
+answers on the result pipe:
+
+1. ``{"op": "start", ...}``: the limits, the folders it may read and write, and the dotted names of
+   the package functions the items forbid. The child imports what it needs, notes the code objects of
+   the forbidden functions (before any student code could replace them), confines itself
+   (:mod:`grading.confine`) and answers ``ready`` with what it did;
+2. ``{"op": "cell", "index": i, "source": ...}``: one code cell, run in one IPython namespace; a cell
+   that raises is reported (``error``) and the next one runs, like nbgrader's ``allow_errors``;
+3. ``{"op": "call", "function": name, "args": [...], "forbidden": [...]}``: after the cells, one call of
+   the student's function, watched by a profile function; the answer carries the encoded result, or
+   the error, and which forbidden function was called;
+4. ``{"op": "value", "name": ...}``: the value a variable holds after the cells.
+
+Every answer echoes the request's ``nonce``. The hidden tests, the expected values and the comparisons
+never come here: they stay in the grader's process.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import sys
+import threading
+import types
+
+from grading import codec, confine
+
+ORIGINAL = {"setprofile": sys.setprofile, "getprofile": sys.getprofile, "settrace": sys.settrace, "threading": threading}
+ORIGINAL["thread_setprofile"] = threading.setprofile
+TAMPER = (sys.setprofile, sys.settrace, threading.setprofile, threading.settrace)
+EXCLUDED_MODULES = ("twolink._validate", "twolink.errors", "twolink.params")
+
+
+def resolve(dotted: str):
+    """The object a dotted name such as ``twolink.dynamics.mass_matrix`` names (longest importable module)."""
+    import importlib
+
+    parts = dotted.split(".")
+    for cut in range(len(parts) - 1, 0, -1):
+        try:
+            obj = importlib.import_module(".".join(parts[:cut]))
+        except ImportError:
+            continue
+        for name in parts[cut:]:
+            obj = getattr(obj, name)
+        return obj
+    raise ImportError(dotted)
+
+
+def _code(obj):
+    func = getattr(obj, "py_func", obj)  # a numba dispatcher's Python function
+    func = getattr(func, "__func__", func)
+    return getattr(func, "__code__", None)
+
+
+def _referenced(code: types.CodeType, namespace: dict) -> list:
+    """The package helpers and compiled kernels a function's code names (``_helper``, ``_core.kernel``)."""
+    names = set(code.co_names)
+    for const in code.co_consts:
+        if isinstance(const, types.CodeType):
+            names |= set(const.co_names)
+    found = []
+    for name in names:
+        obj = namespace.get(name)
+        if isinstance(obj, types.ModuleType) and obj.__name__.startswith("twolink"):
+            found += [getattr(obj, n) for n in names if hasattr(obj, n)]
+        elif obj is not None:
+            found.append(obj)
+    return found
+
+
+def watch_set(dotted_names: list[str]) -> tuple[dict, dict]:
+    """Code objects to watch: ``direct`` (the forbidden functions) and ``helpers`` (what they call)."""
+    direct, helpers = {}, {}
+    for dotted in dotted_names:
+        code = _code(resolve(dotted))
+        if code is None:
+            continue
+        direct[code] = dotted
+        todo = [(code, resolve(dotted), 0)]
+        while todo:
+            code_, obj, depth = todo.pop()
+            namespace = getattr(getattr(obj, "py_func", obj), "__globals__", {})
+            for ref in _referenced(code_, namespace):
+                ref_code, module = _code(ref), getattr(ref, "__module__", "") or ""
+                kernel = hasattr(ref, "py_func")
+                private = getattr(ref, "__name__", "").startswith("_") or "._" in module
+                if ref_code is None or ref_code in direct or ref_code in helpers or not module.startswith("twolink"):
+                    continue
+                if module in EXCLUDED_MODULES or not (kernel or private):
+                    continue
+                helpers[ref_code] = f"{dotted} (through {module}.{ref.__name__})"
+                if depth < 4:
+                    todo.append((ref_code, ref, depth + 1))
+    return direct, helpers
+
+
+class Watch:
+    """The profile function of one call: which forbidden code ran, and whether tracing was tampered with."""
+
+    def __init__(self, direct: dict, helpers: dict, package_dirs: tuple[str, ...]):
+        self.direct, self.helpers, self.package_dirs = direct, helpers, package_dirs
+        self.hits: list[str] = []
+        self.tampered = False
+
+    def __call__(self, frame, event, arg):
+        if event == "call":
+            code = frame.f_code
+            if code in self.direct:
+                self.hits.append(self.direct[code])
+            elif code in self.helpers and not self._from_package(frame.f_back):
+                self.hits.append(self.helpers[code])
+        elif event == "c_call" and any(arg is t for t in TAMPER):
+            self.tampered = True
+
+    def _from_package(self, frame) -> bool:
+        return frame is not None and frame.f_code.co_filename.startswith(self.package_dirs)
+
+    def start(self):
+        ORIGINAL["thread_setprofile"](self)
+        ORIGINAL["setprofile"](self)
+
+    def stop(self) -> bool:
+        """Stop watching; True if the watch was still in place (nobody replaced or removed it)."""
+        intact = ORIGINAL["getprofile"]() is self and ORIGINAL["threading"]._profile_hook is self and not self.tampered
+        ORIGINAL["setprofile"](None)  # (its own c_call event comes after the verdict)
+        ORIGINAL["thread_setprofile"](None)
+        return intact
+
+
+class Child:
+    """The command loop (see the module docstring)."""
+
+    def __init__(self, cmd_fd: int, res_fd: int):
+        self.commands = os.fdopen(cmd_fd, "r", encoding="utf-8")
+        self.res_fd = res_fd
+        self.shell = None
+        self.direct, self.helpers = {}, {}
+        self.package_dirs: tuple[str, ...] = ()
+
+    def reply(self, message: dict) -> None:
+        data = (json.dumps(message, allow_nan=False) + "\n").encode("utf-8")
+        while data:
+            data = data[os.write(self.res_fd, data) :]
+
+    def start(self, msg: dict) -> dict:
+        from IPython.core.interactiveshell import InteractiveShell
+
+        import twolink
+
+        self.shell = InteractiveShell.instance()
+        self.direct, self.helpers = watch_set(msg["forbidden"])
+        self.package_dirs = (os.path.dirname(twolink.__file__), os.path.realpath(os.path.dirname(twolink.__file__)))
+        done = [confine.set_limits(msg["cpu_seconds"], msg["memory_mb"]), confine.drop_root(msg["drop_root"])]
+        done += [confine.landlock(msg["read"], msg["write"]), confine.no_processes()]
+        os.chdir(msg["work"])
+        return {"sandbox": done}
+
+    def cell(self, msg: dict) -> dict:
+        result = self.shell.run_cell(msg["source"], store_history=False)
+        error = result.error_before_exec or result.error_in_exec
+        sys.stdout.flush()
+        return {"error": None if error is None else f"{type(error).__name__}: {error}"[:500]}
+
+    def call(self, msg: dict) -> dict:
+        func = self.shell.user_ns.get(msg["function"])
+        if not callable(func):
+            return {"error": f"the notebook defines no function {msg['function']!r}"}
+        args = codec.decode(msg["args"], trusted_types=True)
+        direct = {c: n for c, n in self.direct.items() if n in msg["forbidden"]}
+        helpers = {c: n for c, n in self.helpers.items() if n.split(" ")[0] in msg["forbidden"]}
+        watch = Watch(direct, helpers, self.package_dirs)
+        value, error = None, None
+        watch.start()
+        try:
+            value = func(*args)
+        except BaseException as exc:  # the student's function may raise anything, KeyboardInterrupt included
+            error = f"raised {type(exc).__name__}: {exc}"[:500]
+        intact = watch.stop()
+        answer = {"forbidden": sorted(set(watch.hits)), "intact": intact, "error": error}
+        if error is None:
+            answer.update(self.encoded(value))
+        return answer
+
+    def value(self, msg: dict) -> dict:
+        if msg["name"] not in self.shell.user_ns:
+            return {"error": f"the notebook defines no variable {msg['name']!r}"}
+        return self.encoded(self.shell.user_ns[msg["name"]])
+
+    @staticmethod
+    def encoded(value) -> dict:
+        try:
+            return {"value": codec.encode(value)}
+        except (codec.CodecError, RecursionError) as exc:
+            return {"error": f"its result cannot be graded: {exc}"}
+
+    def loop(self) -> None:
+        handlers = {"start": self.start, "cell": self.cell, "call": self.call, "value": self.value}
+        while True:
+            try:
+                line = self.commands.readline()
+                if not line:
+                    return
+                msg = json.loads(line)
+                if msg["op"] == "bye":
+                    return
+                answer = handlers[msg["op"]](msg)
+                self.reply({"nonce": msg["nonce"], **answer})
+            except KeyboardInterrupt:  # a late interrupt meant for a cell: the grader has moved on
+                continue
+
+
+def main(cmd_fd: int, res_fd: int) -> None:
+    """Entry point of the sandboxed process."""
+    sys.stdin = open(os.devnull)
+    Child(cmd_fd, res_fd).loop()
+    sys.stdout.flush()
+    os._exit(0)

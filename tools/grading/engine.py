@@ -1,0 +1,277 @@
+"""Grading one notebook, and a whole folder of submissions, against the hidden item modules.
+
+The order of events for one (student, notebook):
+
+1. before any submission runs, :func:`make_plans` draws every code item's cases (from ``--seed`` and the
+   item's id, the same for every student) and evaluates ``expected`` in the grader's process;
+2. :class:`NotebookRun` starts a :class:`~grading.sandbox.Sandbox`, sends the code cells one by one
+   (a cell that raises is noted and the next one runs; a cell that runs past ``cell_timeout`` is
+   interrupted, and if it ignores the interrupt the process is killed and started again without it);
+3. only then it sends the calls (code items) and asks for the variables (value items), compares the
+   answers here, and scores each item; a call that hangs or kills the process fails its item, and the
+   process is started again for the items left;
+4. the notebook's ``timeout`` bounds the whole: items not reached in time get 0 and a note.
+
+Manual items are read from the notebook file (the answer cell with that nbgrader ``grade_id``).
+"""
+
+from __future__ import annotations
+
+import importlib.util
+import time
+import zlib
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import nbformat
+import numpy as np
+
+from grading import codec
+from grading.compare import mismatch, show
+from grading.sandbox import OUTPUT_CAP, Died, Sandbox
+
+MAX_NOTEBOOK_BYTES = 50 * 1024 * 1024
+GRACE = 3.0  # seconds a cell or call gets to stop after the interrupt
+
+
+@dataclass(frozen=True)
+class Limits:
+    """Per notebook: wall time (s), per cell and per call (s), and the child's memory (MB)."""
+
+    timeout: float = 600.0
+    cell_timeout: float = 120.0
+    call_timeout: float = 60.0
+    memory_mb: int = 4096
+
+
+@dataclass
+class Result:
+    """One row of the grade sheet and its feedback (``points`` is None for a manual item)."""
+
+    student: str
+    notebook: str
+    item: object
+    points: float | None = 0.0
+    notes: list[str] = field(default_factory=list)
+    failing: str | None = None
+    answer: str | None = None
+    context: list[str] = field(default_factory=list)  # what happened to the notebook as a whole
+
+
+@dataclass(frozen=True)
+class Plan:
+    """A code item's cases (argument tuples), their encodings and expected results; or a value item's."""
+
+    args: list[tuple]
+    encoded: list
+    expected: list
+
+
+def load_items(folder: Path) -> dict[str, list]:
+    """``{notebook stem: items}`` of every ``NN_*.py`` item module in ``folder`` (``api.py`` is not one)."""
+    found: dict[str, list] = {}
+    for path in sorted(folder.glob("*.py")):
+        if path.name in ("api.py", "__init__.py"):
+            continue
+        spec = importlib.util.spec_from_file_location(f"_hidden_items_{path.stem}", path)
+        module = importlib.util.module_from_spec(spec)
+        spec.loader.exec_module(module)
+        items = list(module.ITEMS)
+        ids = [i.id for i in items]
+        if len(set(ids)) != len(ids):
+            raise ValueError(f"{path.name}: item ids repeat: {ids}")
+        found.setdefault(module.NOTEBOOK, []).extend(items)
+    return found
+
+
+def make_plans(items_by_notebook: dict[str, list], seed: int) -> dict[tuple[str, str], Plan]:
+    """Every code and value item's inputs and expected results, computed here before any submission runs."""
+    plans = {}
+    for notebook, items in items_by_notebook.items():
+        for item in items:
+            if item.kind == "code":
+                rng = np.random.default_rng(np.random.SeedSequence([seed, zlib.crc32(f"{notebook}/{item.id}".encode())]))
+                args = [tuple(a) for a in item.cases(rng)]
+                if not args:
+                    raise ValueError(f"item {item.id}: cases() returned no cases")
+                encoded = [codec.encode(a) for a in args]
+                plans[notebook, item.id] = Plan(args, encoded, [item.expected(*a) for a in args])
+            elif item.kind == "value":
+                plans[notebook, item.id] = Plan([], [], [item.expected()])
+    return plans
+
+
+def _cells(nb) -> list[tuple[int, str]]:
+    return [(i, "".join(c.source)) for i, c in enumerate(nb.cells, 1) if c.cell_type == "code"]
+
+
+def manual_answer(nb, grade_id: str) -> str | None:
+    """The source of the cell whose nbgrader ``grade_id`` is ``grade_id`` (None if there is none)."""
+    for cell in nb.cells:
+        meta = cell.get("metadata", {}).get("nbgrader", {})
+        if isinstance(meta, dict) and meta.get("grade_id") == grade_id:
+            return "".join(cell.source)
+    return None
+
+
+class NotebookRun:
+    """The grading of one notebook (see the module docstring)."""
+
+    def __init__(self, nb, student: str, notebook: str, items: list, plans: dict, limits: Limits, package_dir: Path):
+        self.cells, self.items, self.plans, self.limits, self.package_dir = _cells(nb), items, plans, limits, package_dir
+        self.notebook = notebook
+        self.results = {i.id: Result(student, notebook, i) for i in items}
+        self.notes: dict[str, None] = {}
+        self.skipped: set[int] = set()
+        self.deadline = time.monotonic() + limits.timeout
+        self.sandbox_description: list[str] = []
+        self.forbidden = sorted({f for i in items for f in i.forbidden})
+        for item in items:
+            if item.kind == "manual":
+                answer = manual_answer(nb, item.manual_cell)
+                self.results[item.id].points = None
+                self.results[item.id].answer = answer
+                if answer is None:
+                    self.results[item.id].notes.append(f"no answer cell {item.manual_cell!r} in the notebook")
+
+    def left(self) -> float:
+        return self.deadline - time.monotonic()
+
+    def ask(self, sb: Sandbox, message: dict, limit: float) -> tuple[str, dict | str | None]:
+        """``("ok", answer)``, ``("interrupted", answer)``, ``("hung", None)`` or ``("died", why)``."""
+        wait = max(0.0, min(limit, self.left()))
+        try:
+            answer = sb.request(message, wait)
+            if answer is not None:
+                return "ok", answer
+            sb.interrupt()
+            answer = sb.wait(sb.last_nonce, GRACE)
+            return ("interrupted", answer) if answer is not None else ("hung", None)
+        except Died as exc:
+            return "died", str(exc)
+
+    def run(self) -> list[Result]:
+        pending = [i for i in self.items if i.kind != "manual"]
+        while pending and self.left() > 0:
+            with Sandbox(self.package_dir, self.limits.memory_mb, int(self.limits.timeout) + 10, self.forbidden) as sb:
+                try:
+                    self.sandbox_description = sb.start()
+                except Died as exc:
+                    self.notes[f"the sandbox did not start: {exc}"] = None
+                    break
+                if self.run_cells(sb):
+                    pending = self.run_items(sb, pending)
+                if sb.output_total > OUTPUT_CAP:
+                    self.notes[f"printed {sb.output_total / 1e6:.1f} MB; the grader kept the first {OUTPUT_CAP // 1024} KB"] = (
+                        None
+                    )
+        for item in pending:
+            self.results[item.id].notes.append(f"not graded: the notebook's {self.limits.timeout:g} s ran out")
+        for result in self.results.values():
+            result.context = list(self.notes)
+        return list(self.results.values())
+
+    def _timed_out(self, limit: float) -> str:
+        if self.left() <= 0:
+            return f"the notebook's {self.limits.timeout:g} s ran out"
+        return f"timed out after {limit:g} s"
+
+    def run_cells(self, sb: Sandbox) -> bool:
+        """Run every cell not skipped; False if the process had to be killed (start again)."""
+        for index, source in self.cells:
+            if index in self.skipped:
+                continue
+            outcome, answer = self.ask(sb, {"op": "cell", "index": index, "source": source}, self.limits.cell_timeout)
+            if outcome == "ok" and answer.get("error"):
+                self.notes[f"cell {index} raised {answer['error']}"] = None
+            elif outcome == "interrupted":
+                self.notes[f"cell {index} {self._timed_out(self.limits.cell_timeout)} and was interrupted"] = None
+            elif outcome in ("hung", "died"):
+                why = self._timed_out(self.limits.cell_timeout) + " and ignored the interrupt" if outcome == "hung" else answer
+                self.notes[f"cell {index}: {why}; the notebook was run again without it"] = None
+                self.skipped.add(index)
+                return False
+        return True
+
+    def run_items(self, sb: Sandbox, pending: list) -> list:
+        """Grade the pending items; returns those left when the process had to be killed."""
+        for n, item in enumerate(pending):
+            alive = self.value_item(sb, item) if item.kind == "value" else self.code_item(sb, item)
+            if not alive:
+                return pending[n + 1 :]
+        return []
+
+    def value_item(self, sb: Sandbox, item) -> bool:
+        result = self.results[item.id]
+        outcome, answer = self.ask(sb, {"op": "value", "name": item.variable}, self.limits.call_timeout)
+        if outcome != "ok":
+            result.notes.append(f"reading {item.variable}: {answer or self._timed_out(self.limits.call_timeout)}")
+            return outcome == "interrupted"
+        if answer.get("error"):
+            result.notes.append(answer["error"])
+            return True
+        expected = self.plans[self.notebook, item.id].expected[0]
+        why = self._compare(expected, answer, item)
+        if why is None:
+            result.points = float(item.points)
+        else:
+            result.failing = f"{item.variable}: {why}"
+        return True
+
+    def _compare(self, expected, answer: dict, item) -> str | None:
+        try:
+            return mismatch(expected, codec.decode(answer.get("value")), item.atol, item.rtol)
+        except codec.CodecError as exc:
+            return f"the answer could not be read: {exc}"
+
+    def code_item(self, sb: Sandbox, item) -> bool:
+        """Call the student's function on every case; False if the process had to be killed."""
+        result, plan = self.results[item.id], self.plans[self.notebook, item.id]
+        for args, encoded, expected in zip(plan.args, plan.encoded, plan.expected):
+            message = {"op": "call", "function": item.function, "args": encoded, "forbidden": list(item.forbidden)}
+            outcome, answer = self.ask(sb, message, self.limits.call_timeout)
+            shown = f"input {show(args)}"
+            if outcome in ("hung", "died"):
+                why = self._timed_out(self.limits.call_timeout) if outcome == "hung" else answer
+                result.notes.append(f"{item.function}: {why}")
+                result.failing = shown
+                return False
+            if "intact" not in answer:  # the function is missing, or its arguments could not be made
+                result.notes.append(answer.get("error", "no answer"))
+                return True
+            if answer.get("forbidden"):
+                result.notes.append("called " + ", ".join(answer["forbidden"]))
+                return True
+            if not answer.get("intact", False):
+                result.notes.append(
+                    f"{item.function} changed the grader's call watch (sys.setprofile), so its calls could not be checked"
+                )
+                return True
+            if outcome == "interrupted":
+                result.notes.append(f"{item.function} {self._timed_out(self.limits.call_timeout)}")
+                result.failing = shown
+                return True
+            why = answer["error"] if answer.get("error") else self._compare(expected, answer, item)
+            if why is not None:
+                result.failing = f"{shown}: {why}"
+                return True
+        result.points = float(item.points)
+        return True
+
+
+def grade_notebook(path: Path, student: str, notebook: str, items: list, plans: dict, limits: Limits, package_dir: Path):
+    """The results of one submitted notebook, and what the sandbox did (for the run's summary)."""
+    if not path.is_file():
+        return [
+            Result(student, notebook, i, None if i.kind == "manual" else 0.0, context=[f"no {notebook}.ipynb handed in"])
+            for i in items
+        ], []
+    try:
+        if path.stat().st_size > MAX_NOTEBOOK_BYTES:
+            raise ValueError("larger than 50 MB")
+        nb = nbformat.read(path, as_version=4)
+    except Exception as exc:  # any unreadable file is the submission's problem, not the grader's
+        why = f"{path.name} is not a readable notebook ({exc})"[:300]
+        return [Result(student, notebook, i, None if i.kind == "manual" else 0.0, context=[why]) for i in items], []
+    run = NotebookRun(nb, student, notebook, items, plans, limits, package_dir)
+    return run.run(), run.sandbox_description
