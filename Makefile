@@ -21,13 +21,14 @@ BUILD_VARS := _build/.build-vars
 $(shell mkdir -p _build; v='$(REPO_URL) $(JUPYTERHUB_URL)'; [ -f $(BUILD_VARS) ] && [ "$$(cat $(BUILD_VARS))" = "$$v" ] || echo "$$v" > $(BUILD_VARS))
 PDF := _build/pdf/twolink-book.pdf
 
-.PHONY: help setup assets book student pdf launch-cells lab test test-arms lint format strip bench clean
+.PHONY: help setup assets book student grade pdf launch-cells lab test test-arms lint format strip bench clean
 
 help:
 	@echo "make book          - set up and build the whole book into _build/html (size and time in _build/build-report.json)"
 	@echo "make test          - set up and run every test (lint, unit, doctest, notebooks, browser, student edition, PDF, launch)"
 	@echo "make test-arms     - every chapter executed under the 12 drawn arms of tests/arms.py (quick mode, 15 to 40 minutes)"
 	@echo "make student       - the student edition (solutions blanked) into _build/student/"
+	@echo "make grade SUBMISSIONS=DIR - grade DIR/<student>/<notebook>.ipynb against instructor/hidden: _build/grades/"
 	@echo "make pdf           - the whole book as one PDF: $(PDF)"
 	@echo "make launch-cells REPO_URL=...  - point every notebook's install cell at your repository"
 	@echo "make lab           - JupyterLab on the notebooks"
@@ -56,6 +57,11 @@ book: $(BOOK)
 
 student: $(STAMP)
 	$(PY) tools/student.py
+
+# Each submission runs sandboxed; extra options of tools/grade.py go in GRADE_ARGS (e.g. GRADE_ARGS="--seed 3").
+grade: $(STAMP)
+	$(if $(SUBMISSIONS),,$(error make grade needs SUBMISSIONS=DIR, a folder of DIR/<student>/<notebook>.ipynb))
+	$(PY) tools/grade.py --submissions $(SUBMISSIONS) --out _build/grades $(GRADE_ARGS)
 
 $(PDF): $(BOOK)
 	$(PY) tools/pdf.py --out $@

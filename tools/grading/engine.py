@@ -67,12 +67,15 @@ class Plan:
     expected: list
 
 
+def item_modules(folder: Path) -> list[Path]:
+    """The item modules of ``folder``: the files named ``NN_<stem>.py`` (two digits, an underscore)."""
+    return sorted(p for p in folder.glob("[0-9][0-9]_*.py") if p.is_file())
+
+
 def load_items(folder: Path) -> dict[str, list]:
-    """``{notebook stem: items}`` of every ``NN_*.py`` item module in ``folder`` (``api.py`` is not one)."""
+    """``{notebook stem: items}`` of every ``NN_*.py`` item module in ``folder`` (``api.py`` and helpers are not)."""
     found: dict[str, list] = {}
-    for path in sorted(folder.glob("*.py")):
-        if path.name in ("api.py", "__init__.py"):
-            continue
+    for path in item_modules(folder):
         spec = importlib.util.spec_from_file_location(f"_hidden_items_{path.stem}", path)
         module = importlib.util.module_from_spec(spec)
         spec.loader.exec_module(module)
