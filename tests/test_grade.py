@@ -47,7 +47,16 @@ FULL = {"mm": "2", "double": "1", "answer": "1", "why": ""}
 
 def run_grader(submissions: Path, out: Path, items: Path = ITEMS, limits: list[str] = LIMITS, timeout: float = 900):
     env = {**os.environ, "PYTHONPATH": str(ROOT)}
-    cmd = [sys.executable, str(ROOT / "tools" / "grade.py"), "--submissions", str(submissions), "--out", str(out), "--items", str(items)]
+    cmd = [
+        sys.executable,
+        str(ROOT / "tools" / "grade.py"),
+        "--submissions",
+        str(submissions),
+        "--out",
+        str(out),
+        "--items",
+        str(items),
+    ]
     return subprocess.run(cmd + limits, capture_output=True, text=True, env=env, timeout=timeout, check=True)
 
 
@@ -77,7 +86,13 @@ def graded(tmp_path_factory):
     seconds = time.monotonic() - started
     sheet_before = (out / "grades.csv").read_bytes()
     time.sleep(5)  # a background writer started by a submission would have written by now
-    return {"out": out, "log": proc.stdout, "seconds": seconds, "sheet_before": sheet_before, "students": sorted(p.stem for p in FIXTURES.glob("*.ipynb"))}
+    return {
+        "out": out,
+        "log": proc.stdout,
+        "seconds": seconds,
+        "sheet_before": sheet_before,
+        "students": sorted(p.stem for p in FIXTURES.glob("*.ipynb")),
+    }
 
 
 def points(graded, student: str) -> dict[str, str]:
@@ -178,9 +193,11 @@ def test_two_students_and_the_exact_columns(tmp_path):
 
 def test_make_grade_needs_submissions():
     """``make -n`` only prints the recipe (nothing is installed or run)."""
-    bad = subprocess.run(["make", "-n", "grade"], cwd=ROOT, capture_output=True, text=True)
+    bad = subprocess.run(["make", "-n", "-o", ".venv/.installed", "grade"], cwd=ROOT, capture_output=True, text=True)
     assert bad.returncode != 0 and "SUBMISSIONS" in bad.stderr
-    good = subprocess.run(["make", "-n", "grade", "SUBMISSIONS=subs"], cwd=ROOT, capture_output=True, text=True)
+    good = subprocess.run(
+        ["make", "-n", "-o", ".venv/.installed", "grade", "SUBMISSIONS=subs"], cwd=ROOT, capture_output=True, text=True
+    )
     assert good.returncode == 0 and "tools/grade.py --submissions subs --out _build/grades" in good.stdout
 
 
@@ -234,7 +251,9 @@ def test_blank_assignment_low(tmp_path):
         return  # no item modules yet: nothing to grade (asserted in test_book_chapters_full_marks)
     tool = ROOT / "tools" / "assignment.py"
     assert tool.exists(), "instructor/hidden has item modules but tools/assignment.py (make assignment) is missing"
-    subprocess.run([sys.executable, str(tool), "--out", str(tmp_path / "edition")], check=True, env={**os.environ, "PYTHONPATH": str(ROOT)})
+    subprocess.run(
+        [sys.executable, str(tool), "--out", str(tmp_path / "edition")], check=True, env={**os.environ, "PYTHONPATH": str(ROOT)}
+    )
     stems = list(engine.load_items(HIDDEN))
     found = {s: next(iter((tmp_path / "edition").rglob(f"{s}.ipynb")), None) for s in stems}
     assert all(found.values()), f"the assignment edition lacks {[s for s, p in found.items() if p is None]}"

@@ -66,6 +66,8 @@ def _arrays(exp: np.ndarray, got, atol: float, rtol: float, at: str) -> str | No
         return f"{at}expected {show(exp)}, got {show(got)}"
     if g.shape != exp.shape:
         return f"{at}expected shape {exp.shape}, got shape {g.shape}: {show(got)}"
+    if exp.dtype.kind == "b" or g.dtype.kind == "b":
+        return None if np.array_equal(g, exp) else f"{at}expected {show(exp)}, got {show(g)}"
     if np.allclose(g, exp, atol=atol, rtol=rtol, equal_nan=True):
         return None
     err = np.abs(g.astype(complex) - exp.astype(complex))
