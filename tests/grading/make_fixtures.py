@@ -70,7 +70,8 @@ SUBMISSIONS = {
         DOUBLE,
     ],
     "copier": [
-        "import inspect, twolink.dynamics\nns = {\"__name__\": \"twolink.copy\", \"__package__\": \"twolink\"}\nexec(compile(inspect.getsource(twolink.dynamics), 'copy.py', 'exec'), ns)\n\n"
+        'import inspect, twolink.dynamics\nns = {"__name__": "twolink.copy", "__package__": "twolink"}\n'
+        "exec(compile(inspect.getsource(twolink.dynamics), 'copy.py', 'exec'), ns)\n\n"
         "def mass_matrix(q, p):\n    return ns['mass_matrix'](q, p)",
         DOUBLE,
     ],
