@@ -212,7 +212,12 @@ def test_hidden_tests_are_not_in_the_package():
 
 
 def _real_items() -> list[Path]:
-    return engine.item_modules(HIDDEN)
+    """The item modules of instructor/hidden; when there are none, the folder must hold only the API."""
+    found = engine.item_modules(HIDDEN)
+    if not found:
+        others = sorted(p.name for p in HIDDEN.glob("*.py") if p.name not in ("api.py", "__init__.py"))
+        assert not others, f"files in instructor/hidden that are not item modules (NN_<notebook>.py): {others}"
+    return found
 
 
 def _grade_book(tmp_path: Path, notebooks: dict[str, Path]):
@@ -235,8 +240,7 @@ def _grade_book(tmp_path: Path, notebooks: dict[str, Path]):
 def test_book_chapters_full_marks(tmp_path):
     """The teacher's chapters (notebooks/NN_*.ipynb) get every automatic point of their hidden items."""
     if not _real_items():
-        assert not list(HIDDEN.glob("[0-9][0-9]_*.py")), "item modules exist but none was found"
-        return  # no item modules yet (instructor/hidden has only api.py): nothing to grade
+        return  # no item modules yet (instructor/hidden holds only the API, asserted above): nothing to grade
     stems = list(engine.load_items(HIDDEN))
     missing = [s for s in stems if not (ROOT / "notebooks" / f"{s}.ipynb").exists()]
     assert not missing, f"item modules for notebooks that do not exist: {missing}"
@@ -248,7 +252,7 @@ def test_book_chapters_full_marks(tmp_path):
 def test_blank_assignment_low(tmp_path):
     """The assignment edition as handed out (tools/assignment.py) gets at most 10 % of the automatic points."""
     if not _real_items():
-        return  # no item modules yet: nothing to grade (asserted in test_book_chapters_full_marks)
+        return  # no item modules yet (instructor/hidden holds only the API, asserted above): nothing to grade
     tool = ROOT / "tools" / "assignment.py"
     assert tool.exists(), "instructor/hidden has item modules but tools/assignment.py (make assignment) is missing"
     subprocess.run(

@@ -62,6 +62,8 @@ def grade(submissions: Path, items_dir: Path, out: Path, seed: int, limits: engi
     keep = sandbox.children()
     items = engine.load_items(items_dir)
     plans = engine.make_plans(items, seed)
+    for name in engine.unwatchable(items):
+        log(f"note: the forbidden name {name} names nothing in this twolink; it is not watched")
     package = Path(twolink.__file__).resolve().parent
     results, described = [], []
     for student in students(submissions):

@@ -36,7 +36,10 @@ EXCLUDED_MODULES = ("twolink._validate", "twolink.errors", "twolink.params")
 
 
 def resolve(dotted: str):
-    """The object a dotted name such as ``twolink.dynamics.mass_matrix`` names (longest importable module)."""
+    """The object a dotted name such as ``twolink.dynamics.mass_matrix`` names (longest importable module).
+
+    Raises ``LookupError`` if there is none (e.g. a module of a newer package version).
+    """
     import importlib
 
     parts = dotted.split(".")
@@ -45,10 +48,13 @@ def resolve(dotted: str):
             obj = importlib.import_module(".".join(parts[:cut]))
         except ImportError:
             continue
-        for name in parts[cut:]:
-            obj = getattr(obj, name)
+        try:
+            for name in parts[cut:]:
+                obj = getattr(obj, name)
+        except AttributeError:
+            break
         return obj
-    raise ImportError(dotted)
+    raise LookupError(f"{dotted} names nothing in this Python")
 
 
 def _code(obj):
@@ -77,11 +83,15 @@ def watch_set(dotted_names: list[str]) -> tuple[dict, dict]:
     """Code objects to watch: ``direct`` (the forbidden functions) and ``helpers`` (what they call)."""
     direct, helpers = {}, {}
     for dotted in dotted_names:
-        code = _code(resolve(dotted))
+        try:
+            target = resolve(dotted)
+        except LookupError:  # the grader sends only names it could resolve; the same package, so not expected
+            continue
+        code = _code(target)
         if code is None:
             continue
         direct[code] = dotted
-        todo = [(code, resolve(dotted), 0)]
+        todo = [(code, target, 0)]
         while todo:
             code_, obj, depth = todo.pop()
             namespace = getattr(getattr(obj, "py_func", obj), "__globals__", {})

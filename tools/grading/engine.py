@@ -17,6 +17,7 @@ Manual items are read from the notebook file (the answer cell with that nbgrader
 
 from __future__ import annotations
 
+import functools
 import importlib.util
 import time
 import zlib
@@ -27,6 +28,7 @@ import nbformat
 import numpy as np
 
 from grading import codec
+from grading.child import resolve
 from grading.compare import mismatch, show
 from grading.sandbox import OUTPUT_CAP, Died, Sandbox
 
@@ -104,6 +106,21 @@ def make_plans(items_by_notebook: dict[str, list], seed: int) -> dict[tuple[str,
     return plans
 
 
+@functools.cache
+def watchable(dotted: str) -> bool:
+    """Whether a forbidden name names a function of this ``twolink`` (items may name newer modules)."""
+    try:
+        resolve(dotted)
+    except LookupError:
+        return False
+    return True
+
+
+def unwatchable(items_by_notebook: dict[str, list]) -> list[str]:
+    """The forbidden names of the items that name nothing here (the grader prints them; they are not watched)."""
+    return sorted({f for items in items_by_notebook.values() for i in items for f in i.forbidden if not watchable(f)})
+
+
 def _cells(nb) -> list[tuple[int, str]]:
     return [(i, "".join(c.source)) for i, c in enumerate(nb.cells, 1) if c.cell_type == "code"]
 
@@ -128,7 +145,7 @@ class NotebookRun:
         self.skipped: set[int] = set()
         self.deadline = time.monotonic() + limits.timeout
         self.sandbox_description: list[str] = []
-        self.forbidden = sorted({f for i in items for f in i.forbidden})
+        self.forbidden = sorted({f for i in items for f in i.forbidden if watchable(f)})
         for item in items:
             if item.kind == "manual":
                 answer = manual_answer(nb, item.manual_cell)
@@ -161,15 +178,18 @@ class NotebookRun:
                     self.sandbox_description = sb.start()
                 except Died as exc:
                     self.notes[f"the sandbox did not start: {exc}"] = None
-                    break
+                    return self._finish(pending, "the sandbox did not start")
                 if self.run_cells(sb):
                     pending = self.run_items(sb, pending)
                 if sb.output_total > OUTPUT_CAP:
                     self.notes[f"printed {sb.output_total / 1e6:.1f} MB; the grader kept the first {OUTPUT_CAP // 1024} KB"] = (
                         None
                     )
+        return self._finish(pending, f"the notebook's {self.limits.timeout:g} s ran out")
+
+    def _finish(self, pending: list, why: str) -> list[Result]:
         for item in pending:
-            self.results[item.id].notes.append(f"not graded: the notebook's {self.limits.timeout:g} s ran out")
+            self.results[item.id].notes.append(f"not graded: {why}")
         for result in self.results.values():
             result.context = list(self.notes)
         return list(self.results.values())
@@ -231,7 +251,12 @@ class NotebookRun:
         """Call the student's function on every case; False if the process had to be killed."""
         result, plan = self.results[item.id], self.plans[self.notebook, item.id]
         for args, encoded, expected in zip(plan.args, plan.encoded, plan.expected):
-            message = {"op": "call", "function": item.function, "args": encoded, "forbidden": list(item.forbidden)}
+            message = {
+                "op": "call",
+                "function": item.function,
+                "args": encoded,
+                "forbidden": [f for f in item.forbidden if watchable(f)],
+            }
             outcome, answer = self.ask(sb, message, self.limits.call_timeout)
             shown = f"input {show(args)}"
             if outcome in ("hung", "died"):
