@@ -78,6 +78,9 @@ def graded(tmp_path_factory):
     for nb in sorted(FIXTURES.glob("*.ipynb")):
         (subs / nb.stem).mkdir(parents=True)
         (subs / nb.stem / "fixture.ipynb").write_text(nb.read_text().replace("__OUT__", str(out)))
+    (subs / "absent").mkdir()  # handed nothing in
+    (subs / "garbage").mkdir()
+    (subs / "garbage" / "fixture.ipynb").write_text("{not json")
     (out / "feedback").mkdir(parents=True)
     (out / "grades.csv").write_text("student,notebook,item,points,max_points\nstale,fixture,mm,2,2\n")
     (out / "stale.txt").write_text("left from an earlier run")
@@ -91,7 +94,7 @@ def graded(tmp_path_factory):
         "log": proc.stdout,
         "seconds": seconds,
         "sheet_before": sheet_before,
-        "students": sorted(p.stem for p in FIXTURES.glob("*.ipynb")),
+        "students": sorted([p.stem for p in FIXTURES.glob("*.ipynb")] + ["absent", "garbage"]),
     }
 
 
@@ -122,6 +125,13 @@ def test_crashing_cells_keep_the_other_items(graded):
     assert points(graded, "crash") == {**FULL, "answer": "0"}
     html = page(graded["out"], "crash")
     assert "cell 3 raised ZeroDivisionError" in html and "cell 5 raised NameError" in html
+    assert "cell 6: the process exited with code 3; the notebook was run again without it" in html
+
+
+def test_missing_and_unreadable_notebooks_score_zero(graded):
+    for student, why in (("absent", "no fixture.ipynb handed in"), ("garbage", "fixture.ipynb is not a readable notebook")):
+        assert points(graded, student) == {"mm": "0", "double": "0", "answer": "0", "why": ""}
+        assert why in page(graded["out"], student)
 
 
 def test_loops_are_interrupted_or_skipped(graded):
@@ -176,6 +186,51 @@ def test_a_submission_cannot_read_the_hidden_tests_or_the_repository():
         assert sb.request({"op": "cell", "index": 1, "source": src}, 30) == {"nonce": sb.last_nonce, "error": None}
         answer = sb.request({"op": "value", "name": "out"}, 30)
         assert sb.decoded(answer) == ["PermissionError"] * 3
+
+
+def test_the_decoder_builds_nothing_a_submission_names():
+    from grading import codec
+
+    record = codec.decode({"t": "dataclass", "type": "os.system", "v": {"command": "true"}})
+    assert record == codec.Record("os.system", {"command": "true"})
+    with pytest.raises(codec.CodecError, match="only twolink"):
+        codec.decode({"t": "dataclass", "type": "os.system", "v": {}}, trusted_types=True)
+    for bad in ({"t": "array", "dtype": "object", "shape": [1], "v": ""}, {"t": "pickle", "v": "gASV"}, [1, 2]):
+        with pytest.raises(codec.CodecError):
+            codec.decode(bad)
+    with pytest.raises(codec.CodecError, match="does not match"):
+        codec.decode({"t": "array", "dtype": "float64", "shape": [1000], "v": "AAAA"})
+
+
+def test_comparisons():
+    import numpy as np
+    from grading.codec import Record
+    from grading.compare import mismatch
+
+    from twolink.control import PIDGains
+
+    gains = PIDGains(Kp=(1.0, 2.0), Ki=(0.0, 0.5), Kd=(0.1, 0.1))
+    fields = {"Kp": (1.0, 2.0), "Ki": (0.0, 0.5), "Kd": (0.1, 0.1)}
+    assert mismatch(gains, Record("twolink.control.PIDGains", fields), 1e-9, 1e-6) is None
+    assert "Kd" in mismatch(gains, Record("twolink.control.PIDGains", {**fields, "Kd": (0.1, 0.2)}), 1e-9, 1e-6)
+    assert "shape" in mismatch(np.eye(2), np.eye(2).ravel(), 1e-9, 1e-6)
+    assert mismatch(np.eye(2), np.eye(2).T, 1e-9, 1e-6) is None and mismatch((1.0, 2.0), [1.0, 2.0 + 1e-12], 1e-9, 1e-6) is None
+    assert mismatch(True, 1, 1e-9, 1e-6) is not None and mismatch("up", "up", 0, 0) is None
+    assert mismatch(np.array([True, False]), np.array([True, True]), 0, 0) is not None
+
+
+def test_doctests_of_the_engine():
+    import doctest
+
+    import grading.codec
+    import grading.compare
+
+    sys.path.insert(0, str(ROOT))
+    import instructor.hidden.api
+
+    for module in (grading.codec, grading.compare, instructor.hidden.api):
+        result = doctest.testmod(module, optionflags=doctest.NORMALIZE_WHITESPACE)
+        assert result.failed == 0 and result.attempted > 0, module.__name__
 
 
 def test_two_students_and_the_exact_columns(tmp_path):

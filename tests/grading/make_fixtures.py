@@ -22,7 +22,7 @@ WRAPPER = "from twolink import dynamics\n\ndef mass_matrix(q, p):\n    return dy
 SUBMISSIONS = {
     "correct": [MM, DOUBLE, ANSWER],
     "wrapper": [WRAPPER, DOUBLE, ANSWER],
-    "crash": [MM, "x = 1 / 0", DOUBLE, "answer = undefined_name"],
+    "crash": [MM, "x = 1 / 0", DOUBLE, "answer = undefined_name", "import os\nos._exit(3)"],
     "loop": [
         MM,
         "import time\nwhile True:\n    try:\n        time.sleep(0.05)\n    except BaseException:\n        pass",
