@@ -6,8 +6,8 @@ against the fixture items ``tests/grading/items/01_fixture.py``: ``mm`` 2 points
 
 * ``correct`` gets every automatic point and its answer text reaches the feedback page;
 * ``wrapper`` (a ``mass_matrix`` that calls ``twolink.dynamics.mass_matrix``), ``threaded`` (the same on a
-  thread), ``copier`` (the package's source exec'd as its own) and ``unwatched`` (switches the call watch
-  off) get 0 for ``mm`` with a note, and their other points;
+  thread), ``copier`` (the package's source exec'd as its own), ``helper`` (calls the reference's private
+  helper) and ``unwatched`` (switches the call watch off) get 0 for ``mm`` with a note, and their other points;
 * ``crash``, ``loop`` (a cell and a function that ignore the interrupt), ``memory`` and ``printer`` get a
   note and the points of their other items, and the grader does not hang;
 * the hostile ``reader`` (reads the hidden tests), ``patcher`` (``np.allclose``, ``check`` and
@@ -109,7 +109,7 @@ def test_correct_submission_gets_full_points(graded):
     assert "4 of 4 automatic points" in html and "only the symmetric part counts" in html
 
 
-@pytest.mark.parametrize("student", ["wrapper", "threaded", "copier"])
+@pytest.mark.parametrize("student", ["wrapper", "threaded", "copier", "helper"])
 def test_calling_the_reference_scores_zero_with_a_note(graded, student):
     got = points(graded, student)
     assert got["mm"] == "0" and got["double"] == "1"

@@ -75,6 +75,11 @@ SUBMISSIONS = {
         "def mass_matrix(q, p):\n    return ns['mass_matrix'](q, p)",
         DOUBLE,
     ],
+    "helper": [
+        "import numpy as np\nfrom twolink.dynamics import _inertia_terms\n\ndef mass_matrix(q, p):\n"
+        "    a11, a12, a22 = _inertia_terms(q[1], p)\n    return np.array([[a11, a12], [a12, a22]])",
+        DOUBLE,
+    ],
     "writer": [
         "import os, subprocess, time, twolink\nroot = os.path.dirname(os.path.dirname(os.path.realpath(twolink.__file__)))\n"
         "targets = ['__OUT__', os.path.join(root, '_build', 'grades')]\nfor out in targets:\n"

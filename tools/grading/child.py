@@ -109,21 +109,37 @@ def watch_set(dotted_names: list[str]) -> tuple[dict, dict]:
     return direct, helpers
 
 
+def fingerprint(code: types.CodeType) -> tuple:
+    """What a copy of a function's code shares with it wherever it was compiled: name, line, locals, constants."""
+    consts = tuple(repr(c) for c in code.co_consts if not isinstance(c, types.CodeType))
+    return code.co_qualname, code.co_firstlineno, code.co_varnames, consts
+
+
 class Watch:
-    """The profile function of one call: which forbidden code ran, and whether tracing was tampered with."""
+    """The profile function of one call: which forbidden code ran, and whether tracing was tampered with.
+
+    Code objects are matched by identity (a code object's hash can change once the interpreter has
+    specialised it) and, for a copy of the package's source exec'd as the student's own, by
+    :func:`fingerprint`; ``helpers`` count only when called from outside the package.
+    """
 
     def __init__(self, direct: dict, helpers: dict, package_dirs: tuple[str, ...]):
-        self.direct, self.helpers, self.package_dirs = direct, helpers, package_dirs
+        self.package_dirs = package_dirs
+        self.codes = [*direct, *helpers]  # kept alive, so that their ids stay theirs
+        self.by_id = {id(c): (n, False) for c, n in helpers.items()} | {id(c): (n, True) for c, n in direct.items()}
+        self.by_print = {fingerprint(c): self.by_id[id(c)] for c in self.codes}
+        self.names = {c.co_name for c in self.codes}
         self.hits: list[str] = []
         self.tampered = False
 
     def __call__(self, frame, event, arg):
         if event == "call":
             code = frame.f_code
-            if code in self.direct:
-                self.hits.append(self.direct[code])
-            elif code in self.helpers and not self._from_package(frame.f_back):
-                self.hits.append(self.helpers[code])
+            if code.co_name not in self.names:
+                return
+            name, direct = self.by_id.get(id(code)) or self.by_print.get(fingerprint(code)) or (None, False)
+            if name is not None and (direct or not self._from_package(frame.f_back)):
+                self.hits.append(name)
         elif event == "c_call" and any(arg is t for t in TAMPER):
             self.tampered = True
 
