@@ -186,6 +186,9 @@ def test_a_submission_cannot_read_the_hidden_tests_or_the_repository():
         assert sb.request({"op": "cell", "index": 1, "source": src}, 30) == {"nonce": sb.last_nonce, "error": None}
         answer = sb.request({"op": "value", "name": "out"}, 30)
         assert sb.decoded(answer) == ["PermissionError"] * 3
+        src = "import sys\nloaded = sorted(m for m in sys.modules if m.startswith(('instructor', 'grading.engine', 'grading.compare')))"
+        sb.request({"op": "cell", "index": 2, "source": src}, 30)
+        assert sb.decoded(sb.request({"op": "value", "name": "loaded"}, 30)) == [], "the hidden side was imported in the child"
 
 
 def test_the_decoder_builds_nothing_a_submission_names():
