@@ -141,3 +141,19 @@ def conform(
     if missing:
         raise ContractError(f"{what} lacks the required member(s) {', '.join(map(repr, missing))} {listing}")
     return frozenset(name for name in (*optional, *attributes) if name in members)
+
+
+def time_span(reference) -> tuple[float, float | None]:
+    """A reference's declared start and end times (s), read once: ``t_start`` (0 when it has none), ``t_end`` (None).
+
+    A reference is anything :func:`twolink.sim.sample_reference` can sample; ``t_start`` and
+    ``t_end`` are its two optional data members (:func:`conform` refuses a misspelt one).
+
+    Examples
+    --------
+    >>> from twolink.trajectory import TRAJECTORY_A
+    >>> time_span(TRAJECTORY_A), time_span(lambda t: t)
+    ((0.0, 5.0), (0.0, None))
+    """
+    has = conform(reference, "reference", (), attributes=("t_start", "t_end"))
+    return float(reference.t_start) if "t_start" in has else 0.0, float(reference.t_end) if "t_end" in has else None

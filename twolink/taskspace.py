@@ -29,7 +29,7 @@ from typing import Protocol, runtime_checkable
 import numpy as np
 
 from . import _core, _pack
-from ._validate import conform, pair_array, params_or_default, positive_time
+from ._validate import conform, pair_array, params_or_default, positive_time, time_span
 from .conversion import DampingRule
 from .errors import ParameterError, SimulationDiverged, TwolinkError
 from .gains import TaskPIGains
@@ -202,8 +202,7 @@ def start_configuration(reference, params: RobotParams | None = None, *, elbow: 
     array([30.04, 75.  ])
     """
     p = params_or_default(params)
-    t0 = float(getattr(reference, "t_start", 0.0))
-    pos, _ = sample_reference(reference, np.array([t0]))
+    pos, _ = sample_reference(reference, np.array([time_span(reference)[0]]))
     return ik(pos[0, 0], pos[0, 1], p, elbow=elbow)
 
 
@@ -286,7 +285,7 @@ class TaskLoop(JointLoop):
     ):
         p = params_or_default(params)
         if t_end is None:
-            t_end = getattr(reference, "t_end", None)
+            t_end = time_span(reference)[1]
             if t_end is None:
                 raise ParameterError("t_end is required when the reference has no t_end attribute")
         q0 = start_configuration(reference, p) if q0 is None else q0

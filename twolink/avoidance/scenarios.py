@@ -12,7 +12,7 @@ from dataclasses import replace
 
 import numpy as np
 
-from .._validate import params_or_default
+from .._validate import params_or_default, time_span
 from ..errors import ParameterError
 from ..geometry import Circle, arm_clearance, dead_zone_radius
 from ..kinematics import fk, ik
@@ -46,7 +46,7 @@ def nominal_poses(params: RobotParams | None = None, path=TRAJECTORY_A, n: int =
     p = params_or_default(params)
     key = (p, id(path), n)
     if key not in _POSES or _POSES[key][0] is not path:
-        xy = sample_reference(path, np.linspace(float(getattr(path, "t_start", 0.0)), float(path.t_end), n))[0]
+        xy = sample_reference(path, np.linspace(*_path_span(path), n))[0]
         q = ik(xy[:, 0], xy[:, 1], p, elbow="down")
         q.setflags(write=False)
         _POSES[key] = (path, q)
@@ -106,9 +106,16 @@ def classify(
     return _classify(circle, p, nominal_clearance(circle, p, path), _planning(path, p, clear_margin, options))
 
 
+def _path_span(path) -> tuple[float, float]:
+    t0, t1 = time_span(path)
+    if t1 is None:
+        raise ParameterError(f"path must be a reference with a finite t_end (e.g. a CubicTrajectory), got {path!r:.80}")
+    return t0, t1
+
+
 def _planning(path, p: RobotParams, clear_margin: float = 0.03, options: ReplanOptions | None = None) -> tuple:
     """What :func:`classify` needs besides the circle: ``(clear_margin, dead-zone radius, t0, p0, goal, t1, options)``."""
-    t0, t1 = float(getattr(path, "t_start", 0.0)), float(path.t_end)
+    t0, t1 = _path_span(path)
     ends = sample_reference(path, np.array([t0, t1]))[0].copy()
     ends.setflags(write=False)  # shared by every candidate of a generator
     o = replace(options or ReplanOptions(), plan_clearance=clear_margin, check_plan=True)

@@ -263,10 +263,16 @@ def judge_strategy(strategy):
     """Exercise 5.5: a strategy of the reader's own that passes :func:`score_strategy`'s bar."""
     from .. import avoidance
     from ..avoidance import reactive, replan
+    from ..avoidance.strategy import declared_members
+    from ..errors import ContractError
     from . import watch as _watch
 
-    if isinstance(strategy, (bool, int, float, str)) or strategy is None or not callable(getattr(strategy, "command", None)):
+    if isinstance(strategy, (bool, int, float, str)) or strategy is None:
         return "blank", f"expected a strategy object with a method command(obs), got {describe_value(strategy)}"
+    try:
+        declared_members(strategy)
+    except ContractError as exc:
+        return "blank", f"expected a strategy object with a method command(obs): {exc}"
     if type(strategy).__module__.startswith("twolink"):
         return "wrong", f"this is the book's {type(strategy).__name__}; the exercise asks for a strategy of your own"
     book = [reactive.Reactive.command, *(getattr(replan.Replan, n) for n in ("command", "decide") if hasattr(replan.Replan, n))]
