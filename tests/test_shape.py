@@ -14,6 +14,8 @@ kept exact), and the lead removes entries at merge time.
 from __future__ import annotations
 
 import ast
+import io
+import tokenize
 from pathlib import Path
 
 import pytest
@@ -374,3 +376,82 @@ def test_the_import_order_check_can_fail(tmp_path):
         assert "under TYPE_CHECKING" in IMPORT_EXPLANATIONS[("upward_import", "params.py", "twolink.gains")]
     finally:
         PACKAGE = saved
+
+
+# --- thin, measured (issue 17, part 6) -----------------------------------------------------------
+
+#: The goal is at most 4,000 lines of code and 150 public names. Today's package is larger (the
+#: exercises' honest checks and the declared contracts came in with the same change that removed the
+#: copies and shims): these ceilings are today's size and may only come down.
+MAX_CODE_LINES = 6410
+MAX_PUBLIC_NAMES = 212
+
+
+def code_lines(path: Path) -> int:
+    """Lines holding code: not blank, not only a comment, not part of a docstring."""
+    src = path.read_text()
+    docstrings = set()
+    for node in ast.walk(ast.parse(src)):
+        body = getattr(node, "body", None)
+        if isinstance(node, (ast.Module, ast.FunctionDef, ast.AsyncFunctionDef, ast.ClassDef)) and body:
+            first = body[0]
+            if isinstance(first, ast.Expr) and isinstance(first.value, ast.Constant) and isinstance(first.value.value, str):
+                docstrings.update(range(first.lineno, first.end_lineno + 1))
+    skip = {tokenize.COMMENT, tokenize.NL, tokenize.NEWLINE, tokenize.INDENT, tokenize.DEDENT, tokenize.ENDMARKER}
+    lines = set()
+    for tok in tokenize.generate_tokens(io.StringIO(src).readline):
+        if tok.type not in skip:
+            lines.update(range(tok.start[0], tok.end[0] + 1))
+    return len(lines - docstrings)
+
+
+def public_names() -> dict[str, list[str]]:
+    """``{module path: public names}``: top-level functions, classes and constants of each public module."""
+    out = {}
+    for p in modules():
+        if p.stem.startswith("_") and p.stem != "__init__":
+            continue  # a private module's names are private
+        names = []
+        for node in tree(p).body:
+            if isinstance(node, (ast.FunctionDef, ast.AsyncFunctionDef, ast.ClassDef)):
+                names.append(node.name)
+            elif isinstance(node, ast.Assign):
+                names += [t.id for t in node.targets if isinstance(t, ast.Name)]
+            elif isinstance(node, ast.AnnAssign) and isinstance(node.target, ast.Name):
+                names.append(node.target.id)
+        out[rel(p)] = [n for n in names if not n.startswith("_")]
+    return out
+
+
+def test_thin():
+    """The package's size, counted without docstrings, comments and blank lines, stays at or below its ceiling."""
+    total = sum(code_lines(p) for p in modules())
+    n_names = sum(len(v) for v in public_names().values())
+    assert total <= MAX_CODE_LINES, f"twolink/ has {total} lines of code, more than {MAX_CODE_LINES}"
+    assert n_names <= MAX_PUBLIC_NAMES, f"twolink/ has {n_names} public names, more than {MAX_PUBLIC_NAMES}"
+
+
+def test_every_public_name_serves():
+    """A public name is used by a chapter or book page, an exercise or the instructor's side, is listed on the API
+    page (an extension point or a result type), or is used by another module of the package (which may not read
+    private names); anything else is private or goes."""
+    import re
+
+    pages = [*ROOT.glob("notebooks/*.ipynb"), *ROOT.glob("book/*.ipynb"), *ROOT.glob("book/*.md")]
+    pages += [*(ROOT / "instructor").rglob("*.py"), *(PACKAGE / "exercises").glob("*.py"), *(ROOT / "tools").glob("*.py")]
+    text = "\n".join(p.read_text() for p in pages)
+    sources = {rel(p): p.read_text() for p in modules()}
+    idle = []
+    for module, names in public_names().items():
+        for name in names:
+            word = re.compile(rf"\b{re.escape(name)}\b")
+            used_elsewhere = any(word.search(s) for m, s in sources.items() if m != module and not m.endswith("__init__.py"))
+            if not (word.search(text) or used_elsewhere):
+                idle.append(f"{module}:{name}")
+    assert not idle, f"public names that serve no chapter, exercise, extension point or other module: {idle}"
+
+
+def test_code_lines_counts_code_only(tmp_path):
+    src = tmp_path / "m.py"
+    src.write_text('"""Doc\nstring."""\n\n# comment\nx = (\n    1,\n)\n\n\ndef f():\n    """Doc."""\n    return x  # trailing\n')
+    assert code_lines(src) == 5

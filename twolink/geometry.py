@@ -41,7 +41,6 @@ __all__ = [
     "segment_distance",
     "arm_clearance",
     "dead_zone_radius",
-    "wrap_angle",
     "fit_bias_study",
 ]
 
@@ -160,7 +159,7 @@ class CircleFit:
         return float(np.sqrt(max(self.cov[0, 0] + self.cov[1, 1], 0.0)))
 
 
-def wrap_angle(a):
+def _wrap_angle(a):
     """Wrap angles to ``[-pi, pi)``.
 
     Parameters
@@ -170,7 +169,7 @@ def wrap_angle(a):
 
     Examples
     --------
-    >>> round(float(wrap_angle(3 * np.pi / 2)), 6)
+    >>> round(float(_wrap_angle(3 * np.pi / 2)), 6)
     -1.570796
     """
     return (np.asarray(a, dtype=float) + np.pi) % (2 * np.pi) - np.pi
@@ -469,7 +468,7 @@ def via_point(
         cL, cR = tangent_angles(C, big)
         # passing on the right of B -> C uses B's tangent on the left of the ray B -> O ... see tests
         thB, thC = (bR, cL) if side == "right" else (bL, cR)
-        delta = float(wrap_angle(thC - thB))
+        delta = float(_wrap_angle(thC - thB))
         if abs(delta) > np.pi - 1e-9:
             raise ParameterError("the tangents from start and goal are parallel: no via point on this side")
         mid = thB + delta / 2
