@@ -190,7 +190,8 @@ def test_the_narrative_stays(edition):
             for c in shown
             if not dropped & set(c.metadata.get("tags", [])) and not c.metadata.get("nbgrader", {}).get("solution")
         ]  # an answer cell's model answer is blanked
-        lost = [c.source[:60] for c in narrative if c.source not in text]
+        pieces = [(c, part.strip()) for c in narrative for part in assignment.SUMMARY.sub("\0", c.source).split("\0")]
+        lost = [c.source[:60] for c, part in pieces if part not in text]
         assert not lost, f"{stem}: narrative cells lost: {lost}"
         results = [c for c in shown if assignment.RESULT_TAG in c.metadata.get("tags", [])]
         assert len(results) <= 3, f"{stem}: {len(results)} markdown cells dropped as results: keep the narrative"
@@ -373,3 +374,14 @@ def test_teacher_functions_do_not_call_the_forbidden_references(module, item):
     refs = referenced(teacher(module.NOTEBOOK), item.function)
     called = sorted(r for r in refs for f in item.forbidden if r == f or r.startswith(f + "."))
     assert not called, f"{item.id}: the teacher's {item.function} uses {called}"
+
+
+def test_summaries_are_the_students_to_write(edition):
+    """A chapter's Summary quotes the tasks' results: the assignment keeps the heading and asks for the student's own."""
+    for stem, nb in edition.items():
+        teacher_text = "\n".join(c.source for c in teacher(stem).cells if c.cell_type == "markdown")
+        summary = assignment.SUMMARY.search(teacher_text)
+        assert summary, f"{stem} has no summary"
+        text = "\n".join(c.source for c in nb.cells if c.cell_type == "markdown")
+        mine = assignment.SUMMARY.search(text)
+        assert mine and mine.group(1).strip() == assignment.SUMMARY_STUB, f"{stem}: {mine and mine.group(1)[:80]!r}"

@@ -19,6 +19,8 @@ Built from the same sources as the book (the book shows them unchanged), with nb
   instructor marks (nbgrader's "manually graded answer"). In the sources it is tagged ``remove-cell``, so the book does
   not show it, and holds the question and a model answer between the markers; here the model answer becomes
   ``YOUR ANSWER HERE`` and the ``remove-cell`` tag goes. Its ``grade_id`` stays for the grader.
+* **Summaries.** A chapter's ``## Summary`` section quotes the tasks' results; its body becomes
+  :data:`SUMMARY_STUB`, so the student writes it from their own runs.
 * Outputs are cleared and the test markers (``# NBVAL_CHECK_OUTPUT``, ``# NBVAL_IGNORE_OUTPUT`` and their tags) go;
   the nbgrader metadata of the task and answer cells stays, every other cell's is removed.
 
@@ -49,6 +51,8 @@ OUT = ROOT / "_build" / "assignment"
 TASK_PREFIX = "task"
 RESULT_TAG = "task-result"
 TEXT_STUB = "YOUR ANSWER HERE"  # nbgrader's text stub
+SUMMARY_STUB = "YOUR SUMMARY HERE: what this chapter's tasks showed, in your own words, with the numbers of your runs."
+SUMMARY = re.compile(r"^## Summary[ \t]*$(.*?)(?=^#{1,2} |\Z)", re.M | re.S)
 NBVAL_MARKERS = ("# NBVAL_CHECK_OUTPUT", "# NBVAL_IGNORE_OUTPUT")
 NBVAL_TAGS = {"nbval-check-output", "nbval-ignore-output", "nbval-skip"}
 
@@ -166,6 +170,9 @@ def assignment_notebook(nb: nbformat.NotebookNode) -> nbformat.NotebookNode:
         else:
             continue
         kept[cell.id] = cell.metadata.pop("nbgrader")
+    for cell in out.cells:
+        if cell.cell_type == "markdown":
+            cell.source = SUMMARY.sub(f"## Summary\n\n{SUMMARY_STUB}\n\n", cell.source).rstrip("\n")
     out = student.student_notebook(out)  # exercise regions, solution cells, outputs
     for cell in out.cells:
         if cell.get("id") in kept:
