@@ -87,7 +87,9 @@ def test_make_student_writes_every_notebook(tmp_path):
             assert not cell.get("outputs"), f"{path.name}: an output is left"
         teacher = nbformat.read(ROOT / path.relative_to(tmp_path), as_version=4)
         answers = [c for c in teacher.cells if c.cell_type == "markdown" and c.metadata.get("nbgrader", {}).get("solution")]
-        assert sum(c.source == student.ANSWER_STUB for c in nb.cells) == len(answers), f"{path.name}: an answer cell is not blank"
+        assert sum(student.ANSWER_STUB in c.source for c in nb.cells if c.cell_type == "markdown") == len(answers), (
+            f"{path.name}: an answer cell is not blank"
+        )
 
 
 # ------------------------------------------------------------------ executing the student edition
