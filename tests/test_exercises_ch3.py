@@ -67,3 +67,12 @@ def test_jacobian_of_a_point_on_link_2_against_central_differences():
         q, s, p = ex.cases(rng)
         fd = np.stack([(point(q + h * e, s, p) - point(q - h * e, s, p)) / (2 * h) for e in np.eye(2)], -1)
         assert np.allclose(jac(q, s, p), fd, atol=1e-8)
+
+
+def test_3_1_nan_only_where_no_pose_exists():
+    """[nan, nan] is the answer only on an arm whose limits cannot reach the point (``make test-arms`` has three):
+    on the course's arm, where a pose exists, it fails, and so does half a nan."""
+    from twolink.exercises import verdict
+
+    assert verdict("3.1", [np.nan, np.nan]) is not None
+    assert verdict("3.1", [np.nan, 60.0]) is not None

@@ -32,7 +32,7 @@ def pose_reaching(x=0.2, y=1.3, ok=True):
     for q in ik_both(x, y, P):
         if in_limits(q, P) == ok:
             return np.degrees(q)
-    return None
+    return [np.nan, np.nan]  # no pose within the limits (an arm other than the course's)
 
 
 def other_branch():

@@ -145,7 +145,8 @@ def _close(x, r, atol: float, rtol: float) -> bool:
         x, r = np.asarray(x, dtype=float), np.asarray(r, dtype=float)
     except (TypeError, ValueError):
         return False
-    return x.shape == r.shape and bool(np.all(np.isfinite(x))) and bool(np.allclose(x, r, atol=atol, rtol=rtol))
+    ok = x.shape == r.shape and np.all(np.isfinite(x) | (np.isnan(x) & np.isnan(r)))  # nan only where the reference has none
+    return bool(ok and np.allclose(x, r, atol=atol, rtol=rtol, equal_nan=True))
 
 
 def compare(a, ref, atol: float, rtol: float, mistakes=()) -> tuple[str, str] | None:

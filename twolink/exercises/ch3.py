@@ -17,7 +17,7 @@ def _course():
 
 
 def _pose_reaching(x: float, y: float) -> np.ndarray:
-    """The pose (deg) that reaches (x, y) within the joint limits (the first branch that does)."""
+    """The pose (deg) that reaches (x, y) within the joint limits (the first branch that does); nan, nan if none does."""
     from ..kinematics import ik, within_limits
 
     p = _course()
@@ -153,7 +153,7 @@ register(
     Exercise(
         "3.1",
         "the pose that reaches (0.2, 1.3) m within the joint limits",
-        "[q1, q2] in deg",
+        "[q1, q2] in deg ([nan, nan] if no pose within the limits reaches the point)",
         lambda: _pose_reaching(0.2, 1.3),
         atol=0.05,
         rtol=0.0,
