@@ -44,24 +44,13 @@ from __future__ import annotations
 
 import numpy as np
 
+from instructor.hidden.arms import RANGES
 from twolink import RobotParams
 from twolink.kinematics import ik_trajectory, reachable
 from twolink.trajectory import TRAJECTORY_A, TRAJECTORY_B
 
-#: The sensible ranges (the table above): (low, high) of each drawn quantity.
-RANGES: dict[str, tuple[float, float]] = {
-    "L1": (0.8, 1.2),  # m
-    "L2_over_L1": (0.45, 0.85),
-    "m1": (1.0, 4.0),  # kg
-    "m2": (0.4, 2.0),  # kg
-    "rc_over_L": (0.3, 0.7),
-    "I_over_mL2": (0.05, 0.9),
-    "friction": (0.0, 0.3),  # N m s/rad
-    "q1_lo_deg": (-80.0, -40.0),
-    "q1_hi_deg": (40.0, 80.0),
-    "q2_lo_deg": (-110.0, -80.0),
-    "q2_hi_deg": (80.0, 110.0),
-}
+#: The sensible ranges (the table above): (low, high) of each drawn quantity; one table, shared with the hidden
+#: tests' other arms (``instructor/hidden/arms.py``).
 #: The seeds of :data:`ARMS`; ``make test`` gives each notebook one of them, ``make test-arms`` runs all.
 SEEDS = tuple(range(1, 13))
 _SAMPLES = np.linspace(0.0, 5.0, 501)  # the chapters' 10 ms grid over A and B

@@ -20,7 +20,6 @@ import importlib.util
 import re
 import sys
 import types
-from dataclasses import dataclass, field
 from pathlib import Path
 
 import nbformat
@@ -200,31 +199,8 @@ def test_the_narrative_stays(edition):
 # ------------------------------------------------------------------ the items of the hidden tests
 
 
-@dataclass
-class _Item:  # stands in for instructor.hidden.api.Item where the grading engine is not there yet
-    id: str
-    points: int
-    describe: str
-    function: str | None = None
-    variable: str | None = None
-    manual_cell: str | None = None
-    cases: object = None
-    expected: object = None
-    atol: float = 0.0
-    rtol: float = 0.0
-    forbidden: tuple = field(default_factory=tuple)
-
-
-def _random_arm(rng):
-    from instructor.hidden.arms import random_arm
-
-    return random_arm(rng)
-
-
 def _load_items() -> list[types.ModuleType]:
     sys.path.insert(0, str(ROOT))
-    if importlib.util.find_spec("instructor.hidden.api") is None:
-        sys.modules["instructor.hidden.api"] = types.SimpleNamespace(Item=_Item, random_arm=_random_arm)
     modules = []
     for path in sorted(HIDDEN.glob("[0-9][0-9]_*.py")):
         spec = importlib.util.spec_from_file_location(f"hidden_{path.stem}", path)

@@ -23,7 +23,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-import twolink
+from .arms import random_arm  # part of the item API: the other arms of the hidden tests
 
 __all__ = ["Item", "ItemError", "random_arm"]
 
@@ -73,37 +73,3 @@ class Item:
     def kind(self) -> str:
         """``"code"``, ``"value"`` or ``"manual"``."""
         return "code" if self.function else "value" if self.variable else "manual"
-
-
-def random_arm(rng: np.random.Generator) -> twolink.RobotParams:
-    """A sensible arm other than the course's, drawn from ``rng`` (the ranges of ``tests/arms.py``).
-
-    Lengths 0.8-1.2 m (forearm 0.45-0.85 of it), masses 1-4 and 0.4-2 kg, centres of mass at 0.3-0.7 of
-    each link, inertias 0.05-0.9 m L^2, friction 0-0.3 N m s/rad, limits the course's +-20 deg.
-
-    Examples
-    --------
-    >>> p = random_arm(np.random.default_rng(1))
-    >>> 0.8 <= p.L1 <= 1.2 and p.L2 < p.L1 and p == random_arm(np.random.default_rng(1))
-    True
-    """
-    u = lambda lo, hi: float(rng.uniform(lo, hi))  # noqa: E731
-    L1 = round(u(0.8, 1.2), 3)
-    L2 = round(L1 * u(0.45, 0.85), 3)
-    m1, m2 = round(u(1.0, 4.0), 2), round(u(0.4, 2.0), 2)
-    rc1, rc2 = round(L1 * u(0.3, 0.7), 3), round(L2 * u(0.3, 0.7), 3)
-    I1, I2 = round(m1 * L1**2 * u(0.05, 0.9), 3), round(m2 * L2**2 * u(0.05, 0.9), 3)
-    lim = [float(np.radians(round(u(lo, hi), 1))) for lo, hi in ((-80, -40), (40, 80), (-110, -80), (80, 110))]
-    return twolink.RobotParams(
-        L1=L1,
-        L2=L2,
-        m1=m1,
-        m2=m2,
-        rc1=rc1,
-        rc2=rc2,
-        I1=I1,
-        I2=I2,
-        friction=round(u(0.0, 0.3), 3),
-        q1_limits=(lim[0], lim[1]),
-        q2_limits=(lim[2], lim[3]),
-    )

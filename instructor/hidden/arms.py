@@ -1,6 +1,7 @@
 """Arms other than the course's for the hidden tests: :func:`random_arm` draws one from the ranges of ``tests/arms.py``.
 
-The ranges are those of ``tests/arms.py`` (``draw_arm``; see the README's "Other arms"): ``L1`` 0.8-1.2 m, ``L2``
+The ranges (:data:`RANGES`) are also those of ``tests/arms.py``'s ``draw_arm``, which imports them (see the README's
+"Other arms"): ``L1`` 0.8-1.2 m, ``L2``
 0.45-0.85 ``L1``, ``m1`` 1-4 kg, ``m2`` 0.4-2 kg, centres of mass 0.3-0.7 of the link, inertias about the centre of
 mass 0.05-0.9 ``m L^2``, friction 0-0.3 N m s/rad, each joint-limit end within 20 deg of the course's. The hidden tests
 call the student's functions at random poses of such arms, so an arm need not reach the course's paths (unlike
@@ -13,7 +14,7 @@ import numpy as np
 
 from twolink import RobotParams
 
-#: (low, high) of each drawn quantity, as in ``tests/arms.py``.
+#: (low, high) of each drawn quantity (``tests/arms.py`` draws the book's test arms from the same table).
 RANGES: dict[str, tuple[float, float]] = {
     "L1": (0.8, 1.2),  # m
     "L2_over_L1": (0.45, 0.85),
