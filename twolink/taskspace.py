@@ -139,8 +139,8 @@ class TaskSpacePI:
         vx_ref, vy_ref : float
             Reference velocity (m/s), the feed-forward term.
         """
-        kpx, kpy, kix, kiy, period = self._k
-        vx, vy, self._ix, self._iy = _core.task_pi(ex, ey, self._ix, self._iy, vx_ref, vy_ref, kpx, kpy, kix, kiy, period)
+        vx, vy = self.peek(ex, ey, vx_ref, vy_ref)
+        self.commit()
         return vx, vy
 
     def peek(self, ex: float, ey: float, vx_ref: float, vy_ref: float) -> tuple[float, float]:
