@@ -16,7 +16,6 @@ from hypothesis import strategies as st
 import twolink.avoidance as av
 from twolink.avoidance import (
     BOOK_RULES,
-    CASES,
     NO_READING,
     OUTCOMES,
     REPORT_RULES,
@@ -39,6 +38,7 @@ from twolink.avoidance import (
     run_avoidance,
     summarize,
 )
+from twolink.avoidance._shared import CASES
 from twolink.avoidance.estimate import _largest_consistent_disc
 from twolink.errors import ContractError, ParameterError
 from twolink.geometry import arm_clearance, dead_zone_radius, segment_distance

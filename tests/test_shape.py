@@ -45,6 +45,7 @@ FLOORS: list[list[str]] = [
 #: The order inside each subpackage (its ``__init__`` last when it imports its modules, as both do).
 SUBPACKAGES: dict[str, list[str]] = {
     "avoidance": [
+        "_shared",
         "sensor",
         "estimate",
         "failsafe",

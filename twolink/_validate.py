@@ -157,3 +157,22 @@ def time_span(reference) -> tuple[float, float | None]:
     """
     has = conform(reference, "reference", (), attributes=("t_start", "t_end"))
     return float(reference.t_start) if "t_start" in has else 0.0, float(reference.t_end) if "t_end" in has else None
+
+
+# --- added by avoidance strategies
+
+
+def nonneg_fields(options, names) -> None:
+    """Raise :class:`~twolink.errors.ParameterError` unless each field ``names`` of ``options`` is a finite number >= 0.
+
+    Examples
+    --------
+    >>> nonneg_fields(type("Options", (), {"gamma": 4.0, "keep": -1.0})(), ("gamma", "keep"))
+    Traceback (most recent call last):
+    ...
+    twolink.errors.ParameterError: Options.keep must be a finite number >= 0, got -1.0
+    """
+    for name in names:
+        v = getattr(options, name)
+        if not (isinstance(v, (int, float)) and math.isfinite(v) and v >= 0):
+            raise ParameterError(f"{type(options).__name__}.{name} must be a finite number >= 0, got {v!r}")

@@ -30,9 +30,9 @@ from .evaluation import FALSE_STOP_CLEARANCE, evaluate, summarize, within_runs
 from .failsafe import FailsafeLayer, FailsafeOptions
 from .plots import plot_avoidance
 from .reactive import Reactive, ReactiveOptions
-from .replan import Detour, Replan, ReplanOptions, plan_detour
+from .replan import Replan, ReplanOptions, plan_detour
 from .runner import BOOK_RULES, OUTCOMES, REPORT_RULES, AvoidanceResult, ControlOptions, Rules, run_avoidance
-from .scenarios import CASES, classify, nominal_clearance, random_obstacle
+from .scenarios import classify, nominal_clearance, random_obstacle
 from .sensor import NO_READING, ObstacleMap, Sensor
 from .strategy import NewReference, Nominal, Observation, Setup, Stop, Strategy
 
@@ -56,7 +56,6 @@ __all__ = [
     "ContractError",
     "Replan",
     "ReplanOptions",
-    "Detour",
     "plan_detour",
     "Reactive",
     "ReactiveOptions",
@@ -67,7 +66,6 @@ __all__ = [
     "OUTCOMES",
     "AvoidanceResult",
     "run_avoidance",
-    "CASES",
     "classify",
     "nominal_clearance",
     "random_obstacle",

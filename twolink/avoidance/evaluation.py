@@ -26,8 +26,9 @@ from .._validate import params_or_default
 from ..control import design_gains
 from ..errors import ParameterError
 from ..trajectory import TRAJECTORY_A
+from ._shared import CASES
 from .runner import BOOK_RULES, OUTCOMES, Rules, run_avoidance
-from .scenarios import CASES, nominal_clearance, random_obstacle
+from .scenarios import nominal_clearance, random_obstacle
 
 __all__ = ["evaluate", "summarize", "within_runs", "FALSE_STOP_CLEARANCE"]
 

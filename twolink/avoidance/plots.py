@@ -8,8 +8,8 @@ from .._validate import params_or_default
 from ..geometry import Circle, arm_clearance, dead_zone_radius, tangent_angles, via_point
 from ..params import RobotParams
 from ..trajectory import TRAJECTORY_A
-from .replan import Detour
-from .scenarios import CASES, nominal_poses
+from ._shared import CASES, Detour
+from .scenarios import nominal_poses
 
 __all__ = [
     "plot_avoidance",

@@ -22,15 +22,19 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .._validate import params_or_default
+from .._validate import nonneg_fields, params_or_default
 from ..errors import ParameterError, TwolinkError, UnreachableError
 from ..geometry import Circle, arm_clearance, via_point
 from ..kinematics import ik
 from ..params import RobotParams
 from ..trajectory import CubicTrajectory
+from ._shared import Detour
 from .strategy import NewReference, Stop
 
-__all__ = ["ReplanOptions", "Detour", "plan_detour", "has_detour", "Replan"]
+__all__ = ["ReplanOptions", "plan_detour", "Replan"]
+
+_SIDES = ("right", "left")  # the sides tried, in this order (a tie in length goes to the first)
+_SAMPLES = 60  # points along a candidate path that are checked
 
 
 @dataclass(frozen=True)
@@ -80,41 +84,7 @@ class ReplanOptions:
     def __post_init__(self) -> None:
         if self.construction not in ("tangent", "secant"):
             raise ParameterError(f"ReplanOptions.construction must be 'tangent' or 'secant', got {self.construction!r}")
-        for name in ("margin", "plan_clearance", "joint_margin", "uncertainty"):
-            v = getattr(self, name)
-            if not (isinstance(v, (int, float)) and math.isfinite(v) and v >= 0):
-                raise ParameterError(f"ReplanOptions.{name} must be a finite number >= 0, got {v!r}")
-
-
-@dataclass(frozen=True)
-class Detour:
-    """A re-planned reference: the cubic through the via point, and what was checked.
-
-    Attributes
-    ----------
-    trajectory : CubicTrajectory
-        From the re-planning time through ``via`` to the goal.
-    via : ndarray, shape (2,)
-        The via point D (m).
-    side : str
-        ``"right"`` or ``"left"`` of the direction of travel.
-    margin : float
-        The margin (m) the via point was built with.
-    clearance : float
-        Smallest planned-arm clearance to the circle planned around (m).
-
-    Examples
-    --------
-    >>> det = plan_detour(0.0, (0.71, 1.08), (0.0, 0.0), Circle(1.41, 0.43, 0.15), (1.485, 0.041), 5.0)
-    >>> det.trajectory.t_end, det.margin
-    (5.0, 0.05)
-    """
-
-    trajectory: CubicTrajectory
-    via: np.ndarray
-    side: str
-    margin: float
-    clearance: float
+        nonneg_fields(self, ("margin", "plan_clearance", "joint_margin", "uncertainty"))
 
 
 def _path_poses(path_xy: np.ndarray, p: RobotParams, joint_margin: float = 0.0) -> np.ndarray | None:
@@ -163,15 +133,14 @@ def plan_detour(
     params: RobotParams | None = None,
     options: ReplanOptions | None = None,
     *,
-    sides=("right", "left"),
-    samples: int = 60,
+    first: bool = False,
 ) -> Detour | None:
     """Re-plan from ``(t0, p0, v0)`` through a via point around ``circle`` to ``goal`` at ``t_goal``.
 
-    Tries each side and each margin multiple in turn and returns the shortest candidate whose
-    path is reachable with elbow-down joint angles inside the joint limits and keeps the whole
-    arm ``options.plan_clearance`` from ``circle`` (with ``check_plan=False`` the first
-    candidate, unchecked, as the report did).
+    Tries the right side, then the left, each margin multiple in turn, and returns the shortest
+    candidate whose path is reachable with elbow-down joint angles inside the joint limits and
+    keeps the whole arm ``options.plan_clearance`` from ``circle`` (with ``check_plan=False`` the
+    first candidate, unchecked, as the report did). Each side keeps its smallest passing margin.
 
     Parameters
     ----------
@@ -185,86 +154,46 @@ def plan_detour(
     t_goal : float
         Arrival time (s).
     params : RobotParams, optional
-    options : ReplanOptions
-    sides : sequence of {"right", "left"}
-    samples : int
-        Points along the path that are checked.
+    options : ReplanOptions, optional
+    first : bool
+        Return the first candidate that passes, not the shortest: quicker when all that matters
+        is whether a detour exists (``plan_detour(...) is not None``).
 
     Returns
     -------
     Detour or None
+        The trajectory, the via point, the side, the margin and the planned clearance.
 
     Examples
     --------
     >>> det = plan_detour(0.0, (0.71, 1.08), (0.0, 0.0), Circle(1.41, 0.43, 0.15), (1.485, 0.041), 5.0)
     >>> det.side, bool(det.clearance >= 0.03)  # toward the base: the only way the links stay clear
     ('right', True)
-    """
-    p, o = params_or_default(params), options or ReplanOptions()
-    goal, p0, v0 = (np.asarray(a, dtype=float) for a in (goal, p0, v0))
-    best = None
-    for side, margin, D, traj, clr in _passing(t0, p0, v0, circle, goal, t_goal, p, o, sides, samples):
-        det = Detour(traj, D, side, margin, clr)
-        if not o.check_plan:
-            return det
-        length = float(np.hypot(*(D - p0)) + np.hypot(*(goal - D)))
-        if best is None or length < best[0]:
-            best = (length, det)
-    return None if best is None else best[1]
-
-
-def has_detour(
-    t0: float,
-    p0,
-    v0,
-    circle: Circle,
-    goal,
-    t_goal: float,
-    params: RobotParams | None = None,
-    options: ReplanOptions | None = None,
-    *,
-    sides=("right", "left"),
-    samples: int = 60,
-) -> bool:
-    """Whether :func:`plan_detour` (same arguments) finds a detour; stops at the first candidate that passes.
-
-    Parameters
-    ----------
-    t0, p0, v0, circle, goal, t_goal, params, options, sides, samples
-        As :func:`plan_detour`.
-
-    Examples
-    --------
-    >>> has_detour(0.0, (0.71, 1.08), (0.0, 0.0), Circle(1.41, 0.43, 0.15), (1.485, 0.041), 5.0)
+    >>> plan_detour(0.0, (0.71, 1.08), (0.0, 0.0), Circle(1.41, 0.43, 0.15), (1.485, 0.041), 5.0, first=True) is not None
     True
     """
     p, o = params_or_default(params), options or ReplanOptions()
-    return next(_passing(t0, p0, v0, circle, goal, t_goal, p, o, sides, samples), None) is not None
-
-
-def _passing(t0, p0, v0, circle: Circle, goal, t_goal: float, p: RobotParams, o: ReplanOptions, sides, samples: int):
-    """:func:`plan_detour`'s candidates that pass: per side the smallest margin, ``(side, margin, D, trajectory, clearance)``.
-
-    With ``check_plan=False`` only the first candidate, unchecked.
-    """
     goal, p0, v0 = (np.asarray(a, dtype=float) for a in (goal, p0, v0))
     if t_goal - t0 < 0.2:
-        return
-    for side in sides:
+        return None
+    best = None
+    for side in _SIDES:
         for k in o.margins:
             try:
                 D = via_point(p0, goal, circle, o.margin * k, side, construction=o.construction, shift=o.shift)
             except TwolinkError:
                 continue
             traj = _candidate(t0, p0, v0, D, goal, t_goal)
-            q = _path_poses(traj.evaluate(np.linspace(t0, t_goal, samples))[0], p, o.joint_margin)
-            clr = float(arm_clearance(q, circle, p).min()) if q is not None else -np.inf
-            if not o.check_plan:
-                yield side, o.margin * k, D, traj, clr
-                return
-            if clr >= o.plan_clearance:
-                yield side, o.margin * k, D, traj, clr
+            q = _path_poses(traj.evaluate(np.linspace(t0, t_goal, _SAMPLES))[0], p, o.joint_margin)
+            det = Detour(traj, D, side, o.margin * k, float(arm_clearance(q, circle, p).min()) if q is not None else -np.inf)
+            if not o.check_plan or (first and det.clearance >= o.plan_clearance):
+                return det
+            if det.clearance >= o.plan_clearance:
+                length = float(np.hypot(*(D - p0)) + np.hypot(*(goal - D)))
+                if best is None or length < best[0]:
+                    best = (length, det)
                 break  # the smallest passing margin on this side
+    return None if best is None else best[1]
 
 
 class Replan:

@@ -8,7 +8,6 @@ public; :func:`random_obstacle` is the book's documented, seeded stand-in.
 from __future__ import annotations
 
 import math
-from dataclasses import replace
 
 import numpy as np
 
@@ -19,24 +18,32 @@ from ..kinematics import fk, ik
 from ..params import RobotParams
 from ..sim import sample_reference
 from ..trajectory import TRAJECTORY_A
-from .replan import ReplanOptions, has_detour
+from ._shared import CASES
+from .replan import plan_detour
 
-__all__ = ["CASES", "nominal_poses", "nominal_clearance", "classify", "random_obstacle"]
+__all__ = ["nominal_poses", "nominal_clearance", "classify", "random_obstacle"]
 
-#: The report's three cases.
-CASES = ("clear", "avoidable", "blocking")
+_CLEAR = 0.03  # clearance (m) that counts as clear, and that a detour must keep (ReplanOptions' plan_clearance)
+_R_RANGE = (0.04, 0.2)  # radii of the generated obstacles (m)
+_BUDGET = 400  # candidates of the pilot, and drawn for the drawn case before another case is accepted
+_CACHE: dict = {}
 
-_POSES: dict = {}
+
+def _cached(kind: str, p: RobotParams, path, make):
+    """``make()``, computed once per ``kind``, arm and path object (the cache holds the path, so its id stays its own)."""
+    key = (kind, p, id(path))
+    if key not in _CACHE or _CACHE[key][0] is not path:
+        _CACHE[key] = (path, make())
+    return _CACHE[key][1]
 
 
-def nominal_poses(params: RobotParams | None = None, path=TRAJECTORY_A, n: int = 101) -> np.ndarray:
-    """Elbow-down poses of the undisturbed arm along ``path`` at ``n`` equally spaced times (cached, read-only).
+def nominal_poses(params: RobotParams | None = None, path=TRAJECTORY_A) -> np.ndarray:
+    """Elbow-down poses of the undisturbed arm along ``path`` at 101 equally spaced times (cached, read-only).
 
     Parameters
     ----------
     params : RobotParams, optional
     path : callable with t_end
-    n : int
 
     Examples
     --------
@@ -44,13 +51,14 @@ def nominal_poses(params: RobotParams | None = None, path=TRAJECTORY_A, n: int =
     (101, 2)
     """
     p = params_or_default(params)
-    key = (p, id(path), n)
-    if key not in _POSES or _POSES[key][0] is not path:
-        xy = sample_reference(path, np.linspace(*_path_span(path), n))[0]
+
+    def poses():
+        xy = sample_reference(path, np.linspace(*_path_span(path), 101))[0]
         q = ik(xy[:, 0], xy[:, 1], p, elbow="down")
         q.setflags(write=False)
-        _POSES[key] = (path, q)
-    return _POSES[key][1]
+        return q
+
+    return _cached("poses", p, path, poses)
 
 
 def nominal_clearance(circle: Circle, params: RobotParams | None = None, path=TRAJECTORY_A) -> float:
@@ -71,20 +79,14 @@ def nominal_clearance(circle: Circle, params: RobotParams | None = None, path=TR
     return float(arm_clearance(nominal_poses(p, path), circle, p).min())
 
 
-def classify(
-    circle: Circle,
-    params: RobotParams | None = None,
-    *,
-    path=TRAJECTORY_A,
-    clear_margin: float = 0.03,
-    options: ReplanOptions | None = None,
-) -> str:
+def classify(circle: Circle, params: RobotParams | None = None, *, path=TRAJECTORY_A) -> str:
     """Ground-truth case of an obstacle for ``path`` (with the true circle, from the start).
 
-    * ``"clear"``: the arm following the path stays ``clear_margin`` away from the circle.
+    * ``"clear"``: the arm following the path stays 3 cm away from the circle.
     * ``"blocking"``: not clear, and the circle reaches into the dead zone (the report's rule),
-      or no via-point detour planned from the start (:func:`~twolink.avoidance.replan.plan_detour`,
-      both sides, every check) is reachable and collision-free.
+      or no via-point detour planned from the start (:func:`~twolink.avoidance.replan.plan_detour`
+      with its default options: both sides, every check, 3 cm for the whole arm) is reachable and
+      collision-free.
     * ``"avoidable"``: otherwise.
 
     Parameters
@@ -92,10 +94,6 @@ def classify(
     circle : Circle
     params : RobotParams, optional
     path : callable with t_end
-    clear_margin : float
-        Clearance (m) that counts as clear, and that a detour must keep.
-    options : ReplanOptions
-        The planner's options (its ``plan_clearance`` is replaced by ``clear_margin``).
 
     Examples
     --------
@@ -103,7 +101,7 @@ def classify(
     ('clear', 'avoidable', 'blocking')
     """
     p = params_or_default(params)
-    return _classify(circle, p, nominal_clearance(circle, p, path), _planning(path, p, clear_margin, options))
+    return _classify(circle, p, nominal_clearance(circle, p, path), _ends(path))
 
 
 def _path_span(path) -> tuple[float, float]:
@@ -113,23 +111,23 @@ def _path_span(path) -> tuple[float, float]:
     return t0, t1
 
 
-def _planning(path, p: RobotParams, clear_margin: float = 0.03, options: ReplanOptions | None = None) -> tuple:
-    """What :func:`classify` needs besides the circle: ``(clear_margin, dead-zone radius, t0, p0, goal, t1, options)``."""
+def _ends(path) -> tuple:
+    """What :func:`classify` needs of the path besides the circle: ``(t0, start, goal, t1)``."""
     t0, t1 = _path_span(path)
     ends = sample_reference(path, np.array([t0, t1]))[0].copy()
     ends.setflags(write=False)  # shared by every candidate of a generator
-    o = replace(options or ReplanOptions(), plan_clearance=clear_margin, check_plan=True)
-    return clear_margin, dead_zone_radius(p), t0, ends[0], ends[1], t1, o
+    return t0, ends[0], ends[1], t1
 
 
-def _classify(circle: Circle, p: RobotParams, clearance: float, planning: tuple) -> str:
-    """:func:`classify` given the undisturbed arm's ``clearance`` (:func:`nominal_clearance`) and :func:`_planning`."""
-    clear_margin, dead_zone, t0, p0, goal, t1, o = planning
-    if clearance >= clear_margin:
+def _classify(circle: Circle, p: RobotParams, clearance: float, ends: tuple) -> str:
+    """:func:`classify` given the undisturbed arm's ``clearance`` (:func:`nominal_clearance`) and :func:`_ends`."""
+    if clearance >= _CLEAR:
         return "clear"
-    if math.hypot(circle.x, circle.y) - circle.r < dead_zone:
+    if math.hypot(circle.x, circle.y) - circle.r < dead_zone_radius(p):
         return "blocking"
-    return "avoidable" if has_detour(t0, p0, (0.0, 0.0), circle, goal, t1, p, o) else "blocking"
+    t0, start, goal, t1 = ends
+    detour = plan_detour(t0, start, (0.0, 0.0), circle, goal, t1, p, first=True)
+    return "blocking" if detour is None else "avoidable"
 
 
 def _frame(path, p: RobotParams):
@@ -154,31 +152,22 @@ def _seen_in_time(circle: Circle, clearance: np.ndarray, xe, ye, lag: int, rng: 
 
 
 class _Generator:
-    """The candidate draws of :func:`random_obstacle` for one arm and path (frame and pilot cached)."""
+    """The candidate draws of :func:`random_obstacle` for one arm and path (built once: frame and pilot cached)."""
 
-    _cache: dict = {}
-
-    def __new__(cls, p: RobotParams, path, r_range):
-        key = (p, id(path), r_range)
-        hit = cls._cache.get(key)
-        if hit is not None and hit.path is path:
-            return hit
-        self = super().__new__(cls)
-        self.p, self.path, self.r_range, self.pilot = p, path, r_range, {}
+    def __init__(self, p: RobotParams, path):
+        self.p, self.pilot = p, {}
         self.qn = nominal_poses(p, path)
         self.xe, self.ye = fk(self.qn, p)
         self.xy, self.s_of, self.left = _frame(path, p)
         self.lag = int(round(0.3 / (float(path.t_end) / (len(self.qn) - 1))))
         self.c = p.L2 / 0.6
-        self.planning = _planning(path, p)
-        cls._cache[key] = self
-        return self
+        self.ends = _ends(path)
 
-    def draw(self, rng, want: str, tries: int, budget: int):
+    def draw(self, rng, want: str, tries: int):
         """One candidate: ``(circle, its case)``, or ``(circle, None)`` if it is rejected."""
-        r, c = rng.uniform(*self.r_range), self.c
-        grow = 1.0 + max(0, tries - budget) / budget  # past the budget the box keeps growing
-        if want == "avoidable" and tries <= budget:
+        r, c = rng.uniform(*_R_RANGE), self.c
+        grow = 1.0 + max(0, tries - _BUDGET) / _BUDGET  # past the budget the box keeps growing
+        if want == "avoidable" and tries <= _BUDGET:
             s, h = rng.uniform(0.4, 0.9), rng.uniform(0.0, 0.25 * c)
         else:
             s, h = rng.uniform(0.1, 0.9), grow * rng.uniform(-(r + 0.2 * c), r + 0.2 * c)
@@ -192,38 +181,32 @@ class _Generator:
         clr = arm_clearance(self.qn, circle, p)  # along the undisturbed path: nominal_clearance is its minimum
         if not _seen_in_time(circle, clr, self.xe, self.ye, self.lag, 0.35):
             return circle, None
-        return circle, _classify(circle, p, float(clr.min()), self.planning)
+        return circle, _classify(circle, p, float(clr.min()), self.ends)
 
-    def possible(self, case: str, budget: int) -> bool:
-        """Does a fixed, seed-independent pilot of ``budget`` draws find an obstacle of ``case``?"""
+    def possible(self, case: str) -> bool:
+        """Does a fixed, seed-independent pilot of ``_BUDGET`` draws find an obstacle of ``case``?"""
         if case not in self.pilot:
             rng = np.random.default_rng(20260101)
-            self.pilot[case] = any(self.draw(rng, case, k, budget)[1] == case for k in range(1, budget + 1))
+            self.pilot[case] = any(self.draw(rng, case, k)[1] == case for k in range(1, _BUDGET + 1))
         return self.pilot[case]
 
 
 def random_obstacle(
-    seed: int,
-    params: RobotParams | None = None,
-    *,
-    path=TRAJECTORY_A,
-    p_cases=(0.3, 0.45, 0.25),
-    r_range=(0.04, 0.2),
-    budget: int = 400,
+    seed: int, params: RobotParams | None = None, *, path=TRAJECTORY_A, p_cases=(0.3, 0.45, 0.25)
 ) -> tuple[Circle, str]:
     """A seeded random obstacle "near the path", with its true case; never gives up.
 
     The case is drawn first (clear, avoidable, blocking with probabilities ``p_cases``), then
     candidate circles until one has that case (:func:`classify`): a radius uniform in
-    ``r_range``; a centre at a uniform fraction ``s`` of the path's length, moved along the path's
+    [0.04, 0.2] m; a centre at a uniform fraction ``s`` of the path's length, moved along the path's
     left normal by ``h``, with ``s`` in [0.1, 0.9] and ``h`` in :math:`[-(r + 0.2 c), r + 0.2 c]`
     (``c = L2 / 0.6 m``: the box grows with the forearm), and for avoidable obstacles ``s`` in
     [0.4, 0.9], ``h`` in [0, 0.25 c] (only there are they common on trajectory A). Candidates
     are rejected if they leave the arm less than 5 cm at the start or goal pose, or if the arm
     would come within 5 cm of them before the sensor has seen them for 0.3 s (no end-effector
-    sensor protects against those). A case that a fixed pilot of ``budget`` draws never finds
+    sensor protects against those). A case that a fixed pilot of 400 draws never finds
     (an arm or path on which it is very rare) gets probability 0, the others are renormalised; if
-    ``budget`` candidates still bring none of the drawn case, the first candidate of another
+    400 candidates still bring none of the drawn case, the first candidate of another
     case is returned. So the case frequencies are ``p_cases`` whenever every case is common
     enough, and the case returned is always the true one.
 
@@ -233,10 +216,6 @@ def random_obstacle(
     params : RobotParams, optional
     path : callable with t_end
     p_cases : three floats
-    r_range : pair of float
-        Radius range (m).
-    budget : int
-        Candidates of the pilot, and drawn for the drawn case before another case is accepted.
 
     Returns
     -------
@@ -252,19 +231,19 @@ def random_obstacle(
     pc = np.asarray(p_cases, dtype=float)
     if pc.shape != (3,) or np.any(pc < 0) or not np.isclose(pc.sum(), 1.0):
         raise ParameterError(f"p_cases must be three probabilities (clear, avoidable, blocking) summing to 1, got {p_cases!r}")
-    g = _Generator(p, path, tuple(r_range))
-    ok = np.array([pc[i] > 0 and g.possible(case, budget) for i, case in enumerate(CASES)])
+    g = _cached("generator", p, path, lambda: _Generator(p, path))
+    ok = np.array([pc[i] > 0 and g.possible(case) for i, case in enumerate(CASES)])
     weights = pc if ok[pc > 0].all() or not ok.any() else pc * ok / (pc * ok).sum()  # a case the pilot never finds: 0
     rng = np.random.default_rng(seed)
     want = CASES[int(rng.choice(3, p=weights))]
     found, tries = {}, 0
     while True:
         tries += 1
-        circle, case = g.draw(rng, want, tries, budget)
+        circle, case = g.draw(rng, want, tries)
         if case == want:
             return circle, case
         if case is not None:
             found.setdefault(case, circle)
-        if tries >= budget:
+        if tries >= _BUDGET:
             for other in sorted(found, key=lambda k: -pc[CASES.index(k)]):
                 return found[other], other

@@ -171,8 +171,8 @@ class NewReference:
     reference : callable
         Vectorised over t, e.g. a :class:`~twolink.trajectory.CubicTrajectory`.
     detour : object, optional
-        What the strategy planned (kept in the result, e.g. a
-        :class:`~twolink.avoidance.replan.Detour`).
+        What the strategy planned (kept in the result, e.g. the detour of
+        :func:`~twolink.avoidance.replan.plan_detour`).
 
     Examples
     --------

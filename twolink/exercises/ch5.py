@@ -90,12 +90,11 @@ def detour_exists(circle, p) -> bool:
     >>> detour_exists(Circle(1.41, 0.43, 0.15), RobotParams())
     True
     """
-    from ..avoidance.replan import ReplanOptions, has_detour
+    from ..avoidance.replan import plan_detour
     from ..trajectory import TRAJECTORY_A
 
     start, goal = TRAJECTORY_A.positions[0], TRAJECTORY_A.positions[-1]
-    o = ReplanOptions(plan_clearance=0.03, check_plan=True)
-    return bool(has_detour(0.0, start, (0.0, 0.0), circle, goal, float(TRAJECTORY_A.t_end), p, o))
+    return plan_detour(0.0, start, (0.0, 0.0), circle, goal, float(TRAJECTORY_A.t_end), p, first=True) is not None
 
 
 def _case_cases(rng):
