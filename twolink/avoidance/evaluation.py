@@ -36,37 +36,16 @@ __all__ = ["evaluate", "summarize", "within_runs", "FALSE_STOP_CLEARANCE"]
 FALSE_STOP_CLEARANCE = 0.05
 
 
+_RESULT_KEYS = ("strategy", "outcome", "stop_reason", "min_clearance", "min_tip_distance", "t_goal")
+
+
 def _one(args):
     seed, strategies, noise, p, path, rules = args
     circle, case = random_obstacle(seed, p, path=path)
-    far = nominal_clearance(circle, p, path)
-    rows = []
-    for strategy in strategies:
-        r = run_avoidance(circle, p, strategy=strategy, seed=seed, path=path, noise=noise, rules=rules)
-        rows.append(
-            {
-                "seed": seed,
-                "case": case,
-                "strategy": r.strategy,
-                "outcome": r.outcome,
-                "stop_reason": r.stop_reason,
-                "min_clearance": r.min_clearance,
-                "min_tip_distance": r.min_tip_distance,
-                "nominal_clearance": far,
-                "t_goal": r.t_goal,
-                "x": circle.x,
-                "y": circle.y,
-                "r": circle.r,
-            }
-        )
-    return rows
-
-
-def _with_joint_gains(rules, p):
-    """``rules`` with the arm's designed joint gains filled in if they leave them to the runner (the same gains)."""
-    if isinstance(rules, Rules) and rules.control.joint_gains is None:
-        return replace(rules, control=replace(rules.control, joint_gains=design_gains(p)))
-    return rules
+    row = {"seed": seed, "case": case, "nominal_clearance": nominal_clearance(circle, p, path)}
+    row.update(x=circle.x, y=circle.y, r=circle.r)
+    runs = (run_avoidance(circle, p, strategy=s, seed=seed, path=path, noise=noise, rules=rules) for s in strategies)
+    return [{**row, **{k: getattr(r, k) for k in _RESULT_KEYS}} for r in runs]
 
 
 def _strategy_key(s) -> str | None:
@@ -89,34 +68,13 @@ def _strategy_key(s) -> str | None:
 
 def _cache_file(folder, key: tuple) -> Path:
     """Where :func:`evaluate` keeps these rows: the key hashes the arguments and every source file of twolink."""
+    root = Path(__file__).resolve().parents[1]
     h = hashlib.sha256(repr((key, np.__version__)).encode())
-    for f in sorted(Path(__file__).resolve().parents[1].rglob("*.py")):
-        h.update(str(f.relative_to(Path(__file__).resolve().parents[1])).encode() + b"\0" + f.read_bytes())
+    for f in sorted(root.rglob("*.py")):
+        h.update(str(f.relative_to(root)).encode() + b"\0" + f.read_bytes())
     if folder is True:
         folder = Path(os.environ.get("XDG_CACHE_HOME", Path.home() / ".cache")) / "twolink"
     return Path(folder) / f"evaluate-{h.hexdigest()[:20]}.json"
-
-
-def _read(path: Path) -> list | None:
-    """The cached rows, or None if there are none (an unreadable or damaged file counts as none)."""
-    try:
-        return json.loads(path.read_text()) if path.is_file() else None
-    except (OSError, ValueError):
-        return None
-
-
-def _write(path: Path, rows: list) -> None:
-    path.parent.mkdir(parents=True, exist_ok=True)
-    tmp = path.with_suffix(f".{os.getpid()}.tmp")
-    tmp.write_text(json.dumps(rows))
-    os.replace(tmp, path)  # atomic: a concurrent reader sees the old state or the whole file
-
-
-def _check(n, rules) -> None:
-    if not (isinstance(n, (int, np.integer)) and not isinstance(n, bool) and n >= 1):
-        raise ParameterError(f"n (the number of obstacles) must be an integer >= 1, got {n!r}")
-    if not isinstance(rules, Rules):
-        raise ParameterError(f"rules must be a Rules (e.g. BOOK_RULES), got {type(rules).__name__}")
 
 
 def evaluate(
@@ -173,7 +131,10 @@ def evaluate(
     [('avoidable', 'replan', 'reached'), ('avoidable', 'reactive', 'reached'),
      ('clear', 'replan', 'reached'), ('clear', 'reactive', 'reached')]
     """
-    _check(n, rules)
+    if not (isinstance(n, (int, np.integer)) and not isinstance(n, bool) and n >= 1):
+        raise ParameterError(f"n (the number of obstacles) must be an integer >= 1, got {n!r}")
+    if not isinstance(rules, Rules):
+        raise ParameterError(f"rules must be a Rules (e.g. BOOK_RULES), got {type(rules).__name__}")
     p = params_or_default(params)
     strategies = tuple(strategies)
     for s in strategies:
@@ -182,10 +143,12 @@ def evaluate(
     path_file = None
     if cache not in (None, False) and None not in keys:
         path_file = _cache_file(cache, (n, keys, seed0, noise, p, pickle.dumps(path), repr(rules)))
-        rows = _read(path_file)
-        if rows is not None:
-            return rows
-    rules = _with_joint_gains(rules, p)  # designed here once, not once per worker process
+        try:
+            return json.loads(path_file.read_text())
+        except (OSError, ValueError):  # none yet, or unreadable or damaged: computed again
+            pass
+    if rules.control.joint_gains is None:  # the runner's designed gains, designed here once, not once per worker
+        rules = replace(rules, control=replace(rules.control, joint_gains=design_gains(p)))
     jobs = [(seed0 + i, strategies, noise, p, path, rules) for i in range(n)]
     try:
         pickle.dumps(jobs[:1])
@@ -197,7 +160,10 @@ def evaluate(
         with ProcessPoolExecutor(max_workers=workers) as ex:
             rows = [row for rows in ex.map(_one, jobs, chunksize=max(1, len(jobs) // (8 * workers))) for row in rows]
     if path_file is not None:
-        _write(path_file, rows)
+        path_file.parent.mkdir(parents=True, exist_ok=True)
+        tmp = path_file.with_suffix(f".{os.getpid()}.tmp")
+        tmp.write_text(json.dumps(rows))
+        os.replace(tmp, path_file)  # atomic: a concurrent reader sees the old state or the whole file
     return rows
 
 
@@ -282,9 +248,6 @@ def within_runs(counts: Mapping, reference: Mapping, runs: int) -> str:
     if not off:
         # the same words whichever kinds of run occur (a kind seen on one machine only is still within the tolerance)
         return f"{'the count is' if len(keys) == 1 else 'every count is'} within {runs} {unit} of the reference"
-
-    def name(k):
-        return " ".join(map(str, k)) if isinstance(k, tuple) else str(k)
-
-    diffs = ", ".join(f"{name(k)} {c} (reference {r})" for k, c, r in off)
+    names = [" ".join(map(str, k)) if isinstance(k, tuple) else str(k) for k, _, _ in off]
+    diffs = ", ".join(f"{name} {c} (reference {r})" for name, (_, c, r) in zip(names, off))
     return f"{len(off)} of {len(keys)} counts differ from the reference by more than {runs} {unit}: {diffs}"
