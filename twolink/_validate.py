@@ -176,3 +176,24 @@ def nonneg_fields(options, names) -> None:
         v = getattr(options, name)
         if not (isinstance(v, (int, float)) and math.isfinite(v) and v >= 0):
             raise ParameterError(f"{type(options).__name__}.{name} must be a finite number >= 0, got {v!r}")
+
+
+def options_or_default(options, cls):
+    """``cls()`` for None, ``options`` if it is a ``cls``, else a :class:`~twolink.errors.ParameterError` naming both.
+
+    Examples
+    --------
+    >>> from dataclasses import dataclass
+    >>> Options = dataclass(frozen=True)(type("Options", (), {}))
+    >>> options_or_default(None, Options) == Options()
+    True
+    >>> options_or_default(0.5, Options)
+    Traceback (most recent call last):
+    ...
+    twolink.errors.ParameterError: options must be a Options, got float
+    """
+    if options is None:
+        return cls()
+    if not isinstance(options, cls):
+        raise ParameterError(f"options must be a {cls.__name__}, got {type(options).__name__}")
+    return options

@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 
 from .._validate import params_or_default
-from ..geometry import Circle, arm_clearance, dead_zone_radius, tangent_angles, via_point
+from ..geometry import Circle, arm_clearance, tangent_angles, via_point
 from ..params import RobotParams
 from ..trajectory import TRAJECTORY_A
 from ._shared import CASES, Detour
@@ -61,39 +61,6 @@ def _draw_obstacle(ax, circle: Circle, *, label: str | None = "obstacle", **kw):
     patch = mpatches.Circle((circle.x, circle.y), circle.r, label=label, **style)
     ax.add_patch(patch)
     return patch
-
-
-def _draw_dead_zone(ax, params: RobotParams | None = None, *, label: str | None = "dead zone / reach"):
-    """Shade the dead zone :math:`r < \\sqrt{L_1^2+L_2^2}` and draw the outer reach :math:`L_1 + L_2`.
-
-    A sketch of the report's picture (two circles, ignoring the limits of :math:`q_1`); the
-    book's figures use the exact workspace, :func:`twolink.plotting.draw_workspace`.
-
-    Parameters
-    ----------
-    ax : matplotlib Axes
-    params : RobotParams, optional
-    label : str or None
-
-    Examples
-    --------
-    >>> import matplotlib.pyplot as plt
-    >>> _, ax = plt.subplots()
-    >>> _draw_dead_zone(ax)
-    >>> len(ax.patches)
-    2
-    """
-    import matplotlib.patches as mpatches
-
-    from ..plotting import COLORS
-
-    p = params_or_default(params)
-    ax.add_patch(
-        mpatches.Circle(
-            (0, 0), dead_zone_radius(p), facecolor="#dddddd", alpha=0.5, edgecolor="#999999", lw=0.8, ls="--", label=label
-        )
-    )
-    ax.add_patch(mpatches.Circle((0, 0), p.L1 + p.L2, fill=False, edgecolor=COLORS["limit"], lw=0.8, ls="--"))
 
 
 def plot_avoidance(res, *, ax=None, every: float = 0.5, window=_WINDOW, title: str | None = None, path=TRAJECTORY_A, legend=True):

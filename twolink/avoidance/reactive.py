@@ -21,7 +21,7 @@ import math
 from dataclasses import dataclass
 
 from .. import _core
-from ..errors import ParameterError
+from .._validate import nonneg_fields, options_or_default
 from ..geometry import Circle
 
 __all__ = ["ReactiveOptions", "Reactive"]
@@ -63,10 +63,7 @@ class ReactiveOptions:
     kp: float = 2.0
 
     def __post_init__(self) -> None:
-        for name in ("gamma", "keep", "link_keep", "workspace_margin", "v_max", "kp"):
-            v = getattr(self, name)
-            if not (isinstance(v, (int, float)) and math.isfinite(v) and v >= 0):
-                raise ParameterError(f"ReactiveOptions.{name} must be a finite number >= 0, got {v!r}")
+        nonneg_fields(self, ("gamma", "keep", "link_keep", "workspace_margin", "v_max", "kp"))
 
 
 def _project_onto_constraints(v, rows) -> tuple[float, float]:
@@ -109,10 +106,7 @@ def _project_onto_constraints(v, rows) -> tuple[float, float]:
 
 def _feasible(u0: float, u1: float, rows, tol: float) -> bool:
     """Does ``(u0, u1)`` keep every row ``a0 u0 + a1 u1 <= b`` (within ``tol``)?"""
-    for a0, a1, bi in rows:
-        if not a0 * u0 + a1 * u1 <= bi + tol:
-            return False
-    return True
+    return all(a0 * u0 + a1 * u1 <= bi + tol for a0, a1, bi in rows)
 
 
 def _link_barriers(obs, circle: Circle, gamma: float, keep: float, active: float = 0.15) -> list:
@@ -173,11 +167,8 @@ class Reactive:
     name = "reactive"
 
     def __init__(self, options: ReactiveOptions | None = None):
-        options = ReactiveOptions() if options is None else options
-        if not isinstance(options, ReactiveOptions):
-            raise ParameterError(f"options must be a ReactiveOptions, got {type(options).__name__}")
-        self.options = options
-        self.joint_barrier = options.gamma
+        self.options = options_or_default(options, ReactiveOptions)
+        self.joint_barrier = self.options.gamma
         self.reset(None)
 
     def reset(self, setup) -> None:

@@ -22,7 +22,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .._validate import nonneg_fields, params_or_default
+from .._validate import nonneg_fields, options_or_default, params_or_default
 from ..errors import ParameterError, TwolinkError, UnreachableError
 from ..geometry import Circle, arm_clearance, via_point
 from ..kinematics import ik
@@ -172,7 +172,7 @@ def plan_detour(
     >>> plan_detour(0.0, (0.71, 1.08), (0.0, 0.0), Circle(1.41, 0.43, 0.15), (1.485, 0.041), 5.0, first=True) is not None
     True
     """
-    p, o = params_or_default(params), options or ReplanOptions()
+    p, o = params_or_default(params), options_or_default(options, ReplanOptions)
     goal, p0, v0 = (np.asarray(a, dtype=float) for a in (goal, p0, v0))
     if t_goal - t0 < 0.2:
         return None
@@ -219,10 +219,7 @@ class Replan:
     name = "replan"
 
     def __init__(self, options: ReplanOptions | None = None):
-        options = ReplanOptions() if options is None else options
-        if not isinstance(options, ReplanOptions):
-            raise ParameterError(f"options must be a ReplanOptions, got {type(options).__name__}")
-        self.options = options
+        self.options = options_or_default(options, ReplanOptions)
         self.reset(None)
 
     def reset(self, setup) -> None:
