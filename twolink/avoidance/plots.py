@@ -25,13 +25,24 @@ __all__ = [
 _WINDOW = ((0.3, 1.75), (-0.15, 1.3))
 
 
-def _finish(ax, window=_WINDOW, xlabel=True) -> None:
+def _finish(ax, window=_WINDOW) -> None:
     ax.set_aspect("equal")
     ax.set_xlim(*window[0])
     ax.set_ylim(*window[1])
-    if xlabel:
-        ax.set_xlabel("$x_0$ (m)")
+    ax.set_xlabel("$x_0$ (m)")
     ax.set_ylabel("$y_0$ (m)")
+
+
+def _subplots(ax=None, *args, **kw):
+    """``(figure, axes)`` of a new ``plt.subplots(*args, **kw)``, or ``(None, ax)`` if axes are given.
+
+    Pyplot is imported when a figure is drawn, not when :mod:`twolink.avoidance` is imported.
+    """
+    if ax is not None:
+        return None, ax
+    import matplotlib.pyplot as plt
+
+    return plt.subplots(*args, **kw)
 
 
 def _draw_obstacle(ax, circle: Circle, *, label: str | None = "obstacle", **kw):
@@ -85,12 +96,9 @@ def plot_avoidance(res, *, ax=None, every: float = 0.5, window=_WINDOW, title: s
     >>> ax.get_xlabel()
     '$x_0$ (m)'
     """
-    import matplotlib.pyplot as plt
-
     from ..plotting import COLORS, draw_arm, draw_workspace
 
-    if ax is None:
-        _, ax = plt.subplots(figsize=(5.2, 5.2))
+    _, ax = _subplots(ax, figsize=(5.2, 5.2))
     p = res.sim.params
     draw_workspace(ax, p)
     _draw_obstacle(ax, res.circle)
@@ -141,12 +149,9 @@ def plot_distances(res, *, axes=None):
     >>> len(plot_distances(run_avoidance(Circle(1.41, 0.43, 0.15))))
     2
     """
-    import matplotlib.pyplot as plt
-
     from ..plotting import COLORS, plot_joints
 
-    if axes is None:
-        _, axes = plt.subplots(1, 2, figsize=(11, 3.4))
+    _, axes = _subplots(axes, 1, 2, figsize=(11, 3.4))
     ax = axes[0]
     ax.plot(res.t, 100 * np.where(res.d < 1000, res.d, np.nan), color=COLORS["path"], label="sensor reading $d$")
     per_link = arm_clearance(res.sim.q, res.circle, res.sim.params, per_link=True)
@@ -179,13 +184,11 @@ def plot_cases(examples: dict, params: RobotParams | None = None, *, path=TRAJEC
     >>> len(fig.axes)
     1
     """
-    import matplotlib.pyplot as plt
-
     from ..plotting import COLORS, draw_arm, draw_workspace
 
     p = params_or_default(params)
     qn = nominal_poses(p, path)
-    fig, axes = plt.subplots(1, len(examples), figsize=(3.7 * len(examples), 4), sharey=True, squeeze=False)
+    fig, axes = _subplots(None, 1, len(examples), figsize=(3.7 * len(examples), 4), sharey=True, squeeze=False)
     xy = path(np.linspace(0, path.t_end, 100))[0]
     for ax, (case, circle) in zip(axes[0], examples.items()):
         draw_workspace(ax, p)
@@ -217,16 +220,15 @@ def plot_sensor(circle: Circle, point, d: float, theta: float, *, ax=None):
     >>> plot_sensor(Circle(1.3, 0.55, 0.12), (1.05, 0.8), 0.23, -0.8).get_xlabel()
     '$x_0$ (m)'
     """
-    import matplotlib.pyplot as plt
-
     from ..plotting import COLORS
 
-    if ax is None:
-        _, ax = plt.subplots(figsize=(5, 4))
+    _, ax = _subplots(ax, figsize=(5, 4))
     P = np.asarray(point, dtype=float)
     N = P + d * np.array([np.cos(theta), np.sin(theta)])
     _draw_obstacle(ax, circle)
-    ax.add_patch(plt.Circle(P, 0.35, fill=False, ls=":", color="0.5", label="sensor range 0.35 m"))
+    _draw_obstacle(
+        ax, Circle(P[0], P[1], 0.35), label="sensor range 0.35 m", fill=False, ls=":", edgecolor="0.5", alpha=None, lw=1.0
+    )
     ax.plot(*P, "o", color=COLORS["path"], label="end-effector")
     ax.annotate("", N, P, arrowprops=dict(arrowstyle="->", color="k"))
     ax.text(*(0.5 * (P + N) + [0.01, 0.02]), "$d$", fontsize=12)
@@ -256,8 +258,6 @@ def plot_via_steps(B, C, circle: Circle, margin: float = 0.025):
     >>> len(plot_via_steps((0.71, 1.08), (1.485, 0.041), Circle(1.2, 0.62, 0.16)).axes)
     4
     """
-    import matplotlib.pyplot as plt
-
     from ..plotting import COLORS
 
     B, C = np.asarray(B, dtype=float), np.asarray(C, dtype=float)
@@ -270,7 +270,7 @@ def plot_via_steps(B, C, circle: Circle, margin: float = 0.025):
     def T(a):
         return big.center + big.r * np.array([np.cos(a), np.sin(a)])
 
-    fig, axes = plt.subplots(1, 4, figsize=(12, 3.4), sharey=True)
+    fig, axes = _subplots(None, 1, 4, figsize=(12, 3.4), sharey=True)
     steps = ["1: circle + margin", "2: tangent from B", "3: tangent from C", "4: D, and the report's variants"]
     for k, (ax, title) in enumerate(zip(axes, steps)):
         _draw_obstacle(ax, circle, label=None)
@@ -293,7 +293,7 @@ def plot_via_steps(B, C, circle: Circle, margin: float = 0.025):
             ax.plot(*D_shift, "^", color="#8c564b", ms=6, label="shift rule (report)")
             ax.legend(fontsize=6, loc="lower left")
         ax.set_title(title, fontsize=9)
-        _finish(ax, ((0.6, 1.6), (0.0, 1.15)), xlabel=True)
+        _finish(ax, ((0.6, 1.6), (0.0, 1.15)))
     return fig
 
 
@@ -313,10 +313,8 @@ def plot_fit_bias(study: dict, r: float):
     >>> len(plot_fit_bias(fit_bias_study([30.0, 90.0], ["kasa"], trials=5), 0.15).axes)
     2
     """
-    import matplotlib.pyplot as plt
-
     spans = study["spans"]
-    fig, axes = plt.subplots(1, 2, figsize=(10, 3.6))
+    fig, axes = _subplots(None, 1, 2, figsize=(10, 3.6))
     colors = ["#d1495b", "#edae49", "#00798c", "#1f5fa8", "#2e3440"]
     for m, c in zip([k for k in study if k != "spans"], colors):
         ratio = study[m] / r
@@ -353,9 +351,7 @@ def plot_outcomes(table: dict, rows: list[dict]):
     >>> len(plot_outcomes(summarize(rows), rows).axes)
     3
     """
-    import matplotlib.pyplot as plt
-
-    fig, axes = plt.subplots(1, 3, figsize=(12, 3.4))
+    fig, axes = _subplots(None, 1, 3, figsize=(12, 3.4))
     names = list(dict.fromkeys(r["strategy"] for r in rows))
     colors = {"reached": "#00798c", "stopped": "#edae49", "collided": "#d1495b", "diverged": "#2e3440"}
     keys = [(s, c) for c in CASES for s in names if (s, c) in table]

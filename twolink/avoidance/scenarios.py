@@ -130,17 +130,6 @@ def _classify(circle: Circle, p: RobotParams, clearance: float, ends: tuple) -> 
     return "blocking" if detour is None else "avoidable"
 
 
-def _frame(path, p: RobotParams):
-    """Arc-length parametrisation of the nominal end-effector path: points, cumulative length, left normals."""
-    xe, ye = fk(nominal_poses(p, path), p)
-    xy = np.column_stack([xe, ye])
-    seg = np.diff(xy, axis=0)
-    s = np.concatenate([[0.0], np.cumsum(np.hypot(seg[:, 0], seg[:, 1]))])
-    u = np.gradient(xy, axis=0)
-    u /= np.maximum(np.hypot(u[:, 0], u[:, 1]), 1e-12)[:, None]
-    return xy, s / s[-1], np.column_stack([-u[:, 1], u[:, 0]])
-
-
 def _seen_in_time(circle: Circle, clearance: np.ndarray, xe, ye, lag: int, rng: float) -> bool:
     """Does the sensor read the obstacle at least ``lag`` samples before the arm comes within 5 cm of it?
 
@@ -152,13 +141,22 @@ def _seen_in_time(circle: Circle, clearance: np.ndarray, xe, ye, lag: int, rng: 
 
 
 class _Generator:
-    """The candidate draws of :func:`random_obstacle` for one arm and path (built once: frame and pilot cached)."""
+    """The candidate draws of :func:`random_obstacle` for one arm and path (built once: frame and pilot cached).
+
+    The frame is the arc-length parametrisation of the nominal end-effector path: its points
+    ``xy``, their fraction ``s_of`` of the path's length, and the path's left normals ``left``.
+    """
 
     def __init__(self, p: RobotParams, path):
         self.p, self.pilot = p, {}
         self.qn = nominal_poses(p, path)
         self.xe, self.ye = fk(self.qn, p)
-        self.xy, self.s_of, self.left = _frame(path, p)
+        self.xy = np.column_stack([self.xe, self.ye])
+        seg = np.diff(self.xy, axis=0)
+        s = np.concatenate([[0.0], np.cumsum(np.hypot(seg[:, 0], seg[:, 1]))])
+        u = np.gradient(self.xy, axis=0)
+        u /= np.maximum(np.hypot(u[:, 0], u[:, 1]), 1e-12)[:, None]
+        self.s_of, self.left = s / s[-1], np.column_stack([-u[:, 1], u[:, 0]])
         self.lag = int(round(0.3 / (float(path.t_end) / (len(self.qn) - 1))))
         self.c = p.L2 / 0.6
         self.ends = _ends(path)
