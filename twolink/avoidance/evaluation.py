@@ -59,10 +59,7 @@ def _strategy_key(s) -> str | None:
     cls = type(s)
     if not cls.__module__.startswith("twolink."):
         return None
-    try:
-        state = repr(sorted(vars(s).items()))
-    except TypeError:  # no __dict__ (slots)
-        state = repr(s)
+    state = repr(sorted(vars(s).items()))  # the package's strategies keep their state in __dict__
     return None if " at 0x" in state else f"{cls.__module__}.{cls.__qualname__}{state}"
 
 

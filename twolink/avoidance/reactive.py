@@ -19,6 +19,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from itertools import combinations
 
 from .. import _core
 from .._validate import nonneg_fields, options_or_default
@@ -90,12 +91,10 @@ def _project_onto_constraints(v, rows) -> tuple[float, float]:
         if nn > 0:
             t = (a0 * v0 + a1 * v1 - bi) / nn
             cands.append((v0 - t * a0, v1 - t * a1))
-    for i in range(len(rows)):
-        a0, a1, bi = rows[i]
-        for c0, c1, bj in rows[i + 1 :]:
-            det = a0 * c1 - a1 * c0
-            if abs(det) > 1e-12:
-                cands.append(((bi * c1 - a1 * bj) / det, (a0 * bj - bi * c0) / det))
+    for (a0, a1, bi), (c0, c1, bj) in combinations(rows, 2):
+        det = a0 * c1 - a1 * c0
+        if abs(det) > 1e-12:
+            cands.append(((bi * c1 - a1 * bj) / det, (a0 * bj - bi * c0) / det))
     best, best_cost = (0.0, 0.0), math.inf
     for u0, u1 in cands:
         cost = (u0 - v0) ** 2 + (u1 - v1) ** 2
