@@ -3,6 +3,8 @@
 Its modules, in the order they import each other (each imports only modules above it, none
 imports sideways or up, not even inside a function; read them top-down):
 
+0. ``_shared``: what the modules below share and no chapter imports (the report's three cases,
+   the re-planner's ``Detour``);
 1. :mod:`~twolink.avoidance.sensor`: the course's sensor and the map of eq. 33;
 2. :mod:`~twolink.avoidance.estimate`: the obstacle estimate (fits accepted on enough arc);
 3. :mod:`~twolink.avoidance.failsafe`: the fail-safe layer around every strategy;

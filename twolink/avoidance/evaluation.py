@@ -48,6 +48,18 @@ def _one(args):
     return [{**row, **{k: getattr(r, k) for k in _RESULT_KEYS}} for r in runs]
 
 
+def _run(jobs: list, workers: int) -> list:
+    """The rows of ``jobs`` in order, computed here or in ``workers`` processes: the same rows either way."""
+    try:
+        pickle.dumps(jobs[:1])
+    except (pickle.PicklingError, AttributeError, TypeError):
+        workers = 1  # a strategy that cannot be pickled runs here
+    if workers <= 1 or len(jobs) < 4:
+        return [row for j in jobs for row in _one(j)]
+    with ProcessPoolExecutor(max_workers=workers) as ex:
+        return [row for rows in ex.map(_one, jobs, chunksize=max(1, len(jobs) // (8 * workers))) for row in rows]
+
+
 def _strategy_key(s) -> str | None:
     """What identifies a strategy in the cache key: its name, or the class and state of a twolink strategy object.
 
@@ -146,16 +158,7 @@ def evaluate(
             pass
     if rules.control.joint_gains is None:  # the runner's designed gains, designed here once, not once per worker
         rules = replace(rules, control=replace(rules.control, joint_gains=design_gains(p)))
-    jobs = [(seed0 + i, strategies, noise, p, path, rules) for i in range(n)]
-    try:
-        pickle.dumps(jobs[:1])
-    except (pickle.PicklingError, AttributeError, TypeError):
-        workers = 1
-    if workers <= 1 or n < 4:
-        rows = [row for j in jobs for row in _one(j)]
-    else:
-        with ProcessPoolExecutor(max_workers=workers) as ex:
-            rows = [row for rows in ex.map(_one, jobs, chunksize=max(1, len(jobs) // (8 * workers))) for row in rows]
+    rows = _run([(seed0 + i, strategies, noise, p, path, rules) for i in range(n)], workers)
     if path_file is not None:
         path_file.parent.mkdir(parents=True, exist_ok=True)
         tmp = path_file.with_suffix(f".{os.getpid()}.tmp")
