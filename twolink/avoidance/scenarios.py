@@ -130,16 +130,6 @@ def _classify(circle: Circle, p: RobotParams, clearance: float, ends: tuple) -> 
     return "blocking" if detour is None else "avoidable"
 
 
-def _seen_in_time(circle: Circle, clearance: np.ndarray, xe, ye, lag: int, rng: float) -> bool:
-    """Does the sensor read the obstacle at least ``lag`` samples before the arm comes within 5 cm of it?
-
-    ``clearance`` is the arm's clearance to the circle at each sample (poses ``xe``, ``ye``).
-    """
-    near = np.nonzero(clearance < 0.05)[0]
-    seen = np.nonzero(circle.distance(xe, ye) < rng)[0]
-    return not (near.size and (not seen.size or seen[0] + lag > near[0]))
-
-
 class _Generator:
     """The candidate draws of :func:`random_obstacle` for one arm and path (built once: frame and pilot cached).
 
@@ -177,7 +167,9 @@ class _Generator:
         if float(arm_clearance(self.qn[[0, -1]], circle, p).min()) < 0.05:
             return circle, None
         clr = arm_clearance(self.qn, circle, p)  # along the undisturbed path: nominal_clearance is its minimum
-        if not _seen_in_time(circle, clr, self.xe, self.ye, self.lag, 0.35):
+        near = np.nonzero(clr < 0.05)[0]  # the sensor (range 0.35 m) must have read it for 0.3 s (lag) by then
+        seen = np.nonzero(circle.distance(self.xe, self.ye) < 0.35)[0]
+        if near.size and (not seen.size or seen[0] + self.lag > near[0]):
             return circle, None
         return circle, _classify(circle, p, float(clr.min()), self.ends)
 
