@@ -59,7 +59,7 @@ def test_only_the_web_assets_pages_load(site):
 
 
 def test_figures_are_palette_pngs(site):
-    """Written figures and inline frames went through twolink.widgets.compress_png (palette PNG: colour type 3)."""
+    """Written figures and inline frames went through twolink._player.compress_png (palette PNG: colour type 3)."""
     import base64
 
     written = list((site / "_images").glob("*.png"))

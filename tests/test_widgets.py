@@ -66,7 +66,7 @@ def full_render(view, values: dict, dpi: int = 80) -> np.ndarray:
     canvas.draw()
     rgb = Image.frombuffer("RGBA", canvas.get_width_height(), canvas.buffer_rgba(), "raw", "RGBA", 0, 1).convert("RGB")
     plt.close(fig)
-    from twolink.player import palette_png
+    from twolink._player import palette_png
 
     return pixels(palette_png(rgb, fast=True))
 

@@ -125,7 +125,7 @@ def _execute(path: str) -> tuple[str, object, float, str | None]:
 
 def compress_outputs(nb) -> None:
     """Palette-compress the PNGs of an executed notebook's outputs in place (figures, animation frames)."""
-    from twolink.widgets import compress_png
+    from twolink._player import compress_png
 
     for cell in nb.cells:
         for out in cell.get("outputs", []):
@@ -194,7 +194,7 @@ _INLINE_PNG = re.compile(r"data:image/png;base64,([A-Za-z0-9+/=]+)")
 
 
 def _shrink_b64(match: re.Match) -> str:
-    from twolink.widgets import compress_png
+    from twolink._player import compress_png
 
     raw = base64.b64decode(match.group(1))
     small = compress_png(raw)
@@ -205,7 +205,7 @@ def _shrink_b64(match: re.Match) -> str:
 
 def slim_site(html_dir: Path) -> None:
     """Palette-compress the site's PNGs (inline and written) and drop what no page loads."""
-    from twolink.widgets import compress_png
+    from twolink._player import compress_png
 
     for page in html_dir.rglob("*.html"):
         text = page.read_text()

@@ -2,7 +2,7 @@
 
 Every helper labels its axes with units and returns the matplotlib objects so a chapter can
 add to them. Animations render to self-contained HTML (:func:`animation_html`, frames drawn by
-blitting in :mod:`twolink.player`) that needs no CDN.
+blitting in ``twolink._player``) that needs no CDN.
 """
 
 from __future__ import annotations
@@ -13,9 +13,9 @@ from dataclasses import dataclass
 import matplotlib.pyplot as plt
 import numpy as np
 
+from ._player import animation_player, render_frames
 from .kinematics import joint_positions, workspace_arcs, workspace_boundary
 from .params import RobotParams
-from .player import animation_player, render_frames
 
 __all__ = [
     "COLORS",
@@ -382,7 +382,7 @@ class ArmAnimation:
 def animation_html(anim: ArmAnimation, *, alt: str = "animation of the arm's motion") -> str:
     """Self-contained HTML of an animation (play, pause, a time slider), with no request to any other host.
 
-    The frames are rendered by blitting (:func:`twolink.player.render_frames`) and the figure is
+    The frames are rendered by blitting (``twolink._player.render_frames``) and the figure is
     closed.
 
     Parameters

@@ -27,21 +27,14 @@ from collections.abc import Callable, Sequence
 import matplotlib.pyplot as plt
 import numpy as np
 
-from .player import palette_png, slider_player
+from ._player import compress_png, palette_png, slider_player
 
-__all__ = ["quick", "explore", "compress_png"]
+__all__ = ["quick", "explore"]
 
 
-def _static_build() -> bool:
-    """True while the static book is being built (no live kernel for the reader).
-
-    Examples
-    --------
-    >>> import os
-    >>> _static_build() == (os.environ.get("TWOLINK_STATIC_BUILD", "") not in ("", "0"))
-    True
-    """
-    return os.environ.get("TWOLINK_STATIC_BUILD", "") not in ("", "0")
+def _flag(name: str) -> bool:
+    """True when the environment variable ``name`` is set to anything but "" or "0"."""
+    return os.environ.get(name, "") not in ("", "0")
 
 
 def quick() -> bool:
@@ -58,7 +51,7 @@ def quick() -> bool:
     True
     >>> n_samples = 50 if quick() else 500  # how a chapter uses it
     """
-    return os.environ.get("TWOLINK_QUICK", "") not in ("", "0")
+    return _flag("TWOLINK_QUICK")
 
 
 def _quick_grid(grid: dict[str, Sequence[float]]) -> dict[str, list[float]]:
@@ -75,58 +68,16 @@ def _quick_grid(grid: dict[str, Sequence[float]]) -> dict[str, list[float]]:
     >>> _quick_grid(g) == ({"k": [1.0, 3.0], "c": [0.5]} if quick() else {"k": [1.0, 2.0, 3.0], "c": [0.5]})
     True
     """
-    if not quick():
-        return {k: list(v) for k, v in grid.items()}
-    return {k: list(v)[:1] + list(v)[-1:] if len(v) > 1 else list(v) for k, v in grid.items()}
+    return {k: [v[0], v[-1]] if quick() and len(v) > 1 else list(v) for k, v in grid.items()}
 
 
-def compress_png(data: bytes, colors: int = 128) -> bytes:
-    """A smaller PNG of the same picture: ``colors`` palette colours, no dithering (plots look the same).
-
-    Returns the original bytes when the palette version is not smaller (or the image is not RGB(A)).
-
-    Parameters
-    ----------
-    data : bytes
-        A PNG file's bytes.
-    colors : int
-        Size of the palette (2 to 256); line plots need few, colour maps 128 or more.
-
-    Examples
-    --------
-    >>> fig, ax = plt.subplots(figsize=(2, 2))
-    >>> _ = ax.plot([0, 1], [0, 1])
-    >>> raw = base64.b64decode(_figure_png(fig, compress=False))
-    >>> small = compress_png(raw)
-    >>> small[:4] == raw[:4] and len(small) < len(raw)
-    True
-    """
-    from PIL import Image
-
-    if not 2 <= colors <= 256:
-        raise ValueError(f"colors must be between 2 and 256, got {colors}")
-    try:
-        im = Image.open(io.BytesIO(data))
-        if im.mode not in ("RGB", "RGBA"):
-            return data
-        rgb = im.convert("RGB") if im.mode == "RGB" or im.getextrema()[3][0] == 255 else None
-    except Exception:  # not an image Pillow reads: leave it alone
-        return data
-    if rgb is None:  # real transparency: keep it (rare in plots)
-        return data
-    small = palette_png(rgb, colors)
-    return small if len(small) < len(data) else data
-
-
-def _figure_png(fig, dpi: int = 80, *, compress: bool = True) -> str:
-    """A figure as a base64 PNG string (the figure is closed); palette-compressed by default.
+def _figure_png(fig, dpi: int = 80) -> str:
+    """A figure as a base64 palette PNG string (:func:`twolink._player.compress_png`); the figure is closed.
 
     Parameters
     ----------
     fig : matplotlib Figure
     dpi : int
-    compress : bool
-        Pass the PNG through :func:`compress_png` (about 3x smaller, same look).
 
     Examples
     --------
@@ -136,32 +87,20 @@ def _figure_png(fig, dpi: int = 80, *, compress: bool = True) -> str:
     buf = io.BytesIO()
     fig.savefig(buf, format="png", dpi=dpi)
     plt.close(fig)
-    data = compress_png(buf.getvalue()) if compress else buf.getvalue()
-    return base64.b64encode(data).decode("ascii")
+    return base64.b64encode(compress_png(buf.getvalue())).decode("ascii")
 
 
-def _precomputed_player(
-    draw: Callable[..., object],
-    grid: dict[str, Sequence[float]],
-    *,
-    alt: str,
-    fmt: str = "{:g}",
-    dpi: int = 80,
-    note: str | None = None,
-) -> str:
+def _precomputed_player(draw: Callable[..., object], grid: dict[str, Sequence[float]], *, alt: str, fmt: str, dpi: int) -> str:
     """HTML with one range slider per parameter over pre-rendered figures.
 
     Parameters
     ----------
     draw : callable
-        ``draw(**values)`` returns a matplotlib Figure (or draws on the current figure and
-        returns None).
+        ``draw(**values)`` returns a matplotlib Figure.
     grid : dict
         Parameter name -> the values its slider steps through (at most a few dozen in all).
     alt : str
         Alt text of the image; ``{name}`` placeholders are filled with the current values.
-    note : str, optional
-        Text shown above the player (default: says the frames were computed at build time).
     fmt : str
         Format of the values shown beside the sliders.
     dpi : int
@@ -170,7 +109,8 @@ def _precomputed_player(
     Returns
     -------
     str
-        Self-contained HTML (inline PNGs and a few lines of JavaScript, no external request).
+        Self-contained HTML (inline PNGs and a few lines of JavaScript, no external request), with a
+        note saying the frames were computed when the book was built.
 
     Examples
     --------
@@ -178,7 +118,7 @@ def _precomputed_player(
     ...     fig, ax = plt.subplots(figsize=(2, 1))
     ...     ax.plot([0, 1], [0, k])
     ...     return fig
-    >>> html = _precomputed_player(draw, {"k": [1.0, 2.0]}, alt="line of slope {k}")
+    >>> html = _precomputed_player(draw, {"k": [1.0, 2.0]}, alt="line of slope {k}", fmt="{:g}", dpi=80)
     >>> html.count("data:image/png;base64,"), 'type="range"' in html
     (2, True)
     """
@@ -186,10 +126,8 @@ def _precomputed_player(
     values = [list(grid[n]) for n in names]
     frames = {}
     for combo in itertools.product(*[range(len(v)) for v in values]):
-        kwargs = {n: values[i][c] for i, (n, c) in enumerate(zip(names, combo))}
-        fig = draw(**kwargs)
-        frames[combo] = _figure_png(fig if fig is not None else plt.gcf(), dpi=dpi)
-    note = note or (
+        frames[combo] = _figure_png(draw(**{n: values[i][c] for i, (n, c) in enumerate(zip(names, combo))}), dpi=dpi)
+    note = (
         "Computed when the book was built: drag the slider to step through the precomputed results. "
         "Open the notebook in JupyterLab to recompute for any value."
     )
@@ -356,7 +294,7 @@ def explore(
     """
     from IPython.display import HTML
 
-    if _static_build():
+    if _flag("TWOLINK_STATIC_BUILD"):  # the static book is being built: no live kernel for the reader
 
         def frame(**kw):
             fig, update = view()

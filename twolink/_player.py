@@ -1,8 +1,11 @@
 """Self-contained HTML players over pre-rendered frames: the book's animations and precomputed sliders.
 
-One place renders frames and writes the players, so that an animation and a precomputed slider
-look and behave alike and neither asks any other host for anything (no CDN, no icon font):
+Internal plumbing of :mod:`twolink.plotting` and :mod:`twolink.widgets` (and of the book's build,
+which shrinks every figure with :func:`compress_png`). One place encodes the images, renders frames
+and writes the players, so that an animation and a precomputed slider look and behave alike and
+neither asks any other host for anything (no CDN, no icon font):
 
+* :func:`palette_png` and :func:`compress_png` store a picture as a palette PNG (about 3x smaller, same look);
 * :func:`render_frames` draws the frames of a figure in which only a few artists move, by
   blitting (the static part is drawn once), and encodes each as a palette PNG;
 * :func:`animation_player` plays a list of frames (play, pause, a frame slider);
@@ -28,7 +31,7 @@ import json
 import uuid
 from collections.abc import Callable, Iterable, Sequence
 
-__all__ = ["palette_png", "render_frames", "animation_player", "slider_player"]
+__all__ = ["palette_png", "compress_png", "render_frames", "animation_player", "slider_player"]
 
 #: The players' focus ring: 3 px, with a contrast of at least 3:1 on the light and the dark theme (WCAG 2.4.7).
 _FOCUS_CSS = (
@@ -37,15 +40,13 @@ _FOCUS_CSS = (
 )
 
 
-def palette_png(image, colors: int = 128, *, fast: bool = False) -> bytes:
-    """A PIL image as a palette PNG of ``colors`` colours, without dithering (plots look the same).
+def palette_png(image, *, fast: bool = False) -> bytes:
+    """A PIL image as a palette PNG of 128 colours, without dithering (plots look the same).
 
     Parameters
     ----------
     image : PIL.Image.Image
         An RGB image.
-    colors : int
-        Size of the palette (2 to 256).
     fast : bool
         Choose the palette with Pillow's fast octree (about 5x faster than median cut; for frames).
 
@@ -55,15 +56,52 @@ def palette_png(image, colors: int = 128, *, fast: bool = False) -> bytes:
     >>> palette_png(Image.new("RGB", (8, 8), "white"))[:4]
     b'\\x89PNG'
     """
-    if not 2 <= colors <= 256:
-        raise ValueError(f"colors must be between 2 and 256, got {colors}")
     from PIL import Image
 
     method = Image.Quantize.FASTOCTREE if fast else Image.Quantize.MEDIANCUT
-    pal = image.quantize(colors=colors, method=method, dither=Image.Dither.NONE)
+    pal = image.quantize(colors=128, method=method, dither=Image.Dither.NONE)
     out = io.BytesIO()
     pal.save(out, format="PNG", optimize=not fast)
     return out.getvalue()
+
+
+def compress_png(data: bytes) -> bytes:
+    """A smaller PNG of the same picture (:func:`palette_png`), or the original bytes when that is not smaller.
+
+    An image that is not RGB(A), has real transparency (rare in plots) or is not one Pillow reads is
+    returned unchanged.
+
+    Parameters
+    ----------
+    data : bytes
+        A PNG file's bytes.
+
+    Examples
+    --------
+    >>> import matplotlib.pyplot as plt
+    >>> fig, ax = plt.subplots(figsize=(2, 2))
+    >>> _ = ax.plot([0, 1], [0, 1])
+    >>> buf = io.BytesIO()
+    >>> fig.savefig(buf, format="png", dpi=80)
+    >>> raw = buf.getvalue()
+    >>> small = compress_png(raw)
+    >>> small[:4] == raw[:4] and len(small) < len(raw)
+    True
+    >>> compress_png(b"not a png")
+    b'not a png'
+    """
+    from PIL import Image
+
+    try:
+        im = Image.open(io.BytesIO(data))
+        opaque = im.mode == "RGB" or (im.mode == "RGBA" and im.getextrema()[3][0] == 255)
+        rgb = im.convert("RGB") if opaque else None
+    except Exception:  # not an image Pillow reads: leave it alone
+        return data
+    if rgb is None:  # not RGB(A), or real transparency (rare in plots): keep it
+        return data
+    small = palette_png(rgb)
+    return small if len(small) < len(data) else data
 
 
 def render_frames(fig, artists: Sequence, update: Callable[[int], object], frames: Iterable[int]) -> list[str]:
@@ -116,7 +154,7 @@ def _uid(*key) -> str:
     return "tl" + uuid.uuid5(uuid.NAMESPACE_OID, repr(key)).hex[:10]
 
 
-def animation_player(frames: Sequence[str], *, fps: float, alt: str, labels: Sequence[str] | None = None) -> str:
+def animation_player(frames: Sequence[str], *, fps: float, alt: str, labels: Sequence[str]) -> str:
     """HTML that plays base64 PNG ``frames`` at ``fps``: play, pause and a frame slider.
 
     Parameters
@@ -127,22 +165,20 @@ def animation_player(frames: Sequence[str], *, fps: float, alt: str, labels: Seq
         Playback rate (frames per second).
     alt : str
         Alt text of the image (describe what the motion shows).
-    labels : sequence of str, optional
+    labels : sequence of str
         Text shown beside the slider for each frame (e.g. its time).
 
     Examples
     --------
-    >>> html = animation_player(["AAAA", "BBBB"], fps=10, alt="two frames")
+    >>> html = animation_player(["AAAA", "BBBB"], fps=10, alt="two frames", labels=["t = 0 s", "t = 1 s"])
     >>> 'class="animation' in html, 'title="Play"' in html, "http" in html
     (True, True, False)
     """
-    if not frames:
-        raise ValueError("an animation needs at least one frame")
-    if not fps > 0:
-        raise ValueError(f"fps must be positive, got {fps}")
-    labels = list(labels) if labels is not None else [f"frame {k + 1}/{len(frames)}" for k in range(len(frames))]
-    if len(labels) != len(frames):
-        raise ValueError(f"{len(labels)} labels for {len(frames)} frames")
+    labels = list(labels)
+    if not frames or len(labels) != len(frames):
+        raise ValueError(
+            f"an animation needs at least one frame and a label for each, got {len(labels)} labels for {len(frames)} frames"
+        )
     uid = _uid(len(frames), frames[0][:64], frames[-1][-64:], alt)
     script = (
         f"(function(){{var F={json.dumps(list(frames))},L={json.dumps(labels)},i=0,T=null;"
