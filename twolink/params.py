@@ -3,42 +3,18 @@
 from __future__ import annotations
 
 import math
-from dataclasses import astuple, dataclass, fields
+from dataclasses import astuple, dataclass, field, fields
 
 import numpy as np
 
 from .errors import ParameterError
 
-__all__ = ["RobotParams", "PARAM_UNITS", "PARAM_DESCRIPTIONS"]
+__all__ = ["RobotParams"]
 
-PARAM_UNITS = {
-    "L1": "m",
-    "L2": "m",
-    "m1": "kg",
-    "m2": "kg",
-    "rc1": "m",
-    "rc2": "m",
-    "I1": "kg m^2",
-    "I2": "kg m^2",
-    "g": "m/s^2",
-    "friction": "N m s/rad",
-    "q1_limits": "rad",
-    "q2_limits": "rad",
-}
-PARAM_DESCRIPTIONS = {
-    "L1": "length of link 1 (joint 1 to joint 2)",
-    "L2": "length of link 2 (joint 2 to end-effector)",
-    "m1": "mass of link 1",
-    "m2": "mass of link 2",
-    "rc1": "distance of link 1's centre of mass from joint 1, along the link",
-    "rc2": "distance of link 2's centre of mass from joint 2, along the link",
-    "I1": "moment of inertia of link 1 about its centre of mass (z axis)",
-    "I2": "moment of inertia of link 2 about its centre of mass (z axis)",
-    "g": "gravitational acceleration, acting along -Y0",
-    "friction": "viscous friction coefficient of each joint",
-    "q1_limits": "joint 1 limits (lower, upper), used from Chapter 3 on",
-    "q2_limits": "joint 2 limits (lower, upper), used from Chapter 3 on",
-}
+
+def _field(default, unit: str, meaning: str):
+    """A parameter's default with its unit and meaning (read by the error messages and :func:`twolink.tables.parameter_table`)."""
+    return field(default=default, metadata={"unit": unit, "meaning": meaning})
 
 
 @dataclass(frozen=True)
@@ -84,18 +60,22 @@ class RobotParams:
     twolink.errors.ParameterError: m1 must be a finite number > 0 (kg), got -1
     """
 
-    L1: float = 1.0
-    L2: float = 0.6
-    m1: float = 2.0
-    m2: float = 1.0
-    rc1: float = 0.5
-    rc2: float = 0.3
-    I1: float = 0.5
-    I2: float = 0.3
-    g: float = 9.8
-    friction: float = 0.1
-    q1_limits: tuple[float, float] = (-math.pi / 3, math.pi / 3)
-    q2_limits: tuple[float, float] = (-math.pi / 2, math.pi / 2)
+    L1: float = _field(1.0, "m", "length of link 1 (joint 1 to joint 2)")
+    L2: float = _field(0.6, "m", "length of link 2 (joint 2 to end-effector)")
+    m1: float = _field(2.0, "kg", "mass of link 1")
+    m2: float = _field(1.0, "kg", "mass of link 2")
+    rc1: float = _field(0.5, "m", "distance of link 1's centre of mass from joint 1, along the link")
+    rc2: float = _field(0.3, "m", "distance of link 2's centre of mass from joint 2, along the link")
+    I1: float = _field(0.5, "kg m^2", "moment of inertia of link 1 about its centre of mass (z axis)")
+    I2: float = _field(0.3, "kg m^2", "moment of inertia of link 2 about its centre of mass (z axis)")
+    g: float = _field(9.8, "m/s^2", "gravitational acceleration, acting along -Y0")
+    friction: float = _field(0.1, "N m s/rad", "viscous friction coefficient of each joint")
+    q1_limits: tuple[float, float] = _field(
+        (-math.pi / 3, math.pi / 3), "rad", "joint 1 limits (lower, upper), used from Chapter 3 on"
+    )
+    q2_limits: tuple[float, float] = _field(
+        (-math.pi / 2, math.pi / 2), "rad", "joint 2 limits (lower, upper), used from Chapter 3 on"
+    )
 
     def __post_init__(self) -> None:
         def check(name: str, positive: bool) -> None:
@@ -104,7 +84,8 @@ class RobotParams:
             ok = ok and math.isfinite(v) and (v > 0 if positive else v >= 0)
             if not ok:
                 rel = "> 0" if positive else ">= 0"
-                raise ParameterError(f"{name} must be a finite number {rel} ({PARAM_UNITS[name]}), got {v!r}")
+                unit = self.__dataclass_fields__[name].metadata["unit"]
+                raise ParameterError(f"{name} must be a finite number {rel} ({unit}), got {v!r}")
 
         for name in ("L1", "L2", "m1", "m2"):
             check(name, positive=True)

@@ -5,7 +5,7 @@ from __future__ import annotations
 import math
 from dataclasses import fields
 
-from .params import PARAM_DESCRIPTIONS, PARAM_UNITS, RobotParams
+from .params import RobotParams
 
 __all__ = ["parameter_table", "verdict_table"]
 
@@ -51,7 +51,7 @@ def parameter_table(p: RobotParams | None = None) -> str:
             shown = f"({v[0]:.6g}, {v[1]:.6g}) = ({math.degrees(v[0]):.6g}°, {math.degrees(v[1]):.6g}°)"
         else:
             shown = f"{v:.6g}"
-        rows.append([f"`{f.name}`", shown, PARAM_UNITS[f.name], PARAM_DESCRIPTIONS[f.name]])
+        rows.append([f"`{f.name}`", shown, f.metadata["unit"], f.metadata["meaning"]])
     return _markdown_table(["field", "value", "unit", "meaning"], rows)
 
 
