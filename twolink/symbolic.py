@@ -23,6 +23,7 @@ Examples
 
 from __future__ import annotations
 
+import itertools
 from dataclasses import dataclass
 from functools import lru_cache
 
@@ -34,7 +35,6 @@ __all__ = [
     "chain_transforms",
     "com_positions",
     "com_jacobians",
-    "end_effector_jacobian",
     "inertia_matrix",
     "christoffel_symbols",
     "coriolis_centrifugal",
@@ -49,7 +49,7 @@ __all__ = [
 q1, q2, qd1, qd2 = sp.symbols("q1 q2 qd1 qd2", real=True)
 L1, L2, m1, m2, rc1, rc2, I1, I2, g = sp.symbols("L1 L2 m1 m2 rc1 rc2 I1 I2 g", positive=True)
 _SYMBOLS = {s.name: s for s in (q1, q2, qd1, qd2, L1, L2, m1, m2, rc1, rc2, I1, I2, g)}
-Q = sp.Matrix([q1, q2])
+_Q = sp.Matrix([q1, q2])
 
 #: The report's DH table (Craig's modified convention): rows ``(a_{i-1}, alpha_{i-1}, d_i, theta_i)``
 #: for frames 1, 2, 3 and E (3 and E only align the end-effector frame).
@@ -170,10 +170,10 @@ def com_jacobians(r_com, transforms) -> tuple:
     [-rc1*sin(q1), 0],
     [ rc1*cos(q1), 0]])
     """
-    return tuple(sp.Matrix.vstack(r.jacobian(Q), _angular_jacobian(transforms, i + 1)) for i, r in enumerate(r_com))
+    return tuple(sp.Matrix.vstack(r.jacobian(_Q), _angular_jacobian(transforms, i + 1)) for i, r in enumerate(r_com))
 
 
-def end_effector_jacobian(transforms) -> sp.Matrix:
+def _end_effector_jacobian(transforms) -> sp.Matrix:
     r"""The 6x2 end-effector Jacobian (linear rows: :math:`\partial p_E / \partial q`, :math:`p_E` the last column of :math:`{}^0_ET`).
 
     Parameters
@@ -183,12 +183,12 @@ def end_effector_jacobian(transforms) -> sp.Matrix:
 
     Examples
     --------
-    >>> J = end_effector_jacobian(chain_transforms())
+    >>> J = _end_effector_jacobian(chain_transforms())
     >>> sp.simplify(J[:2, :].det())
     L1*L2*sin(q2)
     """
     p_end = sp.simplify(transforms[-1][:3, 3])
-    return sp.Matrix.vstack(p_end.jacobian(Q), _angular_jacobian(transforms, 2))
+    return sp.Matrix.vstack(p_end.jacobian(_Q), _angular_jacobian(transforms, 2))
 
 
 def inertia_matrix(J_com) -> sp.Matrix:
@@ -240,14 +240,12 @@ def christoffel_symbols(A) -> dict:
     >>> b[(2, 1, 1)]
     L1*m2*rc2*sin(q2)
     """
-    b = {}
-    for i in range(2):
-        for j in range(2):
-            for k in range(2):
-                b[(i + 1, j + 1, k + 1)] = sp.simplify(
-                    sp.Rational(1, 2) * (sp.diff(A[i, j], Q[k]) + sp.diff(A[i, k], Q[j]) - sp.diff(A[j, k], Q[i]))
-                )
-    return b
+    return {
+        (i + 1, j + 1, k + 1): sp.simplify(
+            sp.Rational(1, 2) * (sp.diff(A[i, j], _Q[k]) + sp.diff(A[i, k], _Q[j]) - sp.diff(A[j, k], _Q[i]))
+        )
+        for i, j, k in itertools.product(range(2), repeat=3)
+    }
 
 
 def coriolis_centrifugal(christoffel) -> tuple:
@@ -313,7 +311,7 @@ def gravity_vector(V) -> sp.Matrix:
     >>> gravity_vector(potential_energy(com_positions(chain_transforms())))[1]
     g*m2*rc2*cos(q1 + q2)
     """
-    return sp.simplify(sp.Matrix([V]).jacobian(Q).T)
+    return sp.simplify(sp.Matrix([V]).jacobian(_Q).T)
 
 
 @dataclass(frozen=True)
@@ -390,7 +388,7 @@ def derive() -> EquationsOfMotion:
         transforms=transforms,
         r_com=r_com,
         J_com=J_com,
-        J_end=end_effector_jacobian(transforms),
+        J_end=_end_effector_jacobian(transforms),
         A=A,
         christoffel=b,
         B=B,
@@ -417,16 +415,17 @@ def lambdify_dynamics():
 
     eom = derive()
     args = (q1, q2, L1, L2, m1, m2, rc1, rc2, I1, I2, g)
-    funcs = {name: sp.lambdify(args, getattr(eom, name), "numpy") for name in ("A", "B", "C", "G")}
 
-    def wrap(fn, flat):
+    def numeric(name):
+        fn = sp.lambdify(args, getattr(eom, name), "numpy")
+
         def call(q, p):
             out = np.array(fn(q[0], q[1], p.L1, p.L2, p.m1, p.m2, p.rc1, p.rc2, p.I1, p.I2, p.g), dtype=float)
-            return out.ravel() if flat else out
+            return out.ravel() if name in ("B", "G") else out
 
         return call
 
-    return {name: wrap(fn, name in ("B", "G")) for name, fn in funcs.items()}
+    return {name: numeric(name) for name in ("A", "B", "C", "G")}
 
 
 #: How the symbols are typeset in the book.
