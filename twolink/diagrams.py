@@ -1,7 +1,8 @@
 """Block diagrams of the control loops (Chapters 2-4), in the book's style: blocks, arrows, summing junctions.
 
 Each function draws one element on a matplotlib Axes in data units and returns the artist, so a
-chapter composes its loop figure from a few calls.
+chapter composes its loop figure from a few calls. The blocks' fills are in :data:`twolink.plotting.COLORS`:
+computation (``"block"``), sample and hold (``"hold"``), the arm (``"arm_fill"``).
 """
 
 from __future__ import annotations
@@ -10,13 +11,10 @@ import matplotlib.pyplot as plt
 
 from .plotting import COLORS
 
-__all__ = ["FILL", "box", "arrow", "junction"]
-
-#: Fill colours of the block diagrams: computation, sample and hold, the arm.
-FILL = {"block": "#e8eef6", "hold": "#fdf1d8", "arm": "#dcefe3"}
+__all__ = ["box", "arrow", "junction"]
 
 
-def box(ax, x: float, y: float, text: str, w: float = 1.5, h: float = 0.6, color: str = FILL["block"]):
+def box(ax, x: float, y: float, text: str, w: float = 1.5, h: float = 0.6, color: str = COLORS["block"]):
     """A labelled block of a loop diagram, centred at ``(x, y)`` in data units.
 
     Parameters
@@ -29,7 +27,7 @@ def box(ax, x: float, y: float, text: str, w: float = 1.5, h: float = 0.6, color
     w, h : float
         Width and height.
     color : str
-        Fill colour, e.g. one of :data:`FILL`.
+        Fill colour, e.g. ``COLORS["hold"]`` (:data:`twolink.plotting.COLORS`).
 
     Returns
     -------

@@ -1,14 +1,14 @@
 """One consistent figure style for the whole book.
 
 Every helper labels its axes with units and returns the matplotlib objects so a chapter can
-add to them. Animations render to self-contained HTML (:func:`animation_html`, frames drawn by
-blitting in ``twolink._player``) that needs no CDN.
+add to them. Animations render to self-contained HTML (:func:`animate`, frames drawn by
+blitting in ``twolink._player``) that needs no CDN. :data:`COLORS` holds every colour, the
+block diagrams' fills (:mod:`twolink.diagrams`) included.
 """
 
 from __future__ import annotations
 
-from collections.abc import Callable, Sequence
-from dataclasses import dataclass
+from collections.abc import Sequence
 
 import matplotlib.pyplot as plt
 import numpy as np
@@ -20,19 +20,19 @@ from .params import RobotParams
 __all__ = [
     "COLORS",
     "plot_joints",
-    "plot_torques",
     "plot_task",
     "draw_arm",
     "plot_snapshots",
-    "ArmAnimation",
     "animate",
-    "animation_html",
     "plot_frames",
     "plot_energy",
     "draw_workspace",
+    "plot_separation",
+    "drift_summary",
 ]
 
-#: Colours: joint 1 / x, joint 2 / y, reference, arm, obstacle.
+#: Colours: joint 1 / x, joint 2 / y, reference, arm, obstacle, ...; and the fills of the block diagrams' blocks:
+#: computation (``"block"``), sample and hold (``"hold"``), the arm (``"arm_fill"``).
 COLORS = {
     "j1": "#1f5fa8",
     "j2": "#d1495b",
@@ -43,6 +43,9 @@ COLORS = {
     "limit": "#999999",
     "workspace": "#e8eef6",
     "path": "#00798c",
+    "block": "#e8eef6",
+    "hold": "#fdf1d8",
+    "arm_fill": "#dcefe3",
 }
 
 _STYLE = {
@@ -79,16 +82,39 @@ def _deg(a):
     return np.degrees(np.asarray(a))
 
 
-def plot_joints(res, *, which: str = "q", ax=None, limits: bool = False, title: str | None = None):
-    """Joint angles (``which="q"``, deg) or velocities (``"qd"``, deg/s) against time, with references if any.
+#: The joints' colours, joint 1 then joint 2.
+_JOINTS = (COLORS["j1"], COLORS["j2"])
+#: What :func:`plot_joints` draws: symbol and y label of each ``which``.
+_JOINT_PLOTS = {"q": ("q", "joint angle (deg)"), "qd": (r"\dot q", "joint velocity (deg/s)"), "tau": (r"\tau", "torque (N m)")}
+
+
+def _time_axes(ax, ylabel: str, *, title: str | None = None, legend: bool = True, ncol: int = 1):
+    """Label a plot against time (s): the y label with its unit, a legend (``fontsize`` 8) and the title if any."""
+    ax.set_xlabel("time (s)")
+    ax.set_ylabel(ylabel)
+    if legend:
+        ax.legend(ncol=ncol, fontsize=8)
+    if title:
+        ax.set_title(title)
+    return ax
+
+
+def plot_joints(res, *, which: str = "q", ax=None, limits: bool = False, prediction=None, title: str | None = None):
+    """Joint angles (``which="q"``, deg), velocities (``"qd"``, deg/s) or torques (``"tau"``, N m) against time.
+
+    The run's references are drawn dashed, if it has them; the torques are the applied (held)
+    values, drawn as steps.
 
     Parameters
     ----------
     res : twolink.sim.SimResult
-    which : {"q", "qd"}
+    which : {"q", "qd", "tau"}
     ax : matplotlib Axes, optional
     limits : bool
-        Draw the plant's joint limits (dotted).
+        Draw the plant's joint limits (dotted; with ``which="q"``).
+    prediction : array_like, shape (len(res.t), 2), optional
+        Joint angles (rad) predicted at the run's times under constant torque, drawn dashed over
+        the run's (with ``which="q"``; Chapter 1, Task 1c).
     title : str, optional
         Axes title.
 
@@ -99,56 +125,37 @@ def plot_joints(res, *, which: str = "q", ax=None, limits: bool = False, title: 
     Examples
     --------
     >>> from twolink.sim import simulate
-    >>> ax = plot_joints(simulate((0.0, 0.0), 0.1))
-    >>> ax.get_ylabel()
-    'joint angle (deg)'
+    >>> res = simulate((0.0, 0.0), 0.1)
+    >>> plot_joints(res).get_ylabel(), plot_joints(res, which="tau").get_ylabel()
+    ('joint angle (deg)', 'torque (N m)')
+    >>> len(plot_joints(res, prediction=res.q).lines)
+    4
+    >>> plot_joints(res, which="q1")
+    Traceback (most recent call last):
+    ...
+    ValueError: which must be "q", "qd" or "tau", got 'q1'
     """
-    if ax is None:
-        _, ax = plt.subplots()
-    data, ref = (res.q, res.q_ref) if which == "q" else (res.qd, res.qd_ref)
-    unit = "joint angle (deg)" if which == "q" else "joint velocity (deg/s)"
-    sym = "q" if which == "q" else r"\dot q"
-    for j, c in ((0, COLORS["j1"]), (1, COLORS["j2"])):
-        ax.plot(res.t, _deg(data[:, j]), color=c, label=f"${sym}_{j + 1}$")
+    if which not in _JOINT_PLOTS:
+        raise ValueError(f'which must be "q", "qd" or "tau", got {which!r}')
+    ax = ax or plt.subplots()[1]
+    sym, ylabel = _JOINT_PLOTS[which]
+    data, ref = getattr(res, which), None if which == "tau" else getattr(res, f"{which}_ref")
+    for j, c in enumerate(_JOINTS):
+        if which == "tau":
+            ax.step(res.t, data[:, j], where="post", color=c, label=f"${sym}_{j + 1}$")
+        else:
+            ax.plot(res.t, _deg(data[:, j]), color=c, label=f"${sym}_{j + 1}$")
         if ref is not None:
             ax.plot(res.t, _deg(ref[:, j]), color=c, ls="--", lw=1.0, alpha=0.8, label=f"${sym}_{{{j + 1},ref}}$")
     if limits and which == "q":
-        for j, c in ((0, COLORS["j1"]), (1, COLORS["j2"])):
+        for j, c in enumerate(_JOINTS):
             for v in _deg(res.params.limits[j]):
                 ax.axhline(v, color=c, ls=":", lw=0.9)
-    ax.set_xlabel("time (s)")
-    ax.set_ylabel(unit)
-    ax.legend(ncol=4 if ref is not None else 2, fontsize=8)
-    if title:
-        ax.set_title(title)
-    return ax
-
-
-def plot_torques(res, *, ax=None, title: str | None = None):
-    """Applied joint torques (N m) against time (the held values, drawn as steps).
-
-    Parameters
-    ----------
-    res : twolink.sim.SimResult
-    ax : matplotlib Axes, optional
-    title : str, optional
-
-    Examples
-    --------
-    >>> from twolink.sim import simulate
-    >>> plot_torques(simulate((0.0, 0.0), 0.1)).get_ylabel()
-    'torque (N m)'
-    """
-    if ax is None:
-        _, ax = plt.subplots()
-    for j, c in ((0, COLORS["j1"]), (1, COLORS["j2"])):
-        ax.step(res.t, res.tau[:, j], where="post", color=c, label=rf"$\tau_{j + 1}$")
-    ax.set_xlabel("time (s)")
-    ax.set_ylabel("torque (N m)")
-    ax.legend(fontsize=8)
-    if title:
-        ax.set_title(title)
-    return ax
+    if prediction is not None:
+        for j, c in enumerate(_JOINTS):
+            ax.plot(res.t, _deg(prediction)[:, j], color=c, ls="--", lw=1.0, label=f"$q_{j + 1}$, constant torque")
+    ncol = 1 if which == "tau" else 4 if ref is not None and prediction is None else 2
+    return _time_axes(ax, ylabel, title=title, ncol=ncol)
 
 
 def plot_task(res, *, ref=None, axes=None, title: str | None = None):
@@ -174,17 +181,12 @@ def plot_task(res, *, ref=None, axes=None, title: str | None = None):
     >>> [a.get_ylabel() for a in axes]
     ['x (m)', 'y (m)']
     """
-    if axes is None:
-        _, axes = plt.subplots(1, 2, figsize=(8, 3))
-    for ax, val, r, name, c in zip(
-        axes, (res.x, res.y), (None, None) if ref is None else ref, "xy", (COLORS["j1"], COLORS["j2"])
-    ):
+    axes = plt.subplots(1, 2, figsize=(8, 3))[1] if axes is None else axes
+    for ax, val, r, name, c in zip(axes, (res.x, res.y), (None, None) if ref is None else ref, "xy", _JOINTS):
         ax.plot(res.t, val, color=c, label=f"${name}$")
         if r is not None:
             ax.plot(res.t, r, color=COLORS["ref"], ls="--", lw=1.0, label=f"${name}_{{ref}}$")
-        ax.set_xlabel("time (s)")
-        ax.set_ylabel(f"{name} (m)")
-        ax.legend(fontsize=8)
+        _time_axes(ax, f"{name} (m)")
     if title:
         axes[0].figure.suptitle(title)
     return axes
@@ -323,8 +325,7 @@ def plot_snapshots(
     >>> len(ax.lines) > 3
     True
     """
-    if ax is None:
-        _, ax = plt.subplots(figsize=(5, 5))
+    ax = ax or plt.subplots(figsize=(5, 5))[1]
     _xy_axes(ax, res.params, background, q=res.q)
     idx = res.indices_every(every)
     for n, i in enumerate(idx):
@@ -338,74 +339,6 @@ def plot_snapshots(
     return ax
 
 
-@dataclass(frozen=True, eq=False)
-class ArmAnimation:
-    """A run ready to play (:func:`animate`): the figure, the artists that move, and the frames.
-
-    Display it in a notebook (``_repr_html_``) or pass it to :func:`animation_html`.
-
-    Attributes
-    ----------
-    figure : matplotlib Figure
-    artists : tuple of Artist
-        What ``update`` changes; everything else is drawn once.
-    update : callable
-        ``update(i)`` sets the artists for sample ``i`` of the run.
-    frames : ndarray of int
-        The samples shown, one per frame.
-    times : ndarray
-        Simulated time of each frame (s).
-    fps : float
-        Frames per simulated second, also the playback rate.
-
-    Examples
-    --------
-    >>> from twolink.sim import simulate
-    >>> anim = animate(simulate((0.0, 0.0), 1.0), fps=4)
-    >>> [float(t) for t in anim.times], len(anim.artists)
-    ([0.0, 0.25, 0.5, 0.75, 1.0], 3)
-    >>> "<img" in anim._repr_html_()  # how a notebook shows it
-    True
-    """
-
-    figure: object
-    artists: tuple
-    update: Callable[[int], object]
-    frames: np.ndarray
-    times: np.ndarray
-    fps: float
-
-    def _repr_html_(self) -> str:
-        return animation_html(self)
-
-
-def animation_html(anim: ArmAnimation, *, alt: str = "animation of the arm's motion") -> str:
-    """Self-contained HTML of an animation (play, pause, a time slider), with no request to any other host.
-
-    The frames are rendered by blitting (``twolink._player.render_frames``) and the figure is
-    closed.
-
-    Parameters
-    ----------
-    anim : ArmAnimation
-        From :func:`animate`.
-    alt : str
-        Alt text of the frame image (describe what the motion shows).
-
-    Examples
-    --------
-    >>> from twolink.sim import simulate
-    >>> html = animation_html(animate(simulate((0.0, 0.0), 0.2), fps=10))
-    >>> "http" in html, "<img" in html, html.count("iVBOR") - 1  # 3 frames; the first is also the image's source
-    (False, True, 3)
-    >>> 'alt="the arm at rest"' in animation_html(animate(simulate((0.0, 0.0), 0.2), fps=10), alt="the arm at rest")
-    True
-    """
-    frames = render_frames(anim.figure, anim.artists, anim.update, anim.frames)
-    plt.close(anim.figure)
-    return animation_player(frames, fps=anim.fps, alt=alt, labels=[f"t = {t:.2f} s" for t in anim.times])
-
-
 def animate(
     res,
     *,
@@ -417,8 +350,13 @@ def animate(
     title: str | None = None,
     figsize=(4.2, 4.2),
     dpi: int = 72,
-) -> ArmAnimation:
-    """Animate a run: the arm and the end-effector trace, ``fps`` frames per simulated second.
+    alt: str = "animation of the arm's motion",
+) -> str:
+    """Animate a run as self-contained HTML (play, pause, a time slider), with no request to any other host.
+
+    The arm and the end-effector trace, ``fps`` frames per simulated second. The frames are rendered
+    by blitting (only the arm, the trace and the time label are drawn per frame; ``twolink._player``)
+    and the figure is closed.
 
     Parameters
     ----------
@@ -433,18 +371,22 @@ def animate(
     title : str, optional
     figsize, dpi : optional
         Size of the frames (inches, dots per inch).
+    alt : str
+        Alt text of the frame image (describe what the motion shows).
 
     Returns
     -------
-    ArmAnimation
-        Display it, or pass it to :func:`animation_html` and display the result with ``IPython.display.HTML``.
+    str
+        The player's HTML: display it with ``IPython.display.HTML``.
 
     Examples
     --------
     >>> from twolink.sim import simulate
-    >>> anim = animate(simulate((0.0, 0.0), 0.5), fps=10)
-    >>> len(anim.frames), float(anim.times[-1])
-    (6, 0.5)
+    >>> html = animate(simulate((0.0, 0.0), 0.2), fps=10, alt="the arm at rest")
+    >>> "http" in html, 'alt="the arm at rest"' in html, html.count("iVBOR") - 1  # 3 frames; the first is also the image's
+    (False, True, 3)
+    >>> html.count("t = 0.20 s")  # the last frame's label
+    1
     """
     if not fps > 0:
         raise ValueError(f"fps must be positive, got {fps!r}")
@@ -455,7 +397,7 @@ def animate(
     if ref_path is not None:
         ax.plot(ref_path[0], ref_path[1], ls="--", color=COLORS["ref"], lw=1.0)
     t_end = res.t[-1] if duration is None else min(duration, res.t[-1])
-    frames = np.unique(np.searchsorted(res.t, np.arange(0.0, t_end + 1e-9, 1.0 / fps)).clip(0, res.t.size - 1))
+    shown = np.unique(np.searchsorted(res.t, np.arange(0.0, t_end + 1e-9, 1.0 / fps)).clip(0, res.t.size - 1))
     arm = draw_arm(ax, res.q[0], res.params)
     (trace,) = ax.plot([], [], color=COLORS["path"], lw=1.0)
     label = ax.text(0.02, 0.97, "", transform=ax.transAxes, va="top", fontsize=9)
@@ -468,7 +410,9 @@ def animate(
         trace.set_data(res.x[: i + 1], res.y[: i + 1])
         label.set_text(f"t = {res.t[i]:.2f} s")
 
-    return ArmAnimation(fig, (arm, trace, label), update, frames, res.t[frames], float(fps))
+    frames = render_frames(fig, (arm, trace, label), update, shown)
+    plt.close(fig)
+    return animation_player(frames, fps=float(fps), alt=alt, labels=[f"t = {t:.2f} s" for t in res.t[shown]])
 
 
 def plot_frames(q, p: RobotParams | None = None, *, ax=None):
@@ -488,8 +432,7 @@ def plot_frames(q, p: RobotParams | None = None, *, ax=None):
     '$x_0$ (m)'
     """
     p = p or RobotParams()
-    if ax is None:
-        _, ax = plt.subplots(figsize=(5, 4))
+    ax = ax or plt.subplots(figsize=(5, 4))[1]
     q = np.asarray(q, dtype=float)
     pts = joint_positions(q, p)
     draw_arm(ax, q, p, lw=6, alpha=0.35)
@@ -545,8 +488,7 @@ def plot_energy(res, *, ax=None):
     """
     from .dynamics import energy
 
-    if ax is None:
-        _, ax = plt.subplots()
+    ax = ax or plt.subplots()[1]
     T, V = energy(res.q, res.qd, res.params)
     E = T + V
     power = res.params.friction * np.sum(res.qd**2, axis=1)
@@ -555,46 +497,7 @@ def plot_energy(res, *, ax=None):
     ax.plot(res.t, V, color=COLORS["j2"], label="potential $V$")
     ax.plot(res.t, E, color="k", label="total $T+V$")
     ax.plot(res.t, E + work, color=COLORS["path"], ls="--", label="total + friction work")
-    ax.set_xlabel("time (s)")
-    ax.set_ylabel("energy (J)")
-    ax.legend(fontsize=8, ncol=2)
-    return ax
-
-
-# ---- Chapter 1
-__all__ += ["plot_drift", "plot_separation", "drift_summary"]
-
-
-def plot_drift(res, prediction=None, *, ax=None, title: str | None = None):
-    """Joint angles (deg) of a run, with a predicted motion (dashed) drawn over them (Chapter 1, Task 1c).
-
-    Parameters
-    ----------
-    res : twolink.sim.SimResult
-    prediction : array_like, shape (len(res.t), 2), optional
-        Predicted joint angles (rad) at the run's times.
-    ax : matplotlib Axes, optional
-    title : str, optional
-        Axes title.
-
-    Returns
-    -------
-    matplotlib.axes.Axes
-
-    Examples
-    --------
-    >>> from twolink.sim import simulate
-    >>> res = simulate((0.0, 0.0), 0.1)
-    >>> len(plot_drift(res, res.q).lines)
-    4
-    """
-    ax = plot_joints(res, ax=ax, title=title)
-    if prediction is not None:
-        pred = _deg(prediction)
-        for j, c in ((0, COLORS["j1"]), (1, COLORS["j2"])):
-            ax.plot(res.t, pred[:, j], color=c, ls="--", lw=1.0, label=f"$q_{j + 1}$, constant torque")
-        ax.legend(ncol=2, fontsize=8)
-    return ax
+    return _time_axes(ax, "energy (J)", ncol=2)
 
 
 def plot_separation(a, b, *, ax=None, label: str | None = None, color: str | None = None):
@@ -621,14 +524,9 @@ def plot_separation(a, b, *, ax=None, label: str | None = None, color: str | Non
     >>> ax.get_yscale()
     'log'
     """
-    if ax is None:
-        _, ax = plt.subplots()
+    ax = ax or plt.subplots()[1]
     ax.semilogy(a.t, np.abs(a.q - b.q).max(axis=1) + 1e-16, color=color or COLORS["j1"], label=label)
-    if label:
-        ax.legend(fontsize=8)
-    ax.set_xlabel("time (s)")
-    ax.set_ylabel(r"separation $\max_j |\Delta q_j|$ (rad)")
-    return ax
+    return _time_axes(ax, r"separation $\max_j |\Delta q_j|$ (rad)", legend=bool(label))
 
 
 def drift_summary(dL1_mm: float, res, leftover: float) -> str:
