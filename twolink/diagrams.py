@@ -45,8 +45,8 @@ def box(ax, x: float, y: float, text: str, w: float = 1.5, h: float = 0.6, color
     return patch
 
 
-def arrow(ax, p, q, text: str = "", dy: float = 0.12):
-    """An arrow from ``p`` to ``q`` of a loop diagram, labelled ``text`` at its middle, ``dy`` above.
+def arrow(ax, p, q, text: str = ""):
+    """An arrow from ``p`` to ``q`` of a loop diagram, labelled ``text`` at its middle, 0.12 above.
 
     Parameters
     ----------
@@ -55,8 +55,6 @@ def arrow(ax, p, q, text: str = "", dy: float = 0.12):
         Tail and head of the arrow.
     text : str
         Signal name written above the arrow ("" for none).
-    dy : float
-        Height of the label above the arrow's middle.
 
     Returns
     -------
@@ -71,12 +69,12 @@ def arrow(ax, p, q, text: str = "", dy: float = 0.12):
     """
     arrow = ax.annotate("", xy=q, xytext=p, arrowprops=dict(arrowstyle="->", lw=1.0, color=COLORS["arm"]))
     if text:
-        ax.text((p[0] + q[0]) / 2, (p[1] + q[1]) / 2 + dy, text, ha="center", fontsize=8)
+        ax.text((p[0] + q[0]) / 2, (p[1] + q[1]) / 2 + 0.12, text, ha="center", fontsize=8)
     return arrow
 
 
-def junction(ax, x: float, y: float, signs: str = "+\u2212", r: float = 0.18):
-    """A summing junction (a small circle holding its signs) of a loop diagram.
+def junction(ax, x: float, y: float, signs: str = "+\u2212"):
+    """A summing junction (a small circle of radius 0.18 holding its signs) of a loop diagram.
 
     Parameters
     ----------
@@ -85,8 +83,6 @@ def junction(ax, x: float, y: float, signs: str = "+\u2212", r: float = 0.18):
         Centre.
     signs : str
         The signs written inside, e.g. ``"+−"`` for reference minus measurement.
-    r : float
-        Radius.
 
     Returns
     -------
@@ -99,6 +95,6 @@ def junction(ax, x: float, y: float, signs: str = "+\u2212", r: float = 0.18):
     0.18
     >>> plt.close(fig)
     """
-    patch = ax.add_patch(plt.Circle((x, y), r, fc="white", ec=COLORS["arm"]))
+    patch = ax.add_patch(plt.Circle((x, y), 0.18, fc="white", ec=COLORS["arm"]))
     ax.text(x, y, signs, ha="center", va="center", fontsize=7 if len(signs) > 1 else 8)
     return patch

@@ -211,25 +211,15 @@ def draw_arm(ax, q, p: RobotParams | None = None, *, alpha: float = 1.0, color: 
     >>> line.get_xdata().tolist()
     [0.0, 1.0, 1.6]
     """
-    pts = joint_positions(q, p)
-    (line,) = ax.plot(
-        pts[:, 0],
-        pts[:, 1],
-        "-o",
-        color=color or COLORS["arm"],
-        lw=lw,
-        ms=3.5,
-        alpha=alpha,
-        mfc=COLORS["elbow"],
-        mec=color or COLORS["arm"],
-    )
+    pts, color = joint_positions(q, p), color or COLORS["arm"]
+    (line,) = ax.plot(pts[:, 0], pts[:, 1], "-o", color=color, lw=lw, ms=3.5, alpha=alpha, mfc=COLORS["elbow"], mec=color)
     return line
 
 
-def draw_workspace(
-    ax, p: RobotParams | None = None, *, families: bool = False, label: str | None = "reachable workspace", dead_zone: bool = True
-):
+def draw_workspace(ax, p: RobotParams | None = None, *, families: bool = False, label: str | None = "reachable workspace"):
     """Draw the workspace reachable under the joint limits (filled, exact boundary) on ``ax``.
+
+    The circle ``r = sqrt(L1^2 + L2^2)`` that the end-effector cannot enter is drawn dashed.
 
     Every XY figure of the book passes it as ``background=`` to :func:`plot_snapshots` and
     :func:`animate` (``functools.partial(draw_workspace, p=...)`` for other parameters).
@@ -243,8 +233,6 @@ def draw_workspace(
         limit) and the outer circle, thin and dotted, to show where the boundary comes from.
     label : str or None
         Legend label of the filled region.
-    dead_zone : bool
-        Draw the circle ``r = sqrt(L1^2 + L2^2)`` (dashed) that the end-effector cannot enter.
 
     Returns
     -------
@@ -269,36 +257,32 @@ def draw_workspace(
     ax.add_artist(patch)
     ax.update_datalim(xy)
     if families:
-        styles = {
-            "q1=lo": COLORS["j1"],
-            "q1=hi": COLORS["j1"],
-            "q2=lo": COLORS["j2"],
-            "q2=hi": COLORS["j2"],
-            "q2=0": COLORS["ref"],
-        }
-        for name, pts in workspace_arcs(p).items():
-            ax.plot(pts[:, 0], pts[:, 1], ls=":", lw=1.0, color=styles[name], zorder=1)
-    if dead_zone:
-        r = float(np.hypot(p.L1, p.L2))
-        a = np.linspace(0, 2 * np.pi, 200)
-        ax.plot(r * np.cos(a), r * np.sin(a), ls="--", lw=0.7, color=COLORS["limit"], zorder=1)
+        for name, pts in workspace_arcs(p).items():  # "q1=lo", "q1=hi", "q2=lo", "q2=hi": the joint's colour; "q2=0"
+            color = COLORS["ref"] if name == "q2=0" else _JOINTS[int(name[1]) - 1]
+            ax.plot(pts[:, 0], pts[:, 1], ls=":", lw=1.0, color=color, zorder=1)
+    r = float(np.hypot(p.L1, p.L2))  # the dead zone
+    a = np.linspace(0, 2 * np.pi, 200)
+    ax.plot(r * np.cos(a), r * np.sin(a), ls="--", lw=0.7, color=COLORS["limit"], zorder=1)
     return patch
 
 
-def _xy_axes(ax, p: RobotParams, background=None, q=None):
-    """The plane of the arm; the left edge moves out far enough for every pose of ``q`` (if given)."""
+def _plane(ax, xlim: tuple, ylim: tuple):
+    """The plane of the arm in frame {0}: equal scales, the limits (m) and the axes' labels."""
+    ax.set_aspect("equal")
+    ax.set_xlim(*xlim)
+    ax.set_ylim(*ylim)
+    ax.set_xlabel("$x_0$ (m)")
+    ax.set_ylabel("$y_0$ (m)")
+
+
+def _xy_axes(ax, p: RobotParams, background, q):
+    """The plane of a run (the base marked); the left edge moves out far enough for every pose of ``q``."""
     if background is not None:
         background(ax)
     reach = p.L1 + p.L2
     ax.plot(0, 0, "ks", ms=6)
-    ax.set_aspect("equal")
-    left = -0.4
-    if q is not None:
-        left = min(left, float(np.min(joint_positions(q, p)[..., 0])) - 0.1)
-    ax.set_xlim(left, reach + 0.1)
-    ax.set_ylim(-reach - 0.1, reach + 0.1)
-    ax.set_xlabel("$x_0$ (m)")
-    ax.set_ylabel("$y_0$ (m)")
+    left = min(-0.4, float(np.min(joint_positions(q, p)[..., 0])) - 0.1)
+    _plane(ax, (left, reach + 0.1), (-reach - 0.1, reach + 0.1))
 
 
 def plot_snapshots(
@@ -343,13 +327,11 @@ def animate(
     res,
     *,
     fps: int = 20,
-    duration: float | None = None,
     background=None,
     ref_path=None,
     extra=None,
     title: str | None = None,
     figsize=(4.2, 4.2),
-    dpi: int = 72,
     alt: str = "animation of the arm's motion",
 ) -> str:
     """Animate a run as self-contained HTML (play, pause, a time slider), with no request to any other host.
@@ -366,11 +348,9 @@ def animate(
     background, ref_path : as in :func:`plot_snapshots`
     extra : callable, optional
         ``extra(ax)`` draws static things (an obstacle, a via point) once.
-    duration : float, optional
-        Animate only the first ``duration`` seconds.
     title : str, optional
-    figsize, dpi : optional
-        Size of the frames (inches, dots per inch).
+    figsize : pair of float
+        Size of the frames (inches, at 72 dots per inch).
     alt : str
         Alt text of the frame image (describe what the motion shows).
 
@@ -390,14 +370,13 @@ def animate(
     """
     if not fps > 0:
         raise ValueError(f"fps must be positive, got {fps!r}")
-    fig, ax = plt.subplots(figsize=figsize, dpi=dpi)
+    fig, ax = plt.subplots(figsize=figsize, dpi=72)
     _xy_axes(ax, res.params, background, q=res.q)
     if extra is not None:
         extra(ax)
     if ref_path is not None:
         ax.plot(ref_path[0], ref_path[1], ls="--", color=COLORS["ref"], lw=1.0)
-    t_end = res.t[-1] if duration is None else min(duration, res.t[-1])
-    shown = np.unique(np.searchsorted(res.t, np.arange(0.0, t_end + 1e-9, 1.0 / fps)).clip(0, res.t.size - 1))
+    shown = np.unique(np.searchsorted(res.t, np.arange(0.0, res.t[-1] + 1e-9, 1.0 / fps)).clip(0, res.t.size - 1))
     arm = draw_arm(ax, res.q[0], res.params)
     (trace,) = ax.plot([], [], color=COLORS["path"], lw=1.0)
     label = ax.text(0.02, 0.97, "", transform=ax.transAxes, va="top", fontsize=9)
@@ -436,19 +415,11 @@ def plot_frames(q, p: RobotParams | None = None, *, ax=None):
     q = np.asarray(q, dtype=float)
     pts = joint_positions(q, p)
     draw_arm(ax, q, p, lw=6, alpha=0.35)
-    frames = ((pts[0], 0.0), (pts[0], q[0]), (pts[1], q[0] + q[1]))
     angles = (0.0, q[0], q[0] + q[1])
-    s = 0.42
-    for i, (origin, ang) in enumerate(frames):
-        for d, lab in ((0.0, "x"), (np.pi / 2, "y")):
-            v = s * np.array([np.cos(ang + d), np.sin(ang + d)])
-            ax.annotate(
-                "",
-                origin + v,
-                origin,
-                arrowprops=dict(arrowstyle="->", lw=1.4, color=COLORS["j1"] if lab == "x" else COLORS["j2"]),
-                zorder=5,
-            )
+    for i, (origin, ang) in enumerate(zip((pts[0], pts[0], pts[1]), angles)):  # frames {0}, {1}, {2}
+        for d, lab, color in ((0.0, "x", COLORS["j1"]), (np.pi / 2, "y", COLORS["j2"])):
+            v = 0.42 * np.array([np.cos(ang + d), np.sin(ang + d)])
+            ax.annotate("", origin + v, origin, arrowprops=dict(arrowstyle="->", lw=1.4, color=color), zorder=5)
             ax.text(*(origin + 1.15 * v), f"${lab}_{i}$", fontsize=9, ha="center", va="center")
     for j, (rc, base, ang) in enumerate(((p.rc1, pts[0], angles[1]), (p.rc2, pts[1], angles[2]))):
         c = base + rc * np.array([np.cos(ang), np.sin(ang)])
@@ -462,11 +433,7 @@ def plot_frames(q, p: RobotParams | None = None, *, ax=None):
         ax.text(base[0] + 0.2 * np.cos(mid) + 0.03, base[1] + 0.2 * np.sin(mid) - 0.02, f"${name}$", fontsize=9)
     ax.annotate("", (pts[0][0] - 0.25, -0.05), (pts[0][0] - 0.25, 0.3), arrowprops=dict(arrowstyle="->", color="k"))
     ax.text(pts[0][0] - 0.23, 0.1, "$g$", fontsize=9)
-    ax.set_aspect("equal")
-    ax.set_xlim(-0.45, p.L1 + p.L2 + 0.1)
-    ax.set_ylim(-0.2, p.L1 + p.L2)
-    ax.set_xlabel("$x_0$ (m)")
-    ax.set_ylabel("$y_0$ (m)")
+    _plane(ax, (-0.45, p.L1 + p.L2 + 0.1), (-0.2, p.L1 + p.L2))
     return ax
 
 
