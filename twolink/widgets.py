@@ -71,13 +71,12 @@ def _quick_grid(grid: dict[str, Sequence[float]]) -> dict[str, list[float]]:
     return {k: [v[0], v[-1]] if quick() and len(v) > 1 else list(v) for k, v in grid.items()}
 
 
-def _figure_png(fig, dpi: int = 80) -> str:
-    """A figure as a base64 palette PNG string (:func:`twolink._player.compress_png`); the figure is closed.
+def _figure_png(fig) -> str:
+    """A figure at 80 dpi as a base64 palette PNG string (:func:`twolink._player.compress_png`); the figure is closed.
 
     Parameters
     ----------
     fig : matplotlib Figure
-    dpi : int
 
     Examples
     --------
@@ -85,12 +84,12 @@ def _figure_png(fig, dpi: int = 80) -> str:
     'iVBORw0K'
     """
     buf = io.BytesIO()
-    fig.savefig(buf, format="png", dpi=dpi)
+    fig.savefig(buf, format="png", dpi=80)
     plt.close(fig)
     return base64.b64encode(compress_png(buf.getvalue())).decode("ascii")
 
 
-def _precomputed_player(draw: Callable[..., object], grid: dict[str, Sequence[float]], *, alt: str, fmt: str, dpi: int) -> str:
+def _precomputed_player(draw: Callable[..., object], grid: dict[str, Sequence[float]], *, alt: str) -> str:
     """HTML with one range slider per parameter over pre-rendered figures.
 
     Parameters
@@ -100,11 +99,7 @@ def _precomputed_player(draw: Callable[..., object], grid: dict[str, Sequence[fl
     grid : dict
         Parameter name -> the values its slider steps through (at most a few dozen in all).
     alt : str
-        Alt text of the image; ``{name}`` placeholders are filled with the current values.
-    fmt : str
-        Format of the values shown beside the sliders.
-    dpi : int
-        Resolution of the frames.
+        Alt text of the image; ``{name}`` placeholders are filled with the current values (shown as ``{:g}``).
 
     Returns
     -------
@@ -118,7 +113,7 @@ def _precomputed_player(draw: Callable[..., object], grid: dict[str, Sequence[fl
     ...     fig, ax = plt.subplots(figsize=(2, 1))
     ...     ax.plot([0, 1], [0, k])
     ...     return fig
-    >>> html = _precomputed_player(draw, {"k": [1.0, 2.0]}, alt="line of slope {k}", fmt="{:g}", dpi=80)
+    >>> html = _precomputed_player(draw, {"k": [1.0, 2.0]}, alt="line of slope {k}")
     >>> html.count("data:image/png;base64,"), 'type="range"' in html
     (2, True)
     """
@@ -126,12 +121,12 @@ def _precomputed_player(draw: Callable[..., object], grid: dict[str, Sequence[fl
     values = [list(grid[n]) for n in names]
     frames = {}
     for combo in itertools.product(*[range(len(v)) for v in values]):
-        frames[combo] = _figure_png(draw(**{n: values[i][c] for i, (n, c) in enumerate(zip(names, combo))}), dpi=dpi)
+        frames[combo] = _figure_png(draw(**{n: values[i][c] for i, (n, c) in enumerate(zip(names, combo))}))
     note = (
         "Computed when the book was built: drag the slider to step through the precomputed results. "
         "Open the notebook in JupyterLab to recompute for any value."
     )
-    labels = {n: [fmt.format(v) for v in values[i]] for i, n in enumerate(names)}
+    labels = {n: [f"{v:g}" for v in values[i]] for i, n in enumerate(names)}
     return slider_player(frames, labels, alt=alt, note=note)
 
 
@@ -243,8 +238,6 @@ def explore(
     *,
     alt: str,
     live_ranges: dict | None = None,
-    fmt: str = "{:g}",
-    dpi: int = 80,
 ):
     """Explore a figure over parameters: live sliders with a kernel, a precomputed player in the static book.
 
@@ -268,8 +261,6 @@ def explore(
         Alt text template for the images, e.g. ``"step response for Kp = {Kp}"``.
     live_ranges : dict, optional
         Parameter -> ``(min, max, step)`` for the live sliders (default: the grid's range).
-    fmt, dpi : optional
-        As in ``_precomputed_player`` (the live figure is drawn at ``dpi`` too, at least 80).
 
     Returns
     -------
@@ -303,7 +294,7 @@ def explore(
                 fig.text(0.01, 0.005, text, fontsize=8, family="monospace", va="bottom")
             return fig
 
-        return HTML(_precomputed_player(frame, _quick_grid(grid), alt=alt, fmt=fmt, dpi=dpi))
+        return HTML(_precomputed_player(frame, _quick_grid(grid), alt=alt))
 
     import html
 
@@ -323,7 +314,7 @@ def explore(
             style={"description_width": "initial"},
             layout=w.Layout(width="70%"),
         )
-    live = _Live(view, max(dpi, 80))
+    live = _Live(view, 80)
     # the figure as an <img> in an HTML widget: a real alt text (ipywidgets' Image has none) and the printed
     # line in the same message as the image it belongs to
     out = w.HTML()
@@ -337,7 +328,7 @@ def explore(
             out.value = shown["img"] + f'<pre style="color:#b00">{html.escape(f"{type(exc).__name__}: {exc}")}</pre>'
             return
         width, height = live.canvas.get_width_height()
-        label = html.escape(alt.format(**{n: fmt.format(v) for n, v in values.items()}), quote=True)
+        label = html.escape(alt.format(**{n: f"{v:g}" for n, v in values.items()}), quote=True)
         shown["img"] = (
             f'<img src="data:image/png;base64,{base64.b64encode(png).decode("ascii")}" alt="{label}" '
             f'width="{width}" height="{height}" style="max-width:100%;height:auto;display:block">'
