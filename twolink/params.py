@@ -78,19 +78,13 @@ class RobotParams:
     )
 
     def __post_init__(self) -> None:
-        def check(name: str, positive: bool) -> None:
-            v = getattr(self, name)
+        numbers = [f for f in fields(self) if not f.name.endswith("_limits")]  # L1 to friction; the limits below
+        for f in numbers:
+            v, positive = getattr(self, f.name), f.name in ("L1", "L2", "m1", "m2")
             ok = isinstance(v, (int, float, np.floating, np.integer)) and not isinstance(v, bool)
-            ok = ok and math.isfinite(v) and (v > 0 if positive else v >= 0)
-            if not ok:
+            if not (ok and math.isfinite(v) and (v > 0 if positive else v >= 0)):
                 rel = "> 0" if positive else ">= 0"
-                unit = self.__dataclass_fields__[name].metadata["unit"]
-                raise ParameterError(f"{name} must be a finite number {rel} ({unit}), got {v!r}")
-
-        for name in ("L1", "L2", "m1", "m2"):
-            check(name, positive=True)
-        for name in ("rc1", "rc2", "I1", "I2", "g", "friction"):
-            check(name, positive=False)
+                raise ParameterError(f"{f.name} must be a finite number {rel} ({f.metadata['unit']}), got {v!r}")
         for rc, L in (("rc1", "L1"), ("rc2", "L2")):
             if getattr(self, rc) > getattr(self, L):
                 raise ParameterError(
@@ -105,9 +99,8 @@ class RobotParams:
             if not (math.isfinite(lo) and math.isfinite(hi) and lo < hi):
                 raise ParameterError(f"{name} must be finite with lower < upper (rad), got {lim!r}")
             object.__setattr__(self, name, (lo, hi))
-        for f in fields(self):
-            if f.name not in ("q1_limits", "q2_limits"):
-                object.__setattr__(self, f.name, float(getattr(self, f.name)))
+        for f in numbers:
+            object.__setattr__(self, f.name, float(getattr(self, f.name)))
 
     def as_array(self) -> np.ndarray:
         """Pack the parameters into the flat float array the compiled kernels use.

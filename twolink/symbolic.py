@@ -428,21 +428,12 @@ def lambdify_dynamics():
     return {name: numeric(name) for name in ("A", "B", "C", "G")}
 
 
-#: How the symbols are typeset in the book.
-_LATEX_NAMES = {
-    q1: "q_1",
-    q2: "q_2",
-    qd1: r"\dot q_1",
-    qd2: r"\dot q_2",
-    L1: "L_1",
-    L2: "L_2",
-    m1: "m_1",
-    m2: "m_2",
-    rc1: "r_{c1}",
-    rc2: "r_{c2}",
-    I1: "I_1",
-    I2: "I_2",
-    g: "g",
+#: How the symbols are typeset in the book: ``q1`` as :math:`q_1`, ``qd1`` as :math:`\dot q_1`, ``rc1`` as
+#: :math:`r_{c1}`, ``L1``, ``m1``, ``I1`` with their index as a subscript; ``g`` as it is.
+_LATEX_NAMES = {g: "g"} | {
+    _SYMBOLS[f"{name}{j}"]: tex.format(j)
+    for name, tex in (("q", "q_{}"), ("qd", r"\dot q_{}"), ("L", "L_{}"), ("m", "m_{}"), ("rc", "r_{{c{}}}"), ("I", "I_{}"))
+    for j in (1, 2)
 }
 
 
