@@ -78,10 +78,6 @@ def _use_style() -> None:
 _use_style()
 
 
-def _deg(a):
-    return np.degrees(np.asarray(a))
-
-
 #: The joints' colours, joint 1 then joint 2.
 _JOINTS = (COLORS["j1"], COLORS["j2"])
 #: What :func:`plot_joints` draws: symbol and y label of each ``which``.
@@ -144,16 +140,16 @@ def plot_joints(res, *, which: str = "q", ax=None, limits: bool = False, predict
         if which == "tau":
             ax.step(res.t, data[:, j], where="post", color=c, label=f"${sym}_{j + 1}$")
         else:
-            ax.plot(res.t, _deg(data[:, j]), color=c, label=f"${sym}_{j + 1}$")
+            ax.plot(res.t, np.degrees(data[:, j]), color=c, label=f"${sym}_{j + 1}$")
         if ref is not None:
-            ax.plot(res.t, _deg(ref[:, j]), color=c, ls="--", lw=1.0, alpha=0.8, label=f"${sym}_{{{j + 1},ref}}$")
+            ax.plot(res.t, np.degrees(ref[:, j]), color=c, ls="--", lw=1.0, alpha=0.8, label=f"${sym}_{{{j + 1},ref}}$")
     if limits and which == "q":
         for j, c in enumerate(_JOINTS):
-            for v in _deg(res.params.limits[j]):
+            for v in np.degrees(res.params.limits[j]):
                 ax.axhline(v, color=c, ls=":", lw=0.9)
     if prediction is not None:
         for j, c in enumerate(_JOINTS):
-            ax.plot(res.t, _deg(prediction)[:, j], color=c, ls="--", lw=1.0, label=f"$q_{j + 1}$, constant torque")
+            ax.plot(res.t, np.degrees(prediction)[:, j], color=c, ls="--", lw=1.0, label=f"$q_{j + 1}$, constant torque")
     ncol = 1 if which == "tau" else 4 if ref is not None and prediction is None else 2
     return _time_axes(ax, ylabel, title=title, ncol=ncol)
 
@@ -329,7 +325,6 @@ def animate(
     fps: int = 20,
     background=None,
     ref_path=None,
-    extra=None,
     title: str | None = None,
     figsize=(4.2, 4.2),
     alt: str = "animation of the arm's motion",
@@ -346,8 +341,6 @@ def animate(
     fps : int
         Frames per second of simulated time (also the playback rate).
     background, ref_path : as in :func:`plot_snapshots`
-    extra : callable, optional
-        ``extra(ax)`` draws static things (an obstacle, a via point) once.
     title : str, optional
     figsize : pair of float
         Size of the frames (inches, at 72 dots per inch).
@@ -372,8 +365,6 @@ def animate(
         raise ValueError(f"fps must be positive, got {fps!r}")
     fig, ax = plt.subplots(figsize=figsize, dpi=72)
     _xy_axes(ax, res.params, background, q=res.q)
-    if extra is not None:
-        extra(ax)
     if ref_path is not None:
         ax.plot(ref_path[0], ref_path[1], ls="--", color=COLORS["ref"], lw=1.0)
     shown = np.unique(np.searchsorted(res.t, np.arange(0.0, res.t[-1] + 1e-9, 1.0 / fps)).clip(0, res.t.size - 1))
@@ -514,7 +505,7 @@ def drift_summary(dL1_mm: float, res, leftover: float) -> str:
     >>> drift_summary(0.0, simulate((0.0, 0.0), 0.1), 0.0)[:12]
     'ΔL1 = 0 mm: '
     """
-    q = _deg(res.q[-1])
+    q = np.degrees(res.q[-1])
     return (
         f"ΔL1 = {dL1_mm:g} mm: leftover torque on joint 1 {leftover:+.4f} N m; "
         f"after {res.t[-1]:g} s q1 = {q[0]:+.2f} deg, q2 = {q[1]:+.2f} deg"

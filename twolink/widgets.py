@@ -71,25 +71,26 @@ def _quick_grid(grid: dict[str, Sequence[float]]) -> dict[str, list[float]]:
     return {k: [v[0], v[-1]] if quick() and len(v) > 1 else list(v) for k, v in grid.items()}
 
 
-def _figure_png(fig) -> str:
-    """A figure at 80 dpi as a base64 palette PNG string (:func:`twolink._player.compress_png`); the figure is closed.
+def _figure_png(fig, dpi: int) -> str:
+    """A figure as a base64 palette PNG string (:func:`twolink._player.compress_png`); the figure is closed.
 
     Parameters
     ----------
     fig : matplotlib Figure
+    dpi : int
 
     Examples
     --------
-    >>> _figure_png(plt.figure(figsize=(1, 1)))[:8]
+    >>> _figure_png(plt.figure(figsize=(1, 1)), 80)[:8]
     'iVBORw0K'
     """
     buf = io.BytesIO()
-    fig.savefig(buf, format="png", dpi=80)
+    fig.savefig(buf, format="png", dpi=dpi)
     plt.close(fig)
     return base64.b64encode(compress_png(buf.getvalue())).decode("ascii")
 
 
-def _precomputed_player(draw: Callable[..., object], grid: dict[str, Sequence[float]], *, alt: str) -> str:
+def _precomputed_player(draw: Callable[..., object], grid: dict[str, Sequence[float]], *, alt: str, dpi: int) -> str:
     """HTML with one range slider per parameter over pre-rendered figures.
 
     Parameters
@@ -100,6 +101,8 @@ def _precomputed_player(draw: Callable[..., object], grid: dict[str, Sequence[fl
         Parameter name -> the values its slider steps through (at most a few dozen in all).
     alt : str
         Alt text of the image; ``{name}`` placeholders are filled with the current values (shown as ``{:g}``).
+    dpi : int
+        Resolution of the frames.
 
     Returns
     -------
@@ -113,7 +116,7 @@ def _precomputed_player(draw: Callable[..., object], grid: dict[str, Sequence[fl
     ...     fig, ax = plt.subplots(figsize=(2, 1))
     ...     ax.plot([0, 1], [0, k])
     ...     return fig
-    >>> html = _precomputed_player(draw, {"k": [1.0, 2.0]}, alt="line of slope {k}")
+    >>> html = _precomputed_player(draw, {"k": [1.0, 2.0]}, alt="line of slope {k}", dpi=80)
     >>> html.count("data:image/png;base64,"), 'type="range"' in html
     (2, True)
     """
@@ -121,7 +124,7 @@ def _precomputed_player(draw: Callable[..., object], grid: dict[str, Sequence[fl
     values = [list(grid[n]) for n in names]
     frames = {}
     for combo in itertools.product(*[range(len(v)) for v in values]):
-        frames[combo] = _figure_png(draw(**{n: values[i][c] for i, (n, c) in enumerate(zip(names, combo))}))
+        frames[combo] = _figure_png(draw(**{n: values[i][c] for i, (n, c) in enumerate(zip(names, combo))}), dpi)
     note = (
         "Computed when the book was built: drag the slider to step through the precomputed results. "
         "Open the notebook in JupyterLab to recompute for any value."
@@ -238,6 +241,7 @@ def explore(
     *,
     alt: str,
     live_ranges: dict | None = None,
+    dpi: int = 80,
 ):
     """Explore a figure over parameters: live sliders with a kernel, a precomputed player in the static book.
 
@@ -261,6 +265,8 @@ def explore(
         Alt text template for the images, e.g. ``"step response for Kp = {Kp}"``.
     live_ranges : dict, optional
         Parameter -> ``(min, max, step)`` for the live sliders (default: the grid's range).
+    dpi : int
+        Resolution of the precomputed frames (the live figure is drawn at ``dpi`` too, at least 80).
 
     Returns
     -------
@@ -294,7 +300,7 @@ def explore(
                 fig.text(0.01, 0.005, text, fontsize=8, family="monospace", va="bottom")
             return fig
 
-        return HTML(_precomputed_player(frame, _quick_grid(grid), alt=alt))
+        return HTML(_precomputed_player(frame, _quick_grid(grid), alt=alt, dpi=dpi))
 
     import html
 
@@ -314,7 +320,7 @@ def explore(
             style={"description_width": "initial"},
             layout=w.Layout(width="70%"),
         )
-    live = _Live(view, 80)
+    live = _Live(view, max(dpi, 80))
     # the figure as an <img> in an HTML widget: a real alt text (ipywidgets' Image has none) and the printed
     # line in the same message as the image it belongs to
     out = w.HTML()
