@@ -9,7 +9,8 @@ neither asks any other host for anything (no CDN, no icon font):
 * :func:`render_frames` draws the frames of a figure in which only a few artists move, by
   blitting (the static part is drawn once), and encodes each as a palette PNG;
 * :func:`animation_player` plays a list of frames (play, pause, a frame slider);
-* :func:`slider_player` swaps frames with one range slider per parameter.
+* :func:`slider_player` renders a figure for every combination of a few parameters' values and
+  swaps them with one range slider per parameter (the static book's stand-in for a live slider).
 
 Both work by keyboard alone, with a visible focus ring (``_FOCUS_CSS``). In an animation,
 Tab reaches Play, Pause and the frame slider in turn; Enter or Space presses a button; on the
@@ -27,6 +28,7 @@ from __future__ import annotations
 import base64
 import html as _html
 import io
+import itertools
 import json
 import uuid
 from collections.abc import Callable, Iterable, Sequence
@@ -209,46 +211,83 @@ def animation_player(frames: Sequence[str], *, fps: float, alt: str, labels: Seq
     )
 
 
-def slider_player(
-    frames: dict[tuple[int, ...], str],
-    grid: dict[str, Sequence[str]],
-    *,
-    alt: str,
-    note: str,
-) -> str:
-    """HTML with one range slider per parameter that swaps base64 PNG ``frames``.
+def _figure_png(fig, dpi: int) -> str:
+    """A figure as a base64 palette PNG string (:func:`compress_png`); the figure is closed.
 
     Parameters
     ----------
-    frames : dict
-        (index of each parameter's value) -> base64 PNG, for every combination.
-    grid : dict
-        Parameter name -> the labels of its values, in slider order.
-    alt : str
-        Alt text of the image; ``{name}`` placeholders are filled with the current labels.
-    note : str
-        Text shown above the sliders.
+    fig : matplotlib Figure
+    dpi : int
 
     Examples
     --------
-    >>> html = slider_player({(0,): "AAAA", (1,): "BBBB"}, {"k": ["1", "2"]}, alt="slope {k}", note="precomputed")
-    >>> 'type="range"' in html, 'alt="slope 1"' in html
-    (True, True)
+    >>> import matplotlib.pyplot as plt
+    >>> _figure_png(plt.figure(figsize=(1, 1)), 80)[:8]
+    'iVBORw0K'
+    """
+    import matplotlib.pyplot as plt
+
+    buf = io.BytesIO()
+    fig.savefig(buf, format="png", dpi=dpi)
+    plt.close(fig)
+    return base64.b64encode(compress_png(buf.getvalue())).decode("ascii")
+
+
+#: What a precomputed slider says above itself.
+_NOTE = (
+    "Computed when the book was built: drag the slider to step through the precomputed results. "
+    "Open the notebook in JupyterLab to recompute for any value."
+)
+
+
+def slider_player(draw: Callable[..., object], grid: dict[str, Sequence[float]], *, alt: str, dpi: int) -> str:
+    """HTML with one range slider per parameter over figures pre-rendered for every combination of the values.
+
+    Parameters
+    ----------
+    draw : callable
+        ``draw(**values)`` returns a matplotlib Figure (closed once rendered).
+    grid : dict
+        Parameter name -> the values its slider steps through (at most a few dozen combinations in all).
+    alt : str
+        Alt text of the image; ``{name}`` placeholders are filled with the current values (shown as ``{:g}``).
+    dpi : int
+        Resolution of the frames.
+
+    Returns
+    -------
+    str
+        Self-contained HTML (inline PNGs and a few lines of JavaScript, no external request), with a
+        note saying the frames were computed when the book was built.
+
+    Examples
+    --------
+    >>> import matplotlib.pyplot as plt
+    >>> def draw(k):
+    ...     fig, ax = plt.subplots(figsize=(2, 1))
+    ...     ax.plot([0, 1], [0, k])
+    ...     return fig
+    >>> html = slider_player(draw, {"k": [1.0, 2.0]}, alt="line of slope {k}", dpi=80)
+    >>> html.count("data:image/png;base64,"), 'type="range"' in html, 'alt="line of slope 1"' in html
+    (2, True, True)
     """
     names = list(grid)
-    labels = [list(grid[n]) for n in names]
-    if any(not v for v in labels):
+    values = [list(grid[n]) for n in names]
+    if any(not v for v in values):
         raise ValueError("every parameter needs at least one value")
+    labels = [[f"{v:g}" for v in vals] for vals in values]
+    table = {}
+    for combo in itertools.product(*[range(len(v)) for v in values]):
+        fig = draw(**{n: values[i][c] for i, (n, c) in enumerate(zip(names, combo))})
+        table[",".join(map(str, combo))] = _figure_png(fig, dpi)
     uid = _uid(names, labels, alt)
-    rows = []
-    for i, n in enumerate(names):
-        rows.append(
-            f'<label style="display:block;margin:.2em 0">{_html.escape(n)} = <output id="{uid}-o{i}">{labels[i][0]}</output><br>'
-            f'<input type="range" id="{uid}-s{i}" min="0" max="{len(labels[i]) - 1}" step="1" value="0" '
-            f'aria-label="{_html.escape(n)}" aria-valuetext="{_html.escape(labels[i][0])}" '
-            f'data-labels="{_html.escape("|".join(labels[i]))}" style="width:60%"></label>'
-        )
-    table = {",".join(map(str, k)): v for k, v in frames.items()}
+    rows = [
+        f'<label style="display:block;margin:.2em 0">{_html.escape(n)} = <output id="{uid}-o{i}">{labels[i][0]}</output><br>'
+        f'<input type="range" id="{uid}-s{i}" min="0" max="{len(labels[i]) - 1}" step="1" value="0" '
+        f'aria-label="{_html.escape(n)}" aria-valuetext="{_html.escape(labels[i][0])}" '
+        f'data-labels="{_html.escape("|".join(labels[i]))}" style="width:60%"></label>'
+        for i, n in enumerate(names)
+    ]
     script = (
         f"(function(){{var F={json.dumps(table)};var n={len(names)};var A={json.dumps(alt)};var N={json.dumps(names)};"
         f"function up(){{var k=[];var a=A;for(var i=0;i<n;i++){{var s=document.getElementById('{uid}-s'+i);"
@@ -263,7 +302,7 @@ def slider_player(
         first_alt = first_alt.replace("{" + n + "}", labels[i][0])
     first = table[",".join("0" for _ in names)]
     return (
-        f'<div class="twolink-player" id="{uid}"><p style="font-size:90%;margin:0 0 .3em 0"><em>{_html.escape(note)}</em></p>'
+        f'<div class="twolink-player" id="{uid}"><p style="font-size:90%;margin:0 0 .3em 0"><em>{_html.escape(_NOTE)}</em></p>'
         + "".join(rows)
         + f'<img id="{uid}-img" src="data:image/png;base64,{first}" alt="{_html.escape(first_alt)}" style="max-width:100%">'
         + f"{_FOCUS_CSS}<script>{script}</script></div>"

@@ -6,7 +6,7 @@ again (blitting on matplotlib's Agg canvas) and sent as a small PNG (in an ``ipy
 so a move costs its simulation plus a few milliseconds instead of a new figure's layout and
 full render. When the book is built (``tools/build_book.py`` sets ``TWOLINK_STATIC_BUILD=1``)
 there is no kernel behind the page, so it instead renders the figure once per slider value
-into a self-contained player (``_precomputed_player``): an HTML range input that swaps
+into a self-contained player (``twolink._player.slider_player``): an HTML range input that swaps
 pre-rendered images, with a note saying so. No reader meets a dead slider.
 
 Why not ipympl (matplotlib's widget backend): it draws the whole figure again on every change,
@@ -19,15 +19,13 @@ ipywidgets do, offline, and change nothing for nbval or the static build.
 from __future__ import annotations
 
 import base64
-import io
-import itertools
 import os
 from collections.abc import Callable, Sequence
 
 import matplotlib.pyplot as plt
 import numpy as np
 
-from ._player import compress_png, palette_png, slider_player
+from ._player import palette_png, slider_player
 
 __all__ = ["quick", "explore"]
 
@@ -69,68 +67,6 @@ def _quick_grid(grid: dict[str, Sequence[float]]) -> dict[str, list[float]]:
     True
     """
     return {k: [v[0], v[-1]] if quick() and len(v) > 1 else list(v) for k, v in grid.items()}
-
-
-def _figure_png(fig, dpi: int) -> str:
-    """A figure as a base64 palette PNG string (:func:`twolink._player.compress_png`); the figure is closed.
-
-    Parameters
-    ----------
-    fig : matplotlib Figure
-    dpi : int
-
-    Examples
-    --------
-    >>> _figure_png(plt.figure(figsize=(1, 1)), 80)[:8]
-    'iVBORw0K'
-    """
-    buf = io.BytesIO()
-    fig.savefig(buf, format="png", dpi=dpi)
-    plt.close(fig)
-    return base64.b64encode(compress_png(buf.getvalue())).decode("ascii")
-
-
-def _precomputed_player(draw: Callable[..., object], grid: dict[str, Sequence[float]], *, alt: str, dpi: int) -> str:
-    """HTML with one range slider per parameter over pre-rendered figures.
-
-    Parameters
-    ----------
-    draw : callable
-        ``draw(**values)`` returns a matplotlib Figure.
-    grid : dict
-        Parameter name -> the values its slider steps through (at most a few dozen in all).
-    alt : str
-        Alt text of the image; ``{name}`` placeholders are filled with the current values (shown as ``{:g}``).
-    dpi : int
-        Resolution of the frames.
-
-    Returns
-    -------
-    str
-        Self-contained HTML (inline PNGs and a few lines of JavaScript, no external request), with a
-        note saying the frames were computed when the book was built.
-
-    Examples
-    --------
-    >>> def draw(k):
-    ...     fig, ax = plt.subplots(figsize=(2, 1))
-    ...     ax.plot([0, 1], [0, k])
-    ...     return fig
-    >>> html = _precomputed_player(draw, {"k": [1.0, 2.0]}, alt="line of slope {k}", dpi=80)
-    >>> html.count("data:image/png;base64,"), 'type="range"' in html
-    (2, True)
-    """
-    names = list(grid)
-    values = [list(grid[n]) for n in names]
-    frames = {}
-    for combo in itertools.product(*[range(len(v)) for v in values]):
-        frames[combo] = _figure_png(draw(**{n: values[i][c] for i, (n, c) in enumerate(zip(names, combo))}), dpi)
-    note = (
-        "Computed when the book was built: drag the slider to step through the precomputed results. "
-        "Open the notebook in JupyterLab to recompute for any value."
-    )
-    labels = {n: [f"{v:g}" for v in values[i]] for i, n in enumerate(names)}
-    return slider_player(frames, labels, alt=alt, note=note)
 
 
 def _layer(fig) -> set:
@@ -300,7 +236,7 @@ def explore(
                 fig.text(0.01, 0.005, text, fontsize=8, family="monospace", va="bottom")
             return fig
 
-        return HTML(_precomputed_player(frame, _quick_grid(grid), alt=alt, dpi=dpi))
+        return HTML(slider_player(frame, _quick_grid(grid), alt=alt, dpi=dpi))
 
     import html
 
