@@ -3,18 +3,14 @@
 from __future__ import annotations
 
 import math
-from dataclasses import astuple, dataclass, field, fields
+from dataclasses import astuple, dataclass, fields
+from typing import ClassVar
 
 import numpy as np
 
 from .errors import ParameterError
 
 __all__ = ["RobotParams"]
-
-
-def _field(default, unit: str, meaning: str):
-    """A parameter's default with its unit and meaning (read by the error messages and :func:`twolink.tables.parameter_table`)."""
-    return field(default=default, metadata={"unit": unit, "meaning": meaning})
 
 
 @dataclass(frozen=True)
@@ -60,22 +56,34 @@ class RobotParams:
     twolink.errors.ParameterError: m1 must be a finite number > 0 (kg), got -1
     """
 
-    L1: float = _field(1.0, "m", "length of link 1 (joint 1 to joint 2)")
-    L2: float = _field(0.6, "m", "length of link 2 (joint 2 to end-effector)")
-    m1: float = _field(2.0, "kg", "mass of link 1")
-    m2: float = _field(1.0, "kg", "mass of link 2")
-    rc1: float = _field(0.5, "m", "distance of link 1's centre of mass from joint 1, along the link")
-    rc2: float = _field(0.3, "m", "distance of link 2's centre of mass from joint 2, along the link")
-    I1: float = _field(0.5, "kg m^2", "moment of inertia of link 1 about its centre of mass (z axis)")
-    I2: float = _field(0.3, "kg m^2", "moment of inertia of link 2 about its centre of mass (z axis)")
-    g: float = _field(9.8, "m/s^2", "gravitational acceleration, acting along -Y0")
-    friction: float = _field(0.1, "N m s/rad", "viscous friction coefficient of each joint")
-    q1_limits: tuple[float, float] = _field(
-        (-math.pi / 3, math.pi / 3), "rad", "joint 1 limits (lower, upper), used from Chapter 3 on"
-    )
-    q2_limits: tuple[float, float] = _field(
-        (-math.pi / 2, math.pi / 2), "rad", "joint 2 limits (lower, upper), used from Chapter 3 on"
-    )
+    L1: float = 1.0
+    L2: float = 0.6
+    m1: float = 2.0
+    m2: float = 1.0
+    rc1: float = 0.5
+    rc2: float = 0.3
+    I1: float = 0.5
+    I2: float = 0.3
+    g: float = 9.8
+    friction: float = 0.1
+    q1_limits: tuple[float, float] = (-math.pi / 3, math.pi / 3)
+    q2_limits: tuple[float, float] = (-math.pi / 2, math.pi / 2)
+
+    #: Each field's unit and meaning (read by the error messages and :func:`twolink.tables.parameter_table`).
+    UNITS_AND_MEANINGS: ClassVar[dict[str, tuple[str, str]]] = {
+        "L1": ("m", "length of link 1 (joint 1 to joint 2)"),
+        "L2": ("m", "length of link 2 (joint 2 to end-effector)"),
+        "m1": ("kg", "mass of link 1"),
+        "m2": ("kg", "mass of link 2"),
+        "rc1": ("m", "distance of link 1's centre of mass from joint 1, along the link"),
+        "rc2": ("m", "distance of link 2's centre of mass from joint 2, along the link"),
+        "I1": ("kg m^2", "moment of inertia of link 1 about its centre of mass (z axis)"),
+        "I2": ("kg m^2", "moment of inertia of link 2 about its centre of mass (z axis)"),
+        "g": ("m/s^2", "gravitational acceleration, acting along -Y0"),
+        "friction": ("N m s/rad", "viscous friction coefficient of each joint"),
+        "q1_limits": ("rad", "joint 1 limits (lower, upper), used from Chapter 3 on"),
+        "q2_limits": ("rad", "joint 2 limits (lower, upper), used from Chapter 3 on"),
+    }
 
     def __post_init__(self) -> None:
         numbers = [f for f in fields(self) if not f.name.endswith("_limits")]  # L1 to friction; the limits below
@@ -84,7 +92,7 @@ class RobotParams:
             ok = isinstance(v, (int, float, np.floating, np.integer)) and not isinstance(v, bool)
             if not (ok and math.isfinite(v) and (v > 0 if positive else v >= 0)):
                 rel = "> 0" if positive else ">= 0"
-                raise ParameterError(f"{f.name} must be a finite number {rel} ({f.metadata['unit']}), got {v!r}")
+                raise ParameterError(f"{f.name} must be a finite number {rel} ({self.UNITS_AND_MEANINGS[f.name][0]}), got {v!r}")
         for rc, L in (("rc1", "L1"), ("rc2", "L2")):
             if getattr(self, rc) > getattr(self, L):
                 raise ParameterError(

@@ -51,7 +51,7 @@ def parameter_table(p: RobotParams | None = None) -> str:
             shown = f"({v[0]:.6g}, {v[1]:.6g}) = ({math.degrees(v[0]):.6g}°, {math.degrees(v[1]):.6g}°)"
         else:
             shown = f"{v:.6g}"
-        rows.append([f"`{f.name}`", shown, f.metadata["unit"], f.metadata["meaning"]])
+        rows.append([f"`{f.name}`", shown, *p.UNITS_AND_MEANINGS[f.name]])
     return _markdown_table(["field", "value", "unit", "meaning"], rows)
 
 
