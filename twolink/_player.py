@@ -33,7 +33,7 @@ import json
 import uuid
 from collections.abc import Callable, Iterable, Sequence
 
-__all__ = ["palette_png", "compress_png", "render_frames", "animation_player", "slider_player"]
+__all__ = ["palette_png", "compress_png", "canvas_image", "render_frames", "animation_player", "slider_player"]
 
 #: The players' focus ring: 3 px, with a contrast of at least 3:1 on the light and the dark theme (WCAG 2.4.7).
 _FOCUS_CSS = (
@@ -106,6 +106,23 @@ def compress_png(data: bytes) -> bytes:
     return small if len(small) < len(data) else data
 
 
+def canvas_image(canvas):
+    """The pixels of a matplotlib Agg canvas as a PIL RGBA image (sharing the canvas's buffer: copy it to keep it).
+
+    Examples
+    --------
+    >>> import matplotlib.pyplot as plt
+    >>> from matplotlib.backends.backend_agg import FigureCanvasAgg
+    >>> canvas = FigureCanvasAgg(plt.figure(figsize=(1, 1), dpi=50))
+    >>> canvas.draw()
+    >>> canvas_image(canvas).size
+    (50, 50)
+    """
+    from PIL import Image
+
+    return Image.frombuffer("RGBA", canvas.get_width_height(), canvas.buffer_rgba(), "raw", "RGBA", 0, 1)
+
+
 def render_frames(fig, artists: Sequence, update: Callable[[int], object], frames: Iterable[int]) -> list[str]:
     """Render ``update(i)`` for every ``i`` of ``frames`` as base64 palette PNGs, by blitting.
 
@@ -131,21 +148,19 @@ def render_frames(fig, artists: Sequence, update: Callable[[int], object], frame
     (3, 3)
     """
     from matplotlib.backends.backend_agg import FigureCanvasAgg
-    from PIL import Image
 
     canvas = FigureCanvasAgg(fig)  # off-screen, whatever backend the figure came from
     for a in artists:
         a.set_animated(True)
     canvas.draw()
     background = canvas.copy_from_bbox(fig.bbox)
-    size = canvas.get_width_height()
     out = []
     for i in frames:
         canvas.restore_region(background)
         update(int(i))
         for a in artists:
             fig.draw_artist(a)
-        rgb = Image.frombuffer("RGBA", size, canvas.buffer_rgba(), "raw", "RGBA", 0, 1).convert("RGB")
+        rgb = canvas_image(canvas).convert("RGB")
         out.append(base64.b64encode(palette_png(rgb, fast=True)).decode("ascii"))
     for a in artists:
         a.set_animated(False)

@@ -47,10 +47,8 @@ def parameter_table(p: RobotParams | None = None) -> str:
     rows = []
     for f in fields(p):
         v = getattr(p, f.name)
-        if isinstance(v, tuple):
-            shown = f"({v[0]:.6g}, {v[1]:.6g}) = ({math.degrees(v[0]):.6g}°, {math.degrees(v[1]):.6g}°)"
-        else:
-            shown = f"{v:.6g}"
+        pair = isinstance(v, tuple)  # the joint limits, in rad and in degrees
+        shown = f"({v[0]:.6g}, {v[1]:.6g}) = ({math.degrees(v[0]):.6g}°, {math.degrees(v[1]):.6g}°)" if pair else f"{v:.6g}"
         rows.append([f"`{f.name}`", shown, *p.UNITS_AND_MEANINGS[f.name]])
     return _markdown_table(["field", "value", "unit", "meaning"], rows)
 

@@ -25,7 +25,7 @@ from collections.abc import Callable, Sequence
 import matplotlib.pyplot as plt
 import numpy as np
 
-from ._player import palette_png, slider_player
+from ._player import canvas_image, palette_png, slider_player
 
 __all__ = ["quick", "explore"]
 
@@ -71,10 +71,7 @@ def _quick_grid(grid: dict[str, Sequence[float]]) -> dict[str, list[float]]:
 
 def _layer(fig) -> set:
     """The artists directly in ``fig`` and in its axes (what an ``update`` may add to)."""
-    out = set(fig.get_children())
-    for ax in fig.axes:
-        out.update(ax.get_children())
-    return out
+    return {*fig.get_children(), *(c for ax in fig.axes for c in ax.get_children())}
 
 
 def _over(fig, animated: set) -> list:
@@ -123,11 +120,6 @@ class _Live:
         self.still: list = []  # still artists above animated ones: the transparent layer
         self.background = self.layer = self.limits = None
 
-    def _image(self):
-        from PIL import Image
-
-        return Image.frombuffer("RGBA", self.canvas.get_width_height(), self.canvas.buffer_rgba(), "raw", "RGBA", 0, 1)
-
     def render(self, values: dict) -> tuple[bytes, object]:
         """Update the figure for ``values``; return its PNG and ``update``'s return value (the report line)."""
         fig, canvas = self.fig, self.canvas
@@ -157,14 +149,14 @@ class _Live:
                 canvas.get_renderer().clear()  # transparent
                 for a in (a for a in over if a in self.still):
                     fig.draw_artist(a)
-                layer = self._image()
+                layer = canvas_image(canvas)
                 box = layer.getbbox()
                 self.layer = None if box is None else (layer.crop(box), box[:2])
         canvas.restore_region(self.background)
         for a in over:
             if a not in self.still:
                 fig.draw_artist(a)
-        image = self._image()
+        image = canvas_image(canvas)
         if self.layer is not None:
             image = image.copy()
             image.alpha_composite(self.layer[0], dest=self.layer[1])
