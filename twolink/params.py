@@ -120,10 +120,7 @@ class RobotParams:
         >>> RobotParams().as_array()[:4]
         array([1. , 0.6, 2. , 1. ])
         """
-        flat = []
-        for v in astuple(self):
-            flat.extend(v if isinstance(v, tuple) else (v,))
-        return np.array(flat, dtype=float)
+        return np.hstack(astuple(self)).astype(float)  # the limits' pairs flattened in place
 
     @property
     def limits(self) -> np.ndarray:
