@@ -207,7 +207,8 @@ def draw_arm(ax, q, p: RobotParams | None = None, *, alpha: float = 1.0, color: 
     >>> line.get_xdata().tolist()
     [0.0, 1.0, 1.6]
     """
-    pts, color = joint_positions(q, p), color or COLORS["arm"]
+    pts = joint_positions(q, p)
+    color = color or COLORS["arm"]
     (line,) = ax.plot(pts[:, 0], pts[:, 1], "-o", color=color, lw=lw, ms=3.5, alpha=alpha, mfc=COLORS["elbow"], mec=color)
     return line
 
@@ -253,7 +254,7 @@ def draw_workspace(ax, p: RobotParams | None = None, *, families: bool = False, 
     ax.add_artist(patch)
     ax.update_datalim(xy)
     if families:
-        for name, pts in workspace_arcs(p).items():  # "q1=lo", "q1=hi", "q2=lo", "q2=hi": the joint's colour; "q2=0"
+        for name, pts in workspace_arcs(p).items():  # "q1=lo" ... "q2=hi" in their joint's colour, "q2=0" in grey
             color = COLORS["ref"] if name == "q2=0" else _JOINTS[int(name[1]) - 1]
             ax.plot(pts[:, 0], pts[:, 1], ls=":", lw=1.0, color=color, zorder=1)
     r = float(np.hypot(p.L1, p.L2))  # the dead zone
