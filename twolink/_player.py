@@ -33,8 +33,6 @@ import json
 import uuid
 from collections.abc import Callable, Iterable, Sequence
 
-__all__ = ["palette_png", "compress_png", "canvas_image", "render_frames", "animation_player", "slider_player"]
-
 #: The players' focus ring: 3 px, with a contrast of at least 3:1 on the light and the dark theme (WCAG 2.4.7).
 _FOCUS_CSS = (
     "<style>.twolink-animation button:focus-visible,.twolink-animation input:focus-visible,"
