@@ -1,7 +1,8 @@
 """Block diagrams of the control loops (Chapters 2-4), in the book's style: blocks, arrows, summing junctions.
 
 Each function draws one element on a matplotlib Axes in data units and returns the artist, so a
-chapter composes its loop figure from a few calls.
+chapter composes its loop figure from a few calls. The blocks' fills are in :data:`twolink.plotting.COLORS`:
+computation (``"block"``), sample and hold (``"hold"``), the arm (``"arm_fill"``).
 """
 
 from __future__ import annotations
@@ -10,13 +11,10 @@ import matplotlib.pyplot as plt
 
 from .plotting import COLORS
 
-__all__ = ["FILL", "box", "arrow", "junction"]
-
-#: Fill colours of the block diagrams: computation, sample and hold, the arm.
-FILL = {"block": "#e8eef6", "hold": "#fdf1d8", "arm": "#dcefe3"}
+__all__ = ["box", "arrow", "junction"]
 
 
-def box(ax, x: float, y: float, text: str, w: float = 1.5, h: float = 0.6, color: str = FILL["block"]):
+def box(ax, x: float, y: float, text: str, w: float = 1.5, h: float = 0.6, color: str = COLORS["block"]):
     """A labelled block of a loop diagram, centred at ``(x, y)`` in data units.
 
     Parameters
@@ -29,7 +27,7 @@ def box(ax, x: float, y: float, text: str, w: float = 1.5, h: float = 0.6, color
     w, h : float
         Width and height.
     color : str
-        Fill colour, e.g. one of :data:`FILL`.
+        Fill colour, e.g. ``COLORS["hold"]`` (:data:`twolink.plotting.COLORS`).
 
     Returns
     -------
@@ -47,8 +45,8 @@ def box(ax, x: float, y: float, text: str, w: float = 1.5, h: float = 0.6, color
     return patch
 
 
-def arrow(ax, p, q, text: str = "", dy: float = 0.12):
-    """An arrow from ``p`` to ``q`` of a loop diagram, labelled ``text`` at its middle, ``dy`` above.
+def arrow(ax, p, q, text: str = ""):
+    """An arrow from ``p`` to ``q`` of a loop diagram, labelled ``text`` at its middle, 0.12 above.
 
     Parameters
     ----------
@@ -57,8 +55,6 @@ def arrow(ax, p, q, text: str = "", dy: float = 0.12):
         Tail and head of the arrow.
     text : str
         Signal name written above the arrow ("" for none).
-    dy : float
-        Height of the label above the arrow's middle.
 
     Returns
     -------
@@ -73,12 +69,12 @@ def arrow(ax, p, q, text: str = "", dy: float = 0.12):
     """
     arrow = ax.annotate("", xy=q, xytext=p, arrowprops=dict(arrowstyle="->", lw=1.0, color=COLORS["arm"]))
     if text:
-        ax.text((p[0] + q[0]) / 2, (p[1] + q[1]) / 2 + dy, text, ha="center", fontsize=8)
+        ax.text((p[0] + q[0]) / 2, (p[1] + q[1]) / 2 + 0.12, text, ha="center", fontsize=8)
     return arrow
 
 
-def junction(ax, x: float, y: float, signs: str = "+\u2212", r: float = 0.18):
-    """A summing junction (a small circle holding its signs) of a loop diagram.
+def junction(ax, x: float, y: float, signs: str = "+\u2212"):
+    """A summing junction (a small circle of radius 0.18 holding its signs) of a loop diagram.
 
     Parameters
     ----------
@@ -87,8 +83,6 @@ def junction(ax, x: float, y: float, signs: str = "+\u2212", r: float = 0.18):
         Centre.
     signs : str
         The signs written inside, e.g. ``"+−"`` for reference minus measurement.
-    r : float
-        Radius.
 
     Returns
     -------
@@ -101,6 +95,6 @@ def junction(ax, x: float, y: float, signs: str = "+\u2212", r: float = 0.18):
     0.18
     >>> plt.close(fig)
     """
-    patch = ax.add_patch(plt.Circle((x, y), r, fc="white", ec=COLORS["arm"]))
+    patch = ax.add_patch(plt.Circle((x, y), 0.18, fc="white", ec=COLORS["arm"]))
     ax.text(x, y, signs, ha="center", va="center", fontsize=7 if len(signs) > 1 else 8)
     return patch

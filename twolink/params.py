@@ -4,41 +4,13 @@ from __future__ import annotations
 
 import math
 from dataclasses import astuple, dataclass, fields
+from typing import ClassVar
 
 import numpy as np
 
 from .errors import ParameterError
 
-__all__ = ["RobotParams", "PARAM_UNITS", "PARAM_DESCRIPTIONS"]
-
-PARAM_UNITS = {
-    "L1": "m",
-    "L2": "m",
-    "m1": "kg",
-    "m2": "kg",
-    "rc1": "m",
-    "rc2": "m",
-    "I1": "kg m^2",
-    "I2": "kg m^2",
-    "g": "m/s^2",
-    "friction": "N m s/rad",
-    "q1_limits": "rad",
-    "q2_limits": "rad",
-}
-PARAM_DESCRIPTIONS = {
-    "L1": "length of link 1 (joint 1 to joint 2)",
-    "L2": "length of link 2 (joint 2 to end-effector)",
-    "m1": "mass of link 1",
-    "m2": "mass of link 2",
-    "rc1": "distance of link 1's centre of mass from joint 1, along the link",
-    "rc2": "distance of link 2's centre of mass from joint 2, along the link",
-    "I1": "moment of inertia of link 1 about its centre of mass (z axis)",
-    "I2": "moment of inertia of link 2 about its centre of mass (z axis)",
-    "g": "gravitational acceleration, acting along -Y0",
-    "friction": "viscous friction coefficient of each joint",
-    "q1_limits": "joint 1 limits (lower, upper), used from Chapter 3 on",
-    "q2_limits": "joint 2 limits (lower, upper), used from Chapter 3 on",
-}
+__all__ = ["RobotParams"]
 
 
 @dataclass(frozen=True)
@@ -97,19 +69,30 @@ class RobotParams:
     q1_limits: tuple[float, float] = (-math.pi / 3, math.pi / 3)
     q2_limits: tuple[float, float] = (-math.pi / 2, math.pi / 2)
 
-    def __post_init__(self) -> None:
-        def check(name: str, positive: bool) -> None:
-            v = getattr(self, name)
-            ok = isinstance(v, (int, float, np.floating, np.integer)) and not isinstance(v, bool)
-            ok = ok and math.isfinite(v) and (v > 0 if positive else v >= 0)
-            if not ok:
-                rel = "> 0" if positive else ">= 0"
-                raise ParameterError(f"{name} must be a finite number {rel} ({PARAM_UNITS[name]}), got {v!r}")
+    #: Each field's unit and meaning (read by the error messages and :func:`twolink.tables.parameter_table`).
+    UNITS_AND_MEANINGS: ClassVar[dict[str, tuple[str, str]]] = {
+        "L1": ("m", "length of link 1 (joint 1 to joint 2)"),
+        "L2": ("m", "length of link 2 (joint 2 to end-effector)"),
+        "m1": ("kg", "mass of link 1"),
+        "m2": ("kg", "mass of link 2"),
+        "rc1": ("m", "distance of link 1's centre of mass from joint 1, along the link"),
+        "rc2": ("m", "distance of link 2's centre of mass from joint 2, along the link"),
+        "I1": ("kg m^2", "moment of inertia of link 1 about its centre of mass (z axis)"),
+        "I2": ("kg m^2", "moment of inertia of link 2 about its centre of mass (z axis)"),
+        "g": ("m/s^2", "gravitational acceleration, acting along -Y0"),
+        "friction": ("N m s/rad", "viscous friction coefficient of each joint"),
+        "q1_limits": ("rad", "joint 1 limits (lower, upper), used from Chapter 3 on"),
+        "q2_limits": ("rad", "joint 2 limits (lower, upper), used from Chapter 3 on"),
+    }
 
-        for name in ("L1", "L2", "m1", "m2"):
-            check(name, positive=True)
-        for name in ("rc1", "rc2", "I1", "I2", "g", "friction"):
-            check(name, positive=False)
+    def __post_init__(self) -> None:
+        numbers = [f for f in fields(self) if not f.name.endswith("_limits")]  # L1 to friction; the limits below
+        for f in numbers:
+            v, positive = getattr(self, f.name), f.name in ("L1", "L2", "m1", "m2")
+            ok = isinstance(v, (int, float, np.floating, np.integer)) and not isinstance(v, bool)
+            if not (ok and math.isfinite(v) and (v > 0 if positive else v >= 0)):
+                rel = "> 0" if positive else ">= 0"
+                raise ParameterError(f"{f.name} must be a finite number {rel} ({self.UNITS_AND_MEANINGS[f.name][0]}), got {v!r}")
         for rc, L in (("rc1", "L1"), ("rc2", "L2")):
             if getattr(self, rc) > getattr(self, L):
                 raise ParameterError(
@@ -124,9 +107,8 @@ class RobotParams:
             if not (math.isfinite(lo) and math.isfinite(hi) and lo < hi):
                 raise ParameterError(f"{name} must be finite with lower < upper (rad), got {lim!r}")
             object.__setattr__(self, name, (lo, hi))
-        for f in fields(self):
-            if f.name not in ("q1_limits", "q2_limits"):
-                object.__setattr__(self, f.name, float(getattr(self, f.name)))
+        for f in numbers:
+            object.__setattr__(self, f.name, float(getattr(self, f.name)))
 
     def as_array(self) -> np.ndarray:
         """Pack the parameters into the flat float array the compiled kernels use.
@@ -138,10 +120,7 @@ class RobotParams:
         >>> RobotParams().as_array()[:4]
         array([1. , 0.6, 2. , 1. ])
         """
-        flat = []
-        for v in astuple(self):
-            flat.extend(v if isinstance(v, tuple) else (v,))
-        return np.array(flat, dtype=float)
+        return np.hstack(astuple(self)).astype(float)  # the limits' pairs flattened in place
 
     @property
     def limits(self) -> np.ndarray:

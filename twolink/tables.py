@@ -5,7 +5,7 @@ from __future__ import annotations
 import math
 from dataclasses import fields
 
-from .params import PARAM_DESCRIPTIONS, PARAM_UNITS, RobotParams
+from .params import RobotParams
 
 __all__ = ["parameter_table", "verdict_table"]
 
@@ -47,11 +47,9 @@ def parameter_table(p: RobotParams | None = None) -> str:
     rows = []
     for f in fields(p):
         v = getattr(p, f.name)
-        if isinstance(v, tuple):
-            shown = f"({v[0]:.6g}, {v[1]:.6g}) = ({math.degrees(v[0]):.6g}°, {math.degrees(v[1]):.6g}°)"
-        else:
-            shown = f"{v:.6g}"
-        rows.append([f"`{f.name}`", shown, PARAM_UNITS[f.name], PARAM_DESCRIPTIONS[f.name]])
+        pair = isinstance(v, tuple)  # the joint limits, in rad and in degrees
+        shown = f"({v[0]:.6g}, {v[1]:.6g}) = ({math.degrees(v[0]):.6g}°, {math.degrees(v[1]):.6g}°)" if pair else f"{v:.6g}"
+        rows.append([f"`{f.name}`", shown, *p.UNITS_AND_MEANINGS[f.name]])
     return _markdown_table(["field", "value", "unit", "meaning"], rows)
 
 

@@ -6,7 +6,7 @@ again (blitting on matplotlib's Agg canvas) and sent as a small PNG (in an ``ipy
 so a move costs its simulation plus a few milliseconds instead of a new figure's layout and
 full render. When the book is built (``tools/build_book.py`` sets ``TWOLINK_STATIC_BUILD=1``)
 there is no kernel behind the page, so it instead renders the figure once per slider value
-into a self-contained player (``_precomputed_player``): an HTML range input that swaps
+into a self-contained player (``twolink._player.slider_player``): an HTML range input that swaps
 pre-rendered images, with a note saying so. No reader meets a dead slider.
 
 Why not ipympl (matplotlib's widget backend): it draws the whole figure again on every change,
@@ -19,29 +19,20 @@ ipywidgets do, offline, and change nothing for nbval or the static build.
 from __future__ import annotations
 
 import base64
-import io
-import itertools
 import os
 from collections.abc import Callable, Sequence
 
 import matplotlib.pyplot as plt
 import numpy as np
 
-from .player import palette_png, slider_player
+from ._player import canvas_image, palette_png, slider_player
 
-__all__ = ["quick", "explore", "compress_png"]
+__all__ = ["quick", "explore"]
 
 
-def _static_build() -> bool:
-    """True while the static book is being built (no live kernel for the reader).
-
-    Examples
-    --------
-    >>> import os
-    >>> _static_build() == (os.environ.get("TWOLINK_STATIC_BUILD", "") not in ("", "0"))
-    True
-    """
-    return os.environ.get("TWOLINK_STATIC_BUILD", "") not in ("", "0")
+def _flag(name: str) -> bool:
+    """True when the environment variable ``name`` is set to anything but "" or "0"."""
+    return os.environ.get(name, "") not in ("", "0")
 
 
 def quick() -> bool:
@@ -58,7 +49,7 @@ def quick() -> bool:
     True
     >>> n_samples = 50 if quick() else 500  # how a chapter uses it
     """
-    return os.environ.get("TWOLINK_QUICK", "") not in ("", "0")
+    return _flag("TWOLINK_QUICK")
 
 
 def _quick_grid(grid: dict[str, Sequence[float]]) -> dict[str, list[float]]:
@@ -75,134 +66,12 @@ def _quick_grid(grid: dict[str, Sequence[float]]) -> dict[str, list[float]]:
     >>> _quick_grid(g) == ({"k": [1.0, 3.0], "c": [0.5]} if quick() else {"k": [1.0, 2.0, 3.0], "c": [0.5]})
     True
     """
-    if not quick():
-        return {k: list(v) for k, v in grid.items()}
-    return {k: list(v)[:1] + list(v)[-1:] if len(v) > 1 else list(v) for k, v in grid.items()}
-
-
-def compress_png(data: bytes, colors: int = 128) -> bytes:
-    """A smaller PNG of the same picture: ``colors`` palette colours, no dithering (plots look the same).
-
-    Returns the original bytes when the palette version is not smaller (or the image is not RGB(A)).
-
-    Parameters
-    ----------
-    data : bytes
-        A PNG file's bytes.
-    colors : int
-        Size of the palette (2 to 256); line plots need few, colour maps 128 or more.
-
-    Examples
-    --------
-    >>> fig, ax = plt.subplots(figsize=(2, 2))
-    >>> _ = ax.plot([0, 1], [0, 1])
-    >>> raw = base64.b64decode(_figure_png(fig, compress=False))
-    >>> small = compress_png(raw)
-    >>> small[:4] == raw[:4] and len(small) < len(raw)
-    True
-    """
-    from PIL import Image
-
-    if not 2 <= colors <= 256:
-        raise ValueError(f"colors must be between 2 and 256, got {colors}")
-    try:
-        im = Image.open(io.BytesIO(data))
-        if im.mode not in ("RGB", "RGBA"):
-            return data
-        rgb = im.convert("RGB") if im.mode == "RGB" or im.getextrema()[3][0] == 255 else None
-    except Exception:  # not an image Pillow reads: leave it alone
-        return data
-    if rgb is None:  # real transparency: keep it (rare in plots)
-        return data
-    small = palette_png(rgb, colors)
-    return small if len(small) < len(data) else data
-
-
-def _figure_png(fig, dpi: int = 80, *, compress: bool = True) -> str:
-    """A figure as a base64 PNG string (the figure is closed); palette-compressed by default.
-
-    Parameters
-    ----------
-    fig : matplotlib Figure
-    dpi : int
-    compress : bool
-        Pass the PNG through :func:`compress_png` (about 3x smaller, same look).
-
-    Examples
-    --------
-    >>> _figure_png(plt.figure(figsize=(1, 1)))[:8]
-    'iVBORw0K'
-    """
-    buf = io.BytesIO()
-    fig.savefig(buf, format="png", dpi=dpi)
-    plt.close(fig)
-    data = compress_png(buf.getvalue()) if compress else buf.getvalue()
-    return base64.b64encode(data).decode("ascii")
-
-
-def _precomputed_player(
-    draw: Callable[..., object],
-    grid: dict[str, Sequence[float]],
-    *,
-    alt: str,
-    fmt: str = "{:g}",
-    dpi: int = 80,
-    note: str | None = None,
-) -> str:
-    """HTML with one range slider per parameter over pre-rendered figures.
-
-    Parameters
-    ----------
-    draw : callable
-        ``draw(**values)`` returns a matplotlib Figure (or draws on the current figure and
-        returns None).
-    grid : dict
-        Parameter name -> the values its slider steps through (at most a few dozen in all).
-    alt : str
-        Alt text of the image; ``{name}`` placeholders are filled with the current values.
-    note : str, optional
-        Text shown above the player (default: says the frames were computed at build time).
-    fmt : str
-        Format of the values shown beside the sliders.
-    dpi : int
-        Resolution of the frames.
-
-    Returns
-    -------
-    str
-        Self-contained HTML (inline PNGs and a few lines of JavaScript, no external request).
-
-    Examples
-    --------
-    >>> def draw(k):
-    ...     fig, ax = plt.subplots(figsize=(2, 1))
-    ...     ax.plot([0, 1], [0, k])
-    ...     return fig
-    >>> html = _precomputed_player(draw, {"k": [1.0, 2.0]}, alt="line of slope {k}")
-    >>> html.count("data:image/png;base64,"), 'type="range"' in html
-    (2, True)
-    """
-    names = list(grid)
-    values = [list(grid[n]) for n in names]
-    frames = {}
-    for combo in itertools.product(*[range(len(v)) for v in values]):
-        kwargs = {n: values[i][c] for i, (n, c) in enumerate(zip(names, combo))}
-        fig = draw(**kwargs)
-        frames[combo] = _figure_png(fig if fig is not None else plt.gcf(), dpi=dpi)
-    note = note or (
-        "Computed when the book was built: drag the slider to step through the precomputed results. "
-        "Open the notebook in JupyterLab to recompute for any value."
-    )
-    labels = {n: [fmt.format(v) for v in values[i]] for i, n in enumerate(names)}
-    return slider_player(frames, labels, alt=alt, note=note)
+    return {k: [v[0], v[-1]] if quick() and len(v) > 1 else list(v) for k, v in grid.items()}
 
 
 def _layer(fig) -> set:
     """The artists directly in ``fig`` and in its axes (what an ``update`` may add to)."""
-    out = set(fig.get_children())
-    for ax in fig.axes:
-        out.update(ax.get_children())
-    return out
+    return {*fig.get_children(), *(c for ax in fig.axes for c in ax.get_children())}
 
 
 def _over(fig, animated: set) -> list:
@@ -251,11 +120,6 @@ class _Live:
         self.still: list = []  # still artists above animated ones: the transparent layer
         self.background = self.layer = self.limits = None
 
-    def _image(self):
-        from PIL import Image
-
-        return Image.frombuffer("RGBA", self.canvas.get_width_height(), self.canvas.buffer_rgba(), "raw", "RGBA", 0, 1)
-
     def render(self, values: dict) -> tuple[bytes, object]:
         """Update the figure for ``values``; return its PNG and ``update``'s return value (the report line)."""
         fig, canvas = self.fig, self.canvas
@@ -285,14 +149,14 @@ class _Live:
                 canvas.get_renderer().clear()  # transparent
                 for a in (a for a in over if a in self.still):
                     fig.draw_artist(a)
-                layer = self._image()
+                layer = canvas_image(canvas)
                 box = layer.getbbox()
                 self.layer = None if box is None else (layer.crop(box), box[:2])
         canvas.restore_region(self.background)
         for a in over:
             if a not in self.still:
                 fig.draw_artist(a)
-        image = self._image()
+        image = canvas_image(canvas)
         if self.layer is not None:
             image = image.copy()
             image.alpha_composite(self.layer[0], dest=self.layer[1])
@@ -305,7 +169,6 @@ def explore(
     *,
     alt: str,
     live_ranges: dict | None = None,
-    fmt: str = "{:g}",
     dpi: int = 80,
 ):
     """Explore a figure over parameters: live sliders with a kernel, a precomputed player in the static book.
@@ -330,8 +193,8 @@ def explore(
         Alt text template for the images, e.g. ``"step response for Kp = {Kp}"``.
     live_ranges : dict, optional
         Parameter -> ``(min, max, step)`` for the live sliders (default: the grid's range).
-    fmt, dpi : optional
-        As in ``_precomputed_player`` (the live figure is drawn at ``dpi`` too, at least 80).
+    dpi : int
+        Resolution of the precomputed frames (the live figure is drawn at ``dpi`` too, at least 80).
 
     Returns
     -------
@@ -356,7 +219,7 @@ def explore(
     """
     from IPython.display import HTML
 
-    if _static_build():
+    if _flag("TWOLINK_STATIC_BUILD"):  # the static book is being built: no live kernel for the reader
 
         def frame(**kw):
             fig, update = view()
@@ -365,7 +228,7 @@ def explore(
                 fig.text(0.01, 0.005, text, fontsize=8, family="monospace", va="bottom")
             return fig
 
-        return HTML(_precomputed_player(frame, _quick_grid(grid), alt=alt, fmt=fmt, dpi=dpi))
+        return HTML(slider_player(frame, _quick_grid(grid), alt=alt, dpi=dpi))
 
     import html
 
@@ -399,7 +262,7 @@ def explore(
             out.value = shown["img"] + f'<pre style="color:#b00">{html.escape(f"{type(exc).__name__}: {exc}")}</pre>'
             return
         width, height = live.canvas.get_width_height()
-        label = html.escape(alt.format(**{n: fmt.format(v) for n, v in values.items()}), quote=True)
+        label = html.escape(alt.format(**{n: f"{v:g}" for n, v in values.items()}), quote=True)
         shown["img"] = (
             f'<img src="data:image/png;base64,{base64.b64encode(png).decode("ascii")}" alt="{label}" '
             f'width="{width}" height="{height}" style="max-width:100%;height:auto;display:block">'

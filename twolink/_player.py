@@ -1,12 +1,16 @@
 """Self-contained HTML players over pre-rendered frames: the book's animations and precomputed sliders.
 
-One place renders frames and writes the players, so that an animation and a precomputed slider
-look and behave alike and neither asks any other host for anything (no CDN, no icon font):
+Internal plumbing of :mod:`twolink.plotting` and :mod:`twolink.widgets` (and of the book's build,
+which shrinks every figure with :func:`compress_png`). One place encodes the images, renders frames
+and writes the players, so that an animation and a precomputed slider look and behave alike and
+neither asks any other host for anything (no CDN, no icon font):
 
+* :func:`palette_png` and :func:`compress_png` store a picture as a palette PNG (about 3x smaller, same look);
 * :func:`render_frames` draws the frames of a figure in which only a few artists move, by
   blitting (the static part is drawn once), and encodes each as a palette PNG;
 * :func:`animation_player` plays a list of frames (play, pause, a frame slider);
-* :func:`slider_player` swaps frames with one range slider per parameter.
+* :func:`slider_player` renders a figure for every combination of a few parameters' values and
+  swaps them with one range slider per parameter (the static book's stand-in for a live slider).
 
 Both work by keyboard alone, with a visible focus ring (``_FOCUS_CSS``). In an animation,
 Tab reaches Play, Pause and the frame slider in turn; Enter or Space presses a button; on the
@@ -24,11 +28,10 @@ from __future__ import annotations
 import base64
 import html as _html
 import io
+import itertools
 import json
 import uuid
 from collections.abc import Callable, Iterable, Sequence
-
-__all__ = ["palette_png", "render_frames", "animation_player", "slider_player"]
 
 #: The players' focus ring: 3 px, with a contrast of at least 3:1 on the light and the dark theme (WCAG 2.4.7).
 _FOCUS_CSS = (
@@ -37,15 +40,13 @@ _FOCUS_CSS = (
 )
 
 
-def palette_png(image, colors: int = 128, *, fast: bool = False) -> bytes:
-    """A PIL image as a palette PNG of ``colors`` colours, without dithering (plots look the same).
+def palette_png(image, *, fast: bool = False) -> bytes:
+    """A PIL image as a palette PNG of 128 colours, without dithering (plots look the same).
 
     Parameters
     ----------
     image : PIL.Image.Image
         An RGB image.
-    colors : int
-        Size of the palette (2 to 256).
     fast : bool
         Choose the palette with Pillow's fast octree (about 5x faster than median cut; for frames).
 
@@ -55,15 +56,69 @@ def palette_png(image, colors: int = 128, *, fast: bool = False) -> bytes:
     >>> palette_png(Image.new("RGB", (8, 8), "white"))[:4]
     b'\\x89PNG'
     """
-    if not 2 <= colors <= 256:
-        raise ValueError(f"colors must be between 2 and 256, got {colors}")
     from PIL import Image
 
     method = Image.Quantize.FASTOCTREE if fast else Image.Quantize.MEDIANCUT
-    pal = image.quantize(colors=colors, method=method, dither=Image.Dither.NONE)
+    pal = image.quantize(colors=128, method=method, dither=Image.Dither.NONE)
     out = io.BytesIO()
     pal.save(out, format="PNG", optimize=not fast)
     return out.getvalue()
+
+
+def compress_png(data: bytes) -> bytes:
+    """A smaller PNG of the same picture (:func:`palette_png`), or the original bytes when that is not smaller.
+
+    An image that is not RGB(A), has real transparency (rare in plots) or is not one Pillow reads is
+    returned unchanged.
+
+    Parameters
+    ----------
+    data : bytes
+        A PNG file's bytes.
+
+    Examples
+    --------
+    >>> import matplotlib.pyplot as plt
+    >>> fig, ax = plt.subplots(figsize=(2, 2))
+    >>> _ = ax.plot([0, 1], [0, 1])
+    >>> buf = io.BytesIO()
+    >>> fig.savefig(buf, format="png", dpi=80)
+    >>> raw = buf.getvalue()
+    >>> small = compress_png(raw)
+    >>> small[:4] == raw[:4] and len(small) < len(raw)
+    True
+    >>> compress_png(b"not a png")
+    b'not a png'
+    """
+    from PIL import Image
+
+    try:
+        im = Image.open(io.BytesIO(data))
+        opaque = im.mode == "RGB" or (im.mode == "RGBA" and im.getextrema()[3][0] == 255)
+        rgb = im.convert("RGB") if opaque else None
+    except Exception:  # not an image Pillow reads: leave it alone
+        return data
+    if rgb is None:  # not RGB(A), or real transparency (rare in plots): keep it
+        return data
+    small = palette_png(rgb)
+    return small if len(small) < len(data) else data
+
+
+def canvas_image(canvas):
+    """The pixels of a matplotlib Agg canvas as a PIL RGBA image (sharing the canvas's buffer: copy it to keep it).
+
+    Examples
+    --------
+    >>> import matplotlib.pyplot as plt
+    >>> from matplotlib.backends.backend_agg import FigureCanvasAgg
+    >>> canvas = FigureCanvasAgg(plt.figure(figsize=(1, 1), dpi=50))
+    >>> canvas.draw()
+    >>> canvas_image(canvas).size
+    (50, 50)
+    """
+    from PIL import Image
+
+    return Image.frombuffer("RGBA", canvas.get_width_height(), canvas.buffer_rgba(), "raw", "RGBA", 0, 1)
 
 
 def render_frames(fig, artists: Sequence, update: Callable[[int], object], frames: Iterable[int]) -> list[str]:
@@ -91,21 +146,19 @@ def render_frames(fig, artists: Sequence, update: Callable[[int], object], frame
     (3, 3)
     """
     from matplotlib.backends.backend_agg import FigureCanvasAgg
-    from PIL import Image
 
     canvas = FigureCanvasAgg(fig)  # off-screen, whatever backend the figure came from
     for a in artists:
         a.set_animated(True)
     canvas.draw()
     background = canvas.copy_from_bbox(fig.bbox)
-    size = canvas.get_width_height()
     out = []
     for i in frames:
         canvas.restore_region(background)
         update(int(i))
         for a in artists:
             fig.draw_artist(a)
-        rgb = Image.frombuffer("RGBA", size, canvas.buffer_rgba(), "raw", "RGBA", 0, 1).convert("RGB")
+        rgb = canvas_image(canvas).convert("RGB")
         out.append(base64.b64encode(palette_png(rgb, fast=True)).decode("ascii"))
     for a in artists:
         a.set_animated(False)
@@ -116,7 +169,7 @@ def _uid(*key) -> str:
     return "tl" + uuid.uuid5(uuid.NAMESPACE_OID, repr(key)).hex[:10]
 
 
-def animation_player(frames: Sequence[str], *, fps: float, alt: str, labels: Sequence[str] | None = None) -> str:
+def animation_player(frames: Sequence[str], *, fps: float, alt: str, labels: Sequence[str]) -> str:
     """HTML that plays base64 PNG ``frames`` at ``fps``: play, pause and a frame slider.
 
     Parameters
@@ -127,22 +180,20 @@ def animation_player(frames: Sequence[str], *, fps: float, alt: str, labels: Seq
         Playback rate (frames per second).
     alt : str
         Alt text of the image (describe what the motion shows).
-    labels : sequence of str, optional
+    labels : sequence of str
         Text shown beside the slider for each frame (e.g. its time).
 
     Examples
     --------
-    >>> html = animation_player(["AAAA", "BBBB"], fps=10, alt="two frames")
+    >>> html = animation_player(["AAAA", "BBBB"], fps=10, alt="two frames", labels=["t = 0 s", "t = 1 s"])
     >>> 'class="animation' in html, 'title="Play"' in html, "http" in html
     (True, True, False)
     """
-    if not frames:
-        raise ValueError("an animation needs at least one frame")
-    if not fps > 0:
-        raise ValueError(f"fps must be positive, got {fps}")
-    labels = list(labels) if labels is not None else [f"frame {k + 1}/{len(frames)}" for k in range(len(frames))]
-    if len(labels) != len(frames):
-        raise ValueError(f"{len(labels)} labels for {len(frames)} frames")
+    labels = list(labels)
+    if not frames or len(labels) != len(frames):
+        raise ValueError(
+            f"an animation needs at least one frame and a label for each, got {len(labels)} labels for {len(frames)} frames"
+        )
     uid = _uid(len(frames), frames[0][:64], frames[-1][-64:], alt)
     script = (
         f"(function(){{var F={json.dumps(list(frames))},L={json.dumps(labels)},i=0,T=null;"
@@ -173,46 +224,83 @@ def animation_player(frames: Sequence[str], *, fps: float, alt: str, labels: Seq
     )
 
 
-def slider_player(
-    frames: dict[tuple[int, ...], str],
-    grid: dict[str, Sequence[str]],
-    *,
-    alt: str,
-    note: str,
-) -> str:
-    """HTML with one range slider per parameter that swaps base64 PNG ``frames``.
+def _figure_png(fig, dpi: int) -> str:
+    """A figure as a base64 palette PNG string (:func:`compress_png`); the figure is closed.
 
     Parameters
     ----------
-    frames : dict
-        (index of each parameter's value) -> base64 PNG, for every combination.
-    grid : dict
-        Parameter name -> the labels of its values, in slider order.
-    alt : str
-        Alt text of the image; ``{name}`` placeholders are filled with the current labels.
-    note : str
-        Text shown above the sliders.
+    fig : matplotlib Figure
+    dpi : int
 
     Examples
     --------
-    >>> html = slider_player({(0,): "AAAA", (1,): "BBBB"}, {"k": ["1", "2"]}, alt="slope {k}", note="precomputed")
-    >>> 'type="range"' in html, 'alt="slope 1"' in html
-    (True, True)
+    >>> import matplotlib.pyplot as plt
+    >>> _figure_png(plt.figure(figsize=(1, 1)), 80)[:8]
+    'iVBORw0K'
+    """
+    import matplotlib.pyplot as plt
+
+    buf = io.BytesIO()
+    fig.savefig(buf, format="png", dpi=dpi)
+    plt.close(fig)
+    return base64.b64encode(compress_png(buf.getvalue())).decode("ascii")
+
+
+#: What a precomputed slider says above itself.
+_NOTE = (
+    "Computed when the book was built: drag the slider to step through the precomputed results. "
+    "Open the notebook in JupyterLab to recompute for any value."
+)
+
+
+def slider_player(draw: Callable[..., object], grid: dict[str, Sequence[float]], *, alt: str, dpi: int) -> str:
+    """HTML with one range slider per parameter over figures pre-rendered for every combination of the values.
+
+    Parameters
+    ----------
+    draw : callable
+        ``draw(**values)`` returns a matplotlib Figure (closed once rendered).
+    grid : dict
+        Parameter name -> the values its slider steps through (at most a few dozen combinations in all).
+    alt : str
+        Alt text of the image; ``{name}`` placeholders are filled with the current values (shown as ``{:g}``).
+    dpi : int
+        Resolution of the frames.
+
+    Returns
+    -------
+    str
+        Self-contained HTML (inline PNGs and a few lines of JavaScript, no external request), with a
+        note saying the frames were computed when the book was built.
+
+    Examples
+    --------
+    >>> import matplotlib.pyplot as plt
+    >>> def draw(k):
+    ...     fig, ax = plt.subplots(figsize=(2, 1))
+    ...     ax.plot([0, 1], [0, k])
+    ...     return fig
+    >>> html = slider_player(draw, {"k": [1.0, 2.0]}, alt="line of slope {k}", dpi=80)
+    >>> html.count("data:image/png;base64,"), 'type="range"' in html, 'alt="line of slope 1"' in html
+    (2, True, True)
     """
     names = list(grid)
-    labels = [list(grid[n]) for n in names]
-    if any(not v for v in labels):
+    values = [list(grid[n]) for n in names]
+    if any(not v for v in values):
         raise ValueError("every parameter needs at least one value")
+    labels = [[f"{v:g}" for v in vals] for vals in values]
+    table = {}
+    for combo in itertools.product(*[range(len(v)) for v in values]):
+        fig = draw(**{n: values[i][c] for i, (n, c) in enumerate(zip(names, combo))})
+        table[",".join(map(str, combo))] = _figure_png(fig, dpi)
     uid = _uid(names, labels, alt)
-    rows = []
-    for i, n in enumerate(names):
-        rows.append(
-            f'<label style="display:block;margin:.2em 0">{_html.escape(n)} = <output id="{uid}-o{i}">{labels[i][0]}</output><br>'
-            f'<input type="range" id="{uid}-s{i}" min="0" max="{len(labels[i]) - 1}" step="1" value="0" '
-            f'aria-label="{_html.escape(n)}" aria-valuetext="{_html.escape(labels[i][0])}" '
-            f'data-labels="{_html.escape("|".join(labels[i]))}" style="width:60%"></label>'
-        )
-    table = {",".join(map(str, k)): v for k, v in frames.items()}
+    rows = [
+        f'<label style="display:block;margin:.2em 0">{_html.escape(n)} = <output id="{uid}-o{i}">{labels[i][0]}</output><br>'
+        f'<input type="range" id="{uid}-s{i}" min="0" max="{len(labels[i]) - 1}" step="1" value="0" '
+        f'aria-label="{_html.escape(n)}" aria-valuetext="{_html.escape(labels[i][0])}" '
+        f'data-labels="{_html.escape("|".join(labels[i]))}" style="width:60%"></label>'
+        for i, n in enumerate(names)
+    ]
     script = (
         f"(function(){{var F={json.dumps(table)};var n={len(names)};var A={json.dumps(alt)};var N={json.dumps(names)};"
         f"function up(){{var k=[];var a=A;for(var i=0;i<n;i++){{var s=document.getElementById('{uid}-s'+i);"
@@ -227,7 +315,7 @@ def slider_player(
         first_alt = first_alt.replace("{" + n + "}", labels[i][0])
     first = table[",".join("0" for _ in names)]
     return (
-        f'<div class="twolink-player" id="{uid}"><p style="font-size:90%;margin:0 0 .3em 0"><em>{_html.escape(note)}</em></p>'
+        f'<div class="twolink-player" id="{uid}"><p style="font-size:90%;margin:0 0 .3em 0"><em>{_html.escape(_NOTE)}</em></p>'
         + "".join(rows)
         + f'<img id="{uid}-img" src="data:image/png;base64,{first}" alt="{_html.escape(first_alt)}" style="max-width:100%">'
         + f"{_FOCUS_CSS}<script>{script}</script></div>"
