@@ -14,6 +14,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 import twolink.avoidance as av
+from twolink._circles import arm_clearance, dead_zone_radius
 from twolink.avoidance import (
     BOOK_RULES,
     CASES,
@@ -41,7 +42,7 @@ from twolink.avoidance import (
 )
 from twolink.avoidance.estimate import _largest_consistent_disc
 from twolink.errors import ContractError, ParameterError
-from twolink.geometry import arm_clearance, dead_zone_radius, segment_distance
+from twolink.geometry import segment_distance
 from twolink.params import RobotParams
 from twolink.trajectory import TRAJECTORY_A, CubicTrajectory
 

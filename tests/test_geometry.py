@@ -9,14 +9,11 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
+from twolink._circles import DegenerateFitError, arc_span, arm_clearance, dead_zone_radius
 from twolink.errors import ParameterError
 from twolink.geometry import (
     FIT_METHODS,
     Circle,
-    DegenerateFitError,
-    arc_span,
-    arm_clearance,
-    dead_zone_radius,
     fit_circle,
     segment_distance,
     tangent_angles,

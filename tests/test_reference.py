@@ -12,7 +12,7 @@ from hypothesis import strategies as st
 from twolink import RobotParams, ShapeError, UnreachableError
 from twolink.gains import REPORT_GAINS_WITH_G, JointPID, PIDGains
 from twolink.kinematics import fk, jacobian, within_limits
-from twolink.reference import JointReference, _time_on_limits, joint_reference, tracking_metrics
+from twolink.reference import JointReference, tracking_metrics
 from twolink.sim import simulate
 from twolink.stability import loop_spectral_radius
 from twolink.trajectory import TRAJECTORY_A, TRAJECTORY_B, CubicTrajectory
@@ -101,7 +101,7 @@ def test_reference_bad_input():
     with pytest.raises(ShapeError, match="finite"):
         JointReference(TRAJECTORY_A)(np.array([0.0, np.nan]))
     with pytest.raises(ShapeError, match="params"):
-        joint_reference(TRAJECTORY_A, p="course")
+        JointReference(TRAJECTORY_A, "course")
 
 
 @settings(max_examples=60, deadline=None)
@@ -162,7 +162,6 @@ def test_metrics_and_time_on_limits():
     ctl = JointPID(PIDGains(Kp=(160.0, 30.0), Ki=(0.5, 0.1), Kd=(0.125, 0.005)), gravity_compensation=True)
     res = simulate(ref.q0, 5.0, controller=ctl, reference=ref, joint_limits=True)
     m = tracking_metrics(res, TRAJECTORY_B)
-    assert m["time_on_limit_q1"] == pytest.approx(_time_on_limits(res)[0])
     # the arm waits on the q1 = 60 deg limit until the path enters the workspace at 0.51 s
     assert m["time_on_limit_q1"] == pytest.approx(ref.crossings[0, 0], abs=0.02)
     assert m["max_error"] >= m["rms_error"] >= 0

@@ -36,7 +36,7 @@ KNOWN_VIOLATIONS: set[tuple[str, str, str]] = set()
 FLOORS: list[list[str]] = [
     ["errors", "params", "__init__", "_validate", "_core", "_pack"],
     ["gains", "kinematics", "dynamics", "trajectory", "response", "symbolic", "player"],
-    ["conversion", "geometry", "plotting", "stability", "sim"],
+    ["conversion", "_circles", "geometry", "plotting", "stability", "sim"],
     ["control", "batch", "reference", "taskresult"],
     ["taskspace", "sweep"],
     ["avoidance"],

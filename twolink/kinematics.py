@@ -21,7 +21,6 @@ __all__ = [
     "jacobian",
     "ik",
     "within_limits",
-    "ELBOW_BRANCHES",
     "ik_trajectory",
     "reachable",
     "workspace_boundary",
@@ -32,7 +31,7 @@ __all__ = [
 ]
 
 #: Accepted values of ``elbow`` in :func:`ik`.
-ELBOW_BRANCHES = ("down", "up")
+_ELBOWS = ("down", "up")
 
 
 def fk(q, p: RobotParams | None = None) -> tuple[np.ndarray, np.ndarray]:
@@ -188,18 +187,14 @@ def ik(x, y, p: RobotParams | None = None, elbow: str = "down") -> np.ndarray:
     twolink.errors.UnreachableError: target (2, 0) is 0.4 m outside the reachable annulus 0.4 m <= r <= 1.6 m (its distance from the base is 2 m)
     """
     p = params_or_default(p)
-    if elbow not in ELBOW_BRANCHES:
-        raise ShapeError(f"elbow must be one of {ELBOW_BRANCHES}, got {elbow!r}")
-    x = finite_array(x, "x")
-    y = finite_array(y, "y")
-    x, y = np.broadcast_arrays(x, y)
-    r = np.hypot(x, y)
-    r_min, r_max = abs(p.L1 - p.L2), p.L1 + p.L2
-    excess = np.maximum(r - r_max, r_min - r)
-    tol = 1e-12 * r_max
-    if np.any(excess > tol):
+    x, y = _xy(x, y)
+    q1, q2, ok = _ik_angles(x, y, p, elbow)
+    if not np.all(ok):
+        r = np.hypot(x, y)
+        r_min, r_max = abs(p.L1 - p.L2), p.L1 + p.L2
+        excess = np.maximum(r - r_max, r_min - r)
         i = np.unravel_index(int(np.argmax(excess)), excess.shape) if excess.ndim else ()
-        n_bad = int(np.count_nonzero(excess > tol))
+        n_bad = int(np.count_nonzero(~ok))
         more = f" ({n_bad} targets unreachable, worst shown)" if n_bad > 1 else ""
         raise UnreachableError(
             f"target ({x[i]:.6g}, {y[i]:.6g}) is {excess[i]:.6g} m outside the reachable annulus "
@@ -207,11 +202,6 @@ def ik(x, y, p: RobotParams | None = None, elbow: str = "down") -> np.ndarray:
             distance=float(r[i]),
             excess=float(excess[i]),
         )
-    D = np.clip((x * x + y * y - p.L1**2 - p.L2**2) / (2 * p.L1 * p.L2), -1.0, 1.0)
-    q2 = np.arccos(D)
-    if elbow == "up":
-        q2 = -q2
-    q1 = np.arctan2(y, x) - np.arctan2(p.L2 * np.sin(q2), p.L1 + p.L2 * np.cos(q2))
     q1 = np.angle(np.exp(1j * q1))  # wrap to (-pi, pi]
     q1 = np.where(q1 <= -np.pi, q1 + 2 * np.pi, q1)
     return np.stack([q1, q2], axis=-1)
@@ -222,7 +212,7 @@ def ik(x, y, p: RobotParams | None = None, elbow: str = "down") -> np.ndarray:
 # ---------------------------------------------------------------------------------------------
 
 #: Tolerance (rad) within which a joint angle counts as inside its limits.
-LIMIT_TOL = 1e-9
+_LIMIT_TOL = 1e-9
 
 
 def _xy(x, y) -> tuple[np.ndarray, np.ndarray]:
@@ -266,11 +256,13 @@ def within_limits(q, p: RobotParams | None = None) -> np.ndarray:
     p = params_or_default(p)
     q = pair_array(q, "q")
     lim = p.limits
-    return np.all((q >= lim[:, 0] - LIMIT_TOL) & (q <= lim[:, 1] + LIMIT_TOL), axis=-1)
+    return np.all((q >= lim[:, 0] - _LIMIT_TOL) & (q <= lim[:, 1] + _LIMIT_TOL), axis=-1)
 
 
-def _ik_raw(x, y, p: RobotParams, elbow: str):
-    """IK of one branch that never raises: ``(q, in_annulus)``; outside the annulus D is clipped."""
+def _ik_angles(x, y, p: RobotParams, elbow: str):
+    """IK of one branch, ``(q1, q2, in_annulus)`` with ``q1`` not yet wrapped; outside the annulus D is clipped."""
+    if elbow not in _ELBOWS:
+        raise ShapeError(f"elbow must be one of {_ELBOWS}, got {elbow!r}")
     D = (x * x + y * y - p.L1**2 - p.L2**2) / (2 * p.L1 * p.L2)
     tol = 1e-12 * (p.L1 + p.L2)
     r = np.hypot(x, y)
@@ -278,9 +270,7 @@ def _ik_raw(x, y, p: RobotParams, elbow: str):
     q2 = np.arccos(np.clip(D, -1.0, 1.0))
     if elbow == "up":
         q2 = -q2
-    q1 = np.arctan2(y, x) - _psi(q2, p)
-    q1 = np.where(q1 <= -np.pi, q1 + 2 * np.pi, np.where(q1 > np.pi, q1 - 2 * np.pi, q1))
-    return np.stack([q1, q2], axis=-1), in_annulus
+    return np.arctan2(y, x) - _psi(q2, p), q2, in_annulus
 
 
 def ik_trajectory(x, y, p: RobotParams | None = None, elbow: str = "down") -> tuple[np.ndarray, np.ndarray]:
@@ -320,10 +310,9 @@ def ik_trajectory(x, y, p: RobotParams | None = None, elbow: str = "down") -> tu
     (array([30.04, 75.  ]), array([ True, False,  True]))
     """
     p = params_or_default(p)
-    if elbow not in ELBOW_BRANCHES:
-        raise ShapeError(f"elbow must be one of {ELBOW_BRANCHES}, got {elbow!r}")
     x, y = _xy(x, y)
-    q, ok = _ik_raw(x, y, p, elbow)
+    q1, q2, ok = _ik_angles(x, y, p, elbow)
+    q = np.stack([np.where(q1 <= -np.pi, q1 + 2 * np.pi, np.where(q1 > np.pi, q1 - 2 * np.pi, q1)), q2], axis=-1)
     return q, ok & within_limits(q, p)
 
 
@@ -566,8 +555,6 @@ def project_to_workspace(x, y, p: RobotParams | None = None, elbow: str = "down"
     (0.0489, array([60.  , 11.12]), 1)
     """
     p = params_or_default(p)
-    if elbow not in ELBOW_BRANCHES:
-        raise ShapeError(f"elbow must be one of {ELBOW_BRANCHES}, got {elbow!r}")
     x, y = _xy(x, y)
     box = _branch_box(p, elbow)
     if box is None:
@@ -677,7 +664,7 @@ def path_reachability(trajectory, p: RobotParams | None = None, n: int = 501, na
     x, y = xy[:, 0], xy[:, 1]
     ok = reachable(x, y, p)
     gaps = [np.full(n, np.inf)]
-    for elbow in ELBOW_BRANCHES:
+    for elbow in _ELBOWS:
         if _branch_box(p, elbow) is not None:
             xp, yp, *_ = project_to_workspace(x, y, p, elbow)
             gaps.append(np.hypot(xp - x, yp - y))

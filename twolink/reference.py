@@ -45,11 +45,11 @@ import numpy as np
 from ._validate import finite_array, pair_array, params_or_default
 from .conversion import DampingRule, joint_velocity
 from .errors import ShapeError, UnreachableError
-from .kinematics import ELBOW_BRANCHES, LIMIT_TOL, fk, ik_trajectory, jacobian, project_to_workspace
+from .kinematics import fk, ik_trajectory, jacobian, project_to_workspace
 from .params import RobotParams
 from .trajectory import CubicTrajectory
 
-__all__ = ["JointReference", "joint_reference", "tracking_metrics", "on_limits"]
+__all__ = ["JointReference", "tracking_metrics", "on_limits"]
 
 #: Accepted values of ``policy``.
 _POLICIES = ("hold", "project")
@@ -128,8 +128,6 @@ class JointReference:
             raise ShapeError(f"trajectory must be a twolink.trajectory.CubicTrajectory, got {type(self.trajectory).__name__}")
         if self.trajectory.positions.shape[1] != 2:
             raise ShapeError(f"trajectory must have 2 coordinates (x, y) in m, got {self.trajectory.positions.shape[1]}")
-        if self.elbow not in ELBOW_BRANCHES:
-            raise ShapeError(f"elbow must be one of {ELBOW_BRANCHES}, got {self.elbow!r}")
         if self.policy not in _POLICIES:
             raise ShapeError(f"policy must be one of {_POLICIES}, got {self.policy!r}")
         object.__setattr__(self, "params", params_or_default(self.params))
@@ -233,21 +231,15 @@ class JointReference:
             xp, yp, qp, edge, slides = project_to_workspace(x[bad], y[bad], p, self.elbow)
             v = vel[bad]
             qdp = np.zeros(qp.shape)
-            # sliding on a circle about the elbow (joint 1 at a limit): only joint 2 moves
-            on_elbow = slides & (edge <= 1)
-            if np.any(on_elbow):
-                ex, ey = p.L1 * np.cos(qp[on_elbow, 0]), p.L1 * np.sin(qp[on_elbow, 0])
-                dx, dy = x[bad][on_elbow] - ex, y[bad][on_elbow] - ey
+            # sliding on a circle about the elbow (joint 1 at a limit: only joint 2 moves) or about the base
+            # (joint 2 at a limit: only joint 1 moves), at the angular rate of the target about that centre
+            for j, on in ((1, slides & (edge <= 1)), (0, slides & (edge >= 2))):
+                dx, dy = x[bad][on], y[bad][on]
+                if j == 1:
+                    dx, dy = dx - p.L1 * np.cos(qp[on, 0]), dy - p.L1 * np.sin(qp[on, 0])
                 r2 = dx * dx + dy * dy
-                w = (dx * v[on_elbow, 1] - dy * v[on_elbow, 0]) / np.maximum(r2, 1e-12)
-                qdp[on_elbow, 1] = np.where(r2 > 1e-12, w, 0.0)
-            # sliding on a circle about the base (joint 2 at a limit): only joint 1 moves
-            on_base = slides & (edge >= 2)
-            if np.any(on_base):
-                bx, by = x[bad][on_base], y[bad][on_base]
-                r2 = bx * bx + by * by
-                w = (bx * v[on_base, 1] - by * v[on_base, 0]) / np.maximum(r2, 1e-12)
-                qdp[on_base, 0] = np.where(r2 > 1e-12, w, 0.0)
+                w = (dx * v[on, 1] - dy * v[on, 0]) / np.maximum(r2, 1e-12)
+                qdp[on, j] = np.where(r2 > 1e-12, w, 0.0)
             q[bad], qd[bad] = qp, qdp
         return np.clip(q, lim[:, 0], lim[:, 1]), qd, ok
 
@@ -266,37 +258,7 @@ class JointReference:
         return fk(self.evaluate(t)[0], self.params)
 
 
-def joint_reference(
-    trajectory: CubicTrajectory, p: RobotParams | None = None, elbow: str = "down", policy: str = "hold"
-) -> JointReference:
-    """Shorthand for :class:`JointReference` ``(trajectory, p, elbow, policy)``.
-
-    Parameters
-    ----------
-    trajectory : CubicTrajectory
-        A task-space trajectory with two coordinates ``(x, y)`` in metres.
-    p : RobotParams, optional
-        Robot parameters: link lengths and joint limits (course defaults if omitted).
-    elbow : {"down", "up"}
-        IK branch, as in :func:`twolink.kinematics.ik`.
-    policy : {"hold", "project"}
-        What to command where the target cannot be reached (see :class:`JointReference`).
-
-    Returns
-    -------
-    JointReference
-
-    Examples
-    --------
-    >>> from twolink.trajectory import TRAJECTORY_B
-    >>> ref = joint_reference(TRAJECTORY_B, policy="project")
-    >>> np.degrees(ref.q0).round(2)  # B starts outside; projected onto the q1 = 60 deg edge
-    array([60.  , 11.12])
-    """
-    return JointReference(trajectory, p, elbow, policy)
-
-
-def on_limits(q, p: RobotParams | None = None, tol: float = LIMIT_TOL) -> np.ndarray:
+def on_limits(q, p: RobotParams | None = None, tol: float = 1e-9) -> np.ndarray:
     """Whether each joint sits on one of its limits (within ``tol`` rad), e.g. where a clamp holds it.
 
     Parameters
@@ -323,30 +285,6 @@ def on_limits(q, p: RobotParams | None = None, tol: float = LIMIT_TOL) -> np.nda
     q = pair_array(q, "q")
     lim = p.limits
     return (np.abs(q - lim[:, 0]) <= tol) | (np.abs(q - lim[:, 1]) <= tol)
-
-
-def _time_on_limits(res, tol: float = 1e-9) -> np.ndarray:
-    """Time (s) each joint spends on one of its limits in a run (samples within ``tol`` rad, times ``dt``).
-
-    Parameters
-    ----------
-    res : SimResult
-        A run of :func:`twolink.sim.simulate` (its ``q``, ``dt`` and ``params`` are used).
-    tol : float
-        Distance (rad) from a limit within which a sample counts as on the limit.
-
-    Returns
-    -------
-    ndarray, shape (2,)
-        Time on a limit (s) for joint 1 and joint 2.
-
-    Examples
-    --------
-    >>> from twolink.sim import simulate
-    >>> _time_on_limits(simulate((0.0, 0.0), 0.1, joint_limits=True))
-    array([0., 0.])
-    """
-    return on_limits(res.q, res.params, tol).sum(axis=0) * res.dt
 
 
 def tracking_metrics(res, trajectory: CubicTrajectory) -> dict[str, float]:

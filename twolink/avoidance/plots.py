@@ -4,8 +4,9 @@ from __future__ import annotations
 
 import numpy as np
 
+from .._circles import arm_clearance, dead_zone_radius
 from .._validate import params_or_default
-from ..geometry import Circle, arm_clearance, dead_zone_radius, tangent_angles, via_point
+from ..geometry import Circle, tangent_angles, via_point
 from ..params import RobotParams
 from ..trajectory import TRAJECTORY_A
 from .replan import Detour

@@ -22,9 +22,10 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from .._circles import arm_clearance
 from .._validate import params_or_default
 from ..errors import ParameterError, TwolinkError, UnreachableError
-from ..geometry import Circle, arm_clearance, via_point
+from ..geometry import Circle, via_point
 from ..kinematics import ik
 from ..params import RobotParams
 from ..trajectory import CubicTrajectory

@@ -17,12 +17,13 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from .. import _core, _pack
+from .._circles import CircleFit, arm_clearance, dead_zone_radius
 from .._validate import params_or_default
 from ..control import design_gains
 from ..conversion import DampingRule
 from ..errors import ParameterError, SimulationDiverged, StrategyError, TwolinkError
 from ..gains import REPORT_GAINS_WITH_G, REPORT_TASK_GAINS_WITH_G, JointPID, PIDGains, TaskPIGains
-from ..geometry import Circle, CircleFit, arm_clearance, dead_zone_radius
+from ..geometry import Circle
 from ..params import RobotParams
 from ..sim import JointLoop, SimResult, sample_reference
 from ..taskspace import TaskSpacePI, start_configuration

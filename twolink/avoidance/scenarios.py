@@ -12,9 +12,10 @@ from dataclasses import replace
 
 import numpy as np
 
+from .._circles import arm_clearance, dead_zone_radius
 from .._validate import params_or_default, time_span
 from ..errors import ParameterError
-from ..geometry import Circle, arm_clearance, dead_zone_radius
+from ..geometry import Circle
 from ..kinematics import fk, ik
 from ..params import RobotParams
 from ..sim import sample_reference

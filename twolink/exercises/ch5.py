@@ -113,21 +113,21 @@ def _case_reference(circle, p):
 
 
 def _case_forbidden():
-    from .. import _core, geometry
+    from .. import _circles, _core
     from ..avoidance import scenarios
 
     return (
         scenarios.classify,
         scenarios.nominal_clearance,
-        geometry.arm_clearance,
+        _circles.arm_clearance,
         _core.link_clearances,
         _core.link_clearance_rows,
     )
 
 
 def _case_mistakes():
+    from .._circles import dead_zone_radius
     from ..avoidance.scenarios import nominal_poses
-    from ..geometry import dead_zone_radius
     from ..kinematics import fk
 
     def tip_only(circle, p):  # the report's habit: only the end-effector is watched
