@@ -16,8 +16,7 @@ from twolink.conversion import joint_velocity
 from twolink.gains import REPORT_GAINS_WITH_G, REPORT_TASK_GAINS_WITH_G, JointPID
 from twolink.kinematics import fk, jacobian
 from twolink.sim import JointLoop
-from twolink.sweep import sweep_gains
-from twolink.taskspace import TaskSpacePI, run_task_space, start_configuration
+from twolink.taskspace import TaskSpacePI, run_task_space, start_configuration, sweep_gains
 from twolink.trajectory import TRAJECTORY_A
 
 CTRL = JointPID(REPORT_GAINS_WITH_G)

@@ -38,7 +38,7 @@ FLOORS: list[list[str]] = [
     ["gains", "kinematics", "dynamics", "trajectory", "response", "symbolic", "player"],
     ["conversion", "_circles", "geometry", "plotting", "stability", "sim"],
     ["control", "batch", "reference", "taskresult"],
-    ["taskspace", "sweep"],
+    ["taskspace"],
     ["avoidance"],
     ["widgets", "tables", "diagrams", "exercises"],
 ]

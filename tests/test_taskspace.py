@@ -24,9 +24,8 @@ from twolink.gains import (
 from twolink.kinematics import fk, ik, jacobian
 from twolink.reference import JointReference
 from twolink.sim import simulate
-from twolink.sweep import sweep_gains
 from twolink.taskresult import TaskSpaceResult
-from twolink.taskspace import SingularJacobianError, TaskController, TaskSpacePI, run_task_space, start_configuration
+from twolink.taskspace import SingularJacobianError, TaskController, TaskSpacePI, run_task_space, start_configuration, sweep_gains
 from twolink.trajectory import TRAJECTORY_A, TRAJECTORY_B, CubicTrajectory
 
 WITH_G = JointPID(REPORT_GAINS_WITH_G, gravity_compensation=True)

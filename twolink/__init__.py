@@ -14,7 +14,7 @@ be read knowing only what comes before it.
    :mod:`~twolink.stability` (the sampled loop's eigenvalues), :mod:`~twolink.sim` (the simulator);
 3. :mod:`~twolink.control` (tuning), :mod:`~twolink.batch`, :mod:`~twolink.reference`,
    :mod:`~twolink.taskresult`;
-4. :mod:`~twolink.taskspace`, :mod:`~twolink.sweep`;
+4. :mod:`~twolink.taskspace` (the task-space loop and its gain sweep);
 5. :mod:`~twolink.avoidance` (Chapter 5's subpackage);
 6. :mod:`~twolink.widgets`, :mod:`~twolink.tables`, :mod:`~twolink.diagrams`, :mod:`~twolink.exercises`.
 

@@ -187,7 +187,6 @@ def _geometric(p: np.ndarray, seed: Circle, max_iter: int = 50, tol: float = 1e-
         J = np.column_stack([-dx / rho_safe, -dy / rho_safe, -np.ones_like(rho)])
         g = J.T @ f
         H = J.T @ J
-        improved = False
         for _ in range(20):
             step = np.linalg.solve(H + lam * np.diag(np.diag(H) + 1e-15), -g)
             nx, ny, nr = xc + step[0], yc + step[1], r + step[2]
@@ -195,10 +194,9 @@ def _geometric(p: np.ndarray, seed: Circle, max_iter: int = 50, tol: float = 1e-
             ncost = float(nf @ nf)
             if ncost < cost and nr > 0:
                 lam = max(lam / 10, 1e-12)
-                improved = True
                 break
             lam *= 10
-        if not improved:
+        else:  # no step of the 20 lowered the cost
             break
         done = cost - ncost <= tol * max(cost, 1e-300) or float(np.abs(step).max()) < 1e-14 * max(1.0, abs(nr))
         xc, yc, r, f, dx, dy, rho, cost = nx, ny, nr, nf, ndx, ndy, nrho, ncost
@@ -312,7 +310,6 @@ def via_point(
     *,
     construction: str = "tangent",
     shift: bool = False,
-    shift_offset: float = 0.05,
 ) -> np.ndarray:
     r"""The via point D of the shortest two-segment path start -> D -> goal around a circle.
 
@@ -345,9 +342,7 @@ def via_point(
         reading of the code, not a copy of it.
     shift : bool
         The report's shift rule (from its text): if D's x exceeds :math:`x_O - r`, move it to
-        :math:`x_O - r - ` ``shift_offset`` (to keep the links away from the obstacle).
-    shift_offset : float
-        The report's 0.05 m.
+        :math:`x_O - r - 0.05` m (to keep the links away from the obstacle).
 
     Returns
     -------
@@ -388,7 +383,7 @@ def via_point(
         mid = thB + delta / 2
         D = O + r / math.cos(delta / 2) * np.array([math.cos(mid), math.sin(mid)])
     if shift and D[0] > circle.x - circle.r:
-        D = np.array([circle.x - circle.r - shift_offset, D[1]])
+        D = np.array([circle.x - circle.r - 0.05, D[1]])
     return D
 
 

@@ -135,16 +135,15 @@ class JointReference:
         grid = np.linspace(t0, tf, _GRID + 1)
         ok = self.valid(grid)
         object.__setattr__(self, "valid_fraction", float(ok.mean()))
-        if not ok.any():
+        if self.policy == "hold" and not ok.any():
             x, y = self.task(grid)
             xp, yp, *_ = project_to_workspace(x, y, self.params, self.elbow)
             gap = float(np.hypot(xp - x, yp - y).min())
-            if self.policy == "hold":
-                raise UnreachableError(
-                    f"the trajectory never enters the workspace of the elbow-{self.elbow} branch under the joint limits "
-                    f"(its closest point is {gap:.4g} m outside): there is no valid pose to hold; use policy='project'",
-                    excess=gap,
-                )
+            raise UnreachableError(
+                f"the trajectory never enters the workspace of the elbow-{self.elbow} branch under the joint limits "
+                f"(its closest point is {gap:.4g} m outside): there is no valid pose to hold; use policy='project'",
+                excess=gap,
+            )
         # crossings: (time on the valid side, +1 entering / -1 leaving)
         rows = []
         for k in np.flatnonzero(ok[1:] != ok[:-1]):
@@ -169,8 +168,7 @@ class JointReference:
         t : array_like
             Time(s) (s).
         """
-        pos, _, _ = self.trajectory.evaluate(finite_array(t, "t"))
-        return ik_trajectory(pos[..., 0], pos[..., 1], self.params, self.elbow)[1]
+        return ik_trajectory(*self.task(t), self.params, self.elbow)[1]
 
     def task(self, t) -> tuple[np.ndarray, np.ndarray]:
         """The task-space reference ``(x_ref, y_ref)`` (m) at ``t``, as planned (it may be unreachable).

@@ -1,4 +1,5 @@
-r"""Results of the task-space loop (Chapter 4): :class:`TaskSpaceResult`, its :class:`TrackingMetrics`, and a plot.
+r"""Results of the task-space loop (Chapter 4): :class:`TaskSpaceResult`, its :class:`TrackingMetrics`, a plot,
+and the gain map :class:`GainSweep` of :func:`twolink.taskspace.sweep_gains`.
 
 :func:`twolink.taskspace.run_task_space` returns a :class:`TaskSpaceResult`;
 :meth:`TaskSpaceResult.from_joint_run` puts a joint-space-only run (Chapter 3) in the same
@@ -14,14 +15,14 @@ import numpy as np
 
 from ._validate import params_or_default
 from .conversion import singular_values
-from .errors import ShapeError
+from .errors import ParameterError, ShapeError
 from .gains import TaskPIGains
 from .kinematics import jacobian
 from .params import RobotParams
 from .reference import JointReference
 from .sim import SimResult, sample_reference
 
-__all__ = ["TrackingMetrics", "TaskSpaceResult", "plot_task_error"]
+__all__ = ["TrackingMetrics", "TaskSpaceResult", "plot_task_error", "GainSweep"]
 
 
 @dataclass(frozen=True)
@@ -38,8 +39,6 @@ class TrackingMetrics:
     Examples
     --------
     >>> m = TrackingMetrics(max_error=3e-3, rms_error=1e-3, final_error=2e-3, peak_torque=21.7)
-    >>> m.as_dict()["max error (mm)"]
-    3.0
     >>> m.summary()
     'max 3.00 mm, RMS 1.00 mm, final 2.00 mm, peak torque 21.7 N m'
     """
@@ -56,22 +55,6 @@ class TrackingMetrics:
             f"final {self.final_error * 1e3:.2f} mm, peak torque {self.peak_torque:.1f} N m"
         )
 
-    def as_dict(self, unit: str = "mm") -> dict:
-        """The metrics as a dict, errors in ``unit``.
-
-        Parameters
-        ----------
-        unit : {"mm", "m"}
-            Unit of the three errors.
-        """
-        s = {"m": 1.0, "mm": 1e3}[unit]
-        return {
-            f"max error ({unit})": self.max_error * s,
-            f"RMS error ({unit})": self.rms_error * s,
-            f"final error ({unit})": self.final_error * s,
-            "peak torque (N m)": self.peak_torque,
-        }
-
 
 @dataclass(frozen=True, kw_only=True)
 class TaskSpaceResult:
@@ -84,7 +67,7 @@ class TaskSpaceResult:
     x_ref, y_ref : ndarray, shape (N+1,)
         Task reference at every controller step (m).
     ex, ey : ndarray, shape (N+1,)
-        Task error ``x_ref - x``, ``y_ref - y`` (m).
+        Task error ``x_ref - x``, ``y_ref - y`` (m), properties.
     t_cmd : ndarray, shape (n,)
         The robot-period instants at which commands were computed (s).
     v_cmd : ndarray, shape (n, 2)
@@ -113,8 +96,6 @@ class TaskSpaceResult:
     sim: SimResult
     x_ref: np.ndarray
     y_ref: np.ndarray
-    ex: np.ndarray
-    ey: np.ndarray
     t_cmd: np.ndarray
     v_cmd: np.ndarray
     qd_cmd: np.ndarray
@@ -124,13 +105,23 @@ class TaskSpaceResult:
     failure: str | None = None
 
     def __post_init__(self) -> None:
-        for name in ("x_ref", "y_ref", "ex", "ey", "t_cmd", "v_cmd", "qd_cmd", "lam", "sigma_min"):
+        for name in ("x_ref", "y_ref", "t_cmd", "v_cmd", "qd_cmd", "lam", "sigma_min"):
             getattr(self, name).setflags(write=False)
 
     @property
     def t(self) -> np.ndarray:
         """Times of the controller steps (s), ``sim.t``."""
         return self.sim.t
+
+    @property
+    def ex(self) -> np.ndarray:
+        """Task error ``x_ref - x`` at every controller step (m)."""
+        return self.x_ref - self.sim.x
+
+    @property
+    def ey(self) -> np.ndarray:
+        """Task error ``y_ref - y`` at every controller step (m)."""
+        return self.y_ref - self.sim.y
 
     @property
     def error(self) -> np.ndarray:
@@ -193,8 +184,6 @@ class TaskSpaceResult:
             sim=sim,
             x_ref=pos[:, 0].copy(),
             y_ref=pos[:, 1].copy(),
-            ex=pos[:, 0] - sim.x,
-            ey=pos[:, 1] - sim.y,
             t_cmd=sim.t[idx].copy(),
             v_cmd=vel[idx].copy(),
             qd_cmd=sim.qd_ref[idx].copy(),
@@ -203,7 +192,7 @@ class TaskSpaceResult:
         )
 
 
-def plot_task_error(results: dict, *, ax=None, unit: str = "mm", title: str | None = None):
+def plot_task_error(results: dict, *, ax=None):
     """Task error norm against time for several runs.
 
     Parameters
@@ -212,10 +201,6 @@ def plot_task_error(results: dict, *, ax=None, unit: str = "mm", title: str | No
         ``{label: TaskSpaceResult}``, drawn in this order with the book's colours.
     ax : matplotlib Axes, optional
         Where to draw (default: a new figure).
-    unit : {"mm", "m"}
-        Unit of the error axis.
-    title : str, optional
-        Axes title.
 
     Returns
     -------
@@ -236,13 +221,105 @@ def plot_task_error(results: dict, *, ax=None, unit: str = "mm", title: str | No
 
     if ax is None:
         _, ax = plt.subplots()
-    s = {"m": 1.0, "mm": 1e3}[unit]
     palette = [COLORS["j1"], COLORS["j2"], COLORS["path"], COLORS["elbow"], COLORS["ref"], COLORS["obstacle"]]
     for (label, r), c in zip(results.items(), itertools.cycle(palette)):
-        ax.plot(r.t, r.error * s, color=c, label=label)
+        ax.plot(r.t, r.error * 1e3, color=c, label=label)
     ax.set_xlabel("time (s)")
-    ax.set_ylabel(f"task error |e| ({unit})")
+    ax.set_ylabel("task error |e| (mm)")
     ax.legend(fontsize=8)
-    if title:
-        ax.set_title(title)
     return ax
+
+
+@dataclass(frozen=True)
+class GainSweep:
+    """Tracking error over a grid of task-space gains (:func:`twolink.taskspace.sweep_gains`).
+
+    Attributes
+    ----------
+    Kp, Ki : ndarray, shapes (nKp,) and (nKi,)
+        The x-axis gains swept (1/s, 1/s^2); the y axis used ``y_scale`` times them.
+    rms_error, max_error, final_error : ndarray, shape (nKi, nKp)
+        Task error norms (m), row ``i`` for ``Ki[i]``, column ``j`` for ``Kp[j]``; NaN where the run failed.
+    status : ndarray of int, shape (nKi, nKp)
+        0 completed, 1 singular Jacobian (plain inverse), 2 diverged.
+    y_scale : float
+        Ratio of the y gains to the x gains.
+
+    Examples
+    --------
+    >>> sw = GainSweep(np.array([0.0, 1.0]), np.array([0.0]), np.array([[2e-3, 1e-3]]), np.ones((1, 2)),
+    ...                np.ones((1, 2)), np.zeros((1, 2), dtype=int), 0.5)
+    >>> sw.best()
+    (1.0, 0.0, 0.001)
+    """
+
+    Kp: np.ndarray
+    Ki: np.ndarray
+    rms_error: np.ndarray
+    max_error: np.ndarray
+    final_error: np.ndarray
+    status: np.ndarray
+    y_scale: float
+
+    def __post_init__(self) -> None:
+        for name in ("Kp", "Ki", "rms_error", "max_error", "final_error", "status"):
+            getattr(self, name).setflags(write=False)
+
+    def best(self, metric: str = "rms_error") -> tuple[float, float, float]:
+        """``(Kp, Ki, error)`` of the grid point with the smallest ``metric`` among completed runs.
+
+        Parameters
+        ----------
+        metric : {"rms_error", "max_error", "final_error"}
+            Which error to minimise.
+        """
+        vals = getattr(self, metric)
+        if np.all(np.isnan(vals)):
+            raise ParameterError("no run of the sweep completed")
+        i, j = np.unravel_index(int(np.nanargmin(vals)), vals.shape)
+        return float(self.Kp[j]), float(self.Ki[i]), float(vals[i, j])
+
+    def plot(self, *, ax=None, mark=None, title: str | None = None):
+        """Heat map of the RMS error (mm, log colour scale); failed runs are grey.
+
+        Parameters
+        ----------
+        ax : matplotlib Axes, optional
+            Where to draw (default: a new figure).
+        mark : dict, optional
+            ``{label: (Kp, Ki)}`` points to mark (e.g. the report's gains).
+        title : str, optional
+            Axes title.
+
+        Returns
+        -------
+        matplotlib Axes
+
+        Examples
+        --------
+        >>> sw = GainSweep(np.array([0.0, 1.0]), np.array([0.0, 0.1]), np.array([[2e-3, 1e-3], [1.5e-3, np.nan]]),
+        ...                np.ones((2, 2)), np.ones((2, 2)), np.array([[0, 0], [0, 2]]), 0.5)
+        >>> ax = sw.plot()
+        >>> ax.get_xlabel()
+        '$K_{Px}$ (1/s)'
+        """
+        import matplotlib.pyplot as plt
+        from matplotlib.colors import LogNorm
+
+        if ax is None:
+            _, ax = plt.subplots(figsize=(5.5, 4))
+        vals = self.rms_error * 1e3
+        ax.set_facecolor("#dddddd")
+        finite = vals[np.isfinite(vals)]
+        norm = LogNorm(vmin=finite.min(), vmax=finite.max()) if finite.size and finite.min() > 0 else None
+        mesh = ax.pcolormesh(self.Kp, self.Ki, np.ma.masked_invalid(vals), shading="nearest", cmap="viridis", norm=norm)
+        ax.figure.colorbar(mesh, ax=ax, label="rms error (mm)")
+        for label, (kp, ki) in (mark or {}).items():
+            ax.plot(kp, ki, "w*", ms=12, mec="k")
+            ax.annotate(label, (kp, ki), textcoords="offset points", xytext=(6, 6), fontsize=8, color="w")
+        ax.set_xlabel("$K_{Px}$ (1/s)")
+        ax.set_ylabel("$K_{Ix}$ (1/s$^2$)")
+        ax.grid(False)
+        if title:
+            ax.set_title(title)
+        return ax

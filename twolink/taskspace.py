@@ -15,7 +15,8 @@ Contents:
   at a time (plain Python at 10 ms around the compiled 1 ms inner loop), returning a
   :class:`TaskSpaceResult` (joint run, references, task errors, commands, damping used); the
   plain inverse at a singular Jacobian raises :class:`SingularJacobianError`, never a NaN;
-* :mod:`twolink.sweep` runs the same loop compiled for a grid of task gains;
+* :func:`sweep_gains` runs the same loop compiled for every point of a ``(K_P, K_I)`` grid, on several
+  threads (Chapter 4, "Going further: gain maps"), into a :class:`~twolink.taskresult.GainSweep`;
 * :meth:`TaskSpaceResult.from_joint_run` - a joint-space-only run (Chapter 3's
   :class:`twolink.reference.JointReference` tracked by :func:`twolink.sim.simulate`) in the
   same form, for side-by-side comparison with the task-space loop.
@@ -29,14 +30,15 @@ from typing import Protocol, runtime_checkable
 import numpy as np
 
 from . import _core, _pack
-from ._validate import conform, pair_array, params_or_default, positive_time, time_span
+from ._core import njit
+from ._validate import conform, finite_array, pair_array, params_or_default, positive_time, time_span
 from .conversion import DampingRule
-from .errors import ParameterError, SimulationDiverged, TwolinkError
-from .gains import TaskPIGains
+from .errors import ParameterError, ShapeError, SimulationDiverged, TwolinkError
+from .gains import JointPID, TaskPIGains
 from .kinematics import ik
 from .params import RobotParams
 from .sim import JointLoop, sample_reference
-from .taskresult import TaskSpaceResult
+from .taskresult import GainSweep, TaskSpaceResult
 
 __all__ = [
     "TaskSpacePI",
@@ -44,8 +46,8 @@ __all__ = [
     "start_configuration",
     "run_task_space",
     "TaskController",
-    "TaskLoop",
     "task_space_loop",
+    "sweep_gains",
 ]
 
 
@@ -245,7 +247,7 @@ class TaskController(Protocol):
 _TASK_REQUIRED, _TASK_OPTIONAL = ("step",), ("reset",)
 
 
-class TaskLoop(JointLoop):
+class _TaskLoop(JointLoop):
     """The joint loop of a task-space run, with the task reference sampled on its clock.
 
     A :class:`twolink.sim.JointLoop` (not yet stepped) with the end-effector reference at every
@@ -253,8 +255,10 @@ class TaskLoop(JointLoop):
 
     Parameters
     ----------
-    reference, joint_controller, params, plant, q0, t_end, dt, hold, joint_limits
+    reference, joint_controller, params, q0, t_end, joint_limits
         As in :func:`run_task_space`.
+    **loop
+        The other keywords of :class:`twolink.sim.JointLoop`: ``plant``, ``dt``, ``hold``.
 
     Attributes
     ----------
@@ -265,7 +269,7 @@ class TaskLoop(JointLoop):
     --------
     >>> from twolink.gains import JointPID, REPORT_GAINS_WITH_G
     >>> from twolink.trajectory import TRAJECTORY_A
-    >>> tl = TaskLoop(TRAJECTORY_A, JointPID(REPORT_GAINS_WITH_G), t_end=1.0)
+    >>> tl = _TaskLoop(TRAJECTORY_A, JointPID(REPORT_GAINS_WITH_G), t_end=1.0)
     >>> tl.n_periods, tl.pos.shape, tl.robot_samples()[0].shape
     (100, (1001, 2), (100, 2))
     """
@@ -276,12 +280,10 @@ class TaskLoop(JointLoop):
         joint_controller,
         *,
         params: RobotParams | None = None,
-        plant: RobotParams | None = None,
         q0=None,
         t_end: float | None = None,
-        dt: float = 1e-3,
-        hold: float = 1e-2,
         joint_limits: bool = True,
+        **loop,
     ):
         p = params_or_default(params)
         if t_end is None:
@@ -289,9 +291,7 @@ class TaskLoop(JointLoop):
             if t_end is None:
                 raise ParameterError("t_end is required when the reference has no t_end attribute")
         q0 = start_configuration(reference, p) if q0 is None else q0
-        super().__init__(
-            joint_controller, q0, t_end=float(t_end), params=p, plant=plant, dt=dt, hold=hold, joint_limits=joint_limits
-        )
+        super().__init__(joint_controller, q0, t_end=float(t_end), params=p, joint_limits=joint_limits, **loop)
         self.pos, self.vel = sample_reference(reference, np.arange(self.n_periods * self.n_sub + 1) * self.dt)
 
     def robot_samples(self) -> tuple[np.ndarray, np.ndarray]:
@@ -319,6 +319,30 @@ class TaskLoop(JointLoop):
         if status >= 0:
             self._ran(0, status)  # the joint loop diverged in period n: raises SimulationDiverged
         return status == -1
+
+    def _grid(self, ks: np.ndarray, damping: DampingRule | float | None, workers: int) -> np.ndarray:
+        """The whole loop compiled from this fresh start for every row of eq. 29's numbers ``ks`` (:func:`sweep_gains`).
+
+        Rows of the result are ``(rms, max, final, status)`` (:func:`_sweep_kernel`); the grid is cut into fixed chunks
+        run on ``workers`` threads, each with its own copy of the loop's outputs.
+        """
+        from concurrent.futures import ThreadPoolExecutor
+
+        if not self.compiled or self.k:
+            raise ParameterError("the compiled task-space run needs a fresh loop whose joint controller is a JointPID")
+        pr, vr = self.robot_samples()
+        task0 = (self.params.L1, self.params.L2, pr, vr, ks[0], np.zeros(2), *_pack.conversion(damping))
+        out = np.zeros((ks.shape[0], 4))
+
+        def work(idx):
+            joint = self._a.joint[:7] + tuple(v.copy() for v in self._a.joint[7:])  # the outputs q, qd, tq
+            res = np.zeros((idx.size, 4))
+            _sweep_kernel(joint, self._a.clock, task0, self.pos, np.ascontiguousarray(ks[idx]), res)
+            out[idx] = res
+
+        with ThreadPoolExecutor(max_workers=workers) as ex:
+            list(ex.map(work, np.array_split(np.arange(ks.shape[0]), min(ks.shape[0], 4 * workers))))
+        return out
 
 
 def run_task_space(
@@ -393,7 +417,7 @@ def run_task_space(
     """
     if on_failure not in ("raise", "stop"):
         raise ParameterError(f"on_failure must be 'raise' or 'stop', got {on_failure!r}")
-    tl = TaskLoop(
+    tl = _TaskLoop(
         reference, joint_controller, params=params, plant=plant, q0=q0, t_end=t_end, dt=dt, hold=hold, joint_limits=joint_limits
     )
     task = TaskSpacePI(gains, period=tl.hold) if isinstance(gains, TaskPIGains) else gains
@@ -411,7 +435,7 @@ def run_task_space(
 
 
 def task_space_loop(
-    tl: TaskLoop, task: TaskController, damping: DampingRule | float | None = None, on_failure: str = "raise"
+    tl: _TaskLoop, task: TaskController, damping: DampingRule | float | None = None, on_failure: str = "raise"
 ) -> TaskSpaceResult:
     """The outer loop of :func:`run_task_space` in Python, for any :class:`TaskController` (Chapter 4 shows this code).
 
@@ -419,8 +443,9 @@ def task_space_loop(
 
     Parameters
     ----------
-    tl : TaskLoop
-        The joint loop and the sampled task reference, not yet stepped.
+    tl : _TaskLoop
+        The joint loop and the sampled task reference, not yet stepped: the loop that :func:`run_task_space`
+        builds from its arguments (its reference, joint controller, arm, start, length and clocks).
     task : TaskController
         Its ``step(ex, ey, vx_ref, vy_ref) -> (vx, vy)`` is called once per robot period.
     damping : None, float or DampingRule
@@ -436,7 +461,7 @@ def task_space_loop(
     --------
     >>> from twolink.gains import REPORT_TASK_GAINS_WITH_G, gravity_compensation
     >>> from twolink.trajectory import TRAJECTORY_A
-    >>> tl = TaskLoop(TRAJECTORY_A, gravity_compensation(), t_end=0.5)
+    >>> tl = _TaskLoop(TRAJECTORY_A, gravity_compensation(), t_end=0.5)
     >>> res = task_space_loop(tl, TaskSpacePI(REPORT_TASK_GAINS_WITH_G))
     >>> res.t_cmd.size, res.completed
     (50, True)
@@ -461,7 +486,7 @@ def task_space_loop(
     return _task_result(tl, log, task.gains if isinstance(task, TaskSpacePI) else None, failure)
 
 
-def _singular(tl: TaskLoop, on_failure: str) -> str:
+def _singular(tl: _TaskLoop, on_failure: str) -> str:
     """The plain inverse at a singular Jacobian, at the loop's current state: raise, or the message for ``failure``."""
     q1, q2, _, _ = tl.state
     _, _, j00, j01, j10, j11 = _core.fk_jac(tl.params.L1, tl.params.L2, q1, q2)
@@ -481,17 +506,13 @@ def _diverged(exc: SimulationDiverged, on_failure: str) -> str:
     return str(exc)
 
 
-def _task_result(tl: TaskLoop, log: np.ndarray, gains: TaskPIGains | None, failure: str | None) -> TaskSpaceResult:
+def _task_result(tl: _TaskLoop, log: np.ndarray, gains: TaskPIGains | None, failure: str | None) -> TaskSpaceResult:
     """The run so far as a TaskSpaceResult: one command per robot period run (a command not applied is dropped)."""
     sim, k = tl.result(), tl.k
-    m = sim.t.size
-    x_ref, y_ref = tl.pos[:m, 0].copy(), tl.pos[:m, 1].copy()
     return TaskSpaceResult(
         sim=sim,
-        x_ref=x_ref,
-        y_ref=y_ref,
-        ex=x_ref - sim.x,
-        ey=y_ref - sim.y,
+        x_ref=tl.pos[: sim.t.size, 0].copy(),
+        y_ref=tl.pos[: sim.t.size, 1].copy(),
         t_cmd=np.arange(k) * tl.hold,
         v_cmd=log[:k, 0:2].copy(),
         qd_cmd=log[:k, 2:4].copy(),
@@ -500,3 +521,99 @@ def _task_result(tl: TaskLoop, log: np.ndarray, gains: TaskPIGains | None, failu
         gains=gains,
         failure=failure,
     )
+
+
+@njit(cache=True, nogil=True)
+def _sweep_kernel(joint0, clock, task0, pos, ks, out):
+    """:func:`twolink._core.task_run` from the same start for every row of eq. 29's numbers ``ks``; ``out[i] = (rms, max, final, status)``.
+
+    ``joint0`` and ``task0`` are the tuples of :func:`twolink._core.task_period` before the first period
+    (their state arrays are copied for each run). ``status`` is 0 (completed), 1 (singular Jacobian with
+    the plain inverse) or 2 (diverged). The errors are those of the plant's hand at every controller step.
+    """
+    P, M, x0, cs0, tau0, G, ff, q, qd, tq = joint0
+    L1, L2, pr, vr, _, ti0, mode, a, b = task0
+    log = np.zeros((pr.shape[0], 6))
+    N = q.shape[0] - 1
+    for i in range(ks.shape[0]):
+        joint = (P, M, x0.copy(), cs0.copy(), tau0.copy(), G, ff, q, qd, tq)
+        _, status = _core.task_run(joint, clock, (L1, L2, pr, vr, ks[i], ti0.copy(), mode, a, b), log)
+        if status != -1:
+            out[i, 0], out[i, 1], out[i, 2], out[i, 3] = math.nan, math.nan, math.nan, 1.0 if status == -2 else 2.0
+            continue
+        ss = 0.0
+        mx = 0.0
+        e = 0.0
+        for k in range(N + 1):
+            px, py, _, _, _, _ = _core.fk_jac(P[0], P[1], q[k, 0], q[k, 1])  # the plant's hand (as SimResult.x, y)
+            ex, ey = pos[k, 0] - px, pos[k, 1] - py
+            e = math.sqrt(ex * ex + ey * ey)
+            ss += e * e
+            mx = max(mx, e)
+        out[i, 0], out[i, 1], out[i, 2], out[i, 3] = math.sqrt(ss / (N + 1)), mx, e, 0.0
+
+
+def sweep_gains(
+    reference,
+    joint_controller: JointPID,
+    Kp_values,
+    Ki_values,
+    *,
+    y_scale: float = 0.5,
+    damping=None,
+    workers: int = 2,
+    **loop,
+) -> GainSweep:
+    """Task-space tracking error for every ``(Kp, Ki)`` pair of a grid, run in a compiled loop on ``workers`` threads.
+
+    Each grid point is the run :func:`run_task_space` would make with
+    ``TaskPIGains(Kp=(Kp, y_scale Kp), Ki=(Ki, y_scale Ki))`` (the report's y gains are half its
+    x gains, hence ``y_scale=0.5``). The runs are independent, so the result does not depend on
+    ``workers`` (the grid is cut into fixed chunks; each thread writes its own rows).
+
+    Parameters
+    ----------
+    reference : callable
+        ``reference(t) -> (p_ref, v_ref)`` in task space, as in :func:`run_task_space`.
+    joint_controller : JointPID
+        The inner joint-velocity PID.
+    Kp_values, Ki_values : 1-D array_like
+        Non-negative x-axis gains (1/s, 1/s^2).
+    y_scale : float
+        y gains = ``y_scale`` times the x gains, >= 0.
+    damping : None, float or DampingRule
+        The conversion, as in :func:`run_task_space`.
+    workers : int
+        Threads (the compiled loop releases the GIL); 1 runs serially.
+    **loop
+        The loop's keywords, as in :func:`run_task_space` (and with the same defaults):
+        ``params``, ``plant``, ``q0``, ``t_end``, ``dt``, ``hold``, ``joint_limits``.
+
+    Returns
+    -------
+    GainSweep
+
+    Examples
+    --------
+    >>> from twolink.gains import REPORT_GAINS_WITH_G, JointPID
+    >>> from twolink.trajectory import TRAJECTORY_A
+    >>> sw = sweep_gains(TRAJECTORY_A, JointPID(REPORT_GAINS_WITH_G), [0.0, 1.0], [0.0, 0.02], t_end=1.0)
+    >>> sw.rms_error.shape, bool(sw.rms_error[0, 1] < sw.rms_error[0, 0])
+    ((2, 2), True)
+    """
+    kp = finite_array(Kp_values, "Kp_values").ravel()
+    ki = finite_array(Ki_values, "Ki_values").ravel()
+    if kp.size == 0 or ki.size == 0 or np.any(kp < 0) or np.any(ki < 0):
+        raise ParameterError(f"Kp_values and Ki_values must be non-empty and >= 0, got {kp} and {ki}")
+    if not (math.isfinite(y_scale) and y_scale >= 0):
+        raise ParameterError(f"y_scale must be finite and >= 0, got {y_scale!r}")
+    if not (isinstance(workers, (int, np.integer)) and workers >= 1):
+        raise ParameterError(f"workers must be an integer >= 1, got {workers!r}")
+    if not isinstance(joint_controller, JointPID):
+        raise ShapeError(f"joint_controller must be a twolink.gains.JointPID, got {type(joint_controller).__name__}")
+    tl = _TaskLoop(reference, joint_controller, **loop)
+    KP, KI = np.meshgrid(kp, ki)  # (nKi, nKp)
+    ks = np.stack([KP.ravel(), y_scale * KP.ravel(), KI.ravel(), y_scale * KI.ravel(), np.full(KP.size, tl.hold)], axis=1)
+    out = tl._grid(ks, damping, int(workers))
+    rms, mx, final, status = (out[:, i].reshape(KP.shape) for i in range(4))
+    return GainSweep(kp, ki, rms.copy(), mx.copy(), final.copy(), status.astype(int), float(y_scale))

@@ -25,34 +25,17 @@ from .errors import ShapeError
 __all__ = ["CubicTrajectory", "numerical_velocity", "TRAJECTORY_A", "TRAJECTORY_B", "JOINT_TRAJECTORY"]
 
 
-def _cubic_coefficients(p0, pf, v0, vf, T: float) -> np.ndarray:
-    """Coefficients ``a0..a3`` (rows) of a cubic segment; columns are coordinates.
-
-    Parameters
-    ----------
-    p0, pf : array_like
-        Start and end positions.
-    v0, vf : array_like
-        Start and end velocities.
-    T : float
-        Duration (s), > 0.
+def _cubic(p0: np.ndarray, pf: np.ndarray, v0: np.ndarray, vf: np.ndarray, T: float) -> np.ndarray:
+    """Coefficients ``a0..a3`` (rows) of a cubic segment over ``T`` s (> 0); columns are coordinates.
 
     Examples
     --------
-    >>> _cubic_coefficients([0.0], [1.0], [0.0], [0.0], 1.0)
+    >>> _cubic(np.array([0.0]), np.array([1.0]), np.array([0.0]), np.array([0.0]), 1.0)
     array([[ 0.],
            [ 0.],
            [ 3.],
            [-2.]])
     """
-    p0, pf, v0, vf = (np.atleast_1d(finite_array(a, "cubic end value")) for a in (p0, pf, v0, vf))
-    if not (np.isfinite(T) and T > 0):
-        raise ShapeError(f"segment duration must be finite and > 0 s, got {T!r}")
-    return _cubic(p0, pf, v0, vf, T)
-
-
-def _cubic(p0: np.ndarray, pf: np.ndarray, v0: np.ndarray, vf: np.ndarray, T: float) -> np.ndarray:
-    """The arithmetic of ``_cubic_coefficients``, for inputs already checked (finite arrays, T > 0)."""
     d = pf - p0
     return np.stack([p0, v0, 3 * d / T**2 - (2 * v0 + vf) / T, -2 * d / T**3 + (v0 + vf) / T**2])
 
