@@ -4,7 +4,7 @@ Everything here is pure geometry (no simulation); :mod:`twolink.avoidance` build
 and avoidance protocol on top of it. The fit's result type, its error, the angular span of points
 and the arm's clearance from a circle, which only the package reads, are in ``_circles``.
 
-Circle fits (all return a :class:`CircleFit`):
+Circle fits (all return a ``CircleFit``, the fit and its uncertainty):
 
 * ``"kasa"`` (Kåsa 1976; the report's ``circfit``): linear least squares on
   :math:`x^2 + y^2 + D x + E y + F = 0`. Cheap, exact on exact data, but biased toward too-small

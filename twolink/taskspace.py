@@ -299,6 +299,13 @@ class _TaskLoop(JointLoop):
         n_sub, n = self.n_sub, self.n_periods
         return np.ascontiguousarray(self.pos[::n_sub][:n]), np.ascontiguousarray(self.vel[::n_sub][:n])
 
+    def _task(self, k: np.ndarray, ti: np.ndarray, damping: DampingRule | float | None) -> tuple:
+        """The task tuple of :func:`twolink._core.task_period` for eq. 29's numbers ``k`` and integral ``ti``, on a fresh loop."""
+        if not self.compiled or self.k:
+            raise ParameterError("the compiled task-space run needs a fresh loop whose joint controller is a JointPID")
+        pr, vr = self.robot_samples()
+        return (self.params.L1, self.params.L2, pr, vr, k, ti, *_pack.conversion(damping))
+
     def _run_pi(self, pi: TaskSpacePI, damping: DampingRule | float | None, log: np.ndarray) -> bool:
         """Run the whole loop with ``pi`` compiled (:func:`twolink._core.task_period`): True if it completed.
 
@@ -307,12 +314,9 @@ class _TaskLoop(JointLoop):
         a divergence raises :class:`~twolink.errors.SimulationDiverged`, as :meth:`step` does.
         ``pi.integral`` is left at its value after the last period, as stepping ``pi`` leaves it.
         """
-        if not self.compiled or self.k:
-            raise ParameterError("the compiled task-space run needs a fresh loop whose joint controller is a JointPID")
-        pr, vr = self.robot_samples()
-        k, ti = _pack.task_gains(pi.gains, pi.period), pi.integral
+        ti = pi.integral
         n, status = _core.task_run(
-            self._a.joint, self._a.clock, (self.params.L1, self.params.L2, pr, vr, k, ti, *_pack.conversion(damping)), log
+            self._a.joint, self._a.clock, self._task(_pack.task_gains(pi.gains, pi.period), ti, damping), log
         )
         pi.integral = ti
         self._ran(n, -1)  # the periods that ran
@@ -328,10 +332,7 @@ class _TaskLoop(JointLoop):
         """
         from concurrent.futures import ThreadPoolExecutor
 
-        if not self.compiled or self.k:
-            raise ParameterError("the compiled task-space run needs a fresh loop whose joint controller is a JointPID")
-        pr, vr = self.robot_samples()
-        task0 = (self.params.L1, self.params.L2, pr, vr, ks[0], np.zeros(2), *_pack.conversion(damping))
+        task0 = self._task(ks[0], np.zeros(2), damping)
         out = np.zeros((ks.shape[0], 4))
 
         def work(idx):
