@@ -556,12 +556,12 @@ def project_to_workspace(x, y, p: RobotParams | None = None, elbow: str = "down"
     """
     p = params_or_default(p)
     x, y = _xy(x, y)
+    qin, ok = ik_trajectory(x, y, p, elbow)  # checks elbow
     box = _branch_box(p, elbow)
     if box is None:
         raise ShapeError(f"the joint-2 limits {np.degrees(p.q2_limits).round(3).tolist()} deg leave no {elbow!r} branch")
     q1lo, q1hi, a, b = box
     near, far = (a, b) if elbow == "down" else (b, a)  # smaller |q2| first
-    qin, ok = ik_trajectory(x, y, p, elbow)
     cand = []
     for q1 in (q1lo, q1hi):
         ex, ey = p.L1 * np.cos(q1), p.L1 * np.sin(q1)
