@@ -84,9 +84,8 @@ class CubicTrajectory:
         if self.velocities is None:
             vel = np.zeros_like(pos)
             slopes = np.diff(pos, axis=0) / np.diff(t)[:, None]
-            for i in range(1, t.size - 1):
-                a, b = slopes[i - 1], slopes[i]
-                vel[i] = np.where(np.sign(a) == np.sign(b), 0.5 * (a + b), 0.0)
+            a, b = slopes[:-1], slopes[1:]  # the two segments' slopes at each via point
+            vel[1:-1] = np.where(np.sign(a) == np.sign(b), 0.5 * (a + b), 0.0)
         else:
             vel = finite_array(self.velocities, "velocities").reshape(pos.shape)
         for name, val in (("times", t), ("positions", pos), ("velocities", vel)):
