@@ -10,11 +10,12 @@ be read knowing only what comes before it.
    :mod:`~twolink.kinematics`, :mod:`~twolink.dynamics`, :mod:`~twolink.trajectory`,
    :mod:`~twolink.response`, :mod:`~twolink.symbolic`, ``_player`` (the players of the animations and
    precomputed sliders, and the palette PNGs);
-2. :mod:`~twolink.conversion`, :mod:`~twolink.geometry`, :mod:`~twolink.plotting`,
+2. :mod:`~twolink.conversion`, ``_circles`` (the circle fit's result and the arm's clearance),
+   :mod:`~twolink.geometry`, :mod:`~twolink.plotting`,
    :mod:`~twolink.stability` (the sampled loop's eigenvalues), :mod:`~twolink.sim` (the simulator);
 3. :mod:`~twolink.control` (tuning), :mod:`~twolink.batch`, :mod:`~twolink.reference`,
    :mod:`~twolink.taskresult`;
-4. :mod:`~twolink.taskspace`, :mod:`~twolink.sweep`;
+4. :mod:`~twolink.taskspace` (the task-space loop and its gain sweep);
 5. :mod:`~twolink.avoidance` (Chapter 5's subpackage);
 6. :mod:`~twolink.widgets`, :mod:`~twolink.tables`, :mod:`~twolink.diagrams`, :mod:`~twolink.exercises`.
 
