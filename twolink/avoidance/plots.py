@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from .._circles import arm_clearance, dead_zone_radius
+from .._circles import arm_clearance
 from .._validate import params_or_default
 from ..geometry import Circle, tangent_angles, via_point
 from ..params import RobotParams
