@@ -10,6 +10,10 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from twolink import _core
+from twolink.batch import _find_ultimate_gain as find_ultimate_gain
+from twolink.batch import _oscillation_period as oscillation_period
+from twolink.batch import _step_metrics as step_metrics
+from twolink.batch import oscillation_growth
 from twolink.control import (
     effective_inertia,
     pd_position_gains,
@@ -21,7 +25,6 @@ from twolink.dynamics import forward_dynamics, gravity, mass_matrix
 from twolink.errors import ParameterError, TwolinkError
 from twolink.gains import REPORT_GAINS_MODEL_FREE, REPORT_GAINS_WITH_G, JointPID, PIDGains, original_code_gains
 from twolink.params import RobotParams
-from twolink.response import find_ultimate_gain, oscillation_growth, oscillation_period, step_metrics
 from twolink.sim import simulate
 from twolink.trajectory import JOINT_TRAJECTORY
 

@@ -6,10 +6,10 @@ import numpy as np
 
 from instructor.solutions import SOLUTIONS, WRONG
 from twolink import RobotParams
+from twolink.batch import oscillation_growth
 from twolink.exercises._base import _REGISTRY
 from twolink.gains import REPORT_GAINS_WITH_G, JointPID, PIDGains
 from twolink.kinematics import fk, within_limits
-from twolink.response import oscillation_growth
 from twolink.sim import simulate
 from twolink.stability import loop_spectral_radius
 

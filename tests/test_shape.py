@@ -35,7 +35,7 @@ KNOWN_VIOLATIONS: set[tuple[str, str, str]] = set()
 #: ``__init__`` is the package ``twolink`` itself. ``_pack`` is the private packing adapter beside ``_core`` (if present).
 FLOORS: list[list[str]] = [
     ["errors", "params", "__init__", "_validate", "_core", "_pack"],
-    ["gains", "kinematics", "dynamics", "trajectory", "response", "symbolic", "player"],
+    ["gains", "kinematics", "dynamics", "trajectory", "symbolic", "player"],
     ["conversion", "geometry", "plotting", "stability", "sim"],
     ["control", "batch", "reference", "taskresult"],
     ["taskspace", "sweep"],

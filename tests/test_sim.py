@@ -349,8 +349,8 @@ def test_a_run_too_long_for_memory_is_refused_before_allocating(name):
     import time
     import tracemalloc
 
+    from twolink._validate import MAX_SAMPLES
     from twolink.errors import RunTooLong
-    from twolink.sim import MAX_SAMPLES
 
     run = _too_long_runs()[name]
     with pytest.raises(RunTooLong):
@@ -358,7 +358,7 @@ def test_a_run_too_long_for_memory_is_refused_before_allocating(name):
     tracemalloc.start()
     t0 = time.perf_counter()
     try:
-        with pytest.raises(RunTooLong, match=r"the limit is twolink.sim.MAX_SAMPLES = 5e\+06 samples") as info:
+        with pytest.raises(RunTooLong, match=r"the limit is 5e\+06 samples") as info:
             run()
         seconds, peak = time.perf_counter() - t0, tracemalloc.get_traced_memory()[1]
     finally:
@@ -376,8 +376,8 @@ def test_the_issue_case_names_what_was_asked():
 
 
 def test_the_sample_limit_is_exact_and_leaves_the_book_a_big_margin():
+    from twolink._validate import MAX_SAMPLES, check_samples
     from twolink.errors import RunTooLong
-    from twolink.sim import MAX_SAMPLES, check_samples
 
     check_samples(MAX_SAMPLES, "at the limit")
     with pytest.raises(RunTooLong):

@@ -8,7 +8,7 @@ be read knowing only what comes before it.
    checks), ``_core`` (the compiled kernels) and ``_pack`` (the course's objects as the kernels' flat arrays);
 1. :mod:`~twolink.gains` (the controllers' settings and the joint controller's contract),
    :mod:`~twolink.kinematics`, :mod:`~twolink.dynamics`, :mod:`~twolink.trajectory`,
-   :mod:`~twolink.response`, :mod:`~twolink.symbolic`, :mod:`~twolink.player`;
+   :mod:`~twolink.symbolic`, :mod:`~twolink.player`;
 2. :mod:`~twolink.conversion`, :mod:`~twolink.geometry`, :mod:`~twolink.plotting`,
    :mod:`~twolink.stability` (the sampled loop's eigenvalues), :mod:`~twolink.sim` (the simulator);
 3. :mod:`~twolink.control` (tuning), :mod:`~twolink.batch`, :mod:`~twolink.reference`,

@@ -82,21 +82,21 @@ class JointArrays:
     --------
     >>> from twolink.gains import JointPID, REPORT_GAINS_WITH_G
     >>> p = RobotParams()
-    >>> a = JointArrays(p, p, JointPID(REPORT_GAINS_WITH_G), (0.1, 0.2), (0.0, 0.0), 1, 10, 1e-3, 1, True, (False, False))
+    >>> a = JointArrays(p, p, JointPID(REPORT_GAINS_WITH_G), (0.1, 0.2), (0.0, 0.0), 1, (10, 1e-3, 1, True, False, False))
     >>> a.G.shape, a.ff.tolist(), a.q[0].tolist(), a.q.shape, a.clock
     ((3, 2), [1.0, 1.0], [0.1, 0.2], (11, 2), (10, 0.001, 1, True, False, False))
     """
 
-    def __init__(self, plant: RobotParams, params: RobotParams, controller, q0, qd0, n_periods, n_sub, dt, n_rk, limits, lock):
+    def __init__(self, plant: RobotParams, params: RobotParams, controller, q0, qd0, n_periods: int, clock: tuple):
         model = params if controller is None or controller.model is None else controller.model
         self.P, self.M = plant.as_array(), model.as_array()
         self.G, self.ff = (np.zeros((3, 2)), np.zeros(2)) if controller is None else pid(controller)
         self.x = np.array([q0[0], q0[1], qd0[0], qd0[1]], dtype=float)
         self.cs, self.tau = np.zeros(_core.CS_SIZE), np.zeros(2)
-        samples = n_periods * n_sub + 1
+        samples = n_periods * clock[0] + 1
         self.q, self.qd, self.tq = np.empty((samples, 2)), np.empty((samples, 2)), np.zeros((samples, 2))
         self.q[0], self.qd[0] = self.x[:2], self.x[2:]
-        self.clock = (int(n_sub), float(dt), int(n_rk), bool(limits), bool(lock[0]), bool(lock[1]))
+        self.clock = clock  # (n_sub, dt, n_rk, limits, lock1, lock2), checked: twolink._validate.clock
 
     @property
     def joint(self) -> tuple:

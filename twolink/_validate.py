@@ -7,7 +7,7 @@ import math
 
 import numpy as np
 
-from .errors import ContractError, ParameterError, ShapeError
+from .errors import ContractError, ParameterError, RunTooLong, ShapeError
 from .params import RobotParams
 
 DEFAULT_PARAMS = RobotParams()
@@ -146,7 +146,7 @@ def conform(
 def time_span(reference) -> tuple[float, float | None]:
     """A reference's declared start and end times (s), read once: ``t_start`` (0 when it has none), ``t_end`` (None).
 
-    A reference is anything :func:`twolink.sim.sample_reference` can sample; ``t_start`` and
+    A reference is anything :func:`sample_reference` can sample; ``t_start`` and
     ``t_end`` are its two optional data members (:func:`conform` refuses a misspelt one).
 
     Examples
@@ -157,3 +157,97 @@ def time_span(reference) -> tuple[float, float | None]:
     """
     has = conform(reference, "reference", (), attributes=("t_start", "t_end"))
     return float(reference.t_start) if "t_start" in has else 0.0, float(reference.t_end) if "t_end" in has else None
+
+
+def clock(dt: float, hold: float, rk_substeps=1, joint_limits=False, lock=(False, False)) -> tuple:
+    """The joint loop's checked clock and switches, as the kernels take them: ``(n_sub, dt, n_rk, limits, lock1, lock2)``.
+
+    ``n_sub`` is :func:`steps_per_period`, ``n_rk`` the RK4 steps per controller step (an integer >= 1), and
+    ``lock`` a pair of bools (a locked joint is held rigidly).
+
+    Examples
+    --------
+    >>> clock(1e-3, 1e-2, lock=(0, 1))
+    (10, 0.001, 1, False, False, True)
+    """
+    n_sub = steps_per_period(dt, hold)
+    if not (isinstance(rk_substeps, (int, np.integer)) and rk_substeps >= 1):
+        raise ParameterError(f"rk_substeps must be an integer >= 1, got {rk_substeps!r}")
+    lock = tuple(bool(v) for v in lock)
+    if len(lock) != 2:
+        raise ParameterError(f"lock must be a pair of bools, got {lock!r}")
+    return n_sub, float(dt), int(rk_substeps), bool(joint_limits), *lock
+
+
+def joint_and_other(joint, other) -> None:
+    """Refuse a tested joint that is not 1 or 2, or an other joint that is neither ``"free"`` nor ``"locked"``."""
+    if joint not in (1, 2):
+        raise ParameterError(f"joint must be 1 or 2, got {joint!r}")
+    if other not in ("free", "locked"):
+        raise ParameterError(f"other must be 'free' (its PID off, weight carried by G) or 'locked', got {other!r}")
+
+
+#: The most samples (controller steps, summed over the runs of a batch) a run may ask for: 5e6, i.e.
+#: 5000 s at the default dt = 1 ms. A run keeps about 0.1 kB per sample and needs about 0.25 kB at
+#: its peak (q, qd, tau, x, y, t and the references, while the result is built), so about 1.2 GB at
+#: the limit; the book's largest run (Chapter 2's 400-gain sweep) has 8e4 samples, its longest single
+#: run 1e4. Longer runs are refused before anything is allocated (:class:`~twolink.errors.RunTooLong`).
+MAX_SAMPLES = 5_000_000
+
+_BYTES_PER_SAMPLE = 250  # the peak above, for the message
+
+
+def check_samples(samples: int, asked: str) -> None:
+    """Refuse a run of more than :data:`MAX_SAMPLES` samples before it allocates them.
+
+    ``samples`` is what the run would keep (controller steps, summed over the runs of a batch), ``asked``
+    what was asked, for the message (e.g. ``"t_end = 1e+09 s at dt = 0.001 s"``).
+
+    Examples
+    --------
+    >>> check_samples(5001, "t_end = 5 s at dt = 0.001 s")  # fine
+    >>> try:
+    ...     check_samples(10**12, "t_end = 1e+09 s at dt = 0.001 s")
+    ... except RunTooLong as exc:
+    ...     print(exc)
+    t_end = 1e+09 s at dt = 0.001 s is 1e+12 samples (about 250 TB);
+    the limit is 5e+06 samples (about 1.2 GB): shorten the run or lengthen dt
+    """
+    if samples > MAX_SAMPLES:
+        raise RunTooLong(
+            f"{asked} is {samples:.3g} samples (about {_size(samples * _BYTES_PER_SAMPLE)}); the limit is "
+            f"{MAX_SAMPLES:.3g} samples (about {_size(MAX_SAMPLES * _BYTES_PER_SAMPLE)}): shorten the run or lengthen dt",
+            samples=int(samples),
+            limit=MAX_SAMPLES,
+        )
+
+
+def _size(nbytes: float) -> str:
+    """``nbytes`` in kB, MB, GB, TB, ... (powers of 1000), two or three significant digits."""
+    for unit in ("B", "kB", "MB", "GB", "TB", "PB"):
+        if nbytes < 999.5 or unit == "PB":
+            return f"{nbytes:.2g} {unit}" if nbytes < 99.5 else f"{nbytes:.0f} {unit}"
+        nbytes /= 1000
+
+
+def sample_reference(reference, t: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Evaluate a reference ``reference(t) -> (position, velocity)`` (vectorised, e.g. a
+    :class:`~twolink.trajectory.CubicTrajectory`) on the times ``t`` (n,) and check it: two (n, 2) arrays.
+
+    Used by :func:`twolink.sim.simulate` (joint references) and by the task-space loops (end-effector references).
+
+    Examples
+    --------
+    >>> from twolink.trajectory import TRAJECTORY_A
+    >>> pos, vel = sample_reference(TRAJECTORY_A, np.array([0.0, 5.0]))
+    >>> pos.round(6).tolist(), vel.shape
+    ([[0.71, 1.08], [1.485, 0.041]], (2, 2))
+    """
+    if not callable(reference):
+        raise ShapeError(
+            f"reference must be callable as reference(t) -> (position, velocity), e.g. a CubicTrajectory; got {type(reference).__name__}"
+        )
+    pos, vel = (pair_array(a, "reference output") for a in reference(t))
+    if pos.shape != (t.size, 2) or vel.shape != (t.size, 2):
+        raise ShapeError(f"reference(t) must return two arrays of shape {(t.size, 2)}, got {pos.shape} and {vel.shape}")
+    return pos, vel

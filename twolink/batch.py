@@ -1,4 +1,5 @@
-r"""Many closed-loop runs at once, and the Ziegler-Nichols experiments of Chapter 2.
+r"""Many closed-loop runs at once, the Ziegler-Nichols experiments of Chapter 2, and measuring their responses
+(step-response metrics, the growth and period of an oscillation).
 
 :func:`ku_sweep` runs the very loop of :func:`twolink.sim.simulate` (the compiled
 :func:`twolink._core.run_periods`) for many gains in parallel (:func:`twolink._core.run_batch`, numba
@@ -26,21 +27,250 @@ from dataclasses import dataclass
 import numpy as np
 
 from . import _core
-from ._validate import pair_array, params_or_default, positive_time, steps_per_period
+from ._validate import check_samples, clock, joint_and_other, pair_array, params_or_default, positive_time, steps_per_period
 from .control import effective_inertia, predicted_ultimate
-from .errors import ParameterError, ShapeError
+from .errors import ParameterError, ShapeError, SimulationDiverged
 from .gains import JointPID, PIDGains
 from .params import RobotParams
-from .response import StepMetrics, find_ultimate_gain, oscillation_growth, oscillation_period, step_metrics
-from .sim import JointLoop, SimResult, check_samples
+from .sim import JointLoop, SimResult
 
 __all__ = [
+    "StepMetrics",
+    "oscillation_growth",
     "step_experiment",
     "SweepResult",
     "ku_sweep",
     "step_summary",
     "joint_tracking_metrics",
 ]
+
+
+# --------------------------------------------------------------------------------------------
+# step-response metrics
+# --------------------------------------------------------------------------------------------
+
+
+@dataclass(frozen=True)
+class StepMetrics:
+    """Metrics of a step response from ``y0`` to ``target`` (all times from the step, in s).
+
+    Attributes
+    ----------
+    rise_time : float
+        Time from 10 % to 90 % of the step (``nan`` if 90 % is never reached).
+    overshoot : float
+        Peak beyond the target, in percent of the step (0 if none).
+    settling_2, settling_5 : float
+        Time after which the response stays within 2 % / 5 % of the step around the target
+        (``nan`` if it never settles within the record).
+    steady_state_error : float
+        ``target - y`` averaged over the last 10 % of the record (same unit as ``y``).
+    step : float
+        ``target - y0``.
+
+    Examples
+    --------
+    >>> t = np.linspace(0, 1, 1001)
+    >>> m = _step_metrics(t, 1 - np.exp(-t / 0.05), target=1.0)
+    >>> round(m.overshoot, 1), m.step
+    (0.0, 1.0)
+    """
+
+    rise_time: float
+    overshoot: float
+    settling_2: float
+    settling_5: float
+    steady_state_error: float
+    step: float
+
+    def summary(self, unit: str = "deg", scale: float = 1.0) -> str:
+        """One line of text: the numbers a reader compares (``scale`` converts ``y`` to ``unit``).
+
+        Examples
+        --------
+        >>> StepMetrics(0.004, 1.25, 0.03, 0.02, 0.0, 1.0).summary()
+        'rise 0.004 s, overshoot 1.2 %, settling 2 % 0.030 s / 5 % 0.020 s, steady-state error +0.0000 deg'
+        """
+
+        def fmt(v):
+            return "never" if not math.isfinite(v) else f"{v:.3f} s"
+
+        return (
+            f"rise {fmt(self.rise_time)}, overshoot {self.overshoot:.1f} %, settling 2 % {fmt(self.settling_2)} / "
+            f"5 % {fmt(self.settling_5)}, steady-state error {self.steady_state_error * scale:+.4f} {unit}"
+        )
+
+
+def _settling(t, err, band) -> float:
+    outside = np.flatnonzero(np.abs(err) > band)
+    if outside.size == 0:
+        return float(t[0])
+    if outside[-1] == t.size - 1:
+        return float("nan")
+    return float(t[outside[-1] + 1])
+
+
+def _step_metrics(t, y, target: float, y0: float | None = None, t_step: float = 0.0) -> StepMetrics:
+    """Rise time, overshoot, settling times (2 %, 5 %) and steady-state error of a step response.
+
+    Parameters
+    ----------
+    t : (N,) array
+        Sample times (s), increasing.
+    y : (N,) array
+        The response.
+    target : float
+        The commanded final value.
+    y0 : float, optional
+        The value before the step (default ``y`` at ``t_step``).
+    t_step : float
+        When the step was commanded; times are measured from it.
+
+    Examples
+    --------
+    A first-order response with time constant 0.1 s settles to 2 % in ``0.1 ln 50 = 0.391`` s:
+
+    >>> t = np.linspace(0, 2, 20001)
+    >>> m = _step_metrics(t, 1 - np.exp(-t / 0.1), target=1.0)
+    >>> round(m.rise_time, 4), m.overshoot, round(m.settling_2, 3), round(m.settling_5, 3)
+    (0.2197, 0.0, 0.391, 0.3)
+    """
+    t, y = np.asarray(t, dtype=float), np.asarray(y, dtype=float)
+    if t.ndim != 1 or t.shape != y.shape or t.size < 3:
+        raise ParameterError(f"t and y must be 1-D arrays of the same length >= 3, got shapes {t.shape} and {y.shape}")
+    if not (np.all(np.isfinite(t)) and np.all(np.isfinite(y)) and math.isfinite(target)):
+        raise ParameterError("t, y and target must be finite (a diverged run has no step metrics)")
+    keep = t >= t_step - 1e-12
+    t, y = t[keep] - t_step, y[keep]
+    y0 = float(y[0]) if y0 is None else float(y0)
+    step = float(target) - y0
+    if step == 0.0:
+        raise ParameterError("the step is zero (target == y0): no step response to measure")
+    frac = (y - y0) / step  # 0 before, 1 at the target
+    i10, i90 = np.flatnonzero(frac >= 0.1), np.flatnonzero(frac >= 0.9)
+    rise = float(t[i90[0]] - t[i10[0]]) if i90.size else float("nan")
+    overshoot = max(0.0, float(frac.max() - 1.0) * 100.0)
+    err = 1.0 - frac
+    tail = max(1, t.size // 10)
+    return StepMetrics(rise, overshoot, _settling(t, err, 0.02), _settling(t, err, 0.05), float(target - y[-tail:].mean()), step)
+
+
+# --------------------------------------------------------------------------------------------
+# finding Ku and Tu from simulated responses
+# --------------------------------------------------------------------------------------------
+
+
+def _detrend(t, x):
+    if t.size < 3:
+        return x - x.mean()
+    A = np.stack([np.ones_like(t), t - t.mean()], axis=1)
+    coef, *_ = np.linalg.lstsq(A, x, rcond=None)
+    return x - A @ coef
+
+
+def oscillation_growth(t, x, t_start: float = 0.0) -> float:
+    """Growth rate (1/s) of the oscillation in ``x``: > 0 growing, < 0 decaying, ~0 sustained.
+
+    ``x`` after ``t_start`` is split into two halves; each is detrended (a straight line removed,
+    so a slow drift is not mistaken for an oscillation) and the log-ratio of their RMS values is
+    divided by the time between the halves' centres. A non-finite sample (a diverged run) counts
+    as growing without bound (``inf``).
+
+    Parameters
+    ----------
+    t : (N,) array
+        Sample times (s).
+    x : (N,) array
+        The oscillating signal (e.g. a joint velocity).
+    t_start : float
+        Ignore samples before this time (s), e.g. the initial transient.
+
+    Examples
+    --------
+    >>> t = np.arange(0, 1, 1e-3)
+    >>> round(oscillation_growth(t, np.exp(-3 * t) * np.sin(60 * t)), 1)
+    -3.0
+    """
+    t, x = np.asarray(t, dtype=float), np.asarray(x, dtype=float)
+    if t.shape != x.shape or t.ndim != 1:
+        raise ParameterError(f"t and x must be 1-D of equal length, got {t.shape} and {x.shape}")
+    if not np.all(np.isfinite(x)):
+        return math.inf
+    keep = t >= t_start
+    t, x = t[keep], x[keep]
+    if t.size < 8:
+        raise ParameterError(f"need at least 8 samples after t_start = {t_start} s, got {t.size}")
+    h = t.size // 2
+    r1 = math.sqrt(np.mean(_detrend(t[:h], x[:h]) ** 2))
+    r2 = math.sqrt(np.mean(_detrend(t[h:], x[h:]) ** 2))
+    floor = 1e-13 * max(1.0, float(np.abs(x).max()))
+    return float(math.log(max(r2, floor) / max(r1, floor)) / (t[h:].mean() - t[:h].mean()))
+
+
+def _oscillation_period(t, x, t_start: float = 0.0) -> float:
+    """Period (s) of the oscillation in ``x`` from the spacing of its zero crossings (after detrending).
+
+    Returns ``nan`` when there are fewer than three crossings.
+
+    Parameters
+    ----------
+    t : (N,) array
+        Sample times (s).
+    x : (N,) array
+        The oscillating signal.
+    t_start : float
+        Ignore samples before this time (s).
+
+    Examples
+    --------
+    >>> t = np.arange(0, 1, 1e-3)
+    >>> round(_oscillation_period(t, 0.3 * t + np.sin(2 * np.pi * t / 0.02)), 4)
+    0.02
+    """
+    t, x = np.asarray(t, dtype=float), np.asarray(x, dtype=float)
+    keep = t >= t_start
+    t, x = t[keep], x[keep]
+    d = _detrend(t, x)
+    if not np.any(np.abs(d) > 1e-9 * max(1e-300, float(np.abs(x).max()))):
+        return float("nan")  # nothing but a straight line: no oscillation
+    s = np.signbit(d)
+    i = np.flatnonzero(s[1:] != s[:-1])
+    if i.size < 3:
+        return float("nan")
+    tc = t[i] - d[i] * (t[i + 1] - t[i]) / (d[i + 1] - d[i])
+    return float(2.0 * np.mean(np.diff(tc)))
+
+
+def _find_ultimate_gain(gains, growth) -> float:
+    """The smallest gain where ``growth`` crosses from <= 0 to > 0 (linear interpolation), or ``nan``.
+
+    Parameters
+    ----------
+    gains : (n,) array_like
+        Strictly increasing gains.
+    growth : (n,) array_like
+        Oscillation growth rate at each gain (:func:`oscillation_growth`); ``inf`` for a diverged run.
+
+    Examples
+    --------
+    >>> _find_ultimate_gain([100, 200, 300, 400], [-5.0, -1.0, 1.0, 3.0])
+    250.0
+    """
+    k, g = np.asarray(gains, dtype=float), np.asarray(growth, dtype=float)
+    if k.ndim != 1 or k.shape != g.shape or np.any(np.diff(k) <= 0):
+        raise ParameterError("gains must be strictly increasing and match growth in length")
+    up = np.flatnonzero((g[:-1] <= 0) & (g[1:] > 0))
+    if up.size == 0:
+        return float("nan")
+    i = up[0]
+    if not math.isfinite(g[i + 1]):
+        return float(k[i + 1])
+    return float(k[i] + (k[i + 1] - k[i]) * (0.0 - g[i]) / (g[i + 1] - g[i]))
+
+
+# --------------------------------------------------------------------------------------------
+# many runs at once
+# --------------------------------------------------------------------------------------------
 
 
 @dataclass(frozen=True)
@@ -139,15 +369,10 @@ def _batch_simulate(
     ff = np.ascontiguousarray(np.broadcast_to(np.asarray(feedforward, dtype=float), (n, 2)))
     P = params_or_default(params)
     M = P if model is None else params_or_default(model)
-    n_sub = steps_per_period(dt, hold)
-    if not (isinstance(rk_substeps, (int, np.integer)) and rk_substeps >= 1):
-        raise ParameterError(f"rk_substeps must be an integer >= 1, got {rk_substeps!r}")
+    n_sub, *_ = loop_clock = clock(dt, hold, rk_substeps, joint_limits, lock)
     q0, qd0 = pair_array(q0, "q0"), pair_array(qd0, "qd0")
     if q0.shape not in ((2,), (n, 2)) or qd0.shape not in ((2,), (n, 2)):
         raise ShapeError(f"q0 and qd0 must have shape (2,) or ({n}, 2) (one row per run), got {q0.shape} and {qd0.shape}")
-    lock = tuple(bool(v) for v in lock)
-    if len(lock) != 2:
-        raise ParameterError(f"lock must be a pair of bools, got {lock!r}")
     N = ref.shape[0] * n_sub
     check_samples(n * (N + 1), f"{n} run(s) of {ref.shape[0]} robot periods at dt = {dt:g} s")
     out_q, out_qd = np.full((n, N + 1, 2), np.nan), np.full((n, N + 1, 2), np.nan)
@@ -155,24 +380,7 @@ def _batch_simulate(
     status = np.empty(n, dtype=np.int64)
     x0 = np.ascontiguousarray(np.concatenate(np.broadcast_arrays(q0, qd0), axis=-1).reshape(-1, 4))
     x0 = np.ascontiguousarray(np.broadcast_to(x0, (n, 4)))
-    _core.run_batch(
-        P.as_array(),
-        M.as_array(),
-        x0,
-        ref,
-        G,
-        ff,
-        n_sub,
-        float(dt),
-        int(rk_substeps),
-        bool(joint_limits),
-        lock[0],
-        lock[1],
-        out_q,
-        out_qd,
-        out_tau,
-        status,
-    )
+    _core.run_batch(P.as_array(), M.as_array(), x0, ref, G, ff, *loop_clock, out_q, out_qd, out_tau, status)
     for i in np.flatnonzero(status >= 0):  # make everything after a divergence nan, not half-written
         out_q[i, status[i] :] = out_qd[i, status[i] :] = out_tau[i, status[i] :] = np.nan
     return _BatchResult(np.arange(N + 1) * float(dt), out_q, out_qd, out_tau, status)
@@ -181,13 +389,6 @@ def _batch_simulate(
 # --------------------------------------------------------------------------------------------
 # the Ziegler-Nichols step experiment
 # --------------------------------------------------------------------------------------------
-
-
-def _check_joint(joint, other):
-    if joint not in (1, 2):
-        raise ParameterError(f"joint must be 1 or 2, got {joint!r}")
-    if other not in ("free", "locked"):
-        raise ParameterError(f"other must be 'free' (its PID off, weight carried by G) or 'locked', got {other!r}")
 
 
 def _pulse_reference(n_periods: int, joint: int, size: float, hold: float) -> np.ndarray:
@@ -211,7 +412,7 @@ def _pulse_reference(n_periods: int, joint: int, size: float, hold: float) -> np
            [0.    , 0.    ],
            [0.    , 0.    ]])
     """
-    _check_joint(joint, "free")
+    joint_and_other(joint, "free")
     if not (isinstance(n_periods, (int, np.integer)) and n_periods >= 1):
         raise ParameterError(f"n_periods must be an integer >= 1, got {n_periods!r}")
     check_samples(int(n_periods), f"n_periods = {n_periods}")
@@ -266,9 +467,7 @@ def step_experiment(
     >>> round(float(np.degrees(res.q[-1, 0])), 2), m.overshoot < 1.0, m.settling_2 < 0.03
     (1.0, True, True)
     """
-    from .errors import SimulationDiverged
-
-    _check_joint(joint, other)
+    joint_and_other(joint, other)
 
     def on_joint(v):  # the tested joint's gain; the other joint's PID is off
         return (float(v), 0.0) if joint == 1 else (0.0, float(v))
@@ -276,23 +475,19 @@ def step_experiment(
     lock = (False, other == "locked") if joint == 1 else (other == "locked", False)
     pid = JointPID(PIDGains(Kp=on_joint(Kp), Ki=on_joint(Ki), Kd=on_joint(Kd)), gravity_compensation=True)
     positive_time(t_end, "t_end")
-    steps_per_period(dt, hold)  # checks dt and hold before t_end / hold
+    n_sub = steps_per_period(dt, hold)  # checks dt and hold before t_end / hold
     n_periods = max(1, math.ceil(t_end / hold - 1e-9))  # whole robot periods covering t_end
     loop = JointLoop(pid, q0, t_end=n_periods * hold, params=params, dt=dt, hold=hold, lock=lock)
     ref = _pulse_reference(loop.n_periods, joint, math.radians(size_deg), hold)
-    n_sub = steps_per_period(dt, hold)
     qd_ref = np.repeat(ref, n_sub, axis=0)
     qd_ref = np.vstack([qd_ref, qd_ref[-1:]])
     q_ref = np.asarray(q0, dtype=float) + np.vstack([np.zeros((1, 2)), np.cumsum(qd_ref[:-1], axis=0) * dt])
     try:
         loop.step(ref, n=loop.n_periods)
     except SimulationDiverged:
-        res = loop.result(q_ref, qd_ref)  # the samples up to the divergence
-        return res, None
+        return loop.result(q_ref, qd_ref), None  # the samples up to the divergence
     res = loop.result(q_ref, qd_ref)
-    j = joint - 1
-    y = np.degrees(res.q[:, j])
-    return res, step_metrics(res.t, y, target=float(np.degrees(q0[j])) + size_deg)
+    return res, _step_metrics(res.t, np.degrees(res.q[:, joint - 1]), target=float(np.degrees(q0[joint - 1])) + size_deg)
 
 
 @dataclass(frozen=True)
@@ -365,7 +560,7 @@ def ku_sweep(
 ) -> SweepResult:
     """Find the ultimate gain: run the P-only step experiment for every gain in ``kp`` at once.
 
-    The growth rate of the tested joint's velocity oscillation (:func:`twolink.response.oscillation_growth`,
+    The growth rate of the tested joint's velocity oscillation (:func:`oscillation_growth`,
     after the first two robot periods) is negative while the loop is stable and positive beyond
     :math:`K_u`; :math:`K_u` is where it crosses zero and :math:`T_u` is the period of the
     oscillation in the run closest to :math:`K_u`.
@@ -388,7 +583,7 @@ def ku_sweep(
     >>> abs(s.Ku / s.Ku_pred - 1) < 0.01, round(s.Tu, 4)
     (True, 0.02)
     """
-    _check_joint(joint, other)
+    joint_and_other(joint, other)
     kp = np.asarray(kp, dtype=float)
     if kp.ndim != 1 or kp.size < 2 or np.any(np.diff(kp) <= 0) or np.any(kp < 0):
         raise ParameterError("kp must be a strictly increasing 1-D array of >= 2 gains >= 0")
@@ -401,25 +596,17 @@ def ku_sweep(
     G = np.zeros((kp.size, 3, 2))
     G[:, 0, j] = kp
     lock = (False, other == "locked") if joint == 1 else (other == "locked", False)
-    b = _batch_simulate(
-        G,
-        q0,
-        _pulse_reference(n_periods, joint, math.radians(size_deg), hold),
-        feedforward=(1.0, 1.0),
-        params=params,
-        dt=dt,
-        hold=hold,
-        lock=lock,
-    )
+    ref = _pulse_reference(n_periods, joint, math.radians(size_deg), hold)
+    b = _batch_simulate(G, q0, ref, feedforward=(1.0, 1.0), params=params, dt=dt, hold=hold, lock=lock)
     t0 = 2 * n_sub * dt
     growth = np.array([oscillation_growth(b.t, b.qd[i, :, j], t_start=t0) for i in range(kp.size)])
-    Ku = find_ultimate_gain(kp, growth)
+    Ku = _find_ultimate_gain(kp, growth)
     Tu = float("nan")
     if math.isfinite(Ku):
         i = int(np.argmin(np.abs(kp - Ku)))
         if not np.isfinite(b.qd[i, :, j]).all():
             i = max(0, i - 1)
-        Tu = oscillation_period(b.t, b.qd[i, :, j], t_start=t0)
+        Tu = _oscillation_period(b.t, b.qd[i, :, j], t_start=t0)
     p = params_or_default(params)
     J = float(effective_inertia(q0, joint, other, p))
     Ku_pred, Tu_pred = predicted_ultimate(J, hold, friction=p.friction)

@@ -1,8 +1,8 @@
 """Tuning the joint-space PID (Chapter 2): Ziegler-Nichols and its rules, and gains designed from the arm.
 
 The gains themselves (:class:`~twolink.gains.PIDGains`, :class:`~twolink.gains.JointPID`) live
-below in :mod:`twolink.gains`; measuring a response (step metrics, the ultimate gain of a swept
-experiment) in :mod:`twolink.response`; the sampled-loop model that checks a design in
+below in :mod:`twolink.gains`; running and measuring the Ziegler-Nichols experiment (step metrics, the
+ultimate gain of a swept experiment) above in :mod:`twolink.batch`; the sampled-loop model that checks a design in
 :mod:`twolink.stability`. This module puts them together: the sampled velocity loop's predicted
 ultimate gain, the tuning rules, and :func:`design_gains`.
 """
@@ -14,7 +14,7 @@ import math
 
 import numpy as np
 
-from ._validate import nonneg_pair, params_or_default, steps_per_period
+from ._validate import joint_and_other, nonneg_pair, params_or_default, steps_per_period
 from .dynamics import mass_matrix
 from .errors import ParameterError
 from .gains import PIDGains
@@ -69,10 +69,7 @@ def effective_inertia(q, joint: int, other: str = "free", p: RobotParams | None 
     >>> [round(float(effective_inertia([0.0, 0.0], j, o)), 4) for j in (1, 2) for o in ("free", "locked")]
     [1.7692, 2.99, 0.2308, 0.39]
     """
-    if joint not in (1, 2):
-        raise ParameterError(f"joint must be 1 or 2, got {joint!r}")
-    if other not in ("free", "locked"):
-        raise ParameterError(f"other must be 'free' or 'locked', got {other!r}")
+    joint_and_other(joint, other)
     A = mass_matrix(q, p)
     a11, a12, a22 = A[..., 0, 0], A[..., 0, 1], A[..., 1, 1]
     if other == "locked":

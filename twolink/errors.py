@@ -30,14 +30,14 @@ class ShapeError(TwolinkError):
 
 
 class RunTooLong(ParameterError):
-    """A run would need more samples than :data:`twolink.sim.MAX_SAMPLES` (raised before anything is allocated).
+    """A run would need more samples than the limit, 5e6 (raised before anything is allocated).
 
     Attributes
     ----------
     samples : int
         Samples the run asked for (controller steps, over all runs of a batch).
     limit : int
-        The limit, :data:`twolink.sim.MAX_SAMPLES`.
+        The limit, ``twolink._validate.MAX_SAMPLES``.
     """
 
     def __init__(self, message: str, samples: int = 0, limit: int = 0):

@@ -14,7 +14,7 @@ from typing import Protocol, runtime_checkable
 
 import numpy as np
 
-from ._validate import conform, nonneg_pair
+from ._validate import nonneg_pair
 from .errors import ParameterError
 from .params import RobotParams
 
@@ -26,7 +26,6 @@ __all__ = [
     "gravity_compensation",
     "original_code_gains",
     "JointController",
-    "check_joint_controller",
     "TaskPIGains",
     "REPORT_TASK_GAINS_WITH_G",
     "REPORT_TASK_GAINS_MODEL_FREE",
@@ -167,9 +166,9 @@ class JointController(Protocol):
 
     **Members.** Required: :meth:`torque`. Optional: ``reset()``, without arguments; if the
     controller has it, the loop calls it once before the first step (so one object can serve
-    several runs). :func:`check_joint_controller` checks an object against these members once,
-    when a loop is built; a member whose name is close to a declared one (``torq``, ``resett``)
-    is refused with "did you mean".
+    several runs). The loop checks an object against these members once, when it is built
+    (:func:`twolink._validate.conform`); a member whose name is close to a declared one
+    (``torq``, ``resett``, ``rest``) is refused with "did you mean".
 
     **When it is called.** The loop calls :meth:`torque` once at every controller step
     :math:`t_k = k\,dt` (default 1 ms), with the state at :math:`t_k` and the references of the
@@ -206,50 +205,25 @@ class JointController(Protocol):
     >>> class PD:
     ...     def torque(self, t, q, qd, q_ref, qd_ref):
     ...         return 400.0 * (q_ref - q) + 40.0 * (qd_ref - qd) + gravity(q)
-    >>> isinstance(PD(), JointController), check_joint_controller(PD())
-    (True, frozenset())
+    >>> isinstance(PD(), JointController)
+    True
+
+    A member whose name is close to a declared one is refused when a loop is built:
+
+    >>> from twolink.sim import JointLoop
+    >>> class Misspelt(PD):
+    ...     def rest(self):
+    ...         pass
+    >>> JointLoop(Misspelt(), (0.0, 0.0))
+    Traceback (most recent call last):
+    ...
+    twolink.errors.ContractError: JointController Misspelt has a member 'rest': did you mean 'reset'?
+    (declared members: torque, reset)
     """
 
     def torque(self, t: float, q: np.ndarray, qd: np.ndarray, q_ref: np.ndarray | None, qd_ref: np.ndarray):
         """The joint torques (N m) to apply: a pair ``(tau1, tau2)``."""
         ...
-
-
-def check_joint_controller(controller) -> frozenset[str]:
-    """Check ``controller`` once against :class:`JointController`; return the optional members it has.
-
-    :class:`twolink.sim.JointLoop` calls this once, when the loop is built, for any controller
-    that is not a :class:`JointPID`; the loop then calls exactly the members returned.
-
-    Parameters
-    ----------
-    controller : object
-        The candidate joint controller.
-
-    Returns
-    -------
-    frozenset of str
-        The optional members it has (``{"reset"}`` or empty).
-
-    Raises
-    ------
-    ContractError
-        If ``torque`` is missing or not a method, or a member's name is close to a declared one.
-
-    Examples
-    --------
-    >>> class Misspelt:
-    ...     def torque(self, t, q, qd, q_ref, qd_ref):
-    ...         return (0.0, 0.0)
-    ...     def rest(self):
-    ...         pass
-    >>> check_joint_controller(Misspelt())
-    Traceback (most recent call last):
-    ...
-    twolink.errors.ContractError: JointController Misspelt has a member 'rest': did you mean 'reset'? \
-(declared members: torque, reset)
-    """
-    return conform(controller, "JointController", ("torque",), ("reset",))
 
 
 @dataclass(frozen=True)

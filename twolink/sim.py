@@ -27,72 +27,13 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from . import _core, _pack
-from ._validate import pair_array, params_or_default, steps_per_period
-from .errors import ParameterError, RunTooLong, ShapeError, SimulationDiverged
-from .gains import JointController, JointPID, PIDGains, check_joint_controller
+from ._validate import check_samples, clock, conform, pair_array, params_or_default, sample_reference, steps_per_period
+from .errors import ParameterError, ShapeError, SimulationDiverged
+from .gains import JointController, JointPID, PIDGains
 from .kinematics import fk
 from .params import RobotParams
 
-__all__ = [
-    "SimResult",
-    "JointLoop",
-    "simulate",
-    "sample_reference",
-    "MAX_SAMPLES",
-    "check_samples",
-]
-
-#: The most samples (controller steps, summed over the runs of a batch) a run may ask for: 5e6, i.e.
-#: 5000 s at the default dt = 1 ms. A run keeps about 0.1 kB per sample and needs about 0.25 kB at
-#: its peak (q, qd, tau, x, y, t and the references, while the result is built), so about 1.2 GB at
-#: the limit; the book's largest run (Chapter 2's 400-gain sweep) has 8e4 samples, its longest single
-#: run 1e4. Longer runs are refused before anything is allocated (:class:`~twolink.errors.RunTooLong`).
-MAX_SAMPLES = 5_000_000
-
-_BYTES_PER_SAMPLE = 250  # the peak above, for the message
-
-
-def check_samples(samples: int, asked: str) -> None:
-    """Refuse a run of more than :data:`MAX_SAMPLES` samples before it allocates them.
-
-    Parameters
-    ----------
-    samples : int
-        Samples the run would keep (controller steps, summed over the runs of a batch).
-    asked : str
-        What was asked, for the message (e.g. ``"t_end = 1e+09 s at dt = 0.001 s"``).
-
-    Raises
-    ------
-    RunTooLong
-        If ``samples > MAX_SAMPLES``.
-
-    Examples
-    --------
-    >>> check_samples(5001, "t_end = 5 s at dt = 0.001 s")  # fine
-    >>> try:
-    ...     check_samples(10**12, "t_end = 1e+09 s at dt = 0.001 s")
-    ... except RunTooLong as exc:
-    ...     print(exc)
-    t_end = 1e+09 s at dt = 0.001 s is 1e+12 samples (about 250 TB);
-    the limit is twolink.sim.MAX_SAMPLES = 5e+06 samples (about 1.2 GB): shorten the run or lengthen dt
-    """
-    if samples > MAX_SAMPLES:
-        raise RunTooLong(
-            f"{asked} is {samples:.3g} samples (about {_size(samples * _BYTES_PER_SAMPLE)}); the limit is "
-            f"twolink.sim.MAX_SAMPLES = {MAX_SAMPLES:.3g} samples (about {_size(MAX_SAMPLES * _BYTES_PER_SAMPLE)}): "
-            "shorten the run or lengthen dt",
-            samples=int(samples),
-            limit=MAX_SAMPLES,
-        )
-
-
-def _size(nbytes: float) -> str:
-    """``nbytes`` in kB, MB, GB, TB, ... (powers of 1000), two or three significant digits."""
-    for unit in ("B", "kB", "MB", "GB", "TB", "PB"):
-        if nbytes < 999.5 or unit == "PB":
-            return f"{nbytes:.2g} {unit}" if nbytes < 99.5 else f"{nbytes:.0f} {unit}"
-        nbytes /= 1000
+__all__ = ["SimResult", "JointLoop", "simulate"]
 
 
 def _torque_pair(out, name: str, t: float) -> tuple[float, float]:
@@ -196,7 +137,7 @@ class JointLoop:
     Raises
     ------
     RunTooLong
-        If the run has more than :data:`MAX_SAMPLES` controller steps (``t_end / dt``): the loop
+        If the run has more than 5e6 controller steps (``t_end / dt``): the loop
         keeps every step, so a longer run is refused before its arrays are allocated.
 
     Examples
@@ -227,21 +168,18 @@ class JointLoop:
     ):
         controller = JointPID(PIDGains(), gravity_compensation=False) if controller is None else controller  # None: no torque
         self.compiled = isinstance(controller, JointPID)
-        optional = frozenset() if self.compiled else check_joint_controller(controller)
+        optional = frozenset() if self.compiled else conform(controller, "JointController", ("torque",), ("reset",))
         self.params = params_or_default(params)
         self.plant = self.params if plant is None else params_or_default(plant)
-        self.n_sub = steps_per_period(dt, hold)
+        self.clock = clock(dt, hold, rk_substeps, joint_limits, lock)
+        self.n_sub, self.dt, self.rk_substeps, self.joint_limits = self.clock[:4]
+        self.lock = self.clock[4:]
         if not (math.isfinite(t_end) and t_end > 0):
             raise ParameterError(f"t_end must be a finite time > 0 s, got {t_end!r}")
         n_periods = round(t_end / hold)
         if n_periods < 1 or abs(n_periods * hold - t_end) > 1e-9 * max(1.0, t_end):
             raise ParameterError(f"t_end ({t_end:g} s) must be a whole number of robot periods ({hold:g} s)")
-        if not (isinstance(rk_substeps, (int, np.integer)) and rk_substeps >= 1):
-            raise ParameterError(f"rk_substeps must be an integer >= 1, got {rk_substeps!r}")
         check_samples(n_periods * self.n_sub + 1, f"t_end = {t_end:g} s at dt = {dt:g} s")
-        lock = tuple(bool(v) for v in lock)
-        if len(lock) != 2:
-            raise ParameterError(f"lock must be a pair of bools, got {lock!r}")
         q0, qd0 = pair_array(q0, "q0"), pair_array(qd0, "qd0")
         if q0.shape != (2,) or qd0.shape != (2,):
             raise ShapeError(f"q0 and qd0 must have shape (2,), got {q0.shape} and {qd0.shape}")
@@ -251,14 +189,12 @@ class JointLoop:
                 raise ParameterError(
                     f"q0 = {np.degrees(q0).round(3)} deg lies outside the joint limits {np.degrees(lim).round(3).tolist()} deg"
                 )
-        self.controller, self.dt, self.hold, self.n_periods = controller, float(dt), float(hold), int(n_periods)
-        self.joint_limits, self.lock, self.rk_substeps = bool(joint_limits), lock, int(rk_substeps)
+        self.controller, self.hold, self.n_periods = controller, float(hold), int(n_periods)
         if "reset" in optional:
             controller.reset()
         self._a = _pack.JointArrays(
-            self.plant, self.params, controller if self.compiled else None, q0, qd0,
-            self.n_periods, self.n_sub, self.dt, self.rk_substeps, self.joint_limits, lock,
-        )  # fmt: skip
+            self.plant, self.params, controller if self.compiled else None, q0, qd0, self.n_periods, self.clock
+        )
         self._ref1 = np.zeros((1, 2))
         self.k = 0  # robot periods done
         self._bad = -1  # output index of the first invalid sample after a divergence
@@ -317,18 +253,11 @@ class JointLoop:
         SimulationDiverged
             If the state becomes non-finite or too fast; :meth:`result` then returns the run up to it.
         """
-        if n == 1 and type(qd_ref) is np.ndarray and qd_ref.shape == (2,) and qd_ref.dtype == float:
-            ref = qd_ref.reshape(1, 2)  # fast path for the per-period loops of Chapters 4-5
-            if not (math.isfinite(ref[0, 0]) and math.isfinite(ref[0, 1])):
-                raise ShapeError(f"qd_ref must be finite, got {qd_ref!r}")
-        else:
-            ref = np.ascontiguousarray(np.broadcast_to(pair_array(qd_ref, "qd_ref"), (n, 2)), dtype=float)
+        if n == 1 and q_ref is None and type(qd_ref) is np.ndarray and qd_ref.shape == (2,) and qd_ref.dtype == float:
+            return self.step_period(qd_ref[0], qd_ref[1])  # the per-period loops of Chapters 4-5
+        ref = np.ascontiguousarray(np.broadcast_to(pair_array(qd_ref, "qd_ref"), (n, 2)), dtype=float)
         if q_ref is not None:
             q_ref = np.broadcast_to(pair_array(q_ref, "q_ref"), (n, 2))
-        if self._bad >= 0:
-            raise ParameterError("cannot step: the run has diverged (see result())")
-        if self.k + n > self.n_periods:
-            raise ParameterError(f"cannot step {n} period(s): only {self.n_periods - self.k} of {self.n_periods} left")
         self._run(ref, q_ref)
 
     def step_period(self, r1: float, r2: float) -> None:
@@ -354,17 +283,18 @@ class JointLoop:
         """
         if not (math.isfinite(r1) and math.isfinite(r2)):
             raise ShapeError(f"the velocity reference must be finite, got ({r1!r}, {r2!r})")
-        if self._bad >= 0:
-            raise ParameterError("cannot step: the run has diverged (see result())")
-        if self.k >= self.n_periods:
-            raise ParameterError(f"cannot step: all {self.n_periods} periods are done")
         buf = self._ref1
         buf[0, 0], buf[0, 1] = r1, r2
         self._run(buf)
 
     def _run(self, ref: np.ndarray, q_ref: np.ndarray | None = None) -> None:
+        n = ref.shape[0]
+        if self._bad >= 0:
+            raise ParameterError("cannot step: the run has diverged (see result())")
+        if self.k + n > self.n_periods:
+            raise ParameterError(f"cannot step {n} period(s): only {self.n_periods - self.k} of {self.n_periods} left")
         bad = self._a.periods(ref, self.k * self.n_sub) if self.compiled else self._run_python(ref, q_ref)
-        self._ran(ref.shape[0], bad)
+        self._ran(n, bad)
 
     def _ran(self, n: int, bad: int) -> None:
         """Book-keeping after the kernels ran ``n`` robot periods (``bad``: -1, or the first invalid sample)."""
@@ -383,8 +313,7 @@ class JointLoop:
         """The :class:`~twolink.gains.JointController` schedule in Python around the compiled plant step; returns run_periods' status."""
         torque, name = self.controller.torque, type(self.controller).__name__
         a = self._a
-        x, P, tau, dt, n_sub = a.x, a.P, a.tau, self.dt, self.n_sub
-        n_rk, limits, (lock1, lock2) = self.rk_substeps, self.joint_limits, self.lock
+        x, P, tau, (n_sub, dt, n_rk, limits, lock1, lock2) = a.x, a.P, a.tau, self.clock
         idx = self.k * n_sub
         for n in range(ref.shape[0]):
             r = ref[n].copy()
@@ -419,53 +348,8 @@ class JointLoop:
         return SimResult(t, q, qd, tau, x, y, cut(q_ref), cut(qd_ref), self.plant, self.dt, self.hold)
 
 
-def sample_reference(reference, t: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """Evaluate a reference ``reference(t) -> (position, velocity)`` on the time array ``t`` and check it.
-
-    Used by :func:`simulate` (joint references) and by the task-space loop (end-effector references).
-
-    Parameters
-    ----------
-    reference : callable
-        Vectorised over ``t``, e.g. a :class:`~twolink.trajectory.CubicTrajectory`.
-    t : ndarray, shape (n,)
-        Times (s).
-
-    Returns
-    -------
-    position, velocity : ndarray, shape (n, 2)
-
-    Examples
-    --------
-    >>> from twolink.trajectory import TRAJECTORY_A
-    >>> pos, vel = sample_reference(TRAJECTORY_A, np.array([0.0, 5.0]))
-    >>> pos.round(6).tolist(), vel.shape
-    ([[0.71, 1.08], [1.485, 0.041]], (2, 2))
-    """
-    if not callable(reference):
-        raise ShapeError(
-            f"reference must be callable as reference(t) -> (position, velocity), e.g. a CubicTrajectory; got {type(reference).__name__}"
-        )
-    pos, vel = (pair_array(a, "reference output") for a in reference(t))
-    if pos.shape != (t.size, 2) or vel.shape != (t.size, 2):
-        raise ShapeError(f"reference(t) must return two arrays of shape {(t.size, 2)}, got {pos.shape} and {vel.shape}")
-    return pos, vel
-
-
 def simulate(
-    q0,
-    t_end: float = 5.0,
-    *,
-    controller: JointPID | JointController | None = None,
-    reference: Callable | None = None,
-    params: RobotParams | None = None,
-    plant: RobotParams | None = None,
-    qd0=(0.0, 0.0),
-    dt: float = 1e-3,
-    hold: float = 1e-2,
-    joint_limits: bool = False,
-    lock=(False, False),
-    rk_substeps: int = 1,
+    q0, t_end: float = 5.0, *, controller: JointPID | JointController | None = None, reference: Callable | None = None, **kwargs
 ) -> SimResult:
     """Simulate the arm under a joint controller for ``t_end`` seconds.
 
@@ -484,8 +368,9 @@ def simulate(
         ``reference(t) -> (q_ref, qd_ref)`` vectorised over a time array (e.g. a
         :class:`~twolink.trajectory.CubicTrajectory`). The velocity reference is sampled at
         each robot-period instant and held. Default: hold still (zero velocity reference).
-    params, plant, qd0, dt, hold, joint_limits, lock, rk_substeps : optional
-        As in :class:`JointLoop`.
+    **kwargs
+        ``params``, ``plant``, ``qd0``, ``dt``, ``hold``, ``joint_limits``, ``lock``, ``rk_substeps``: as in
+        :class:`JointLoop`.
 
     Returns
     -------
@@ -496,7 +381,7 @@ def simulate(
     SimulationDiverged
         If the state becomes non-finite or a joint spins faster than 1e4 rad/s.
     RunTooLong
-        If the run has more than :data:`MAX_SAMPLES` controller steps (``t_end / dt``), before
+        If the run has more than 5e6 controller steps (``t_end / dt``), before
         anything is allocated.
 
     Examples
@@ -518,19 +403,7 @@ def simulate(
     >>> bool(np.allclose(simulate((0.0, 0.0), 1.0, controller=PD(), reference=hold_at).q[-1], 0.1, atol=1e-3))
     True
     """
-    loop = JointLoop(
-        controller,
-        q0,
-        qd0,
-        t_end=t_end,
-        params=params,
-        plant=plant,
-        dt=dt,
-        hold=hold,
-        joint_limits=joint_limits,
-        lock=lock,
-        rk_substeps=rk_substeps,
-    )
+    loop = JointLoop(controller, q0, **kwargs, t_end=t_end)
     t = np.arange(loop.n_periods * loop.n_sub + 1) * loop.dt
     if reference is None:
         q_ref = qd_ref = None

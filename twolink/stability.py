@@ -28,7 +28,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from . import _pack
-from ._validate import params_or_default, steps_per_period
+from ._validate import clock, params_or_default, steps_per_period
 from .dynamics import mass_matrix
 from .errors import ParameterError, ShapeError
 from .gains import JointPID, PIDGains
@@ -106,7 +106,7 @@ def joint_period_map(Kp: float, Kd: float, J: float, dt: float, hold: float) -> 
     """
     if not (math.isfinite(J) and J > 0):
         raise ParameterError(f"J must be a finite inertia > 0 (kg m^2), got {J!r}")
-    _check_times(dt, hold, 1)
+    steps_per_period(dt, hold)
     a, c = (Kp + Kd / dt) / J, Kd / (dt * J)
     return np.array([[1 - hold * a, -hold * c], [-(1 - (hold - dt) * a), (hold - dt) * c]])
 
@@ -132,13 +132,6 @@ def _poses(q) -> np.ndarray:
     if q.ndim not in (1, 2) or q.shape[-1] != 2 or not np.all(np.isfinite(q)):
         raise ShapeError(f"q must be finite of shape (2,) or (n, 2) (rad), got shape {q.shape}")
     return q
-
-
-def _check_times(dt, hold, rk_substeps) -> int:
-    n_sub = steps_per_period(dt, hold)
-    if not (isinstance(rk_substeps, (int, np.integer)) and rk_substeps >= 1):
-        raise ParameterError(f"rk_substeps must be an integer >= 1, got {rk_substeps!r}")
-    return n_sub
 
 
 def _gravity_stiffness(q, params: RobotParams | None = None) -> np.ndarray:
@@ -241,7 +234,7 @@ def _period_map(
     True
     """
     p = params_or_default(params)
-    n_sub = _check_times(dt, hold, rk_substeps)
+    n_sub = clock(dt, hold, rk_substeps)[0]
     G, ff = _gain_matrix(gains, gravity_compensation)
     q = _poses(q)
     qq = q.reshape(-1, 2)
@@ -420,7 +413,7 @@ def loop_spectral_radius(
 def _radii(q, gains: list, params, dt, hold, gravity_compensation, rk_substeps) -> np.ndarray:
     """:func:`loop_spectral_radius` of each of several gains at the poses ``q``, in chunks of about 20000 maps."""
     p = params_or_default(params)
-    n_sub = _check_times(dt, hold, rk_substeps)
+    n_sub = clock(dt, hold, rk_substeps)[0]
     rows = [_gain_matrix(g, gravity_compensation) for g in gains]
     if not rows or any(not np.array_equal(ff, rows[0][1]) for _, ff in rows):
         raise ParameterError("gains must be a non-empty list whose entries all have the same gravity feed-forward flags")

@@ -190,19 +190,7 @@ def sweep_gains(
 
     def work(idx):  # each thread its own arrays: the loop's start and outputs
         res = np.zeros((idx.size, 4))
-        a = _pack.JointArrays(
-            tl.plant,
-            tl.params,
-            tl.controller,
-            tl.q,
-            tl.qd,
-            tl.n_periods,
-            tl.n_sub,
-            tl.dt,
-            tl.rk_substeps,
-            tl.joint_limits,
-            tl.lock,
-        )
+        a = _pack.JointArrays(tl.plant, tl.params, tl.controller, tl.q, tl.qd, tl.n_periods, tl.clock)
         _sweep_kernel(a.joint, a.clock, task0, tl.pos, np.ascontiguousarray(ks[idx]), res)
         out[idx] = res
 

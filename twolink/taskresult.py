@@ -12,14 +12,14 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ._validate import params_or_default
+from ._validate import params_or_default, sample_reference
 from .conversion import singular_values
 from .errors import ShapeError
 from .gains import TaskPIGains
 from .kinematics import jacobian
 from .params import RobotParams
 from .reference import JointReference
-from .sim import SimResult, sample_reference
+from .sim import SimResult
 
 __all__ = ["TrackingMetrics", "TaskSpaceResult", "plot_task_error"]
 

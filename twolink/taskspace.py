@@ -29,13 +29,13 @@ from typing import Protocol, runtime_checkable
 import numpy as np
 
 from . import _core, _pack
-from ._validate import conform, pair_array, params_or_default, positive_time, time_span
+from ._validate import conform, pair_array, params_or_default, positive_time, sample_reference, time_span
 from .conversion import DampingRule
 from .errors import ParameterError, SimulationDiverged, TwolinkError
 from .gains import TaskPIGains
 from .kinematics import ik
 from .params import RobotParams
-from .sim import JointLoop, sample_reference
+from .sim import JointLoop
 from .taskresult import TaskSpaceResult
 
 __all__ = [

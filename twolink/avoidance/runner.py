@@ -17,14 +17,14 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from .. import _core, _pack
-from .._validate import params_or_default
+from .._validate import params_or_default, sample_reference
 from ..control import design_gains
 from ..conversion import DampingRule
 from ..errors import ParameterError, SimulationDiverged, StrategyError, TwolinkError
 from ..gains import REPORT_GAINS_WITH_G, REPORT_TASK_GAINS_WITH_G, JointPID, PIDGains, TaskPIGains
 from ..geometry import Circle, CircleFit, arm_clearance, dead_zone_radius
 from ..params import RobotParams
-from ..sim import JointLoop, SimResult, sample_reference
+from ..sim import JointLoop, SimResult
 from ..taskspace import TaskSpacePI, start_configuration
 from ..trajectory import TRAJECTORY_A, CubicTrajectory
 from .estimate import EstimateOptions, Estimator
@@ -528,7 +528,7 @@ def run_avoidance(
     twolink.errors.ContractError
         If the strategy has no ``command`` or a misspelt member; StrategyError if it answers what is not allowed, or raises.
     RunTooLong
-        If the run has more than :data:`twolink.sim.MAX_SAMPLES` samples.
+        If the run has more than 5e6 samples (``twolink._validate.MAX_SAMPLES``).
 
     Examples
     --------

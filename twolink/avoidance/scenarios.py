@@ -12,12 +12,11 @@ from dataclasses import replace
 
 import numpy as np
 
-from .._validate import params_or_default, time_span
+from .._validate import params_or_default, sample_reference, time_span
 from ..errors import ParameterError
 from ..geometry import Circle, arm_clearance, dead_zone_radius
 from ..kinematics import fk, ik
 from ..params import RobotParams
-from ..sim import sample_reference
 from ..trajectory import TRAJECTORY_A
 from .replan import ReplanOptions, has_detour
 
