@@ -213,11 +213,12 @@ def run_periods(P, M, x, cs, tau, qd_ref, gains, ff, n_sub, dt, n_rk, limits_on,
 
 
 @njit(cache=True, parallel=True)
-def run_batch(P, M, x0, qd_ref, gains, ff, n_sub, dt, n_rk, limits_on, lock1, lock2, out_q, out_qd, out_tau, status):
+def run_batch(P, M, x0, qd_ref, gains, ff, clock, out_q, out_qd, out_tau, status):
     """:func:`run_periods` for many gain settings in parallel (the batch of joint runs of :mod:`twolink.batch`).
 
     Run ``i`` starts from ``x0[i]`` (4,) with a fresh PID state and uses ``gains[i]`` (3, 2) and ``ff[i]`` (2,);
-    its outputs go to ``out_q[i]`` etc. (sample 0 included) and ``status[i]`` gets run_periods' return value.
+    ``clock`` is run_periods' ``(n_sub, dt, n_rk, limits_on, lock1, lock2)``, common to all runs. Run ``i``'s
+    outputs go to ``out_q[i]`` etc. (sample 0 included) and ``status[i]`` gets run_periods' return value.
     It lives in this module so that numba's cache is invalidated together with :func:`run_periods`.
     """
     for i in prange(gains.shape[0]):
@@ -225,26 +226,7 @@ def run_batch(P, M, x0, qd_ref, gains, ff, n_sub, dt, n_rk, limits_on, lock1, lo
         cs = np.zeros(CS_SIZE)
         tau = np.zeros(2)
         out_q[i, 0, 0], out_q[i, 0, 1], out_qd[i, 0, 0], out_qd[i, 0, 1] = x[0], x[1], x[2], x[3]
-        status[i] = run_periods(
-            P,
-            M,
-            x,
-            cs,
-            tau,
-            qd_ref,
-            gains[i],
-            ff[i],
-            n_sub,
-            dt,
-            n_rk,
-            limits_on,
-            lock1,
-            lock2,
-            out_q[i],
-            out_qd[i],
-            out_tau[i],
-            0,
-        )
+        status[i] = run_periods(P, M, x, cs, tau, qd_ref, gains[i], ff[i], *clock, out_q[i], out_qd[i], out_tau[i], 0)
 
 
 # ---------------------------------------------------------------------------------------------
@@ -334,7 +316,6 @@ def task_period(n, joint, clock, task, ref, log):
     else the output index where the joint loop diverged (:func:`run_periods`).
     """
     P, M, x, cs, tau, G, ff, q, qd, tq = joint
-    n_sub, dt, n_rk, limits_on, lock1, lock2 = clock
     L1, L2, pr, vr, k, ti, mode, a, b = task
     px, py, j00, j01, j10, j11 = fk_jac(L1, L2, x[0], x[1])  # where the hand is, and J
     ex, ey = pr[n, 0] - px, pr[n, 1] - py
@@ -344,7 +325,7 @@ def task_period(n, joint, clock, task, ref, log):
     if (lam == 0.0 and abs(det) < DET_TOL) or not (math.isfinite(r1) and math.isfinite(r2)):
         return -2
     ref[0, 0], ref[0, 1] = r1, r2  # held for one robot period by the joint loop:
-    return run_periods(P, M, x, cs, tau, ref, G, ff, n_sub, dt, n_rk, limits_on, lock1, lock2, q, qd, tq, n * n_sub)
+    return run_periods(P, M, x, cs, tau, ref, G, ff, *clock, q, qd, tq, n * clock[0])
 
 
 @njit(cache=True, nogil=True)

@@ -105,8 +105,6 @@ class JointArrays:
 
     def periods(self, ref: np.ndarray, offset: int) -> int:
         """Run the robot periods of ``ref`` (n, 2) from output sample ``offset``: :func:`twolink._core.run_periods`."""
-        n_sub, dt, n_rk, limits, lock1, lock2 = self.clock
         return _core.run_periods(
-            self.P, self.M, self.x, self.cs, self.tau, ref, self.G, self.ff, n_sub, dt, n_rk, limits, lock1, lock2,
-            self.q, self.qd, self.tq, offset,
-        )  # fmt: skip
+            self.P, self.M, self.x, self.cs, self.tau, ref, self.G, self.ff, *self.clock, self.q, self.qd, self.tq, offset
+        )
