@@ -28,7 +28,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from . import _pack
-from ._validate import clock, params_or_default, steps_per_period
+from ._validate import clock, pair_array, params_or_default, steps_per_period
 from .dynamics import mass_matrix
 from .errors import ParameterError, ShapeError
 from .gains import JointPID, PIDGains
@@ -119,19 +119,15 @@ def _gain_matrix(gains, gravity_compensation) -> tuple[np.ndarray, np.ndarray]:
         return _pack.pid(gains)
     if not isinstance(gains, PIDGains):
         raise ParameterError(f"gains must be a PIDGains or a JointPID, got {type(gains).__name__}")
-    gc = gravity_compensation
-    ff = np.broadcast_to(np.asarray(gc, dtype=bool), (2,)).astype(float)
-    return gains.as_array(), ff
+    return gains.as_array(), np.broadcast_to(np.asarray(gravity_compensation, dtype=bool), (2,)).astype(float)
 
 
-def _poses(q) -> np.ndarray:
-    try:
-        q = np.asarray(q, dtype=float)
-    except (TypeError, ValueError):
-        raise ShapeError(f"q must be numeric of shape (2,) or (n, 2), got {q!r}") from None
-    if q.ndim not in (1, 2) or q.shape[-1] != 2 or not np.all(np.isfinite(q)):
-        raise ShapeError(f"q must be finite of shape (2,) or (n, 2) (rad), got shape {q.shape}")
-    return q
+def _poses(q) -> tuple[np.ndarray, int]:
+    """Rest pose(s) ``q`` (2,) or (n, 2) as rows (n, 2), and ``q``'s number of dimensions."""
+    q = pair_array(q, "q")
+    if q.ndim > 2:
+        raise ShapeError(f"q must have shape (2,) or (n, 2) (rad), got shape {q.shape}")
+    return q.reshape(-1, 2), q.ndim
 
 
 def _gravity_stiffness(q, params: RobotParams | None = None) -> np.ndarray:
@@ -236,10 +232,9 @@ def _period_map(
     p = params_or_default(params)
     n_sub = clock(dt, hold, rk_substeps)[0]
     G, ff = _gain_matrix(gains, gravity_compensation)
-    q = _poses(q)
-    qq = q.reshape(-1, 2)
+    qq, ndim = _poses(q)
     Phi = _period_maps(qq, np.broadcast_to(G, (qq.shape[0], 3, 2)), ff, p, float(dt), n_sub, int(rk_substeps))
-    return Phi[0] if q.ndim == 1 else Phi
+    return Phi[0] if ndim == 1 else Phi
 
 
 def _period_maps(qq, G, ff, p: RobotParams, dt: float, n_sub: int, n_rk: int) -> np.ndarray:
@@ -402,12 +397,9 @@ def loop_spectral_radius(
     array([[1.4  , 1.103],
            [1.278, 1.   ]])
     """
-    if isinstance(gains, list):
-        return _radii(q, gains, params, dt, hold, gravity_compensation, rk_substeps)
-    lam = np.linalg.eigvals(
-        _period_map(q, gains, params, dt=dt, hold=hold, gravity_compensation=gravity_compensation, rk_substeps=rk_substeps)
-    )
-    return np.abs(lam).max(axis=-1)
+    many = isinstance(gains, list)
+    radii = _radii(q, gains if many else [gains], params, dt, hold, gravity_compensation, rk_substeps)
+    return radii if many else radii[0]
 
 
 def _radii(q, gains: list, params, dt, hold, gravity_compensation, rk_substeps) -> np.ndarray:
@@ -418,15 +410,14 @@ def _radii(q, gains: list, params, dt, hold, gravity_compensation, rk_substeps) 
     if not rows or any(not np.array_equal(ff, rows[0][1]) for _, ff in rows):
         raise ParameterError("gains must be a non-empty list whose entries all have the same gravity feed-forward flags")
     G, ff = np.stack([g for g, _ in rows]), rows[0][1]
-    q = _poses(q)
-    qq = q.reshape(-1, 2)
+    qq, ndim = _poses(q)
     k, m = G.shape[0], qq.shape[0]
     out, step = np.empty((k, m)), max(1, 20000 // m)
     for s in range(0, k, step):
         g = G[s : s + step]
         Phi = _period_maps(np.tile(qq, (g.shape[0], 1)), np.repeat(g, m, axis=0), ff, p, float(dt), n_sub, int(rk_substeps))
         out[s : s + g.shape[0]] = np.abs(np.linalg.eigvals(Phi)).max(axis=-1).reshape(g.shape[0], m)
-    return out if q.ndim == 2 else out[:, 0]
+    return out if ndim == 2 else out[:, 0]
 
 
 # --------------------------------------------------------------------------------------------
