@@ -97,24 +97,20 @@ def rk4(P, q1, q2, w1, w2, t1, t2, h, lock1, lock2):
 
 
 @njit(cache=True, nogil=True)
+def clamp(q, w, lo, hi):
+    """One joint's limit clamp: beyond ``[lo, hi]`` the angle is put on the limit and an outward velocity zeroed."""
+    if q > hi:
+        return hi, 0.0 if w > 0.0 else w
+    if q < lo:
+        return lo, 0.0 if w < 0.0 else w
+    return q, w
+
+
+@njit(cache=True, nogil=True)
 def clamp_limits(P, q1, q2, w1, w2):
-    """The course's joint-limit clamp: a joint beyond its limit is put on it and its outward velocity zeroed."""
-    if q1 > P[11]:
-        q1 = P[11]
-        if w1 > 0.0:
-            w1 = 0.0
-    elif q1 < P[10]:
-        q1 = P[10]
-        if w1 < 0.0:
-            w1 = 0.0
-    if q2 > P[13]:
-        q2 = P[13]
-        if w2 > 0.0:
-            w2 = 0.0
-    elif q2 < P[12]:
-        q2 = P[12]
-        if w2 < 0.0:
-            w2 = 0.0
+    """The course's joint-limit clamp (:func:`clamp`) on both joints, with the limits of the plant ``P``."""
+    q1, w1 = clamp(q1, w1, P[10], P[11])
+    q2, w2 = clamp(q2, w2, P[12], P[13])
     return q1, q2, w1, w2
 
 

@@ -53,12 +53,6 @@ def _torque_pair(out, name: str, t: float) -> tuple[float, float]:
     return u1, u2
 
 
-def _readonly(a: np.ndarray | None) -> np.ndarray | None:
-    if a is not None:
-        a.setflags(write=False)
-    return a
-
-
 @dataclass(frozen=True)
 class SimResult:
     """A simulated run, sampled at every controller step ``t = k dt``.
@@ -93,8 +87,9 @@ class SimResult:
     hold: float = 1e-2
 
     def __post_init__(self) -> None:
-        for name in ("t", "q", "qd", "tau", "x", "y", "q_ref", "qd_ref"):
-            _readonly(getattr(self, name))
+        for a in (self.t, self.q, self.qd, self.tau, self.x, self.y, self.q_ref, self.qd_ref):
+            if a is not None:
+                a.setflags(write=False)
 
     @property
     def robot_instants(self) -> np.ndarray:
@@ -224,11 +219,6 @@ class JointLoop:
     def tau(self) -> np.ndarray:
         """The torque currently held on the plant (N m), a copy."""
         return self._a.tau.copy()
-
-    @property
-    def done(self) -> bool:
-        """Whether every robot period has been run."""
-        return self.k >= self.n_periods
 
     @property
     def diverged(self) -> bool:
