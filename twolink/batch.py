@@ -355,8 +355,6 @@ def _batch_simulate(
     >>> bool(np.array_equal(b.q[2], loop.result().q))
     True
     """
-    if isinstance(gains, PIDGains):
-        gains = [gains]
     if len(gains) and isinstance(gains[0], PIDGains):
         gains = np.stack([g.as_array() for g in gains])
     G = np.ascontiguousarray(gains, dtype=float)
@@ -375,8 +373,7 @@ def _batch_simulate(
         raise ShapeError(f"q0 and qd0 must have shape (2,) or ({n}, 2) (one row per run), got {q0.shape} and {qd0.shape}")
     N = ref.shape[0] * n_sub
     check_samples(n * (N + 1), f"{n} run(s) of {ref.shape[0]} robot periods at dt = {dt:g} s")
-    out_q, out_qd = np.full((n, N + 1, 2), np.nan), np.full((n, N + 1, 2), np.nan)
-    out_tau = np.full((n, N + 1, 2), np.nan)
+    out_q, out_qd, out_tau = (np.full((n, N + 1, 2), np.nan) for _ in range(3))
     status = np.empty(n, dtype=np.int64)
     x0 = np.ascontiguousarray(np.concatenate(np.broadcast_arrays(q0, qd0), axis=-1).reshape(-1, 4))
     x0 = np.ascontiguousarray(np.broadcast_to(x0, (n, 4)))

@@ -214,11 +214,8 @@ def tuning_table(Ku, Tu) -> dict[str, PIDGains]:
     ((200.0, 37.5), ['ZN P', 'ZN PI', 'ZN PID', 'ZN no overshoot', 'Tyreus-Luyben PI', 'Tyreus-Luyben PID'])
     """
     Ku, Tu = nonneg_pair(Ku, "Ku"), nonneg_pair(Tu, "Tu")
-    out = {}
-    for rule in _TUNING_RULES:
-        g = [_tuning_rule(rule, k, t) for k, t in zip(Ku, Tu)]
-        out[rule] = PIDGains(Kp=(g[0][0], g[1][0]), Ki=(g[0][1], g[1][1]), Kd=(g[0][2], g[1][2]))
-    return out
+    # each rule gives (Kp, Ki, Kd) per joint; transposed, they are PIDGains' (Kp1, Kp2), (Ki1, Ki2), (Kd1, Kd2)
+    return {rule: PIDGains(*zip(*(_tuning_rule(rule, k, t) for k, t in zip(Ku, Tu)))) for rule in _TUNING_RULES}
 
 
 def pd_position_gains(J, omega: float, zeta: float = 1.0) -> PIDGains:

@@ -397,27 +397,22 @@ def loop_spectral_radius(
     array([[1.4  , 1.103],
            [1.278, 1.   ]])
     """
-    many = isinstance(gains, list)
-    radii = _radii(q, gains if many else [gains], params, dt, hold, gravity_compensation, rk_substeps)
-    return radii if many else radii[0]
-
-
-def _radii(q, gains: list, params, dt, hold, gravity_compensation, rk_substeps) -> np.ndarray:
-    """:func:`loop_spectral_radius` of each of several gains at the poses ``q``, in chunks of about 20000 maps."""
+    many = isinstance(gains, list)  # one gain setting is a list of one
     p = params_or_default(params)
     n_sub = clock(dt, hold, rk_substeps)[0]
-    rows = [_gain_matrix(g, gravity_compensation) for g in gains]
+    rows = [_gain_matrix(g, gravity_compensation) for g in (gains if many else [gains])]
     if not rows or any(not np.array_equal(ff, rows[0][1]) for _, ff in rows):
         raise ParameterError("gains must be a non-empty list whose entries all have the same gravity feed-forward flags")
     G, ff = np.stack([g for g, _ in rows]), rows[0][1]
     qq, ndim = _poses(q)
     k, m = G.shape[0], qq.shape[0]
     out, step = np.empty((k, m)), max(1, 20000 // m)
-    for s in range(0, k, step):
+    for s in range(0, k, step):  # in chunks of about 20000 maps
         g = G[s : s + step]
         Phi = _period_maps(np.tile(qq, (g.shape[0], 1)), np.repeat(g, m, axis=0), ff, p, float(dt), n_sub, int(rk_substeps))
         out[s : s + g.shape[0]] = np.abs(np.linalg.eigvals(Phi)).max(axis=-1).reshape(g.shape[0], m)
-    return out if ndim == 2 else out[:, 0]
+    out = out if ndim == 2 else out[:, 0]
+    return out if many else out[0]
 
 
 # --------------------------------------------------------------------------------------------
