@@ -42,6 +42,14 @@ CS_SIZE = 5
 
 
 @njit(cache=True)
+def gravity_ff(M, q1, q2):
+    """Gravity torques :math:`G(q)` of the parameters ``M``: the plant's in :func:`accel`, the model's in the feed-forward."""
+    c12 = math.cos(q1 + q2)
+    g2 = M[8] * M[3] * M[5] * c12
+    return M[8] * (M[2] * M[4] + M[3] * M[0]) * math.cos(q1) + g2, g2
+
+
+@njit(cache=True)
 def accel(P, q1, q2, w1, w2, t1, t2, lock1, lock2):
     """Joint accelerations of the plant; a locked joint has zero acceleration."""
     L1, m2, rc2 = P[0], P[3], P[5]
@@ -50,10 +58,7 @@ def accel(P, q1, q2, w1, w2, t1, t2, lock1, lock2):
     a12 = m2 * (rc2 * rc2 + L1 * rc2 * c2) + P[7]
     a22 = m2 * rc2 * rc2 + P[7]
     h = m2 * L1 * rc2 * s2
-    g = P[8]
-    c12 = math.cos(q1 + q2)
-    g2 = g * m2 * rc2 * c12
-    g1 = g * (P[2] * P[4] + m2 * L1) * math.cos(q1) + g2
+    g1, g2 = gravity_ff(P, q1, q2)
     r1 = t1 + h * (2.0 * w1 * w2 + w2 * w2) - g1 - P[9] * w1
     r2 = t2 - h * w1 * w1 - g2 - P[9] * w2
     if lock1 and lock2:
@@ -64,14 +69,6 @@ def accel(P, q1, q2, w1, w2, t1, t2, lock1, lock2):
         return 0.0, r2 / a22
     det = a11 * a22 - a12 * a12
     return (a22 * r1 - a12 * r2) / det, (a11 * r2 - a12 * r1) / det
-
-
-@njit(cache=True)
-def gravity_ff(M, q1, q2):
-    """Gravity torques of the model ``M`` (the controller's feed-forward)."""
-    c12 = math.cos(q1 + q2)
-    g2 = M[8] * M[3] * M[5] * c12
-    return M[8] * (M[2] * M[4] + M[3] * M[0]) * math.cos(q1) + g2, g2
 
 
 @njit(cache=True)
@@ -115,20 +112,26 @@ def clamp_limits(P, q1, q2, w1, w2):
 
 
 @njit(cache=True, nogil=True)
-def integrate_step(P, x, t1, t2, dt, n_rk, limits_on, lock1, lock2):
-    """Advance the plant state ``x`` (4,) in place over one controller step ``dt`` with the torque ``(t1, t2)`` held.
-
-    ``n_rk`` RK4 steps, each followed by the joint-limit clamp when ``limits_on``: one controller step
-    of :func:`run_periods`, and the plant step of a joint controller written in Python
-    (:class:`twolink.sim.JointLoop`'s other path). Returns True while the state is valid (finite,
-    joint speeds below :data:`MAX_SPEED`).
-    """
-    q1, q2, w1, w2 = x[0], x[1], x[2], x[3]
+def plant_step(P, q1, q2, w1, w2, t1, t2, dt, n_rk, limits_on, lock1, lock2):
+    """The plant over one controller step ``dt`` with the torque ``(t1, t2)`` held, on plain floats: ``n_rk`` RK4
+    steps, each followed by the joint-limit clamp when ``limits_on``. Returns the new ``(q1, q2, w1, w2)``."""
     h = dt / n_rk
     for _ in range(n_rk):
         q1, q2, w1, w2 = rk4(P, q1, q2, w1, w2, t1, t2, h, lock1, lock2)
         if limits_on:
             q1, q2, w1, w2 = clamp_limits(P, q1, q2, w1, w2)
+    return q1, q2, w1, w2
+
+
+@njit(cache=True, nogil=True)
+def integrate_step(P, x, t1, t2, dt, n_rk, limits_on, lock1, lock2):
+    """Advance the plant state ``x`` (4,) in place over one controller step ``dt`` with the torque ``(t1, t2)`` held.
+
+    :func:`plant_step` on the array ``x``: the plant step of a joint controller written in Python
+    (:class:`twolink.sim.JointLoop`'s other path; :func:`run_periods` calls plant_step itself). Returns True while the state is valid (finite,
+    joint speeds below :data:`MAX_SPEED`).
+    """
+    q1, q2, w1, w2 = plant_step(P, x[0], x[1], x[2], x[3], t1, t2, dt, n_rk, limits_on, lock1, lock2)
     x[0], x[1], x[2], x[3] = q1, q2, w1, w2
     return valid(q1, q2, w1, w2)
 
@@ -165,7 +168,6 @@ def run_periods(P, M, x, cs, tau, qd_ref, gains, ff, n_sub, dt, n_rk, limits_on,
         ``-1`` on success, else the output index of the first invalid sample.
     """
     q1, q2, w1, w2 = x[0], x[1], x[2], x[3]
-    h = dt / n_rk
     q1lo, q1hi, q2lo, q2hi = P[10], P[11], P[12], P[13]
     idx = offset
     for n in range(qd_ref.shape[0]):
@@ -194,10 +196,7 @@ def run_periods(P, M, x, cs, tau, qd_ref, gains, ff, n_sub, dt, n_rk, limits_on,
                     u2 += ff[1] * f2
                 tau[0], tau[1] = u1, u2
             out_tau[idx, 0], out_tau[idx, 1] = tau[0], tau[1]
-            for _ in range(n_rk):  # the plant over one controller step, as integrate_step (on plain floats here)
-                q1, q2, w1, w2 = rk4(P, q1, q2, w1, w2, tau[0], tau[1], h, lock1, lock2)
-                if limits_on:
-                    q1, q2, w1, w2 = clamp_limits(P, q1, q2, w1, w2)
+            q1, q2, w1, w2 = plant_step(P, q1, q2, w1, w2, tau[0], tau[1], dt, n_rk, limits_on, lock1, lock2)
             idx += 1
             out_q[idx, 0], out_q[idx, 1], out_qd[idx, 0], out_qd[idx, 1] = q1, q2, w1, w2
             if not valid(q1, q2, w1, w2):
