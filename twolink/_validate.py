@@ -184,7 +184,7 @@ def joint_and_other(joint, other) -> None:
     if joint not in (1, 2):
         raise ParameterError(f"joint must be 1 or 2, got {joint!r}")
     if other not in ("free", "locked"):
-        raise ParameterError(f"other must be 'free' (its PID off, weight carried by G) or 'locked', got {other!r}")
+        raise ParameterError(f"other must be 'free' (the other joint moves) or 'locked' (held rigidly), got {other!r}")
 
 
 #: The most samples (controller steps, summed over the runs of a batch) a run may ask for: 5e6, i.e.
