@@ -77,88 +77,6 @@ def steps_per_period(dt: float, hold: float) -> int:
     return int(n)
 
 
-_PAIR_WORDS = {"joint": ("(joint 1, joint 2)", "for each joint"), "axis": ("(x axis, y axis)", "on each axis")}
-
-
-def nonneg_pair(value, name: str, per: str = "joint") -> tuple[float, float]:
-    """A gain or inertia given as one number or a pair (per joint, or per task axis), as two finite floats >= 0.
-
-    Examples
-    --------
-    >>> nonneg_pair(2, "Kp"), nonneg_pair((1, 0.5), "Kp", per="axis")
-    ((2.0, 2.0), (1.0, 0.5))
-    >>> nonneg_pair(-1, "Ki", per="axis")
-    Traceback (most recent call last):
-    ...
-    twolink.errors.ParameterError: Ki must be finite and >= 0 on each axis, got -1
-    """
-    pair, each = _PAIR_WORDS[per]
-    try:
-        a = tuple(float(v) for v in np.broadcast_to(np.asarray(value, dtype=float), (2,)))
-    except (TypeError, ValueError):
-        raise ParameterError(f"{name} must be a number or a pair {pair}, got {value!r}") from None
-    if not all(math.isfinite(v) and v >= 0 for v in a):
-        raise ParameterError(f"{name} must be finite and >= 0 {each}, got {value!r}")
-    return a
-
-
-def conform(
-    obj, role: str, required: tuple[str, ...], optional: tuple[str, ...] = (), attributes: tuple[str, ...] = ()
-) -> frozenset[str]:
-    """Check ``obj`` once, up front, against an extension point's declared members.
-
-    Every name in ``required`` must be a callable member of ``obj``. A public member whose name is
-    close to a declared one but not equal (``joint_barier`` for ``joint_barrier``) is refused, so
-    that a misspelt optional member is never silently ignored. ``attributes`` are declared data
-    members (any value, e.g. a name or a rate), checked for misspellings like the methods.
-    Returns the optional members and attributes ``obj`` has: the caller decides once which to
-    use, and never probes the object again.
-
-    Examples
-    --------
-    >>> class Strategy:
-    ...     def command(self, obs): ...
-    ...     def joint_barier(self, t): ...
-    >>> conform(Strategy(), "strategy", ("command",), ("reset", "joint_barrier"))
-    Traceback (most recent call last):
-    ...
-    twolink.errors.ContractError: strategy Strategy has a member 'joint_barier': did you mean 'joint_barrier'? \
-(declared members: command, reset, joint_barrier)
-    """
-    methods = tuple(required) + tuple(optional)
-    declared = methods + tuple(attributes)
-    what = f"{role} {type(obj).__name__}"
-    listing = f"(declared members: {', '.join(declared)})"
-    members = {name for name in dir(obj) if not name.startswith("_")}
-    for name in sorted(members - set(declared)):
-        close = difflib.get_close_matches(name, [d for d in declared if d not in members], n=1, cutoff=0.8)
-        if close:
-            raise ContractError(f"{what} has a member {name!r}: did you mean {close[0]!r}? {listing}")
-    for name in methods:
-        if name in members and not callable(getattr(obj, name)):
-            raise ContractError(f"{what}: member {name!r} must be a method, got {type(getattr(obj, name)).__name__} {listing}")
-    missing = [name for name in required if name not in members]
-    if missing:
-        raise ContractError(f"{what} lacks the required member(s) {', '.join(map(repr, missing))} {listing}")
-    return frozenset(name for name in (*optional, *attributes) if name in members)
-
-
-def time_span(reference) -> tuple[float, float | None]:
-    """A reference's declared start and end times (s), read once: ``t_start`` (0 when it has none), ``t_end`` (None).
-
-    A reference is anything :func:`sample_reference` can sample; ``t_start`` and
-    ``t_end`` are its two optional data members (:func:`conform` refuses a misspelt one).
-
-    Examples
-    --------
-    >>> from twolink.trajectory import TRAJECTORY_A
-    >>> time_span(TRAJECTORY_A), time_span(lambda t: t)
-    ((0.0, 5.0), (0.0, None))
-    """
-    has = conform(reference, "reference", (), attributes=("t_start", "t_end"))
-    return float(reference.t_start) if "t_start" in has else 0.0, float(reference.t_end) if "t_end" in has else None
-
-
 def clock(dt: float, hold: float, rk_substeps=1, joint_limits=False, lock=(False, False)) -> tuple:
     """The joint loop's checked clock and switches, as the kernels take them: ``(n_sub, dt, n_rk, limits, lock1, lock2)``.
 
@@ -251,3 +169,85 @@ def sample_reference(reference, t: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     if pos.shape != (t.size, 2) or vel.shape != (t.size, 2):
         raise ShapeError(f"reference(t) must return two arrays of shape {(t.size, 2)}, got {pos.shape} and {vel.shape}")
     return pos, vel
+
+
+_PAIR_WORDS = {"joint": ("(joint 1, joint 2)", "for each joint"), "axis": ("(x axis, y axis)", "on each axis")}
+
+
+def nonneg_pair(value, name: str, per: str = "joint") -> tuple[float, float]:
+    """A gain or inertia given as one number or a pair (per joint, or per task axis), as two finite floats >= 0.
+
+    Examples
+    --------
+    >>> nonneg_pair(2, "Kp"), nonneg_pair((1, 0.5), "Kp", per="axis")
+    ((2.0, 2.0), (1.0, 0.5))
+    >>> nonneg_pair(-1, "Ki", per="axis")
+    Traceback (most recent call last):
+    ...
+    twolink.errors.ParameterError: Ki must be finite and >= 0 on each axis, got -1
+    """
+    pair, each = _PAIR_WORDS[per]
+    try:
+        a = tuple(float(v) for v in np.broadcast_to(np.asarray(value, dtype=float), (2,)))
+    except (TypeError, ValueError):
+        raise ParameterError(f"{name} must be a number or a pair {pair}, got {value!r}") from None
+    if not all(math.isfinite(v) and v >= 0 for v in a):
+        raise ParameterError(f"{name} must be finite and >= 0 {each}, got {value!r}")
+    return a
+
+
+def conform(
+    obj, role: str, required: tuple[str, ...], optional: tuple[str, ...] = (), attributes: tuple[str, ...] = ()
+) -> frozenset[str]:
+    """Check ``obj`` once, up front, against an extension point's declared members.
+
+    Every name in ``required`` must be a callable member of ``obj``. A public member whose name is
+    close to a declared one but not equal (``joint_barier`` for ``joint_barrier``) is refused, so
+    that a misspelt optional member is never silently ignored. ``attributes`` are declared data
+    members (any value, e.g. a name or a rate), checked for misspellings like the methods.
+    Returns the optional members and attributes ``obj`` has: the caller decides once which to
+    use, and never probes the object again.
+
+    Examples
+    --------
+    >>> class Strategy:
+    ...     def command(self, obs): ...
+    ...     def joint_barier(self, t): ...
+    >>> conform(Strategy(), "strategy", ("command",), ("reset", "joint_barrier"))
+    Traceback (most recent call last):
+    ...
+    twolink.errors.ContractError: strategy Strategy has a member 'joint_barier': did you mean 'joint_barrier'? \
+(declared members: command, reset, joint_barrier)
+    """
+    methods = tuple(required) + tuple(optional)
+    declared = methods + tuple(attributes)
+    what = f"{role} {type(obj).__name__}"
+    listing = f"(declared members: {', '.join(declared)})"
+    members = {name for name in dir(obj) if not name.startswith("_")}
+    for name in sorted(members - set(declared)):
+        close = difflib.get_close_matches(name, [d for d in declared if d not in members], n=1, cutoff=0.8)
+        if close:
+            raise ContractError(f"{what} has a member {name!r}: did you mean {close[0]!r}? {listing}")
+    for name in methods:
+        if name in members and not callable(getattr(obj, name)):
+            raise ContractError(f"{what}: member {name!r} must be a method, got {type(getattr(obj, name)).__name__} {listing}")
+    missing = [name for name in required if name not in members]
+    if missing:
+        raise ContractError(f"{what} lacks the required member(s) {', '.join(map(repr, missing))} {listing}")
+    return frozenset(name for name in (*optional, *attributes) if name in members)
+
+
+def time_span(reference) -> tuple[float, float | None]:
+    """A reference's declared start and end times (s), read once: ``t_start`` (0 when it has none), ``t_end`` (None).
+
+    A reference is anything :func:`sample_reference` can sample; ``t_start`` and
+    ``t_end`` are its two optional data members (:func:`conform` refuses a misspelt one).
+
+    Examples
+    --------
+    >>> from twolink.trajectory import TRAJECTORY_A
+    >>> time_span(TRAJECTORY_A), time_span(lambda t: t)
+    ((0.0, 5.0), (0.0, None))
+    """
+    has = conform(reference, "reference", (), attributes=("t_start", "t_end"))
+    return float(reference.t_start) if "t_start" in has else 0.0, float(reference.t_end) if "t_end" in has else None
