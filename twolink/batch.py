@@ -377,8 +377,7 @@ def _batch_simulate(
     check_samples(n * (N + 1), f"{n} run(s) of {ref.shape[0]} robot periods at dt = {dt:g} s")
     out_q, out_qd, out_tau = (np.full((n, N + 1, 2), np.nan) for _ in range(3))
     status = np.empty(n, dtype=np.int64)
-    x0 = np.ascontiguousarray(np.concatenate(np.broadcast_arrays(q0, qd0), axis=-1).reshape(-1, 4))
-    x0 = np.ascontiguousarray(np.broadcast_to(x0, (n, 4)))
+    x0 = np.ascontiguousarray(np.broadcast_to(np.concatenate(np.broadcast_arrays(q0, qd0), axis=-1).reshape(-1, 4), (n, 4)))
     _core.run_batch(P.as_array(), M.as_array(), x0, ref, G, ff, loop_clock, out_q, out_qd, out_tau, status)
     for i in np.flatnonzero(status >= 0):  # make everything after a divergence nan, not half-written
         out_q[i, status[i] :] = out_qd[i, status[i] :] = out_tau[i, status[i] :] = np.nan
