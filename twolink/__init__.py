@@ -8,7 +8,7 @@ be read knowing only what comes before it.
    checks), ``_core`` (the compiled kernels) and ``_pack`` (the course's objects as the kernels' flat arrays);
 1. :mod:`~twolink.gains` (the controllers' settings and the joint controller's contract),
    :mod:`~twolink.kinematics`, :mod:`~twolink.dynamics`, :mod:`~twolink.trajectory`,
-   :mod:`~twolink.response`, :mod:`~twolink.symbolic`, ``_player`` (the players of the animations and
+   :mod:`~twolink.symbolic`, ``_player`` (the players of the animations and
    precomputed sliders, and the palette PNGs);
 2. :mod:`~twolink.conversion`, ``_circles`` (the circle fit's result and the arm's clearance),
    :mod:`~twolink.geometry`, :mod:`~twolink.plotting`,

@@ -42,6 +42,14 @@ CS_SIZE = 5
 
 
 @njit(cache=True)
+def gravity_ff(M, q1, q2):
+    """Gravity torques :math:`G(q)` of the parameters ``M``: the plant's in :func:`accel`, the model's in the feed-forward."""
+    c12 = math.cos(q1 + q2)
+    g2 = M[8] * M[3] * M[5] * c12
+    return M[8] * (M[2] * M[4] + M[3] * M[0]) * math.cos(q1) + g2, g2
+
+
+@njit(cache=True)
 def accel(P, q1, q2, w1, w2, t1, t2, lock1, lock2):
     """Joint accelerations of the plant; a locked joint has zero acceleration."""
     L1, m2, rc2 = P[0], P[3], P[5]
@@ -50,10 +58,7 @@ def accel(P, q1, q2, w1, w2, t1, t2, lock1, lock2):
     a12 = m2 * (rc2 * rc2 + L1 * rc2 * c2) + P[7]
     a22 = m2 * rc2 * rc2 + P[7]
     h = m2 * L1 * rc2 * s2
-    g = P[8]
-    c12 = math.cos(q1 + q2)
-    g2 = g * m2 * rc2 * c12
-    g1 = g * (P[2] * P[4] + m2 * L1) * math.cos(q1) + g2
+    g1, g2 = gravity_ff(P, q1, q2)
     r1 = t1 + h * (2.0 * w1 * w2 + w2 * w2) - g1 - P[9] * w1
     r2 = t2 - h * w1 * w1 - g2 - P[9] * w2
     if lock1 and lock2:
@@ -64,14 +69,6 @@ def accel(P, q1, q2, w1, w2, t1, t2, lock1, lock2):
         return 0.0, r2 / a22
     det = a11 * a22 - a12 * a12
     return (a22 * r1 - a12 * r2) / det, (a11 * r2 - a12 * r1) / det
-
-
-@njit(cache=True)
-def gravity_ff(M, q1, q2):
-    """Gravity torques of the model ``M`` (the controller's feed-forward)."""
-    c12 = math.cos(q1 + q2)
-    g2 = M[8] * M[3] * M[5] * c12
-    return M[8] * (M[2] * M[4] + M[3] * M[0]) * math.cos(q1) + g2, g2
 
 
 @njit(cache=True)
@@ -97,24 +94,32 @@ def rk4(P, q1, q2, w1, w2, t1, t2, h, lock1, lock2):
 
 
 @njit(cache=True, nogil=True)
+def clamp(q, w, lo, hi):
+    """One joint's limit clamp: beyond ``[lo, hi]`` the angle is put on the limit and an outward velocity zeroed."""
+    if q > hi:
+        return hi, 0.0 if w > 0.0 else w
+    if q < lo:
+        return lo, 0.0 if w < 0.0 else w
+    return q, w
+
+
+@njit(cache=True, nogil=True)
 def clamp_limits(P, q1, q2, w1, w2):
-    """The course's joint-limit clamp: a joint beyond its limit is put on it and its outward velocity zeroed."""
-    if q1 > P[11]:
-        q1 = P[11]
-        if w1 > 0.0:
-            w1 = 0.0
-    elif q1 < P[10]:
-        q1 = P[10]
-        if w1 < 0.0:
-            w1 = 0.0
-    if q2 > P[13]:
-        q2 = P[13]
-        if w2 > 0.0:
-            w2 = 0.0
-    elif q2 < P[12]:
-        q2 = P[12]
-        if w2 < 0.0:
-            w2 = 0.0
+    """The course's joint-limit clamp (:func:`clamp`) on both joints, with the limits of the plant ``P``."""
+    q1, w1 = clamp(q1, w1, P[10], P[11])
+    q2, w2 = clamp(q2, w2, P[12], P[13])
+    return q1, q2, w1, w2
+
+
+@njit(cache=True, nogil=True)
+def plant_step(P, q1, q2, w1, w2, t1, t2, dt, n_rk, limits_on, lock1, lock2):
+    """The plant over one controller step ``dt`` with the torque ``(t1, t2)`` held, on plain floats: ``n_rk`` RK4
+    steps, each followed by the joint-limit clamp when ``limits_on``. Returns the new ``(q1, q2, w1, w2)``."""
+    h = dt / n_rk
+    for _ in range(n_rk):
+        q1, q2, w1, w2 = rk4(P, q1, q2, w1, w2, t1, t2, h, lock1, lock2)
+        if limits_on:
+            q1, q2, w1, w2 = clamp_limits(P, q1, q2, w1, w2)
     return q1, q2, w1, w2
 
 
@@ -122,17 +127,11 @@ def clamp_limits(P, q1, q2, w1, w2):
 def integrate_step(P, x, t1, t2, dt, n_rk, limits_on, lock1, lock2):
     """Advance the plant state ``x`` (4,) in place over one controller step ``dt`` with the torque ``(t1, t2)`` held.
 
-    ``n_rk`` RK4 steps, each followed by the joint-limit clamp when ``limits_on``: one controller step
-    of :func:`run_periods`, and the plant step of a joint controller written in Python
-    (:class:`twolink.sim.JointLoop`'s other path). Returns True while the state is valid (finite,
+    :func:`plant_step` on the array ``x``: the plant step of a joint controller written in Python
+    (:class:`twolink.sim.JointLoop`'s other path; :func:`run_periods` calls plant_step itself). Returns True while the state is valid (finite,
     joint speeds below :data:`MAX_SPEED`).
     """
-    q1, q2, w1, w2 = x[0], x[1], x[2], x[3]
-    h = dt / n_rk
-    for _ in range(n_rk):
-        q1, q2, w1, w2 = rk4(P, q1, q2, w1, w2, t1, t2, h, lock1, lock2)
-        if limits_on:
-            q1, q2, w1, w2 = clamp_limits(P, q1, q2, w1, w2)
+    q1, q2, w1, w2 = plant_step(P, x[0], x[1], x[2], x[3], t1, t2, dt, n_rk, limits_on, lock1, lock2)
     x[0], x[1], x[2], x[3] = q1, q2, w1, w2
     return valid(q1, q2, w1, w2)
 
@@ -169,7 +168,6 @@ def run_periods(P, M, x, cs, tau, qd_ref, gains, ff, n_sub, dt, n_rk, limits_on,
         ``-1`` on success, else the output index of the first invalid sample.
     """
     q1, q2, w1, w2 = x[0], x[1], x[2], x[3]
-    h = dt / n_rk
     q1lo, q1hi, q2lo, q2hi = P[10], P[11], P[12], P[13]
     idx = offset
     for n in range(qd_ref.shape[0]):
@@ -198,10 +196,7 @@ def run_periods(P, M, x, cs, tau, qd_ref, gains, ff, n_sub, dt, n_rk, limits_on,
                     u2 += ff[1] * f2
                 tau[0], tau[1] = u1, u2
             out_tau[idx, 0], out_tau[idx, 1] = tau[0], tau[1]
-            for _ in range(n_rk):  # the plant over one controller step, as integrate_step (on plain floats here)
-                q1, q2, w1, w2 = rk4(P, q1, q2, w1, w2, tau[0], tau[1], h, lock1, lock2)
-                if limits_on:
-                    q1, q2, w1, w2 = clamp_limits(P, q1, q2, w1, w2)
+            q1, q2, w1, w2 = plant_step(P, q1, q2, w1, w2, tau[0], tau[1], dt, n_rk, limits_on, lock1, lock2)
             idx += 1
             out_q[idx, 0], out_q[idx, 1], out_qd[idx, 0], out_qd[idx, 1] = q1, q2, w1, w2
             if not valid(q1, q2, w1, w2):
@@ -213,11 +208,12 @@ def run_periods(P, M, x, cs, tau, qd_ref, gains, ff, n_sub, dt, n_rk, limits_on,
 
 
 @njit(cache=True, parallel=True)
-def run_batch(P, M, x0, qd_ref, gains, ff, n_sub, dt, n_rk, limits_on, lock1, lock2, out_q, out_qd, out_tau, status):
+def run_batch(P, M, x0, qd_ref, gains, ff, clock, out_q, out_qd, out_tau, status):
     """:func:`run_periods` for many gain settings in parallel (the batch of joint runs of :mod:`twolink.batch`).
 
     Run ``i`` starts from ``x0[i]`` (4,) with a fresh PID state and uses ``gains[i]`` (3, 2) and ``ff[i]`` (2,);
-    its outputs go to ``out_q[i]`` etc. (sample 0 included) and ``status[i]`` gets run_periods' return value.
+    ``clock`` is run_periods' ``(n_sub, dt, n_rk, limits_on, lock1, lock2)``, common to all runs. Run ``i``'s
+    outputs go to ``out_q[i]`` etc. (sample 0 included) and ``status[i]`` gets run_periods' return value.
     It lives in this module so that numba's cache is invalidated together with :func:`run_periods`.
     """
     for i in prange(gains.shape[0]):
@@ -225,26 +221,7 @@ def run_batch(P, M, x0, qd_ref, gains, ff, n_sub, dt, n_rk, limits_on, lock1, lo
         cs = np.zeros(CS_SIZE)
         tau = np.zeros(2)
         out_q[i, 0, 0], out_q[i, 0, 1], out_qd[i, 0, 0], out_qd[i, 0, 1] = x[0], x[1], x[2], x[3]
-        status[i] = run_periods(
-            P,
-            M,
-            x,
-            cs,
-            tau,
-            qd_ref,
-            gains[i],
-            ff[i],
-            n_sub,
-            dt,
-            n_rk,
-            limits_on,
-            lock1,
-            lock2,
-            out_q[i],
-            out_qd[i],
-            out_tau[i],
-            0,
-        )
+        status[i] = run_periods(P, M, x, cs, tau, qd_ref, gains[i], ff[i], *clock, out_q[i], out_qd[i], out_tau[i], 0)
 
 
 # ---------------------------------------------------------------------------------------------
@@ -334,7 +311,6 @@ def task_period(n, joint, clock, task, ref, log):
     else the output index where the joint loop diverged (:func:`run_periods`).
     """
     P, M, x, cs, tau, G, ff, q, qd, tq = joint
-    n_sub, dt, n_rk, limits_on, lock1, lock2 = clock
     L1, L2, pr, vr, k, ti, mode, a, b = task
     px, py, j00, j01, j10, j11 = fk_jac(L1, L2, x[0], x[1])  # where the hand is, and J
     ex, ey = pr[n, 0] - px, pr[n, 1] - py
@@ -344,7 +320,7 @@ def task_period(n, joint, clock, task, ref, log):
     if (lam == 0.0 and abs(det) < DET_TOL) or not (math.isfinite(r1) and math.isfinite(r2)):
         return -2
     ref[0, 0], ref[0, 1] = r1, r2  # held for one robot period by the joint loop:
-    return run_periods(P, M, x, cs, tau, ref, G, ff, n_sub, dt, n_rk, limits_on, lock1, lock2, q, qd, tq, n * n_sub)
+    return run_periods(P, M, x, cs, tau, ref, G, ff, *clock, q, qd, tq, n * clock[0])
 
 
 @njit(cache=True, nogil=True)

@@ -31,13 +31,13 @@ import numpy as np
 
 from . import _core, _pack
 from ._core import njit
-from ._validate import conform, finite_array, pair_array, params_or_default, positive_time, time_span
+from ._validate import conform, finite_array, pair_array, params_or_default, positive_time, sample_reference, time_span
 from .conversion import DampingRule
 from .errors import ParameterError, ShapeError, SimulationDiverged, TwolinkError
 from .gains import JointPID, TaskPIGains
 from .kinematics import ik
 from .params import RobotParams
-from .sim import JointLoop, sample_reference
+from .sim import JointLoop
 from .taskresult import GainSweep, TaskSpaceResult
 
 __all__ = [
