@@ -57,7 +57,7 @@ SUBPACKAGES: dict[str, list[str]] = {
         "plots",
         "__init__",
     ],
-    "exercises": ["watch", "_base", "ch1", "ch2", "ch3", "ch4", "ch5", "__init__"],
+    "exercises": ["_watch", "_base", "ch1", "ch2", "ch3", "ch4", "ch5", "__init__"],
 }
 
 # Not violations: a parameter that a fixed outside signature requires.

@@ -4,14 +4,16 @@ from __future__ import annotations
 
 import inspect
 import math
+import pkgutil
 from collections.abc import Callable
 from dataclasses import dataclass
 
 import numpy as np
 
-from . import watch as _watch
+from ..params import RobotParams
+from ._watch import Watch, forbidden_name, forbidden_table, names_used
 
-__all__ = ["Exercise", "register", "check", "verdict", "describe", "exercise_ids"]
+__all__ = ["Exercise", "register", "check", "verdict", "describe", "exercise_ids", "random_arm", "arm"]
 
 
 @dataclass(frozen=True)
@@ -34,8 +36,8 @@ class Exercise:
     hint : str
         Shown only after a wrong answer.
     mistakes : callable, optional
-        ``mistakes()`` gives ``(message, wrong value)`` pairs of likely mistakes (numeric), or
-        ``(message, wrong function)`` pairs (code).
+        ``mistakes()`` gives ``{message: wrong value}`` of likely mistakes (numeric), or
+        ``{message: wrong function}`` (code).
     cases : callable, optional
         Makes this a code exercise: ``cases(rng)`` returns one tuple of arguments.
     forbidden : callable, optional
@@ -55,7 +57,7 @@ class Exercise:
     atol: float = 0.0
     rtol: float = 1e-3
     hint: str = ""
-    mistakes: Callable[[], tuple] | None = None
+    mistakes: Callable[[], dict] | None = None
     cases: Callable[[np.random.Generator], tuple] | None = None
     forbidden: Callable[[], tuple] | None = None
     judge: Callable[[object], tuple | None] | None = None
@@ -71,8 +73,16 @@ class Exercise:
 _REGISTRY: dict[str, Exercise] = {}
 
 
-def register(ex: Exercise) -> Exercise:
-    """Add ``ex`` to the registry (ids are unique; a code exercise needs its forbidden functions)."""
+def register(ex_id: str, title: str, ask: str, expected=None, **fields) -> Exercise:
+    """Add the exercise of these :class:`Exercise` fields to the registry (ids are unique).
+
+    ``expected``, ``forbidden`` and ``allowed`` may name package objects instead (``"dynamics.mass_matrix"``,
+    or a tuple of such names), looked up when the check runs; a code exercise needs its forbidden functions.
+    """
+    for key in ("forbidden", "allowed"):
+        if key in fields:
+            fields[key] = _lazy(fields[key])
+    ex = Exercise(ex_id, title, ask, _lazy(expected), **fields)
     if ex.id in _REGISTRY:
         raise ValueError(f"exercise {ex.id} is already registered")
     if ex.is_code and ex.forbidden is None:
@@ -81,6 +91,37 @@ def register(ex: Exercise) -> Exercise:
         raise ValueError(f"exercise {ex.id} needs exactly one of expected and judge")
     _REGISTRY[ex.id] = ex
     return ex
+
+
+def _lazy(value):
+    """``value``, or for a name (a tuple of names) of the package a callable that looks it (them) up."""
+    if isinstance(value, str):
+        return lambda: pkgutil.resolve_name(f"twolink.{value}")
+    if isinstance(value, tuple):
+        return lambda: tuple(pkgutil.resolve_name(f"twolink.{name}") for name in value)
+    return value
+
+
+def random_arm(rng) -> RobotParams:
+    """A random physical arm (lengths, masses, COM offsets, inertias, g, friction) for the code exercises."""
+    L1, L2 = rng.uniform(0.3, 2.0, 2)
+    return RobotParams(
+        L1=L1,
+        L2=L2,
+        m1=rng.uniform(0.2, 5),
+        m2=rng.uniform(0.2, 5),
+        rc1=rng.uniform(0.05, 1.0) * L1,
+        rc2=rng.uniform(0.05, 1.0) * L2,
+        I1=rng.uniform(0.01, 1),
+        I2=rng.uniform(0.01, 1),
+        g=rng.uniform(1, 20),
+        friction=rng.uniform(0, 0.5),
+    )
+
+
+def arm(rng) -> RobotParams:
+    """Every other case the course's arm, else a random one."""
+    return RobotParams() if rng.random() < 0.4 else random_arm(rng)
 
 
 def exercise_ids() -> list[str]:
@@ -237,10 +278,10 @@ def _compare_result(got, want, ex: Exercise, wrongs) -> tuple[str, str] | None:
 
 def _call_refused(ex: Exercise, fn, forbidden: dict) -> str | None:
     """Why ``fn`` is refused before it runs: it is, or names, a function the exercise asks for."""
-    name = _watch.forbidden_name(fn, forbidden)
+    name = forbidden_name(fn, forbidden)
     if name:
         return f"this is {name} itself, the function this exercise asks you to write"
-    name = _watch.names_used(fn, forbidden)
+    name = names_used(fn, forbidden)
     if name:
         return f"your function calls {name}, the function this exercise asks you to write"
     try:
@@ -255,18 +296,18 @@ def _call_refused(ex: Exercise, fn, forbidden: dict) -> str | None:
 def _check_code(ex: Exercise, fn) -> tuple[str, str] | None:
     if not callable(fn):
         return "blank", f"expected a function, got {describe_value(fn)}"
-    forbidden = _watch.forbidden_table(ex.forbidden())
+    forbidden = forbidden_table(ex.forbidden())
     refused = _call_refused(ex, fn, forbidden)
     if refused:
         return ("blank" if refused.startswith("the function must") else "wrong"), refused
-    allowed = _watch.forbidden_table(ex.allowed()) if ex.allowed else None
+    allowed = forbidden_table(ex.allowed()) if ex.allowed else None
     ref_fn, rng = ex.expected(), np.random.default_rng(12345)
-    mistakes = ex.mistakes() if ex.mistakes else ()
+    mistakes = ex.mistakes().items() if ex.mistakes else ()
     nothing = True  # every call so far returned None
     for _ in range(ex.n_cases):
         args = ex.cases(rng)
         want = ref_fn(*args)
-        with _watch.Watch(forbidden, allowed) as watch:
+        with Watch(forbidden, allowed) as watch:
             try:
                 got = fn(*args)
             except NotImplementedError:
@@ -296,7 +337,7 @@ def _evaluate(ex_id: str, answer) -> tuple[str, str] | None:
         return ex.judge(answer)
     if ex.is_code:
         return _check_code(ex, answer)
-    return compare(answer, ex.expected(), ex.atol, ex.rtol, ex.mistakes() if ex.mistakes else ())
+    return compare(answer, ex.expected(), ex.atol, ex.rtol, ex.mistakes().items() if ex.mistakes else ())
 
 
 def verdict(ex_id: str, answer) -> str | None:

@@ -7,67 +7,36 @@ arm and of random arms.
 
 from __future__ import annotations
 
-from dataclasses import replace as _replace
+from dataclasses import replace
 
 import numpy as np
 
-from ._base import Exercise, register
+from .. import dynamics
+from ..params import RobotParams
+from ._base import arm, register
 
 
-def _course():
-    from ..params import RobotParams
-
-    return RobotParams()
-
-
-def _gravity_45(angle: float | None = None, elbow: bool = True):
-    """G at q = (45 deg, 0); ``angle`` what went into the cosines (default 45 deg in rad); without the elbow term."""
-    p = _course()
-    c1 = c12 = np.cos(np.radians(45.0) if angle is None else angle)
-    g2 = p.g * p.m2 * p.rc2 * c12
-    return np.array([p.g * (p.m1 * p.rc1 + (p.m2 * p.L1 if elbow else 0.0)) * c1 + g2, g2])
+def _gravity_45(angle: float = np.radians(45.0), elbow: bool = True):
+    """G at q = (45 deg, 0); ``angle`` what went into the cosines; without the elbow term if not ``elbow``."""
+    p = RobotParams()
+    c = np.cos(angle)
+    g2 = p.g * p.m2 * p.rc2 * c
+    return np.array([p.g * (p.m1 * p.rc1 + (p.m2 * p.L1 if elbow else 0.0)) * c + g2, g2])
 
 
 def _energy_change(friction: bool) -> float:
-    from ..dynamics import energy
     from ..sim import simulate
 
-    p = _course() if friction else _replace(_course(), friction=0.0)
+    p = RobotParams() if friction else replace(RobotParams(), friction=0.0)
     res = simulate((0.0, 0.0), 5.0, params=p)
-    T, V = energy(res.q, res.qd, p)
+    T, V = dynamics.energy(res.q, res.qd, p)
     return float((T[0] + V[0]) - (T[-1] + V[-1]))
 
 
 def _leftover():
     """eq-leftover at q = (0, 0): the model's G minus the plant's (L1 0.5 % longer)."""
-    from ..dynamics import gravity
-
-    p = _course()
-    return gravity([0.0, 0.0], p) - gravity([0.0, 0.0], _replace(p, L1=1.005 * p.L1))
-
-
-def random_arm(rng):
-    """A random physical arm (lengths, masses, COM offsets, inertias, g, friction) for the code exercises."""
-    from ..params import RobotParams
-
-    L1, L2 = rng.uniform(0.3, 2.0, 2)
-    return RobotParams(
-        L1=L1,
-        L2=L2,
-        m1=rng.uniform(0.2, 5),
-        m2=rng.uniform(0.2, 5),
-        rc1=rng.uniform(0.05, 1.0) * L1,
-        rc2=rng.uniform(0.05, 1.0) * L2,
-        I1=rng.uniform(0.01, 1),
-        I2=rng.uniform(0.01, 1),
-        g=rng.uniform(1, 20),
-        friction=rng.uniform(0, 0.5),
-    )
-
-
-def arm(rng):
-    """Every other case the course's arm, else a random one."""
-    return _course() if rng.random() < 0.4 else random_arm(rng)
+    p = RobotParams()
+    return dynamics.gravity([0.0, 0.0], p) - dynamics.gravity([0.0, 0.0], replace(p, L1=1.005 * p.L1))
 
 
 def _pose_and_arm(rng):
@@ -75,158 +44,104 @@ def _pose_and_arm(rng):
 
 
 def _dynamics_functions():
-    from .. import _core, dynamics, symbolic
+    from .. import _core, symbolic
 
+    d = dynamics
+    generated = symbolic.lambdify_dynamics()
     return (
-        dynamics.mass_matrix,
-        dynamics.coriolis,
-        dynamics.gravity,
-        dynamics.forward_dynamics,
-        dynamics.energy,
+        d.mass_matrix,
+        d.coriolis,
+        d.gravity,
+        d.forward_dynamics,
+        d.energy,
         _core.accel,
         symbolic.lambdify_dynamics,
-        *symbolic.lambdify_dynamics().values(),
+        *generated.values(),
     )
 
 
-def _forbidden_inertia():
-
-    return _dynamics_functions()
-
-
-def _forbidden_not_mass_matrix():
-    from .. import dynamics
-
-    return tuple(f for f in _dynamics_functions() if f is not dynamics.mass_matrix)
-
-
-def _ref_inertia():
-    from ..dynamics import mass_matrix
-
-    return mass_matrix
-
-
-def _ref_centrifugal():
+def _centrifugal():
     from ..symbolic import lambdify_dynamics
 
     return lambdify_dynamics()["C"]
 
 
-def _ref_gravity():
-    from ..dynamics import gravity
-
-    return gravity
-
-
-def _inertia_mistakes():
-    from ..dynamics import mass_matrix
-
-    return (
-        (
-            "the rotational terms I_i J_wi^T J_wi are missing",
-            lambda q, p: mass_matrix(q, _replace(p, I1=0.0, I2=0.0)),
-        ),
-    )
-
-
-def _gravity_mistakes():
-    from ..dynamics import gravity
-
-    def no_elbow(q, p):
-        return gravity(q, p) - np.array([p.g * p.m2 * p.L1 * np.cos(q[0]), 0.0])
-
-    return (("link 2's weight acting at the elbow (through link 1) is missing from G1", no_elbow),)
+def _no_elbow(q, p):
+    return dynamics.gravity(q, p) - np.array([p.g * p.m2 * p.L1 * np.cos(q[0]), 0.0])
 
 
 register(
-    Exercise(
-        "1.1",
-        "gravity torques at q = (45, 0) deg",
-        "[G1, G2] in N m",
-        lambda: _gravity_45(),
-        atol=1e-3,
-        hint="G is the gradient of the potential energy: which centre-of-mass heights change when q1 turns, and when q2 "
-        "turns? Link 2's weight hangs on link 1 too, and np.cos takes radians.",
-        mistakes=lambda: (
-            ("45 went into the cosine as 45 rad: np.cos takes radians (np.radians(45))", _gravity_45(angle=45.0)),
-            (
-                "G2 is right, but link 2's weight acting at the elbow is missing from G1",
-                _gravity_45(elbow=False),
-            ),
-        ),
-    )
+    "1.1",
+    "gravity torques at q = (45, 0) deg",
+    "[G1, G2] in N m",
+    _gravity_45,
+    atol=1e-3,
+    hint="G is the gradient of the potential energy: which centre-of-mass heights change when q1 turns, and when q2 "
+    "turns? Link 2's weight hangs on link 1 too, and np.cos takes radians.",
+    mistakes=lambda: {
+        "45 went into the cosine as 45 rad: np.cos takes radians (np.radians(45))": _gravity_45(angle=45.0),
+        "G2 is right, but link 2's weight acting at the elbow is missing from G1": _gravity_45(elbow=False),
+    },
 )
 register(
-    Exercise(
-        "1.2",
-        "energy dissipated by friction in the 5 s free swing",
-        "one number in J (positive: the energy lost)",
-        lambda: _energy_change(True),
-        rtol=1e-3,
-        hint="With no torque, friction is the only force that does work: compare T + V at the first and the last sample of "
-        "the swing of Task 1a.",
-        mistakes=lambda: (
-            (
-                "that is the change of T + V of the frictionless run (`ideal`), which friction cannot drain: use the run `free` of Task 1a",
-                _energy_change(False),
-            ),
-        ),
-    )
+    "1.2",
+    "energy dissipated by friction in the 5 s free swing",
+    "one number in J (positive: the energy lost)",
+    lambda: _energy_change(True),
+    rtol=1e-3,
+    hint="With no torque, friction is the only force that does work: compare T + V at the first and the last sample of "
+    "the swing of Task 1a.",
+    mistakes=lambda: {
+        "that is the change of T + V of the frictionless run (`ideal`), which friction cannot drain: use the run `free` of "
+        "Task 1a": _energy_change(False),
+    },
 )
 register(
-    Exercise(
-        "1.3",
-        "torque error of the gravity model when L1 is 0.5 % longer, at q = (0, 0)",
-        "[joint 1, joint 2] in N m, the model's G minus the plant's, as in eq. (eq-leftover)",
-        _leftover,
-        atol=1e-6,
-        hint="Which terms of G contain L1? Evaluate only their difference between the two arms.",
-        mistakes=lambda: (
-            ("that is the plant minus the model; eq. (eq-leftover) takes the model minus the plant", -_leftover()),
-        ),
-    )
+    "1.3",
+    "torque error of the gravity model when L1 is 0.5 % longer, at q = (0, 0)",
+    "[joint 1, joint 2] in N m, the model's G minus the plant's, as in eq. (eq-leftover)",
+    _leftover,
+    atol=1e-6,
+    hint="Which terms of G contain L1? Evaluate only their difference between the two arms.",
+    mistakes=lambda: {"that is the plant minus the model; eq. (eq-leftover) takes the model minus the plant": -_leftover()},
 )
 register(
-    Exercise(
-        "1.4",
-        "the inertia matrix A(q) from the centre-of-mass Jacobians",
-        "inertia_matrix(q, p) -> A, a 2 x 2 array (kg m^2), q in rad",
-        _ref_inertia,
-        atol=1e-9,
-        rtol=1e-9,
-        hint="Each link adds a translational part, its mass times Jv^T Jv, and a rotational part, its inertia times "
-        "Jw^T Jw; in the plane only the Z row of Jw is not zero.",
-        mistakes=_inertia_mistakes,
-        cases=_pose_and_arm,
-        forbidden=_forbidden_inertia,
-    )
+    "1.4",
+    "the inertia matrix A(q) from the centre-of-mass Jacobians",
+    "inertia_matrix(q, p) -> A, a 2 x 2 array (kg m^2), q in rad",
+    "dynamics.mass_matrix",
+    atol=1e-9,
+    rtol=1e-9,
+    hint="Each link adds a translational part, its mass times Jv^T Jv, and a rotational part, its inertia times "
+    "Jw^T Jw; in the plane only the Z row of Jw is not zero.",
+    mistakes=lambda: {
+        "the rotational terms I_i J_wi^T J_wi are missing": lambda q, p: dynamics.mass_matrix(q, replace(p, I1=0.0, I2=0.0))
+    },
+    cases=_pose_and_arm,
+    forbidden=_dynamics_functions,
 )
 register(
-    Exercise(
-        "1.5",
-        "the centrifugal matrix C(q) from the Christoffel symbols of A(q)",
-        "centrifugal_matrix(q, p) -> C, a 2 x 2 array (kg m^2), q in rad (dynamics.mass_matrix may be used)",
-        _ref_centrifugal,
-        atol=1e-6,
-        rtol=1e-6,
-        hint="C collects the symbols b_{i,jj}: row i is the joint whose torque it is, column j the joint whose speed is "
-        "squared. Each symbol needs three derivatives of A.",
-        cases=_pose_and_arm,
-        forbidden=_forbidden_not_mass_matrix,
-    )
+    "1.5",
+    "the centrifugal matrix C(q) from the Christoffel symbols of A(q)",
+    "centrifugal_matrix(q, p) -> C, a 2 x 2 array (kg m^2), q in rad (dynamics.mass_matrix may be used)",
+    _centrifugal,
+    atol=1e-6,
+    rtol=1e-6,
+    hint="C collects the symbols b_{i,jj}: row i is the joint whose torque it is, column j the joint whose speed is "
+    "squared. Each symbol needs three derivatives of A.",
+    cases=_pose_and_arm,
+    forbidden=lambda: tuple(f for f in _dynamics_functions() if f is not dynamics.mass_matrix),
 )
 register(
-    Exercise(
-        "1.6",
-        "the gravity vector G(q) as the gradient of the potential energy",
-        "gravity_torques(q, p) -> G, an array of 2 (N m), q in rad, gravity along -Y0",
-        _ref_gravity,
-        atol=1e-6,
-        rtol=1e-6,
-        hint="Write the potential energy from the heights of the two centres of mass first, then differentiate it "
-        "with respect to each joint angle.",
-        mistakes=_gravity_mistakes,
-        cases=_pose_and_arm,
-        forbidden=_dynamics_functions,
-    )
+    "1.6",
+    "the gravity vector G(q) as the gradient of the potential energy",
+    "gravity_torques(q, p) -> G, an array of 2 (N m), q in rad, gravity along -Y0",
+    "dynamics.gravity",
+    atol=1e-6,
+    rtol=1e-6,
+    hint="Write the potential energy from the heights of the two centres of mass first, then differentiate it "
+    "with respect to each joint angle.",
+    mistakes=lambda: {"link 2's weight acting at the elbow (through link 1) is missing from G1": _no_elbow},
+    cases=_pose_and_arm,
+    forbidden=_dynamics_functions,
 )

@@ -6,58 +6,50 @@ import functools
 
 import numpy as np
 
-from ._base import Exercise, register
+from ..gains import PIDGains
+from ..params import RobotParams
+from ._base import describe_value, register
+
+#: The specification of Exercise 2.6: the 1 deg step of each joint (other joint free, from q = (0, 0),
+#: 10 ms hold, 1 ms PID, gravity fed forward) settles to 5 % within this time (s), with at most this overshoot (%),
+#: and rho < 1 at every pose of a grid over the joint limits.
+DESIGN_SPEC = {"settling_5": 0.025, "overshoot": 5.0}
+
+
+def _inertia(joint: int, other: str, p=None) -> float:
+    """Joint ``joint``'s effective inertia at q = (0, 90 deg), the other joint ``other`` ("locked" or "free")."""
+    from ..control import effective_inertia
+
+    return float(effective_inertia((0.0, np.pi / 2), joint, other, p))
 
 
 def _ch2_ku1_locked_bent():
-    from ..control import effective_inertia, predicted_ultimate
-    from ..params import RobotParams
+    from ..control import predicted_ultimate
 
     p = RobotParams()
-    J = effective_inertia((0.0, np.pi / 2), 1, "locked", p)
-    return float(predicted_ultimate(J, 0.01, friction=p.friction)[0])
+    return float(predicted_ultimate(_inertia(1, "locked", p), 0.01, friction=p.friction)[0])
 
 
-def _ch2_ku1_free_bent():
-    from ..control import effective_inertia
-
-    return 2.0 * float(effective_inertia((0.0, np.pi / 2), 1, "free")) / 0.01
-
-
-def _pid_reference():
-    from ..stability import pid_step
-
-    return pid_step
-
-
-def _map_reference():
-    from ..stability import joint_period_map
-
-    return joint_period_map
+def _ch2_deadbeat():
+    p, T = RobotParams(), 0.01
+    J = _inertia(2, "free", p)
+    if p.friction == 0.0:
+        return J / T
+    a = float(np.exp(-p.friction * T / J))  # z = a - (Kp/b)(1 - a) = 0
+    return p.friction * a / (1.0 - a)
 
 
 def _pid_cases(rng):
-    from ..gains import PIDGains
-
     g = PIDGains(Kp=rng.uniform(1, 300, 2), Ki=rng.uniform(0, 50, 2), Kd=rng.uniform(0, 0.2, 2))
     e, e_prev, E = rng.normal(size=(3, 2))
     return e, e_prev, E, g, float(rng.choice([1e-3, 2e-3]))
 
 
-def _pid_mistakes():
-    def current_error_in_integral(e, e_prev, integral, gains, dt):  # a plausible slip: E += e dt
-        e, e_prev = np.asarray(e, dtype=float), np.asarray(e_prev, dtype=float)
-        E = np.asarray(integral, dtype=float) + e * dt
-        K = gains.as_array()
-        return K[0] * e + K[1] * E + K[2] * (e - e_prev) / dt, E
-
-    return (("the integral takes this step's error; eq. (eq-discrete) adds the previous one", current_error_in_integral),)
-
-
-def _pid_forbidden():
-    from .. import _core, stability
-
-    return (stability.pid_step, _core.run_periods, _core.run_batch)
+def _current_error_in_integral(e, e_prev, integral, gains, dt):  # a plausible slip: E += e dt
+    e, e_prev = np.asarray(e, dtype=float), np.asarray(e_prev, dtype=float)
+    E = np.asarray(integral, dtype=float) + e * dt
+    K = gains.as_array()
+    return K[0] * e + K[1] * E + K[2] * (e - e_prev) / dt, E
 
 
 def _map_cases(rng):
@@ -65,21 +57,10 @@ def _map_cases(rng):
     return float(rng.uniform(10, 400)), float(rng.uniform(0, 0.3)), float(rng.uniform(0.2, 3.0)), 1e-3, hold
 
 
-def _map_mistakes():
+def _map_one_step_late(Kp, Kd, J, dt, hold):
     from ..stability import joint_period_map
 
-    return (
-        (
-            "e_prev at the end of the period looks one controller step late: it is the error of the last step, at T - dt",
-            lambda Kp, Kd, J, dt, hold: joint_period_map(Kp, Kd, J, dt, hold + dt),
-        ),
-    )
-
-
-def _map_forbidden():
-    from .. import stability
-
-    return (stability.joint_period_map, stability.loop_eigenvalues, stability.loop_spectral_radius)
+    return joint_period_map(Kp, Kd, J, dt, hold + dt)
 
 
 def _kd_edge() -> float:
@@ -91,23 +72,13 @@ def _kd_edge() -> float:
     return float(brentq(lambda kd: rho(kd) - 1.0, 0.0, 10.0, xtol=1e-12))
 
 
-#: The specification of Exercise 2.6: the 1 deg step of each joint (other joint free, from q = (0, 0),
-#: 10 ms hold, 1 ms PID, gravity fed forward) settles to 5 % within this time (s), with at most this overshoot (%),
-#: and rho < 1 at every pose of a grid over the joint limits.
-DESIGN_SPEC = {"settling_5": 0.025, "overshoot": 5.0}
-
-
-def judge_design(gains):
+def _judge_design(gains):
     """Exercise 2.6: do the reader's joint gains meet :data:`DESIGN_SPEC` on this build's arm?"""
     from ..batch import step_experiment
     from ..control import design_gains
-    from ..gains import PIDGains
-    from ..params import RobotParams
     from ..stability import loop_spectral_radius
 
     if not isinstance(gains, PIDGains):
-        from ._base import describe_value
-
         return "blank", f"expected a twolink.gains.PIDGains, got {describe_value(gains)}"
     p = RobotParams()
     if np.allclose(gains.as_array(), design_gains(p).as_array()):
@@ -130,24 +101,6 @@ def judge_design(gains):
             t = "never" if not np.isfinite(m.settling_5) else f"in {m.settling_5 * 1e3:.0f} ms"
             problems.append(f"joint {j}'s step settles to 5 % {t} (within {DESIGN_SPEC['settling_5'] * 1e3:.0f} ms)")
     return ("wrong", "; ".join(problems)) if problems else None
-
-
-def _ch2_deadbeat():
-    from ..control import effective_inertia
-    from ..params import RobotParams
-
-    p, T = RobotParams(), 0.01
-    J = float(effective_inertia((0.0, np.pi / 2), 2, "free", p))
-    if p.friction == 0.0:
-        return J / T
-    a = float(np.exp(-p.friction * T / J))  # z = a - (Kp/b)(1 - a) = 0
-    return p.friction * a / (1.0 - a)
-
-
-def _ch2_deadbeat_locked():
-    from ..control import effective_inertia
-
-    return float(effective_inertia((0.0, np.pi / 2), 2, "locked")) / 0.01
 
 
 def _ch2_model_free_error(omega: float) -> float:
@@ -193,7 +146,6 @@ def _ch2_pose_band():
     from scipy.optimize import brentq
 
     from ..control import effective_inertia, predicted_ultimate
-    from ..params import RobotParams
 
     p = RobotParams()
 
@@ -206,101 +158,91 @@ def _ch2_pose_band():
 
 
 register(
-    Exercise(
-        "2.1",
-        "Ku1 with joint 2 locked at q2 = 90 deg, 10 ms hold",
-        "one number in N m s/rad",
-        _ch2_ku1_locked_bent,
-        rtol=0.02,
-        hint="Which inertia does joint 1's torque accelerate when joint 2 cannot move relative to link 1?",
-        mistakes=lambda: (
-            ("that is the value with joint 2 free (the Schur complement); here joint 2 is locked", _ch2_ku1_free_bent()),
-        ),
-    )
+    "2.1",
+    "Ku1 with joint 2 locked at q2 = 90 deg, 10 ms hold",
+    "one number in N m s/rad",
+    _ch2_ku1_locked_bent,
+    rtol=0.02,
+    hint="Which inertia does joint 1's torque accelerate when joint 2 cannot move relative to link 1?",
+    mistakes=lambda: {
+        "that is the value with joint 2 free (the Schur complement); here joint 2 is locked": 2.0 * _inertia(1, "free") / 0.01
+    },
 )
 register(
-    Exercise(
-        "2.2",
-        "deadbeat gain Kp2 (joint 1 free, q2 = 90 deg, 10 ms hold)",
-        "one number in N m s/rad",
-        _ch2_deadbeat,
-        rtol=0.01,
-        hint="Deadbeat: the sampled pole of eq. (eq-sampled-pole) is zero. Which inertia does joint 2 see when joint 1 is free?",
-        mistakes=lambda: (("that is the gain with joint 1 locked (J = a22); here joint 1 is free", _ch2_deadbeat_locked()),),
-    )
+    "2.2",
+    "deadbeat gain Kp2 (joint 1 free, q2 = 90 deg, 10 ms hold)",
+    "one number in N m s/rad",
+    _ch2_deadbeat,
+    rtol=0.01,
+    hint="Deadbeat: the sampled pole of eq. (eq-sampled-pole) is zero. Which inertia does joint 2 see when joint 1 is free?",
+    mistakes=lambda: {"that is the gain with joint 1 locked (J = a22); here joint 1 is free": _inertia(2, "locked") / 0.01},
 )
 register(
-    Exercise(
-        "2.3",
-        "smallest omega_n (zeta = 1) with a model-free max joint error below 1 deg",
-        "one number in rad/s (to within 0.25)",
-        _ch2_smallest_omega,
-        atol=0.25,
-        rtol=0.0,
-        hint="The sag shrinks as the integral gain grows: find where the model-free run's largest error crosses 1 deg.",
-    )
+    "2.3",
+    "smallest omega_n (zeta = 1) with a model-free max joint error below 1 deg",
+    "one number in rad/s (to within 0.25)",
+    _ch2_smallest_omega,
+    atol=0.25,
+    rtol=0.0,
+    hint="The sag shrinks as the integral gain grows: find where the model-free run's largest error crosses 1 deg.",
 )
 register(
-    Exercise(
-        "2.4",
-        "smallest elbow angle q2 in [0, 90] deg where Ku1 (joint 2 free) is within 5 % of its maximum",
-        "one number in deg",
-        _ch2_pose_band,
-        atol=0.1,
-        rtol=0.0,
-        hint="Ku1 follows joint 1's free-joint inertia; solve for the angle where it is 95 % of its value at 90 deg.",
-        mistakes=lambda: (
-            ("that takes 5 % off cos^2 q2, not off Ku1 itself", float(np.degrees(np.arccos(np.sqrt(0.95))))),
-            ("that is in rad; the exercise asks for degrees", float(np.radians(_ch2_pose_band()))),
-        ),
-    )
+    "2.4",
+    "smallest elbow angle q2 in [0, 90] deg where Ku1 (joint 2 free) is within 5 % of its maximum",
+    "one number in deg",
+    _ch2_pose_band,
+    atol=0.1,
+    rtol=0.0,
+    hint="Ku1 follows joint 1's free-joint inertia; solve for the angle where it is 95 % of its value at 90 deg.",
+    mistakes=lambda: {
+        "that takes 5 % off cos^2 q2, not off Ku1 itself": float(np.degrees(np.arccos(np.sqrt(0.95)))),
+        "that is in rad; the exercise asks for degrees": float(np.radians(_ch2_pose_band())),
+    },
 )
 register(
-    Exercise(
-        "2.5",
-        "one step of the discrete PID",
-        "pid_step(e, e_prev, integral, gains, dt) -> (u, integral), each an array of 2 (N m and rad)",
-        _pid_reference,
-        atol=1e-9,
-        rtol=1e-9,
-        hint="Follow eq. (eq-discrete) term by term: which error goes into the integral, and when?",
-        mistakes=_pid_mistakes,
-        cases=_pid_cases,
-        forbidden=_pid_forbidden,
-    )
+    "2.5",
+    "one step of the discrete PID",
+    "pid_step(e, e_prev, integral, gains, dt) -> (u, integral), each an array of 2 (N m and rad)",
+    "stability.pid_step",
+    atol=1e-9,
+    rtol=1e-9,
+    hint="Follow eq. (eq-discrete) term by term: which error goes into the integral, and when?",
+    mistakes=lambda: {
+        "the integral takes this step's error; eq. (eq-discrete) adds the previous one": _current_error_in_integral
+    },
+    cases=_pid_cases,
+    forbidden=("stability.pid_step", "_core.run_periods", "_core.run_batch"),
 )
 register(
-    Exercise(
-        "2.6",
-        "joint gains by hand to a specification",
-        "a PIDGains(Kp=(Kp1, Kp2), Ki=(Ki1, Ki2), Kd=(Kd1, Kd2)) in N m s/rad, N m/rad, N m s^2/rad",
-        judge=judge_design,
-        hint="One joint alone has the sampled pole of eq. (eq-sampled-pole): where does the error fall fastest without "
-        "alternating? Then test the coupled loop with rho (Section 4) and keep a margin.",
-    )
+    "2.6",
+    "joint gains by hand to a specification",
+    "a PIDGains(Kp=(Kp1, Kp2), Ki=(Ki1, Ki2), Kd=(Kd1, Kd2)) in N m s/rad, N m/rad, N m s^2/rad",
+    judge=_judge_design,
+    hint="One joint alone has the sampled pole of eq. (eq-sampled-pole): where does the error fall fastest without "
+    "alternating? Then test the coupled loop with rho (Section 4) and keep a margin.",
 )
 register(
-    Exercise(
-        "2.7",
-        "the one-period map of one joint under P and D with the torque held",
-        "joint_map(Kp, Kd, J, dt, hold) -> Phi, a 2 x 2 array on (w, e_prev)",
-        _map_reference,
-        atol=1e-9,
-        rtol=1e-9,
-        hint="Work out the torque the first controller step computes and holds; the speed at the end follows, and so "
-        "does the error the last controller step of the period saw.",
-        mistakes=_map_mistakes,
-        cases=_map_cases,
-        forbidden=_map_forbidden,
-    )
+    "2.7",
+    "the one-period map of one joint under P and D with the torque held",
+    "joint_map(Kp, Kd, J, dt, hold) -> Phi, a 2 x 2 array on (w, e_prev)",
+    "stability.joint_period_map",
+    atol=1e-9,
+    rtol=1e-9,
+    hint="Work out the torque the first controller step computes and holds; the speed at the end follows, and so "
+    "does the error the last controller step of the period saw.",
+    mistakes=lambda: {
+        "e_prev at the end of the period looks one controller step late: it is the error of the last step, at T - dt": (
+            _map_one_step_late
+        )
+    },
+    cases=_map_cases,
+    forbidden=("stability.joint_period_map", "stability.loop_eigenvalues", "stability.loop_spectral_radius"),
 )
 register(
-    Exercise(
-        "2.8",
-        "smallest Kd that makes rho > 1 for Kp = 150, J = 1.5 kg m^2, dt = 1 ms, hold = 10 ms",
-        "one number in N m s^2/rad",
-        _kd_edge,
-        rtol=1e-3,
-        hint="rho of your map grows with Kd: find where it crosses 1 (a root finder on rho - 1).",
-    )
+    "2.8",
+    "smallest Kd that makes rho > 1 for Kp = 150, J = 1.5 kg m^2, dt = 1 ms, hold = 10 ms",
+    "one number in N m s^2/rad",
+    _kd_edge,
+    rtol=1e-3,
+    hint="rho of your map grows with Kd: find where it crosses 1 (a root finder on rho - 1).",
 )

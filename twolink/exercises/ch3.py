@@ -2,44 +2,35 @@
 
 from __future__ import annotations
 
-from dataclasses import replace as _replace
+from dataclasses import replace
 
 import numpy as np
 
-from ._base import Exercise, register
-from .ch1 import arm
+from ..gains import REPORT_GAINS_WITH_G, PIDGains
+from ..kinematics import fk, ik, jacobian, within_limits, workspace_boundary
+from ..params import RobotParams
+from ._base import arm, register
 
 
-def _course():
-    from ..params import RobotParams
-
-    return RobotParams()
-
-
-def _pose_reaching(x: float, y: float) -> np.ndarray:
-    """The pose (deg) that reaches (x, y) within the joint limits (the first branch that does); nan, nan if none does."""
-    from ..kinematics import ik, within_limits
-
-    p = _course()
+def _pose_reaching(x: float, y: float, inside: bool = True) -> np.ndarray:
+    """The pose (deg) of the first branch that reaches (x, y) within the joint limits (outside them if not ``inside``);
+    nan, nan if none does."""
+    p = RobotParams()
     for elbow in ("down", "up"):
         q = ik(x, y, p, elbow=elbow)
-        if bool(within_limits(q, p)):
+        if bool(within_limits(q, p)) == inside:
             return np.degrees(q)
     return np.full(2, np.nan)
 
 
-def _other_pose(elbow: str) -> np.ndarray:
-    """The pose (deg) of branch ``elbow`` that puts the end-effector where q = (-20, -50) deg does."""
-    from ..kinematics import fk, ik
-
-    p = _course()
-    return np.degrees(ik(*fk(np.radians([-20.0, -50.0]), p), p, elbow=elbow))
+def _other_pose() -> np.ndarray:
+    """The pose (deg) of the elbow-down branch that puts the end-effector where q = (-20, -50) deg does."""
+    p = RobotParams()
+    return np.degrees(ik(*fk(np.radians([-20.0, -50.0]), p), p, elbow="down"))
 
 
 def _ch3_dead_zone_wide():
-    from ..kinematics import workspace_boundary
-
-    wide = _replace(_course(), q2_limits=(-np.radians(120.0), np.radians(120.0)))
+    wide = replace(RobotParams(), q2_limits=(-np.radians(120.0), np.radians(120.0)))
     return float(np.hypot(*workspace_boundary(wide).T).min())
 
 
@@ -60,11 +51,10 @@ def _ch3_time_out_of_reach():
     return float(out)
 
 
-def _stable_factor(scale_all: bool) -> float:
+def _stable_factor(scale_all: bool = True) -> float:
     """Largest s with the report's gains times s (all three, or Kp only) keeping rho < 1 for q1 = 0, 0 <= q2 <= 90 deg."""
     from scipy.optimize import brentq
 
-    from ..gains import REPORT_GAINS_WITH_G, PIDGains
     from ..stability import loop_spectral_radius
 
     g = REPORT_GAINS_WITH_G
@@ -73,7 +63,7 @@ def _stable_factor(scale_all: bool) -> float:
     def worst(s):
         k = s if scale_all else 1.0
         gains = PIDGains(Kp=tuple(s * np.asarray(g.Kp)), Ki=tuple(k * np.asarray(g.Ki)), Kd=tuple(k * np.asarray(g.Kd)))
-        return float(loop_spectral_radius(q, gains, _course()).max()) - 1.0
+        return float(loop_spectral_radius(q, gains, RobotParams()).max()) - 1.0
 
     hi = 1.0
     while worst(hi) < 0.0:  # stable at the report's gains (another arm): widen the bracket
@@ -94,31 +84,12 @@ def _target(rng: np.random.Generator) -> tuple:
 
 def _elbow_below(x, y, p):
     """The IK solution whose elbow lies below the line through the base and (x, y)."""
-    from ..kinematics import ik
-
     for elbow in ("down", "up"):
         q = ik(x, y, p, elbow=elbow)
         ex, ey = p.L1 * np.cos(q[0]), p.L1 * np.sin(q[0])
         if ey < y / x * ex:
             return q
     return q
-
-
-def _ik_forbidden():
-    from .. import kinematics
-
-    return (kinematics.ik, kinematics.ik_trajectory, kinematics.project_to_workspace)
-
-
-def _ik_mistakes():
-    from ..kinematics import ik
-
-    return (
-        (
-            'that is always the "down" branch; left of the base it puts the elbow above the line',
-            lambda x, y, p: ik(x, y, p, "down"),
-        ),
-    )
 
 
 def _point_case(rng):
@@ -132,123 +103,91 @@ def _jac_point(q, s, p):
     return np.array(_core.fk_jac(p.L1, s, float(q[0]), float(q[1]))[2:]).reshape(2, 2)
 
 
-def _jac_forbidden():
-    from .. import _core, kinematics
-
-    return (kinematics.jacobian, _core.fk_jac)
-
-
-def _jac_mistakes():
-    from ..kinematics import jacobian
-
-    def s_in_second_column_only(q, s, p):
-        J = jacobian(q, p)
-        J[:, 1] *= s / p.L2
-        return J
-
-    return (("joint 1 turns link 2 too: its column needs s, not L2", s_in_second_column_only),)
+def _s_in_second_column_only(q, s, p):
+    J = jacobian(q, p)
+    J[:, 1] *= s / p.L2
+    return J
 
 
 register(
-    Exercise(
-        "3.1",
-        "the pose that reaches (0.2, 1.3) m within the joint limits",
-        "[q1, q2] in deg ([nan, nan] if no pose within the limits reaches the point)",
-        lambda: _pose_reaching(0.2, 1.3),
-        atol=0.05,
-        rtol=0.0,
-        hint="Of the two branches of eq. (eq-ch3-ik), only one keeps q1 inside its limit here: compute both and test them.",
-        mistakes=lambda: (
-            ("that pose reaches the point, but q1 is outside its limit: the other branch", _pose_reaching_other(0.2, 1.3)),
-        ),
-    )
+    "3.1",
+    "the pose that reaches (0.2, 1.3) m within the joint limits",
+    "[q1, q2] in deg ([nan, nan] if no pose within the limits reaches the point)",
+    lambda: _pose_reaching(0.2, 1.3),
+    atol=0.05,
+    rtol=0.0,
+    hint="Of the two branches of eq. (eq-ch3-ik), only one keeps q1 inside its limit here: compute both and test them.",
+    mistakes=lambda: {
+        "that pose reaches the point, but q1 is outside its limit: the other branch": _pose_reaching(0.2, 1.3, inside=False)
+    },
 )
 register(
-    Exercise(
-        "3.2",
-        "the other branch's pose for the end-effector of q = (-20, -50) deg",
-        "[q1, q2] in deg",
-        lambda: _other_pose("down"),
-        atol=0.05,
-        rtol=0.0,
-        hint="First decide which branch q belongs to (the sign of q2), then solve eq. (eq-ch3-ik) for the same point with "
-        "the other sign.",
-        mistakes=lambda: (
-            ("changing the sign of q2 alone moves the end-effector: q1 changes too", np.array([-20.0, 50.0])),
-            ("that is the pose you started from", np.array([-20.0, -50.0])),
-        ),
-    )
+    "3.2",
+    "the other branch's pose for the end-effector of q = (-20, -50) deg",
+    "[q1, q2] in deg",
+    _other_pose,
+    atol=0.05,
+    rtol=0.0,
+    hint="First decide which branch q belongs to (the sign of q2), then solve eq. (eq-ch3-ik) for the same point with "
+    "the other sign.",
+    mistakes=lambda: {
+        "changing the sign of q2 alone moves the end-effector: q1 changes too": np.array([-20.0, 50.0]),
+        "that is the pose you started from": np.array([-20.0, -50.0]),
+    },
 )
 register(
-    Exercise(
-        "3.3",
-        "closest approach to the base with |q2| <= 120 deg",
-        "one number in m",
-        _ch3_dead_zone_wide,
-        atol=1e-3,
-        rtol=0.0,
-        hint="The distance from the base to the end-effector depends only on q2 (a triangle with sides L1 and L2): "
-        "at which allowed q2 is it smallest?",
-        mistakes=lambda: (("that is the dead zone of the 90 deg limit", float(np.hypot(_course().L1, _course().L2))),),
-    )
+    "3.3",
+    "closest approach to the base with |q2| <= 120 deg",
+    "one number in m",
+    _ch3_dead_zone_wide,
+    atol=1e-3,
+    rtol=0.0,
+    hint="The distance from the base to the end-effector depends only on q2 (a triangle with sides L1 and L2): "
+    "at which allowed q2 is it smallest?",
+    mistakes=lambda: {"that is the dead zone of the 90 deg limit": float(np.hypot(RobotParams().L1, RobotParams().L2))},
 )
 register(
-    Exercise(
-        "3.4",
-        "total time trajectory B's target is out of reach of the elbow-down branch",
-        "one number in s (2 decimals)",
-        _ch3_time_out_of_reach,
-        atol=0.01,
-        rtol=0.0,
-        hint="Add up every interval where the target is not valid: B starts outside, and it dips in somewhere else too.",
-    )
+    "3.4",
+    "total time trajectory B's target is out of reach of the elbow-down branch",
+    "one number in s (2 decimals)",
+    _ch3_time_out_of_reach,
+    atol=0.01,
+    rtol=0.0,
+    hint="Add up every interval where the target is not valid: B starts outside, and it dips in somewhere else too.",
 )
 register(
-    Exercise(
-        "3.5",
-        "largest factor s on all of the report's gains keeping rho < 1 for q1 = 0, 0 <= q2 <= 90 deg",
-        "one number (no unit, 3 decimals)",
-        lambda: _stable_factor(True),
-        atol=2e-3,
-        rtol=0.0,
-        hint="rho grows with s: find where the worst rho over the elbow angles crosses 1, scaling Kp, Ki and Kd together.",
-        mistakes=lambda: (("that scales Kp only; scale all three gains", _stable_factor(False)),),
-    )
+    "3.5",
+    "largest factor s on all of the report's gains keeping rho < 1 for q1 = 0, 0 <= q2 <= 90 deg",
+    "one number (no unit, 3 decimals)",
+    _stable_factor,
+    atol=2e-3,
+    rtol=0.0,
+    hint="rho grows with s: find where the worst rho over the elbow angles crosses 1, scaling Kp, Ki and Kd together.",
+    mistakes=lambda: {"that scales Kp only; scale all three gains": _stable_factor(False)},
 )
 register(
-    Exercise(
-        "3.6",
-        "the IK solution with the elbow below the line through base and target",
-        "ik_elbow_below(x, y, p) -> q, an array of 2 (rad), q1 in (-pi, pi]",
-        lambda: _elbow_below,
-        atol=1e-9,
-        rtol=0.0,
-        hint="Compute both branches; the elbow is at L1 (cos q1, sin q1). Compare its height with the line's at the same x.",
-        mistakes=_ik_mistakes,
-        cases=_target,
-        forbidden=_ik_forbidden,
-    )
+    "3.6",
+    "the IK solution with the elbow below the line through base and target",
+    "ik_elbow_below(x, y, p) -> q, an array of 2 (rad), q1 in (-pi, pi]",
+    lambda: _elbow_below,
+    atol=1e-9,
+    rtol=0.0,
+    hint="Compute both branches; the elbow is at L1 (cos q1, sin q1). Compare its height with the line's at the same x.",
+    mistakes=lambda: {
+        'that is always the "down" branch; left of the base it puts the elbow above the line': lambda x, y, p: ik(x, y, p, "down")
+    },
+    cases=_target,
+    forbidden=("kinematics.ik", "kinematics.ik_trajectory", "kinematics.project_to_workspace"),
 )
 register(
-    Exercise(
-        "3.7",
-        "the Jacobian of a point on link 2",
-        "jac_point(q, s, p) -> J, a 2 x 2 array (m/rad): d(x, y)/d(q1, q2) of the point s metres along link 2 from the elbow",
-        lambda: _jac_point,
-        atol=1e-9,
-        rtol=0.0,
-        hint="Write the point's position first (link 1, then s along link 2), then differentiate it by each joint angle.",
-        mistakes=_jac_mistakes,
-        cases=_point_case,
-        forbidden=_jac_forbidden,
-    )
+    "3.7",
+    "the Jacobian of a point on link 2",
+    "jac_point(q, s, p) -> J, a 2 x 2 array (m/rad): d(x, y)/d(q1, q2) of the point s metres along link 2 from the elbow",
+    lambda: _jac_point,
+    atol=1e-9,
+    rtol=0.0,
+    hint="Write the point's position first (link 1, then s along link 2), then differentiate it by each joint angle.",
+    mistakes=lambda: {"joint 1 turns link 2 too: its column needs s, not L2": _s_in_second_column_only},
+    cases=_point_case,
+    forbidden=("kinematics.jacobian", "_core.fk_jac"),
 )
-
-
-def _pose_reaching_other(x: float, y: float) -> np.ndarray:
-    from ..kinematics import ik, within_limits
-
-    p = _course()
-    qs = [ik(x, y, p, elbow=e) for e in ("down", "up")]
-    bad = [q for q in qs if not bool(within_limits(q, p))]
-    return np.degrees(bad[0]) if bad else np.full(2, np.nan)

@@ -7,14 +7,18 @@ damped least squares leaves undone (code), 4.7 task gains to a specification. (T
 
 from __future__ import annotations
 
+from functools import partial
+
 import numpy as np
 
-from ._base import Exercise, describe_value, register
+from ..gains import REPORT_GAINS_MODEL_FREE, REPORT_TASK_GAINS_MODEL_FREE, JointPID, TaskPIGains
+from ..kinematics import jacobian
+from ..params import RobotParams
+from ._base import arm, describe_value, register
 
 
 def _ch4_task_velocity(late: bool = False):
-    from ..gains import REPORT_TASK_GAINS_MODEL_FREE as g
-
+    g = REPORT_TASK_GAINS_MODEL_FREE
     e = np.array([1.00, 0.50]) - np.array([0.99, 0.52])
     integral = np.array([0.002, -0.001]) + (0.0 if late else e * 0.01)
     return np.array([0.10, -0.20]) + np.asarray(g.Kp) * e + np.asarray(g.Ki) * integral
@@ -44,39 +48,15 @@ def _task_pi_cases(rng):
     )
 
 
-def _task_pi_forbidden():
-    from .. import _core, taskspace
-
-    return (_core.task_pi, taskspace.TaskSpacePI.command, taskspace.TaskSpacePI.step)
-
-
-def _task_pi_mistakes():
-    return (
-        (
-            "while the command is limited the integral still grows (that is the windup to avoid)",
-            lambda *a: _task_pi_sat(*a, wind_up=True),
-        ),
-        ("the speed limit is missing", lambda *a: _task_pi_sat(*a[:6], np.inf)),
-    )
-
-
 def _ch4_damping_threshold():
     from scipy.optimize import brentq
 
     from ..conversion import DEFAULT_DAMPING, singular_values
-    from ..kinematics import jacobian
 
     def smin(deg):
         return singular_values(jacobian([0.0, np.radians(deg)]))[1] - DEFAULT_DAMPING.epsilon
 
     return float(brentq(smin, 1e-3, 90.0, xtol=1e-10))
-
-
-def _ch4_reach_limit():
-    from ..params import RobotParams
-
-    p = RobotParams()
-    return float(np.hypot(1.75, 0.40) - (p.L1 + p.L2))
 
 
 def _dls_residual(J, v, epsilon, lambda_max, *, squared: bool = True):
@@ -91,24 +71,14 @@ def _dls_residual(J, v, epsilon, lambda_max, *, squared: bool = True):
 
 
 def _dls_cases(rng):
-    from ..kinematics import jacobian
-    from .ch1 import arm
-
     p = arm(rng)
     q2 = rng.choice([rng.uniform(-0.12, 0.12), rng.uniform(0.2, 2.5)])  # near and far from the singularity
     J = jacobian([rng.uniform(-1.0, 1.0), q2], p)
     return J, rng.uniform(-0.5, 0.5, 2), 0.05, float(rng.uniform(0.02, 0.1))
 
 
-def _dls_forbidden():
-    from .. import _core, conversion
-
-    return (conversion.joint_velocity, conversion.DampingRule.__call__, _core.task_to_joint, _core.task_to_joint_rows)
-
-
-def judge_task_gains(gains):
+def _judge_task_gains(gains):
     """Exercise 4.7: task gains with K_P <= 100/s on both axes and at most 2/3 of the report's RMS error (model-free)."""
-    from ..gains import REPORT_GAINS_MODEL_FREE, REPORT_TASK_GAINS_MODEL_FREE, JointPID, TaskPIGains
     from ..taskspace import run_task_space
     from ..trajectory import TRAJECTORY_A
 
@@ -126,77 +96,70 @@ def judge_task_gains(gains):
 
 
 register(
-    Exercise(
-        "4.1",
-        "task velocity commanded by eq. 29",
-        "(v_Cx, v_Cy) in m/s",
-        _ch4_task_velocity,
-        atol=1e-6,
-        rtol=0.0,
-        hint="Form the error, then bring the running sum up to date for this instant before you use it.",
-        mistakes=lambda: (("the integral term uses the sum before this instant's e T was added", _ch4_task_velocity(late=True)),),
-    )
+    "4.1",
+    "task velocity commanded by eq. 29",
+    "(v_Cx, v_Cy) in m/s",
+    _ch4_task_velocity,
+    atol=1e-6,
+    rtol=0.0,
+    hint="Form the error, then bring the running sum up to date for this instant before you use it.",
+    mistakes=lambda: {"the integral term uses the sum before this instant's e T was added": _ch4_task_velocity(late=True)},
 )
 register(
-    Exercise(
-        "4.2",
-        "eq. 29 with a speed limit and anti-windup",
-        "task_pi_sat(e, integral, v_ref, Kp, Ki, T, v_max) -> (v_C, integral_new), each an array of 2 (m/s, m s)",
-        lambda: _task_pi_sat,
-        atol=1e-12,
-        rtol=1e-12,
-        hint="Compute eq. 29 as usual; if the command is longer than v_max, shorten it (same direction) and keep the "
-        "integral where it was.",
-        mistakes=_task_pi_mistakes,
-        cases=_task_pi_cases,
-        forbidden=_task_pi_forbidden,
-    )
+    "4.2",
+    "eq. 29 with a speed limit and anti-windup",
+    "task_pi_sat(e, integral, v_ref, Kp, Ki, T, v_max) -> (v_C, integral_new), each an array of 2 (m/s, m s)",
+    lambda: _task_pi_sat,
+    atol=1e-12,
+    rtol=1e-12,
+    hint="Compute eq. 29 as usual; if the command is longer than v_max, shorten it (same direction) and keep the "
+    "integral where it was.",
+    mistakes=lambda: {
+        "while the command is limited the integral still grows (that is the windup to avoid)": partial(
+            _task_pi_sat, wind_up=True
+        ),
+        "the speed limit is missing": lambda *a: _task_pi_sat(*a[:6], np.inf),
+    },
+    cases=_task_pi_cases,
+    forbidden=("_core.task_pi", "taskspace.TaskSpacePI.command", "taskspace.TaskSpacePI.step"),
 )
 register(
-    Exercise(
-        "4.4",
-        "elbow angle where sigma_min of J reaches epsilon = 0.05 m/rad",
-        "one number in deg, between 0 and 90",
-        _ch4_damping_threshold,
-        atol=0.05,
-        rtol=0.0,
-        hint="sigma_min grows with the elbow angle from 0 at the straight arm: find where it crosses epsilon.",
-        mistakes=lambda: (("that sets |det J| = epsilon, forgetting sigma_max", float(np.degrees(np.arcsin(0.05 / 0.6)))),),
-    )
+    "4.4",
+    "elbow angle where sigma_min of J reaches epsilon = 0.05 m/rad",
+    "one number in deg, between 0 and 90",
+    _ch4_damping_threshold,
+    atol=0.05,
+    rtol=0.0,
+    hint="sigma_min grows with the elbow angle from 0 at the straight arm: find where it crosses epsilon.",
+    mistakes=lambda: {"that sets |det J| = epsilon, forgetting sigma_max": float(np.degrees(np.arcsin(0.05 / 0.6)))},
 )
 register(
-    Exercise(
-        "4.5",
-        "smallest possible final task error for a target at (1.75, 0.40) m",
-        "one number in m",
-        _ch4_reach_limit,
-        atol=1e-3,
-        rtol=0.0,
-        hint="Which reachable point is nearest to a target beyond the reach, and how far is it from the target?",
-        mistakes=lambda: (("that is the x distance only", 1.75 - 1.6),),
-    )
+    "4.5",
+    "smallest possible final task error for a target at (1.75, 0.40) m",
+    "one number in m",
+    lambda: float(np.hypot(1.75, 0.40) - (RobotParams().L1 + RobotParams().L2)),
+    atol=1e-3,
+    rtol=0.0,
+    hint="Which reachable point is nearest to a target beyond the reach, and how far is it from the target?",
+    mistakes=lambda: {"that is the x distance only": 1.75 - 1.6},
 )
 register(
-    Exercise(
-        "4.6",
-        "what damped least squares leaves undone",
-        "dls_residual(J, v, epsilon, lambda_max) -> v - J qd, an array of 2 (m/s)",
-        lambda: _dls_residual,
-        atol=1e-10,
-        rtol=1e-9,
-        hint="Choose lambda by the rule from sigma_min, convert with eq. (eq-dls), then see what J does with the result. "
-        "Far from the singularity nothing is left over.",
-        mistakes=lambda: (("lambda went on the diagonal, not lambda^2", lambda *a: _dls_residual(*a, squared=False)),),
-        cases=_dls_cases,
-        forbidden=_dls_forbidden,
-    )
+    "4.6",
+    "what damped least squares leaves undone",
+    "dls_residual(J, v, epsilon, lambda_max) -> v - J qd, an array of 2 (m/s)",
+    lambda: _dls_residual,
+    atol=1e-10,
+    rtol=1e-9,
+    hint="Choose lambda by the rule from sigma_min, convert with eq. (eq-dls), then see what J does with the result. "
+    "Far from the singularity nothing is left over.",
+    mistakes=lambda: {"lambda went on the diagonal, not lambda^2": partial(_dls_residual, squared=False)},
+    cases=_dls_cases,
+    forbidden=("conversion.joint_velocity", "conversion.DampingRule.__call__", "_core.task_to_joint", "_core.task_to_joint_rows"),
 )
 register(
-    Exercise(
-        "4.7",
-        "task gains with K_P <= 100/s and at most 2/3 of the report's RMS error, model-free inner loop",
-        "a TaskPIGains(Kp=(Kpx, Kpy), Ki=(Kix, Kiy)) in 1/s and 1/s^2",
-        judge=judge_task_gains,
-        hint="The gain map shows how the RMS error falls with K_P; the specification caps it.",
-    )
+    "4.7",
+    "task gains with K_P <= 100/s and at most 2/3 of the report's RMS error, model-free inner loop",
+    "a TaskPIGains(Kp=(Kpx, Kpy), Ki=(Kix, Kiy)) in 1/s and 1/s^2",
+    judge=_judge_task_gains,
+    hint="The gain map shows how the RMS error falls with K_P; the specification caps it.",
 )

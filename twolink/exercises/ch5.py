@@ -11,30 +11,29 @@
 from __future__ import annotations
 
 import math
-from dataclasses import replace as _replace
+from dataclasses import replace
+from functools import partial
 
 import numpy as np
 
-from ._base import Exercise, describe_value, register
-
-#: Seeds of the obstacles :func:`score_strategy` runs a strategy on.
-SCORE_SEEDS = tuple(range(10))
+from ..kinematics import fk
+from ..params import RobotParams
+from ..trajectory import TRAJECTORY_A
+from ._base import arm, describe_value, register
+from ._watch import Watch, forbidden_table
 
 
 def _near_course_arm(rng):
     """The course's arm, or one near it (random_obstacle adapts to it; trajectory A stays reachable)."""
-    from ..params import RobotParams
-
     p = RobotParams()
     if rng.random() < 0.5:
         return p
-    return _replace(p, L1=float(rng.uniform(0.95, 1.1)), L2=float(rng.uniform(0.55, 0.7)), m2=float(rng.uniform(0.6, 1.5)))
+    return replace(p, L1=float(rng.uniform(0.95, 1.1)), L2=float(rng.uniform(0.55, 0.7)), m2=float(rng.uniform(0.6, 1.5)))
 
 
 def _map_point(q, d, theta, p):
     """eq. 33 at the end-effector of the pose q; None when nothing is in range."""
     from ..avoidance.sensor import NO_READING
-    from ..kinematics import fk
 
     if d >= NO_READING:
         return None
@@ -44,7 +43,6 @@ def _map_point(q, d, theta, p):
 
 def _map_cases(rng):
     from ..avoidance.sensor import NO_READING
-    from .ch1 import arm
 
     q, p = rng.uniform(-np.pi, np.pi, 2), arm(rng)
     if rng.random() < 0.2:
@@ -52,25 +50,9 @@ def _map_cases(rng):
     return q, float(rng.uniform(0.0, 0.35)), float(rng.uniform(-np.pi, np.pi)), p
 
 
-def _map_forbidden():
-    from .. import _core, kinematics
-    from ..avoidance import sensor
-
-    return (sensor.ObstacleMap.add, kinematics.fk, kinematics.joint_positions, _core.fk_jac)
-
-
-def _map_mistakes():
-    def away(q, d, theta, p):
-        pt = _map_point(q, d, theta, p)
-        return None if pt is None else 2 * (pt - np.array([d * math.cos(theta), d * math.sin(theta)])) - pt
-
-    def rc2(q, d, theta, p):
-        return _map_point(q, d, theta, _replace(p, L2=p.rc2))
-
-    return (
-        ("the point lies on the wrong side: theta points from the end-effector to the obstacle", away),
-        ("the end-effector is at the end of link 2 (L2), not at its centre of mass", rc2),
-    )
+def _away(q, d, theta, p):
+    pt = _map_point(q, d, theta, p)
+    return None if pt is None else 2 * (pt - np.array([d * math.cos(theta), d * math.sin(theta)])) - pt
 
 
 def detour_exists(circle, p) -> bool:
@@ -91,7 +73,6 @@ def detour_exists(circle, p) -> bool:
     True
     """
     from ..avoidance.replan import ReplanOptions, has_detour
-    from ..trajectory import TRAJECTORY_A
 
     start, goal = TRAJECTORY_A.positions[0], TRAJECTORY_A.positions[-1]
     o = ReplanOptions(plan_clearance=0.03, check_plan=True)
@@ -106,44 +87,19 @@ def _case_cases(rng):
     return circle, p
 
 
-def _case_reference(circle, p):
-    from ..avoidance import classify
-
-    return classify(circle, p)
-
-
-def _case_forbidden():
-    from .. import _core, geometry
-    from ..avoidance import scenarios
-
-    return (
-        scenarios.classify,
-        scenarios.nominal_clearance,
-        geometry.arm_clearance,
-        _core.link_clearances,
-        _core.link_clearance_rows,
-    )
-
-
-def _case_mistakes():
+def _tip_only(circle, p):  # the report's habit: only the end-effector is watched
     from ..avoidance.scenarios import nominal_poses
     from ..geometry import dead_zone_radius
-    from ..kinematics import fk
 
-    def tip_only(circle, p):  # the report's habit: only the end-effector is watched
-        xe, ye = fk(nominal_poses(p), p)
-        if float(np.min(circle.distance(xe, ye))) >= 0.03:
-            return "clear"
-        if math.hypot(circle.x, circle.y) - circle.r < dead_zone_radius(p):
-            return "blocking"
-        return "avoidable" if detour_exists(circle, p) else "blocking"
-
-    return (
-        ("that decision watches the end-effector only; the links sweep the obstacles between radius L1 and the path", tip_only),
-    )
+    xe, ye = fk(nominal_poses(p), p)
+    if float(np.min(circle.distance(xe, ye))) >= 0.03:
+        return "clear"
+    if math.hypot(circle.x, circle.y) - circle.r < dead_zone_radius(p):
+        return "blocking"
+    return "avoidable" if detour_exists(circle, p) else "blocking"
 
 
-def score_strategy(strategy, *, seeds=SCORE_SEEDS, quiet: bool = False) -> bool | None:
+def score_strategy(strategy, *, seeds=tuple(range(10)), quiet: bool = False) -> bool | None:
     """Run ``strategy`` on the obstacles of ``seeds`` (1 mm noise): does it pass the arena's bar?
 
     The bar: no collision, and the goal reached on every obstacle the undisturbed arm never comes
@@ -153,6 +109,7 @@ def score_strategy(strategy, *, seeds=SCORE_SEEDS, quiet: bool = False) -> bool 
     ----------
     strategy : object with ``command(obs)``
     seeds : sequence of int
+        The seeds of the obstacles (by default 0-9, the bar of Exercise 5.5).
     quiet : bool
 
     Returns
@@ -213,19 +170,17 @@ def _kasa_cases(rng):
 
 
 def _kasa_forbidden():
+    """geometry's circle fits (``fit_circle`` and its helpers)."""
     from .. import geometry
 
-    return (geometry.fit_circle, *(f for f in (getattr(geometry, n, None) for n in dir(geometry)) if _is_fit(f)))
+    fits = (f for f in vars(geometry).values() if callable(f) and "fit" in getattr(f, "__name__", ""))
+    return tuple(f for f in fits if getattr(f, "__module__", "").startswith("twolink.geometry"))
 
 
-def _is_fit(f) -> bool:
-    return callable(f) and getattr(f, "__module__", "").startswith("twolink.geometry") and "fit" in getattr(f, "__name__", "")
-
-
-def _via_reference(B, C, xc, yc, r):
+def _via(B, C, xc, yc, r, side: str = "left"):
     from ..geometry import Circle, via_point
 
-    return via_point(B, C, Circle(xc, yc, r), 0.0, "left")
+    return via_point(B, C, Circle(xc, yc, r), 0.0, side)
 
 
 def _via_tangent_point(B, C, xc, yc, r):
@@ -234,12 +189,6 @@ def _via_tangent_point(B, C, xc, yc, r):
 
     pts = [np.array([xc + r * math.cos(a), yc + r * math.sin(a)]) for a in tangent_angles(B, Circle(xc, yc, r))]
     return min(pts, key=lambda P: float(np.hypot(*(P - np.asarray(C)))))
-
-
-def _via_right(B, C, xc, yc, r):
-    from ..geometry import Circle, via_point
-
-    return via_point(B, C, Circle(xc, yc, r), 0.0, "right")
 
 
 def _via_cases(rng):
@@ -253,19 +202,12 @@ def _via_cases(rng):
             return B, C, float(O[0]), float(O[1]), float(r)
 
 
-def _via_forbidden():
-    from .. import geometry
-
-    return (geometry.via_point,)
-
-
-def judge_strategy(strategy):
+def _judge_strategy(strategy):
     """Exercise 5.5: a strategy of the reader's own that passes :func:`score_strategy`'s bar."""
     from .. import avoidance
     from ..avoidance import reactive, replan
     from ..avoidance.strategy import declared_members
     from ..errors import ContractError
-    from . import watch as _watch
 
     if isinstance(strategy, (bool, int, float, str)) or strategy is None:
         return "blank", f"expected a strategy object with a method command(obs), got {describe_value(strategy)}"
@@ -276,11 +218,11 @@ def judge_strategy(strategy):
     if type(strategy).__module__.startswith("twolink"):
         return "wrong", f"this is the book's {type(strategy).__name__}; the exercise asks for a strategy of your own"
     book = [reactive.Reactive.command, *(getattr(replan.Replan, n) for n in ("command", "decide") if hasattr(replan.Replan, n))]
-    table = _watch.forbidden_table(book + [avoidance.Nominal.command])
+    table = forbidden_table(book + [avoidance.Nominal.command])
     example = _worked_example(type(strategy))
     if example:
         return "wrong", f"your strategy uses {example}, the chapter's worked example; write your own"
-    with _watch.Watch(table) as watch:
+    with Watch(table) as watch:
         ok = score_strategy(strategy, quiet=False)
     if watch.hit:
         return "wrong", f"your strategy calls {watch.hit}, one of the book's strategies; write your own"
@@ -301,78 +243,79 @@ def _worked_example(cls) -> str | None:
 
 
 register(
-    Exercise(
-        "5.1",
-        "eq. 33: from a sensor reading to a point of the map",
-        "map_point(q, d, theta, p) -> (x_obs, y_obs) in m, or None when nothing is in range (d = theta = 1000)",
-        lambda: _map_point,
-        atol=1e-12,
-        rtol=1e-12,
-        hint="Where is the end-effector at the pose q? The reading says how far, and in which direction from there, the "
-        "nearest obstacle point lies.",
-        mistakes=_map_mistakes,
-        cases=_map_cases,
-        forbidden=_map_forbidden,
-    )
-)
-register(
-    Exercise(
-        "5.2",
-        "the case of an obstacle: clear, avoidable or blocking",
-        'classify_obstacle(circle, p) -> "clear", "avoidable" or "blocking"',
-        lambda: _case_reference,
-        hint="Three tests in turn: does the whole arm along A keep 3 cm from the circle; does the circle reach into the "
-        "dead zone; does a checked detour exist (detour_exists)?",
-        mistakes=_case_mistakes,
-        cases=_case_cases,
-        forbidden=_case_forbidden,
-        allowed=lambda: (detour_exists,),
-        n_cases=30,
-    )
-)
-register(
-    Exercise(
-        "5.3",
-        "the Kåsa fit",
-        "kasa_fit(points) -> (xc, yc, r) in m, points an (n, 2) array",
-        lambda: _kasa_reference,
-        atol=1e-6,
-        rtol=1e-6,
-        hint="The model is linear in D, E and F: one equation per point, solved by least squares; then complete the "
-        "square to read off the centre and the radius.",
-        mistakes=lambda: (
-            ("that is the centroid of the points and their mean distance to it, not a circle fit", _kasa_centroid),
+    "5.1",
+    "eq. 33: from a sensor reading to a point of the map",
+    "map_point(q, d, theta, p) -> (x_obs, y_obs) in m, or None when nothing is in range (d = theta = 1000)",
+    lambda: _map_point,
+    atol=1e-12,
+    rtol=1e-12,
+    hint="Where is the end-effector at the pose q? The reading says how far, and in which direction from there, the "
+    "nearest obstacle point lies.",
+    mistakes=lambda: {
+        "the point lies on the wrong side: theta points from the end-effector to the obstacle": _away,
+        "the end-effector is at the end of link 2 (L2), not at its centre of mass": lambda q, d, theta, p: _map_point(
+            q, d, theta, replace(p, L2=p.rc2)
         ),
-        cases=_kasa_cases,
-        forbidden=_kasa_forbidden,
-    )
+    },
+    cases=_map_cases,
+    forbidden=("avoidance.sensor.ObstacleMap.add", "kinematics.fk", "kinematics.joint_positions", "_core.fk_jac"),
 )
 register(
-    Exercise(
-        "5.4",
-        "the tangent via point on the left of B -> C",
-        "tangent_via_point(B, C, xc, yc, r) -> D, an array of 2 (m)",
-        lambda: _via_reference,
-        atol=1e-7,
-        rtol=1e-7,
-        hint="D is where two tangents meet, one from B and one from C, on the same side of the circle: find the two tangent "
-        "points on the left, then eq. (eq-via).",
-        mistakes=lambda: (
-            ("that is a tangent point, not where the two tangents meet", _via_tangent_point),
-            ("that passes on the right of B -> C", _via_right),
-        ),
-        cases=_via_cases,
-        forbidden=_via_forbidden,
-        n_cases=10,
-    )
+    "5.2",
+    "the case of an obstacle: clear, avoidable or blocking",
+    'classify_obstacle(circle, p) -> "clear", "avoidable" or "blocking"',
+    "avoidance.scenarios.classify",
+    hint="Three tests in turn: does the whole arm along A keep 3 cm from the circle; does the circle reach into the "
+    "dead zone; does a checked detour exist (detour_exists)?",
+    mistakes=lambda: {
+        "that decision watches the end-effector only; the links sweep the obstacles between radius L1 and the path": _tip_only
+    },
+    cases=_case_cases,
+    forbidden=(
+        "avoidance.scenarios.classify",
+        "avoidance.scenarios.nominal_clearance",
+        "geometry.arm_clearance",
+        "_core.link_clearances",
+        "_core.link_clearance_rows",
+    ),
+    allowed=lambda: (detour_exists,),
+    n_cases=30,
 )
 register(
-    Exercise(
-        "5.5",
-        "your own avoidance strategy passes the arena's bar on seeds 0-9",
-        "an object of your class with a method command(obs) -> (vx, vy), Stop(reason) or NewReference(path)",
-        judge=judge_strategy,
-        hint="No collision, the goal reached on every obstacle the arm passes 5 cm away, and on half of the avoidable ones: "
-        "decide from the reading when to deviate, and which way the links let the arm pass.",
-    )
+    "5.3",
+    "the Kåsa fit",
+    "kasa_fit(points) -> (xc, yc, r) in m, points an (n, 2) array",
+    lambda: _kasa_reference,
+    atol=1e-6,
+    rtol=1e-6,
+    hint="The model is linear in D, E and F: one equation per point, solved by least squares; then complete the "
+    "square to read off the centre and the radius.",
+    mistakes=lambda: {"that is the centroid of the points and their mean distance to it, not a circle fit": _kasa_centroid},
+    cases=_kasa_cases,
+    forbidden=_kasa_forbidden,
+)
+register(
+    "5.4",
+    "the tangent via point on the left of B -> C",
+    "tangent_via_point(B, C, xc, yc, r) -> D, an array of 2 (m)",
+    lambda: _via,
+    atol=1e-7,
+    rtol=1e-7,
+    hint="D is where two tangents meet, one from B and one from C, on the same side of the circle: find the two tangent "
+    "points on the left, then eq. (eq-via).",
+    mistakes=lambda: {
+        "that is a tangent point, not where the two tangents meet": _via_tangent_point,
+        "that passes on the right of B -> C": partial(_via, side="right"),
+    },
+    cases=_via_cases,
+    forbidden=("geometry.via_point",),
+    n_cases=10,
+)
+register(
+    "5.5",
+    "your own avoidance strategy passes the arena's bar on seeds 0-9",
+    "an object of your class with a method command(obs) -> (vx, vy), Stop(reason) or NewReference(path)",
+    judge=_judge_strategy,
+    hint="No collision, the goal reached on every obstacle the arm passes 5 cm away, and on half of the avoidable ones: "
+    "decide from the reading when to deviate, and which way the links let the arm pass.",
 )
