@@ -32,7 +32,7 @@ class Exercise:
         ``expected()`` gives what the check compares with: a value, or for a code exercise the
         package's function with the exercise's signature.
     atol, rtol : float
-        Tolerances (``numpy.allclose``).
+        Tolerances (``numpy.allclose``); by default none (exact).
     hint : str
         Shown only after a wrong answer.
     mistakes : callable, optional
@@ -55,7 +55,7 @@ class Exercise:
     ask: str
     expected: Callable[[], object] | None = None
     atol: float = 0.0
-    rtol: float = 1e-3
+    rtol: float = 0.0
     hint: str = ""
     mistakes: Callable[[], dict] | None = None
     cases: Callable[[np.random.Generator], tuple] | None = None
@@ -249,9 +249,7 @@ def _what_is_off(x: np.ndarray, r: np.ndarray, atol: float, rtol: float, mistake
 
 
 def _fmt(v) -> str:
-    if v is None:
-        return "None"
-    if isinstance(v, str):
+    if v is None or isinstance(v, str):
         return repr(v)
     try:
         return np.array2string(np.asarray(v, dtype=float), precision=5, suppress_small=True, separator=", ")

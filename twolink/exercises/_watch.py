@@ -12,6 +12,7 @@ Two looks, because compiled kernels (numba dispatchers) do not show up in a prof
 
 from __future__ import annotations
 
+import inspect
 import sys
 import types
 
@@ -44,10 +45,7 @@ def forbidden_table(funcs) -> dict:
 
 def forbidden_name(obj, table: dict) -> str | None:
     """The name of ``obj`` if it is one of the forbidden functions."""
-    hit = table["ids"].get(id(obj))
-    if hit is None and getattr(obj, "__code__", None) in table["codes"]:
-        hit = table["codes"][obj.__code__]
-    return hit
+    return table["ids"].get(id(obj)) or table["codes"].get(getattr(obj, "__code__", None))
 
 
 def _codes(code: types.CodeType):
@@ -68,17 +66,8 @@ def _referenced(fn) -> list:
     if isinstance(fn, (types.FunctionType, types.MethodType)):
         return [getattr(fn, "__func__", fn)]
     cls = fn if isinstance(fn, type) else type(fn)
-    if not _own(cls):
-        return []
-    return [v for k in dir(cls) if isinstance(v := _class_attr(cls, k), types.FunctionType)]
-
-
-def _class_attr(cls, name: str):
-    for base in cls.__mro__:
-        if name in base.__dict__:
-            v = base.__dict__[name]
-            return getattr(v, "__func__", v)
-    return None
+    attrs = (inspect.getattr_static(cls, k, None) for k in dir(cls)) if _own(cls) else ()
+    return [f for a in attrs if isinstance(f := getattr(a, "__func__", a), types.FunctionType)]
 
 
 def names_used(fn, table: dict, _seen=None) -> str | None:

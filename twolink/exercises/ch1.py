@@ -76,6 +76,7 @@ register(
     "[G1, G2] in N m",
     _gravity_45,
     atol=1e-3,
+    rtol=1e-3,
     hint="G is the gradient of the potential energy: which centre-of-mass heights change when q1 turns, and when q2 "
     "turns? Link 2's weight hangs on link 1 too, and np.cos takes radians.",
     mistakes=lambda: {
@@ -102,6 +103,7 @@ register(
     "[joint 1, joint 2] in N m, the model's G minus the plant's, as in eq. (eq-leftover)",
     _leftover,
     atol=1e-6,
+    rtol=1e-3,
     hint="Which terms of G contain L1? Evaluate only their difference between the two arms.",
     mistakes=lambda: {"that is the plant minus the model; eq. (eq-leftover) takes the model minus the plant": -_leftover()},
 )

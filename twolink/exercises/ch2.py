@@ -6,8 +6,11 @@ import functools
 
 import numpy as np
 
-from ..gains import PIDGains
+from ..dynamics import mass_matrix
+from ..errors import SimulationDiverged
+from ..gains import JointPID, PIDGains
 from ..params import RobotParams
+from ..trajectory import JOINT_TRAJECTORY
 from ._base import describe_value, register
 
 #: The specification of Exercise 2.6: the 1 deg step of each joint (other joint free, from q = (0, 0),
@@ -16,18 +19,19 @@ from ._base import describe_value, register
 DESIGN_SPEC = {"settling_5": 0.025, "overshoot": 5.0}
 
 
-def _inertia(joint: int, other: str, p=None) -> float:
-    """Joint ``joint``'s effective inertia at q = (0, 90 deg), the other joint ``other`` ("locked" or "free")."""
+def _inertia(joint: int, other: str, p=None, q2: float = np.pi / 2) -> float:
+    """Joint ``joint``'s effective inertia at q = (0, q2), the other joint ``other`` ("locked" or "free")."""
     from ..control import effective_inertia
 
-    return float(effective_inertia((0.0, np.pi / 2), joint, other, p))
+    return float(effective_inertia((0.0, q2), joint, other, p))
 
 
-def _ch2_ku1_locked_bent():
+def _ku1(q2: float, other: str = "free") -> float:
+    """The predicted ultimate gain of joint 1 at q = (0, q2), 10 ms hold."""
     from ..control import predicted_ultimate
 
     p = RobotParams()
-    return float(predicted_ultimate(_inertia(1, "locked", p), 0.01, friction=p.friction)[0])
+    return float(predicted_ultimate(_inertia(1, other, p, q2), 0.01, friction=p.friction)[0])
 
 
 def _ch2_deadbeat():
@@ -106,21 +110,12 @@ def _judge_design(gains):
 def _ch2_model_free_error(omega: float) -> float:
     from ..batch import joint_tracking_metrics
     from ..control import pd_position_gains
-    from ..dynamics import mass_matrix
-    from ..errors import SimulationDiverged
-    from ..gains import JointPID
     from ..sim import simulate
-    from ..trajectory import JOINT_TRAJECTORY
 
     A = mass_matrix(JOINT_TRAJECTORY(np.array([2.5]))[0][0])
-    gains = pd_position_gains((A[0, 0], A[1, 1]), omega=omega)
+    controller = JointPID(pd_position_gains((A[0, 0], A[1, 1]), omega=omega), gravity_compensation=False)
     try:
-        res = simulate(
-            JOINT_TRAJECTORY(np.array([0.0]))[0][0],
-            5.0,
-            controller=JointPID(gains, gravity_compensation=False),
-            reference=JOINT_TRAJECTORY,
-        )
+        res = simulate(JOINT_TRAJECTORY(np.array([0.0]))[0][0], 5.0, controller=controller, reference=JOINT_TRAJECTORY)
     except SimulationDiverged:
         return float("inf")
     return float(joint_tracking_metrics(res)["max_error_deg"].max())
@@ -145,15 +140,7 @@ def _ch2_smallest_omega() -> float:
 def _ch2_pose_band():
     from scipy.optimize import brentq
 
-    from ..control import effective_inertia, predicted_ultimate
-
-    p = RobotParams()
-
-    def ku(deg):
-        J = float(effective_inertia((0.0, np.radians(deg)), 1, "free", p))
-        return predicted_ultimate(J, 0.01, friction=p.friction)[0]
-
-    f = lambda deg: ku(deg) - 0.95 * ku(90.0)  # noqa: E731
+    f = lambda deg: _ku1(np.radians(deg)) - 0.95 * _ku1(np.radians(90.0))  # noqa: E731
     return 0.0 if f(0.0) >= 0 else float(brentq(f, 0.0, 90.0, xtol=1e-10))
 
 
@@ -161,7 +148,7 @@ register(
     "2.1",
     "Ku1 with joint 2 locked at q2 = 90 deg, 10 ms hold",
     "one number in N m s/rad",
-    _ch2_ku1_locked_bent,
+    lambda: _ku1(np.pi / 2, "locked"),
     rtol=0.02,
     hint="Which inertia does joint 1's torque accelerate when joint 2 cannot move relative to link 1?",
     mistakes=lambda: {
@@ -183,7 +170,6 @@ register(
     "one number in rad/s (to within 0.25)",
     _ch2_smallest_omega,
     atol=0.25,
-    rtol=0.0,
     hint="The sag shrinks as the integral gain grows: find where the model-free run's largest error crosses 1 deg.",
 )
 register(
@@ -192,7 +178,6 @@ register(
     "one number in deg",
     _ch2_pose_band,
     atol=0.1,
-    rtol=0.0,
     hint="Ku1 follows joint 1's free-joint inertia; solve for the angle where it is 95 % of its value at 90 deg.",
     mistakes=lambda: {
         "that takes 5 % off cos^2 q2, not off Ku1 itself": float(np.degrees(np.arccos(np.sqrt(0.95)))),

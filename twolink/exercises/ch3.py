@@ -115,7 +115,6 @@ register(
     "[q1, q2] in deg ([nan, nan] if no pose within the limits reaches the point)",
     lambda: _pose_reaching(0.2, 1.3),
     atol=0.05,
-    rtol=0.0,
     hint="Of the two branches of eq. (eq-ch3-ik), only one keeps q1 inside its limit here: compute both and test them.",
     mistakes=lambda: {
         "that pose reaches the point, but q1 is outside its limit: the other branch": _pose_reaching(0.2, 1.3, inside=False)
@@ -127,7 +126,6 @@ register(
     "[q1, q2] in deg",
     _other_pose,
     atol=0.05,
-    rtol=0.0,
     hint="First decide which branch q belongs to (the sign of q2), then solve eq. (eq-ch3-ik) for the same point with "
     "the other sign.",
     mistakes=lambda: {
@@ -141,7 +139,6 @@ register(
     "one number in m",
     _ch3_dead_zone_wide,
     atol=1e-3,
-    rtol=0.0,
     hint="The distance from the base to the end-effector depends only on q2 (a triangle with sides L1 and L2): "
     "at which allowed q2 is it smallest?",
     mistakes=lambda: {"that is the dead zone of the 90 deg limit": float(np.hypot(RobotParams().L1, RobotParams().L2))},
@@ -152,7 +149,6 @@ register(
     "one number in s (2 decimals)",
     _ch3_time_out_of_reach,
     atol=0.01,
-    rtol=0.0,
     hint="Add up every interval where the target is not valid: B starts outside, and it dips in somewhere else too.",
 )
 register(
@@ -161,7 +157,6 @@ register(
     "one number (no unit, 3 decimals)",
     _stable_factor,
     atol=2e-3,
-    rtol=0.0,
     hint="rho grows with s: find where the worst rho over the elbow angles crosses 1, scaling Kp, Ki and Kd together.",
     mistakes=lambda: {"that scales Kp only; scale all three gains": _stable_factor(False)},
 )
@@ -171,7 +166,6 @@ register(
     "ik_elbow_below(x, y, p) -> q, an array of 2 (rad), q1 in (-pi, pi]",
     lambda: _elbow_below,
     atol=1e-9,
-    rtol=0.0,
     hint="Compute both branches; the elbow is at L1 (cos q1, sin q1). Compare its height with the line's at the same x.",
     mistakes=lambda: {
         'that is always the "down" branch; left of the base it puts the elbow above the line': lambda x, y, p: ik(x, y, p, "down")
@@ -185,7 +179,6 @@ register(
     "jac_point(q, s, p) -> J, a 2 x 2 array (m/rad): d(x, y)/d(q1, q2) of the point s metres along link 2 from the elbow",
     lambda: _jac_point,
     atol=1e-9,
-    rtol=0.0,
     hint="Write the point's position first (link 1, then s along link 2), then differentiate it by each joint angle.",
     mistakes=lambda: {"joint 1 turns link 2 too: its column needs s, not L2": _s_in_second_column_only},
     cases=_point_case,

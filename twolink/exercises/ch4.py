@@ -101,7 +101,6 @@ register(
     "(v_Cx, v_Cy) in m/s",
     _ch4_task_velocity,
     atol=1e-6,
-    rtol=0.0,
     hint="Form the error, then bring the running sum up to date for this instant before you use it.",
     mistakes=lambda: {"the integral term uses the sum before this instant's e T was added": _ch4_task_velocity(late=True)},
 )
@@ -129,7 +128,6 @@ register(
     "one number in deg, between 0 and 90",
     _ch4_damping_threshold,
     atol=0.05,
-    rtol=0.0,
     hint="sigma_min grows with the elbow angle from 0 at the straight arm: find where it crosses epsilon.",
     mistakes=lambda: {"that sets |det J| = epsilon, forgetting sigma_max": float(np.degrees(np.arcsin(0.05 / 0.6)))},
 )
@@ -139,7 +137,6 @@ register(
     "one number in m",
     lambda: float(np.hypot(1.75, 0.40) - (RobotParams().L1 + RobotParams().L2)),
     atol=1e-3,
-    rtol=0.0,
     hint="Which reachable point is nearest to a target beyond the reach, and how far is it from the target?",
     mistakes=lambda: {"that is the x distance only": 1.75 - 1.6},
 )

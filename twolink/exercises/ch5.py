@@ -16,6 +16,7 @@ from functools import partial
 
 import numpy as np
 
+from ..errors import ContractError, TwolinkError
 from ..kinematics import fk
 from ..params import RobotParams
 from ..trajectory import TRAJECTORY_A
@@ -127,7 +128,6 @@ def score_strategy(strategy, *, seeds=tuple(range(10)), quiet: bool = False) -> 
     from ..avoidance import random_obstacle, run_avoidance
     from ..avoidance.evaluation import FALSE_STOP_CLEARANCE
     from ..avoidance.scenarios import nominal_clearance
-    from ..errors import TwolinkError
 
     ok, avoidable = True, []
     for seed in seeds:
@@ -204,10 +204,8 @@ def _via_cases(rng):
 
 def _judge_strategy(strategy):
     """Exercise 5.5: a strategy of the reader's own that passes :func:`score_strategy`'s bar."""
-    from .. import avoidance
-    from ..avoidance import reactive, replan
+    from ..avoidance import Nominal, reactive, replan
     from ..avoidance.strategy import declared_members
-    from ..errors import ContractError
 
     if isinstance(strategy, (bool, int, float, str)) or strategy is None:
         return "blank", f"expected a strategy object with a method command(obs), got {describe_value(strategy)}"
@@ -218,10 +216,9 @@ def _judge_strategy(strategy):
     if type(strategy).__module__.startswith("twolink"):
         return "wrong", f"this is the book's {type(strategy).__name__}; the exercise asks for a strategy of your own"
     book = [reactive.Reactive.command, *(getattr(replan.Replan, n) for n in ("command", "decide") if hasattr(replan.Replan, n))]
-    table = forbidden_table(book + [avoidance.Nominal.command])
-    example = _worked_example(type(strategy))
-    if example:
-        return "wrong", f"your strategy uses {example}, the chapter's worked example; write your own"
+    table = forbidden_table(book + [Nominal.command])
+    if _uses_worked_example(type(strategy)):
+        return "wrong", "your strategy uses PotentialField, the chapter's worked example; write your own"
     with Watch(table) as watch:
         ok = score_strategy(strategy, quiet=False)
     if watch.hit:
@@ -231,15 +228,10 @@ def _judge_strategy(strategy):
     return None if ok else ("wrong", "it does not pass the bar (the lines above say where)")
 
 
-def _worked_example(cls) -> str | None:
-    """The chapter's worked example (a class named PotentialField), if ``cls`` is it, inherits it or calls it."""
-    if any(c.__name__ == "PotentialField" for c in cls.__mro__):
-        return "PotentialField"
-    for f in vars(cls).values():
-        code = getattr(f, "__code__", None)
-        if code is not None and "PotentialField" in code.co_names:
-            return "PotentialField"
-    return None
+def _uses_worked_example(cls) -> bool:
+    """Whether ``cls`` is the chapter's worked example (a class named PotentialField), inherits it or calls it."""
+    names = [getattr(getattr(f, "__code__", None), "co_names", ()) for f in vars(cls).values()]
+    return any(c.__name__ == "PotentialField" for c in cls.__mro__) or any("PotentialField" in n for n in names)
 
 
 register(
