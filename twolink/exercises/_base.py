@@ -79,9 +79,7 @@ def register(ex_id: str, title: str, ask: str, expected=None, **fields) -> Exerc
     ``expected``, ``forbidden`` and ``allowed`` may name package objects instead (``"dynamics.mass_matrix"``,
     or a tuple of such names), looked up when the check runs; a code exercise needs its forbidden functions.
     """
-    for key in ("forbidden", "allowed"):
-        if key in fields:
-            fields[key] = _lazy(fields[key])
+    fields = {k: _lazy(v) if k in ("forbidden", "allowed") else v for k, v in fields.items()}
     ex = Exercise(ex_id, title, ask, _lazy(expected), **fields)
     if ex.id in _REGISTRY:
         raise ValueError(f"exercise {ex.id} is already registered")
@@ -105,18 +103,9 @@ def _lazy(value):
 def random_arm(rng) -> RobotParams:
     """A random physical arm (lengths, masses, COM offsets, inertias, g, friction) for the code exercises."""
     L1, L2 = rng.uniform(0.3, 2.0, 2)
-    return RobotParams(
-        L1=L1,
-        L2=L2,
-        m1=rng.uniform(0.2, 5),
-        m2=rng.uniform(0.2, 5),
-        rc1=rng.uniform(0.05, 1.0) * L1,
-        rc2=rng.uniform(0.05, 1.0) * L2,
-        I1=rng.uniform(0.01, 1),
-        I2=rng.uniform(0.01, 1),
-        g=rng.uniform(1, 20),
-        friction=rng.uniform(0, 0.5),
-    )
+    m1, m2, s1, s2 = rng.uniform(0.2, 5), rng.uniform(0.2, 5), rng.uniform(0.05, 1.0), rng.uniform(0.05, 1.0)
+    I1, I2, g, friction = rng.uniform(0.01, 1), rng.uniform(0.01, 1), rng.uniform(1, 20), rng.uniform(0, 0.5)
+    return RobotParams(L1=L1, L2=L2, m1=m1, m2=m2, rc1=s1 * L1, rc2=s2 * L2, I1=I1, I2=I2, g=g, friction=friction)
 
 
 def arm(rng) -> RobotParams:
@@ -274,18 +263,18 @@ def _compare_result(got, want, ex: Exercise, wrongs) -> tuple[str, str] | None:
     return compare(got, want, ex.atol, ex.rtol, [(m, w) for m, w in wrongs if w is not None and not isinstance(w, str)])
 
 
-def _call_refused(ex: Exercise, fn, forbidden: dict) -> str | None:
-    """Why ``fn`` is refused before it runs: it is, or names, a function the exercise asks for."""
+def _call_refused(ex: Exercise, fn, forbidden: dict) -> tuple[str, str] | None:
+    """Why ``fn`` is refused before it runs: it is, or names, a function the exercise asks for, or takes other arguments."""
     name = forbidden_name(fn, forbidden)
     if name:
-        return f"this is {name} itself, the function this exercise asks you to write"
+        return "wrong", f"this is {name} itself, the function this exercise asks you to write"
     name = names_used(fn, forbidden)
     if name:
-        return f"your function calls {name}, the function this exercise asks you to write"
+        return "wrong", f"your function calls {name}, the function this exercise asks you to write"
     try:
         inspect.signature(fn).bind(*ex.cases(np.random.default_rng(0)))
     except TypeError as exc:
-        return f"the function must be callable as {ex.ask.split(' -> ')[0]} ({exc})"
+        return "blank", f"the function must be callable as {ex.ask.split(' -> ')[0]} ({exc})"
     except ValueError:  # builtins without a signature
         pass
     return None
@@ -297,7 +286,7 @@ def _check_code(ex: Exercise, fn) -> tuple[str, str] | None:
     forbidden = forbidden_table(ex.forbidden())
     refused = _call_refused(ex, fn, forbidden)
     if refused:
-        return ("blank" if refused.startswith("the function must") else "wrong"), refused
+        return refused
     allowed = forbidden_table(ex.allowed()) if ex.allowed else None
     ref_fn, rng = ex.expected(), np.random.default_rng(12345)
     mistakes = ex.mistakes().items() if ex.mistakes else ()

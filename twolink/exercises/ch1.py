@@ -47,17 +47,8 @@ def _dynamics_functions():
     from .. import _core, symbolic
 
     d = dynamics
-    generated = symbolic.lambdify_dynamics()
-    return (
-        d.mass_matrix,
-        d.coriolis,
-        d.gravity,
-        d.forward_dynamics,
-        d.energy,
-        _core.accel,
-        symbolic.lambdify_dynamics,
-        *generated.values(),
-    )
+    package = (d.mass_matrix, d.coriolis, d.gravity, d.forward_dynamics, d.energy, _core.accel, symbolic.lambdify_dynamics)
+    return (*package, *symbolic.lambdify_dynamics().values())
 
 
 def _centrifugal():

@@ -36,16 +36,15 @@ def _task_pi_sat(e, integral, v_ref, Kp, Ki, T, v_max, *, wind_up: bool = False)
     return v * (v_max / speed), (new if wind_up else np.asarray(integral, dtype=float).copy())
 
 
+_wound_up = partial(_task_pi_sat, wind_up=True)
+
+
 def _task_pi_cases(rng):
-    return (
-        rng.uniform(-0.05, 0.05, 2),  # e (m)
-        rng.uniform(-0.01, 0.01, 2),  # integral so far (m s)
-        rng.uniform(-0.3, 0.3, 2),  # v_ref (m/s)
-        rng.uniform(0.5, 60.0, 2),  # K_P (1/s)
-        rng.uniform(0.1, 5.0, 2),  # K_I (1/s^2)
-        float(rng.choice([0.01, 0.02])),  # T (s)
-        float(rng.uniform(0.2, 2.0)),  # v_max (m/s): about half the commands are limited
-    )
+    """e (m), the integral so far (m s), v_ref (m/s); K_P (1/s), K_I (1/s^2); T (s), v_max (m/s: about half the
+    commands are limited)."""
+    e, integral, v_ref = rng.uniform(-0.05, 0.05, 2), rng.uniform(-0.01, 0.01, 2), rng.uniform(-0.3, 0.3, 2)
+    Kp, Ki = rng.uniform(0.5, 60.0, 2), rng.uniform(0.1, 5.0, 2)
+    return e, integral, v_ref, Kp, Ki, float(rng.choice([0.01, 0.02])), float(rng.uniform(0.2, 2.0))
 
 
 def _ch4_damping_threshold():
@@ -114,9 +113,7 @@ register(
     hint="Compute eq. 29 as usual; if the command is longer than v_max, shorten it (same direction) and keep the "
     "integral where it was.",
     mistakes=lambda: {
-        "while the command is limited the integral still grows (that is the windup to avoid)": partial(
-            _task_pi_sat, wind_up=True
-        ),
+        "while the command is limited the integral still grows (that is the windup to avoid)": _wound_up,
         "the speed limit is missing": lambda *a: _task_pi_sat(*a[:6], np.inf),
     },
     cases=_task_pi_cases,
