@@ -23,6 +23,7 @@ from __future__ import annotations
 
 import json
 import os
+import pkgutil
 import sys
 import threading
 import types
@@ -40,21 +41,10 @@ def resolve(dotted: str):
 
     Raises ``LookupError`` if there is none (e.g. a module of a newer package version).
     """
-    import importlib
-
-    parts = dotted.split(".")
-    for cut in range(len(parts) - 1, 0, -1):
-        try:
-            obj = importlib.import_module(".".join(parts[:cut]))
-        except ImportError:
-            continue
-        try:
-            for name in parts[cut:]:
-                obj = getattr(obj, name)
-        except AttributeError:
-            break
-        return obj
-    raise LookupError(f"{dotted} names nothing in this Python")
+    try:
+        return pkgutil.resolve_name(dotted)
+    except (ImportError, AttributeError, ValueError):
+        raise LookupError(f"{dotted} names nothing in this Python") from None
 
 
 def _code(obj):
