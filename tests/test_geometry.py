@@ -9,8 +9,8 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from twolink._circles import DegenerateFitError, arc_span, arm_clearance, dead_zone_radius
-from twolink.errors import ParameterError
+from twolink._circles import arc_span, arm_clearance, dead_zone_radius
+from twolink.errors import DegenerateFitError, ParameterError
 from twolink.geometry import (
     FIT_METHODS,
     Circle,

@@ -325,14 +325,14 @@ def _too_long_runs():
     from twolink.batch import _pulse_reference as pulse_reference
     from twolink.batch import ku_sweep, step_experiment
     from twolink.gains import REPORT_GAINS_WITH_G, REPORT_TASK_GAINS_WITH_G
-    from twolink.taskspace import _TaskLoop, run_task_space, sweep_gains
+    from twolink.taskspace import TaskLoop, run_task_space, sweep_gains
 
     pid = JointPID(REPORT_GAINS_WITH_G)
     return {
         "simulate": lambda: simulate((0.0, 0.0), t_end=1e9),
         "simulate with a reference": lambda: simulate((0.0, 0.0), t_end=1e9, controller=pid, reference=JOINT_TRAJECTORY),
         "JointLoop at a tiny dt": lambda: JointLoop(pid, (0.0, 0.0), t_end=1.0, dt=1e-12),
-        "the task-space loop": lambda: _TaskLoop(TRAJECTORY_A, pid, t_end=1e9),
+        "the task-space loop": lambda: TaskLoop(TRAJECTORY_A, pid, t_end=1e9),
         "run_task_space": lambda: run_task_space(TRAJECTORY_A, pid, REPORT_TASK_GAINS_WITH_G, t_end=1e9),
         "sweep_gains": lambda: sweep_gains(TRAJECTORY_A, pid, [0.0, 1.0], [0.0], t_end=1e9),
         "run_avoidance": lambda: run_avoidance(Circle(5.0, 5.0, 0.1), path=_LongPath()),

@@ -10,7 +10,7 @@ be read knowing only what comes before it.
    :mod:`~twolink.kinematics`, :mod:`~twolink.dynamics`, :mod:`~twolink.trajectory`,
    :mod:`~twolink.symbolic`, ``_player`` (the players of the animations and
    precomputed sliders, and the palette PNGs);
-2. :mod:`~twolink.conversion`, ``_circles`` (the circle fit's result and the arm's clearance),
+2. :mod:`~twolink.conversion`, ``_circles`` (the span of points and the arm's clearance from a circle),
    :mod:`~twolink.geometry`, :mod:`~twolink.plotting`,
    :mod:`~twolink.stability` (the sampled loop's eigenvalues), :mod:`~twolink.sim` (the simulator);
 3. :mod:`~twolink.control` (tuning), :mod:`~twolink.batch`, :mod:`~twolink.reference`,

@@ -1,72 +1,21 @@
 """The circle machinery behind :mod:`twolink.geometry` that only the package uses: the fit's result
 and its error, the angular span of points, and the arm's clearance from a circle.
 
-:func:`twolink.geometry.fit_circle` returns a :class:`CircleFit` and raises :class:`DegenerateFitError`;
-:mod:`twolink.avoidance` reads the fit's span and uncertainty and the clearance of the links.
+:func:`twolink.geometry.fit_circle` measures its points' span with :func:`arc_span`;
+:mod:`twolink.avoidance` reads the clearance of the links.
 """
 
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
 
 import numpy as np
 
 from . import _core
 from ._validate import finite_array, params_or_default
-from .errors import ShapeError, TwolinkError
+from .errors import ShapeError
 from .kinematics import joint_positions
 from .params import RobotParams
-
-
-class DegenerateFitError(TwolinkError):
-    """The points do not determine a circle (fewer than 3, coincident or collinear)."""
-
-
-@dataclass(frozen=True)
-class CircleFit:
-    """Result of :func:`twolink.geometry.fit_circle`.
-
-    Attributes
-    ----------
-    circle : twolink.geometry.Circle
-    residual : float
-        RMS orthogonal distance of the points to the fitted circle (m).
-    method : str
-    n : int
-        Number of points.
-    arc : float
-        Angular span of the points seen from the fitted centre (rad), see :func:`arc_span`.
-    cov : ndarray, shape (3, 3)
-        Approximate covariance of ``(x, y, r)`` (m^2) from the residuals and the Jacobian of the
-        orthogonal distances at the fitted circle, :math:`s^2 (J^T J)^{-1}`; it grows quickly
-        as the arc gets shorter.
-
-    Examples
-    --------
-    >>> from twolink.geometry import fit_circle
-    >>> a = np.linspace(0, np.pi, 9)
-    >>> f = fit_circle(np.column_stack([np.cos(a), np.sin(a)]))
-    >>> f.n, round(f.residual, 12), round(float(np.degrees(f.arc)), 6)
-    (9, 0.0, 180.0)
-    """
-
-    circle: object  # a twolink.geometry.Circle (defined above this module)
-    residual: float
-    method: str
-    n: int
-    arc: float
-    cov: np.ndarray
-
-    @property
-    def sigma_r(self) -> float:
-        """Standard error of the radius (m), from :attr:`cov`."""
-        return float(np.sqrt(max(self.cov[2, 2], 0.0)))
-
-    @property
-    def sigma_center(self) -> float:
-        """Standard error of the centre (m, the root of the summed variances of x and y)."""
-        return float(np.sqrt(max(self.cov[0, 0] + self.cov[1, 1], 0.0)))
 
 
 def points_2d(points) -> np.ndarray:

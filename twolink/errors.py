@@ -14,6 +14,8 @@ __all__ = [
     "SimulationDiverged",
     "RunTooLong",
     "StrategyError",
+    "ContractError",
+    "DegenerateFitError",
 ]
 
 
@@ -109,3 +111,7 @@ class StrategyError(ParameterError):
 
     def __reduce__(self):
         return type(self), (str(self), self.strategy, self.time)
+
+
+class DegenerateFitError(TwolinkError):
+    """The points do not determine a circle (fewer than 3, coincident or collinear)."""

@@ -1,8 +1,8 @@
 r"""Plane geometry of Chapter 5: circles, circle fits, tangents, via points.
 
 Everything here is pure geometry (no simulation); :mod:`twolink.avoidance` builds the sensing
-and avoidance protocol on top of it. The fit's result type, its error, the angular span of points
-and the arm's clearance from a circle, which only the package reads, are in ``_circles``.
+and avoidance protocol on top of it. The angular span of points and the arm's clearance from a
+circle, which only the package reads, are in ``_circles``.
 
 Circle fits (all return a ``CircleFit``, the fit and its uncertainty):
 
@@ -24,11 +24,12 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ._circles import CircleFit, DegenerateFitError, arc_span, points_2d
-from .errors import ParameterError, TwolinkError
+from ._circles import arc_span, points_2d
+from .errors import DegenerateFitError, ParameterError, TwolinkError
 
 __all__ = [
     "Circle",
+    "CircleFit",
     "FIT_METHODS",
     "fit_circle",
     "tangent_angles",
@@ -101,6 +102,52 @@ class Circle:
             Added to the radius (m); the result must still have ``r > 0``.
         """
         return Circle(self.x, self.y, self.r + margin)
+
+
+@dataclass(frozen=True)
+class CircleFit:
+    """Result of :func:`twolink.geometry.fit_circle`.
+
+    Attributes
+    ----------
+    circle : twolink.geometry.Circle
+    residual : float
+        RMS orthogonal distance of the points to the fitted circle (m).
+    method : str
+    n : int
+        Number of points.
+    arc : float
+        Angular span of the points seen from the fitted centre (rad), see :func:`arc_span`.
+    cov : ndarray, shape (3, 3)
+        Approximate covariance of ``(x, y, r)`` (m^2) from the residuals and the Jacobian of the
+        orthogonal distances at the fitted circle, :math:`s^2 (J^T J)^{-1}`; it grows quickly
+        as the arc gets shorter.
+
+    Examples
+    --------
+    >>> from twolink.geometry import fit_circle
+    >>> a = np.linspace(0, np.pi, 9)
+    >>> f = fit_circle(np.column_stack([np.cos(a), np.sin(a)]))
+    >>> f.n, round(f.residual, 12), round(float(np.degrees(f.arc)), 6)
+    (9, 0.0, 180.0)
+    """
+
+    circle: Circle
+    residual: float
+    method: str
+    n: int
+    arc: float
+    cov: np.ndarray
+
+    @property
+    def sigma_r(self) -> float:
+        """Standard error of the radius (m), from :attr:`cov`."""
+        return float(np.sqrt(max(self.cov[2, 2], 0.0)))
+
+    @property
+    def sigma_center(self) -> float:
+        """Standard error of the centre (m, the root of the summed variances of x and y)."""
+        return float(np.sqrt(max(self.cov[0, 0] + self.cov[1, 1], 0.0)))
 
 
 def _wrap_angle(a):
@@ -241,7 +288,7 @@ def fit_circle(points, method: str = "geometric") -> CircleFit:
     >>> fit_circle([[0, 0], [1, 1], [2, 2]], "kasa")
     Traceback (most recent call last):
     ...
-    twolink.geometry.DegenerateFitError: the 3 points are collinear: no finite circle passes through them
+    twolink.errors.DegenerateFitError: the 3 points are collinear: no finite circle passes through them
     """
     if method not in FIT_METHODS:
         raise ParameterError(f"method must be one of {FIT_METHODS}, got {method!r}")

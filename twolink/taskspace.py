@@ -46,6 +46,7 @@ __all__ = [
     "start_configuration",
     "run_task_space",
     "TaskController",
+    "TaskLoop",
     "task_space_loop",
     "sweep_gains",
 ]
@@ -247,7 +248,7 @@ class TaskController(Protocol):
 _TASK_REQUIRED, _TASK_OPTIONAL = ("step",), ("reset",)
 
 
-class _TaskLoop(JointLoop):
+class TaskLoop(JointLoop):
     """The joint loop of a task-space run, with the task reference sampled on its clock.
 
     A :class:`twolink.sim.JointLoop` (not yet stepped) with the end-effector reference at every
@@ -269,7 +270,7 @@ class _TaskLoop(JointLoop):
     --------
     >>> from twolink.gains import JointPID, REPORT_GAINS_WITH_G
     >>> from twolink.trajectory import TRAJECTORY_A
-    >>> tl = _TaskLoop(TRAJECTORY_A, JointPID(REPORT_GAINS_WITH_G), t_end=1.0)
+    >>> tl = TaskLoop(TRAJECTORY_A, JointPID(REPORT_GAINS_WITH_G), t_end=1.0)
     >>> tl.n_periods, tl.pos.shape, tl.robot_samples()[0].shape
     (100, (1001, 2), (100, 2))
     """
@@ -418,7 +419,7 @@ def run_task_space(
     """
     if on_failure not in ("raise", "stop"):
         raise ParameterError(f"on_failure must be 'raise' or 'stop', got {on_failure!r}")
-    tl = _TaskLoop(
+    tl = TaskLoop(
         reference, joint_controller, params=params, plant=plant, q0=q0, t_end=t_end, dt=dt, hold=hold, joint_limits=joint_limits
     )
     task = TaskSpacePI(gains, period=tl.hold) if isinstance(gains, TaskPIGains) else gains
@@ -436,7 +437,7 @@ def run_task_space(
 
 
 def task_space_loop(
-    tl: _TaskLoop, task: TaskController, damping: DampingRule | float | None = None, on_failure: str = "raise"
+    tl: TaskLoop, task: TaskController, damping: DampingRule | float | None = None, on_failure: str = "raise"
 ) -> TaskSpaceResult:
     """The outer loop of :func:`run_task_space` in Python, for any :class:`TaskController` (Chapter 4 shows this code).
 
@@ -444,7 +445,7 @@ def task_space_loop(
 
     Parameters
     ----------
-    tl : _TaskLoop
+    tl : TaskLoop
         The joint loop and the sampled task reference, not yet stepped: the loop that :func:`run_task_space`
         builds from its arguments (its reference, joint controller, arm, start, length and clocks).
     task : TaskController
@@ -462,7 +463,7 @@ def task_space_loop(
     --------
     >>> from twolink.gains import REPORT_TASK_GAINS_WITH_G, gravity_compensation
     >>> from twolink.trajectory import TRAJECTORY_A
-    >>> tl = _TaskLoop(TRAJECTORY_A, gravity_compensation(), t_end=0.5)
+    >>> tl = TaskLoop(TRAJECTORY_A, gravity_compensation(), t_end=0.5)
     >>> res = task_space_loop(tl, TaskSpacePI(REPORT_TASK_GAINS_WITH_G))
     >>> res.t_cmd.size, res.completed
     (50, True)
@@ -487,7 +488,7 @@ def task_space_loop(
     return _task_result(tl, log, task.gains if isinstance(task, TaskSpacePI) else None, failure)
 
 
-def _singular(tl: _TaskLoop, on_failure: str) -> str:
+def _singular(tl: TaskLoop, on_failure: str) -> str:
     """The plain inverse at a singular Jacobian, at the loop's current state: raise, or the message for ``failure``."""
     q1, q2, _, _ = tl.state
     _, _, j00, j01, j10, j11 = _core.fk_jac(tl.params.L1, tl.params.L2, q1, q2)
@@ -507,7 +508,7 @@ def _diverged(exc: SimulationDiverged, on_failure: str) -> str:
     return str(exc)
 
 
-def _task_result(tl: _TaskLoop, log: np.ndarray, gains: TaskPIGains | None, failure: str | None) -> TaskSpaceResult:
+def _task_result(tl: TaskLoop, log: np.ndarray, gains: TaskPIGains | None, failure: str | None) -> TaskSpaceResult:
     """The run so far as a TaskSpaceResult: one command per robot period run (a command not applied is dropped)."""
     sim, k = tl.result(), tl.k
     return TaskSpaceResult(
@@ -612,7 +613,7 @@ def sweep_gains(
         raise ParameterError(f"workers must be an integer >= 1, got {workers!r}")
     if not isinstance(joint_controller, JointPID):
         raise ShapeError(f"joint_controller must be a twolink.gains.JointPID, got {type(joint_controller).__name__}")
-    tl = _TaskLoop(reference, joint_controller, **loop)
+    tl = TaskLoop(reference, joint_controller, **loop)
     KP, KI = np.meshgrid(kp, ki)  # (nKi, nKp)
     ks = np.stack([KP.ravel(), y_scale * KP.ravel(), KI.ravel(), y_scale * KI.ravel(), np.full(KP.size, tl.hold)], axis=1)
     out = tl._grid(ks, damping, int(workers))

@@ -22,10 +22,10 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .._circles import CircleFit, DegenerateFitError, arc_span
+from .._circles import arc_span
 from .._core import njit
-from ..errors import ParameterError
-from ..geometry import Circle, fit_circle
+from ..errors import DegenerateFitError, ParameterError
+from ..geometry import Circle, CircleFit, fit_circle
 from .sensor import ObstacleMap
 
 __all__ = ["EstimateOptions", "Estimate", "Estimator"]

@@ -17,13 +17,13 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from .. import _core, _pack
-from .._circles import CircleFit, arm_clearance, dead_zone_radius
+from .._circles import arm_clearance, dead_zone_radius
 from .._validate import params_or_default, sample_reference
 from ..control import design_gains
 from ..conversion import DampingRule
 from ..errors import ParameterError, SimulationDiverged, StrategyError, TwolinkError
 from ..gains import REPORT_GAINS_WITH_G, REPORT_TASK_GAINS_WITH_G, JointPID, PIDGains, TaskPIGains
-from ..geometry import Circle
+from ..geometry import Circle, CircleFit
 from ..params import RobotParams
 from ..sim import JointLoop, SimResult
 from ..taskspace import TaskSpacePI, start_configuration
