@@ -18,8 +18,8 @@ from twolink.avoidance import (
     BOOK_RULES,
     CASES,
     NO_READING,
-    OUTCOMES,
     REPORT_RULES,
+    AvoidanceResult,
     Circle,
     ControlOptions,
     EstimateOptions,
@@ -167,7 +167,7 @@ def test_result_fields():
     res = run_avoidance(Circle(1.4, 0.42, 0.12))
     n = res.t.size
     assert res.q.shape == (n, 2) and res.x.shape == res.y.shape == res.d.shape == (n,)
-    assert res.outcome in OUTCOMES
+    assert res.outcome in AvoidanceResult.OUTCOMES
     assert res.min_clearance == pytest.approx(float(arm_clearance(res.sim.q, res.circle).min()))
     assert res.min_tip_distance == pytest.approx(float(res.circle.distance(res.sim.x, res.sim.y).min()))
 
@@ -417,7 +417,7 @@ def test_a_plain_class_with_only_command_works_and_sees_the_observation():
             return 0.5 * obs.v_nominal[0], 0.5 * obs.v_nominal[1]
 
     res = run_avoidance(Circle(1.41, 0.43, 0.15), strategy=Slow())
-    assert res.strategy == "Slow" and res.outcome in OUTCOMES
+    assert res.strategy == "Slow" and res.outcome in AvoidanceResult.OUTCOMES
     assert seen[0][0] == 0.0 and any(d is not None for _, d, _, _ in seen)
     assert all(est for *_, est in seen) and max(n for _, _, n, _ in seen) > 0
 

@@ -157,3 +157,27 @@ def time_span(reference) -> tuple[float, float | None]:
     """
     has = conform(reference, "reference", (), attributes=("t_start", "t_end"))
     return float(reference.t_start) if "t_start" in has else 0.0, float(reference.t_end) if "t_end" in has else None
+
+
+# --- added by avoidance core: the options' field checks
+
+
+def check_fields(options, names: tuple[str, ...], *, positive: bool = False, finite: bool = True, unit: str = "") -> None:
+    """Refuse a field of ``options`` that is not a number >= 0 (``positive``: > 0), finite unless ``finite=False``.
+
+    The error names the class and the field, says what is allowed and shows the value.
+
+    Examples
+    --------
+    >>> from types import SimpleNamespace
+    >>> check_fields(SimpleNamespace(hold=0.0), ("hold",), positive=True, unit="s")
+    Traceback (most recent call last):
+    ...
+    twolink.errors.ParameterError: SimpleNamespace.hold must be a finite number > 0 s, got 0.0
+    """
+    for name in names:
+        v = getattr(options, name)
+        number = isinstance(v, (int, float)) and not isinstance(v, bool) and not math.isnan(v)
+        if not (number and (math.isfinite(v) or not finite) and (v > 0 if positive else v >= 0)):
+            what = f"{'finite ' if finite else ''}number {'>' if positive else '>='} 0{' ' + unit if unit else ''}"
+            raise ParameterError(f"{type(options).__name__}.{name} must be a {what}, got {v!r}")

@@ -31,7 +31,7 @@ from .failsafe import FailsafeLayer, FailsafeOptions
 from .plots import plot_avoidance
 from .reactive import Reactive, ReactiveOptions
 from .replan import Detour, Replan, ReplanOptions, plan_detour
-from .runner import BOOK_RULES, OUTCOMES, REPORT_RULES, AvoidanceResult, ControlOptions, Rules, run_avoidance
+from .runner import BOOK_RULES, REPORT_RULES, AvoidanceResult, ControlOptions, Rules, run_avoidance
 from .scenarios import CASES, classify, nominal_clearance, random_obstacle
 from .sensor import NO_READING, ObstacleMap, Sensor
 from .strategy import NewReference, Nominal, Observation, Setup, Stop, Strategy
@@ -64,7 +64,6 @@ __all__ = [
     "ControlOptions",
     "BOOK_RULES",
     "REPORT_RULES",
-    "OUTCOMES",
     "AvoidanceResult",
     "run_avoidance",
     "CASES",

@@ -23,6 +23,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from .._core import njit
+from .._validate import check_fields
 from ..errors import ParameterError
 from ..geometry import Circle, CircleFit, DegenerateFitError, arc_span, fit_circle
 from .sensor import ObstacleMap
@@ -72,10 +73,7 @@ class EstimateOptions:
     r_assumed: float = 0.2
 
     def __post_init__(self) -> None:
-        for name in ("min_arc", "fit_tol", "sigma_max", "d_decide", "r_assumed"):
-            v = getattr(self, name)
-            if not (isinstance(v, (int, float)) and not math.isnan(v) and v >= 0):
-                raise ParameterError(f"EstimateOptions.{name} must be a number >= 0, got {v!r}")
+        check_fields(self, ("min_arc", "fit_tol", "sigma_max", "d_decide", "r_assumed"), finite=False)
         if not (isinstance(self.min_points, int) and self.min_points >= 3):
             raise ParameterError(f"EstimateOptions.min_points must be an integer >= 3, got {self.min_points!r}")
 

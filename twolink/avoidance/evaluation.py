@@ -26,7 +26,7 @@ from .._validate import params_or_default
 from ..control import design_gains
 from ..errors import ParameterError
 from ..trajectory import TRAJECTORY_A
-from .runner import BOOK_RULES, OUTCOMES, Rules, run_avoidance
+from .runner import BOOK_RULES, AvoidanceResult, Rules, run_avoidance
 from .scenarios import CASES, nominal_clearance, random_obstacle
 
 __all__ = ["evaluate", "summarize", "within_runs", "FALSE_STOP_CLEARANCE"]
@@ -236,7 +236,7 @@ def summarize(rows: list[dict], *, by_case: bool = True) -> dict:
             tg = [r["t_goal"] for r in sel if r["t_goal"] is not None and r["outcome"] == "reached"]
             out[(strat, case)] = {
                 "n": len(sel),
-                **{o: sum(r["outcome"] == o for r in sel) / len(sel) for o in OUTCOMES},
+                **{o: sum(r["outcome"] == o for r in sel) / len(sel) for o in AvoidanceResult.OUTCOMES},
                 "false_stops": sum(r["outcome"] != "reached" for r in far) / len(far) if far else math.nan,
                 "t_goal_median": float(np.median(tg)) if tg else math.nan,
                 "min_clearance_min": float(min(r["min_clearance"] for r in sel)),

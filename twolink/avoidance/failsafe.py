@@ -23,6 +23,7 @@ import math
 from dataclasses import dataclass
 
 from .. import _core
+from .._validate import check_fields
 from ..errors import ParameterError
 
 __all__ = ["FailsafeOptions", "FailsafeLayer"]
@@ -64,13 +65,9 @@ class FailsafeOptions:
     max_speed: float = 2.0
 
     def __post_init__(self) -> None:
-        for name in ("d_stop", "brake_time", "link_margin"):
-            v = getattr(self, name)
-            if not (isinstance(v, (int, float)) and math.isfinite(v) and v >= 0):
-                raise ParameterError(f"FailsafeOptions.{name} must be a finite number >= 0, got {v!r}")
-        v = self.max_speed
-        if not (isinstance(v, (int, float)) and not isinstance(v, bool) and math.isfinite(v) and v > 0):
-            raise ParameterError(f"FailsafeOptions.max_speed must be a finite speed > 0 (m/s), got {v!r}")
+        check_fields(self, ("d_stop", "link_margin"), unit="m")
+        check_fields(self, ("brake_time",), unit="s")
+        check_fields(self, ("max_speed",), positive=True, unit="m/s")
 
 
 class FailsafeLayer:

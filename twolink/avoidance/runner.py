@@ -13,11 +13,12 @@ from __future__ import annotations
 import math
 import numbers
 from dataclasses import dataclass, field
+from typing import ClassVar
 
 import numpy as np
 
 from .. import _core, _pack
-from .._validate import params_or_default
+from .._validate import check_fields, params_or_default, time_span
 from ..control import design_gains
 from ..conversion import DampingRule
 from ..errors import ParameterError, SimulationDiverged, StrategyError, TwolinkError
@@ -26,7 +27,7 @@ from ..geometry import Circle, CircleFit, arm_clearance, dead_zone_radius
 from ..params import RobotParams
 from ..sim import JointLoop, SimResult, sample_reference
 from ..taskspace import TaskSpacePI, start_configuration
-from ..trajectory import TRAJECTORY_A, CubicTrajectory
+from ..trajectory import TRAJECTORY_A
 from .estimate import EstimateOptions, Estimator
 from .failsafe import FailsafeLayer, FailsafeOptions
 from .reactive import Reactive, ReactiveOptions
@@ -34,17 +35,7 @@ from .replan import Replan, ReplanOptions
 from .sensor import NO_READING, ObstacleMap, Sensor
 from .strategy import NewReference, Observation, Setup, Stop, declared_members
 
-__all__ = [
-    "ControlOptions",
-    "Rules",
-    "BOOK_RULES",
-    "REPORT_RULES",
-    "OUTCOMES",
-    "AvoidanceResult",
-    "run_avoidance",
-]
-
-OUTCOMES = ("reached", "stopped", "collided", "diverged")
+__all__ = ["ControlOptions", "Rules", "BOOK_RULES", "REPORT_RULES", "AvoidanceResult", "run_avoidance"]
 
 
 @dataclass(frozen=True)
@@ -92,17 +83,10 @@ class ControlOptions:
             raise ParameterError(f"joint_gains must be None or a PIDGains, got {type(self.joint_gains).__name__}")
         if not isinstance(self.task_gains, TaskPIGains):
             raise ParameterError(f"task_gains must be a TaskPIGains, got {type(self.task_gains).__name__}")
-        d = self.damping
-        if not isinstance(d, DampingRule) and not (
-            isinstance(d, (int, float)) and not isinstance(d, bool) and math.isfinite(d) and d > 0
-        ):
-            raise ParameterError(f"damping must be a DampingRule or a finite lambda > 0 (m), got {d!r}")
-        for name in ("settle", "goal_tol", "barrier_margin"):
-            v = getattr(self, name)
-            if not (isinstance(v, (int, float)) and math.isfinite(v) and v >= 0):
-                raise ParameterError(f"ControlOptions.{name} must be a finite number >= 0, got {v!r}")
-        if not (isinstance(self.hold, (int, float)) and math.isfinite(self.hold) and self.hold > 0):
-            raise ParameterError(f"ControlOptions.hold must be a finite period > 0 s, got {self.hold!r}")
+        if not isinstance(self.damping, DampingRule):
+            check_fields(self, ("damping",), positive=True, unit="m, or a DampingRule")
+        check_fields(self, ("settle", "goal_tol", "barrier_margin"))
+        check_fields(self, ("hold",), positive=True, unit="s")
 
 
 @dataclass(frozen=True)
@@ -193,6 +177,7 @@ class AvoidanceResult:
     x_ref, y_ref : (n,) task-space reference actually used (the path, then any new reference)
     clearance : (n,) true clearance of the whole arm to the obstacle (m)
     outcome : {"reached", "stopped", "collided", "diverged"}
+        One of :attr:`OUTCOMES`.
     stop_reason : str or None
     min_clearance : float
         Smallest true distance between the obstacle and either link over the run at every 1 ms step (m).
@@ -222,8 +207,12 @@ class AvoidanceResult:
     >>> res = run_avoidance(Circle(5.0, 5.0, 0.1))
     >>> res.t.shape, res.outcome, res.stop_reason, res.clamped
     ((601,), 'reached', None, 0)
+    >>> AvoidanceResult.OUTCOMES
+    ('reached', 'stopped', 'collided', 'diverged')
     """
 
+    #: The outcomes of a run, in the order the tables show them.
+    OUTCOMES: ClassVar[tuple[str, ...]] = ("reached", "stopped", "collided", "diverged")
     t: np.ndarray
     q: np.ndarray
     x: np.ndarray
@@ -306,34 +295,29 @@ class _Episode:
     """The state of one run: the joint loop, the reference, the task-space PI, the map, the estimate and the fail-safes."""
 
     def __init__(self, p: RobotParams, path, rules: Rules, sensor: Sensor, name: str, joint_barrier):
-        c = rules.control
-        try:
-            t_path = path.t_end
-        except AttributeError:
-            t_path = None
-        if not (isinstance(t_path, (int, float)) and math.isfinite(t_path) and t_path > 0):
+        c, t_path = rules.control, time_span(path)[1]
+        if not (t_path is not None and math.isfinite(t_path) and t_path > 0):
             raise ParameterError(f"path must be a reference with a finite t_end > 0 (e.g. a CubicTrajectory), got {path!r:.80}")
         self.L1, self.L2, self.control, self.sensor, self.name = p.L1, p.L2, c, sensor, name
         self.failsafe, self.clamped = FailsafeLayer(rules.failsafe), 0
         gains = c.joint_gains if c.joint_gains is not None else design_gains(p)
-        q0, sample = _sampled(path, p)
         t_end = round((t_path + c.settle) / c.hold) * c.hold
+        q0 = start_configuration(path, p)
         self.loop = JointLoop(
             JointPID(gains, gravity_compensation=True), q0, t_end=t_end, hold=c.hold, params=p, joint_limits=True
         )
         self.n, self.period = self.loop.n_periods, self.loop.hold
         self.tk = np.arange(self.n + 1) * self.period
-        pos, vel, goal = sample(self.n, self.period)
+        pos, vel = (np.array(a) for a in sample_reference(path, self.tk))
+        goal = np.array(sample_reference(path, np.array([t_path]))[0][0])
         self.ref = _Reference(path, pos, vel)
         self.pi = TaskSpacePI(c.task_gains, period=self.period)  # eq. 29, its integral kept between periods
         self.damping = _pack.conversion(c.damping)
-        self.setup = Setup(
-            params=p, path=path, goal=goal, t_path=float(t_path), period=self.period, dead_zone=dead_zone_radius(p)
-        )
+        self.setup = Setup(params=p, path=path, goal=goal, t_path=t_path, period=self.period, dead_zone=dead_zone_radius(p))
         self.map, self.estimator = ObstacleMap(sensor.range), Estimator(rules.estimate, sensor.noise)
         self.ds, self.ths = np.full(self.n + 1, NO_READING), np.full(self.n + 1, NO_READING)
         self.barrier = _JointBarrier.of(name, joint_barrier, p, c.barrier_margin)
-        self.goal_xy, self.t_arrive = (float(goal[0]), float(goal[1])), float(t_path) - 1e-9  # 1 ns: round-off of k * period
+        self.goal_xy, self.t_arrive = (float(goal[0]), float(goal[1])), t_path - 1e-9  # 1 ns: round-off of k * period
         self.k, self.stop_reason, self.t_stop, self.detour = 0, None, None, None
         self.diverged = self.finished = False
 
@@ -455,34 +439,6 @@ def _velocity(answer, name: str, t: float) -> tuple[float, float]:
             f"strategy {name!r}: command(obs) returned a non-finite velocity ({vx!r}, {vy!r}) at t = {t:.4g} s", name, t
         )
     return vx, vy
-
-
-_SAMPLED: dict = {}
-
-
-def _sampled(path, p: RobotParams):
-    """The start pose on ``path`` and ``sample(n, h)``: the path on the robot clock ``k h`` (``k = 0..n``) and its goal.
-
-    Both are computed once per path and arm when the path is a :class:`CubicTrajectory` (immutable)
-    and handed out as copies (the runner writes new references into its own).
-    """
-    key = (id(path), p)
-    hit = _SAMPLED.get(key)
-    if hit is None or hit[0] is not path:
-        hit = (path, start_configuration(path, p), {})
-        if isinstance(path, CubicTrajectory):
-            if len(_SAMPLED) >= 32:
-                _SAMPLED.clear()
-            _SAMPLED[key] = hit
-    _, q0, refs = hit
-
-    def sample(n: int, h: float):
-        if (n, h) not in refs:
-            pos, vel = (np.array(a) for a in sample_reference(path, np.arange(n + 1) * h))
-            refs[(n, h)] = (pos, vel, np.array(sample_reference(path, np.array([float(path.t_end)]))[0][0]))
-        return tuple(a.copy() for a in refs[(n, h)])
-
-    return q0.copy(), sample
 
 
 def run_avoidance(

@@ -13,6 +13,7 @@ import math
 
 import numpy as np
 
+from .._validate import check_fields
 from ..errors import ParameterError
 from ..geometry import Circle
 
@@ -48,10 +49,9 @@ class Sensor:
     def __init__(self, circle: Circle, range: float = 0.35, noise: float = 0.0, seed: int | None = None):  # noqa: A002
         if not isinstance(circle, Circle):
             raise ParameterError(f"circle must be a twolink.geometry.Circle, got {type(circle).__name__}")
-        for name, v in (("range", range), ("noise", noise)):
-            if not (isinstance(v, (int, float)) and math.isfinite(v) and v >= 0):
-                raise ParameterError(f"{name} must be a finite number >= 0 m, got {v!r}")
-        self.circle, self.range, self.noise = circle, float(range), float(noise)
+        self.circle, self.range, self.noise = circle, range, noise
+        check_fields(self, ("range", "noise"), unit="m")
+        self.range, self.noise = float(range), float(noise)
         self._seed, self._rng = seed, None  # the generator is made at the first noisy reading (the same stream)
         self._z: list = []  # standard normal draws not used yet, drawn in blocks (the same stream as one at a time)
 
