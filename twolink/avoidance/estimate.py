@@ -26,7 +26,7 @@ from .._core import njit
 from .._validate import check_fields
 from ..errors import ParameterError
 from ..geometry import Circle, CircleFit, DegenerateFitError, arc_span, fit_circle
-from .sensor import ObstacleMap
+from .sensor import NO_READING, ObstacleMap
 
 __all__ = ["EstimateOptions", "Estimate", "Estimator"]
 
@@ -182,6 +182,7 @@ class Estimator:
 
     def __init__(self, options: EstimateOptions, noise: float = 0.0):
         self.o, self.noise = options, float(noise)
+        self.tol = options.fit_tol + 3 * self.noise  # largest RMS residual (m) accepted with this noise
         self.fit: CircleFit | None = None
         self.t_fit: float | None = None
         self.accepted = 0
@@ -190,11 +191,6 @@ class Estimator:
         self._forced = False  # the accepted fit was taken because a decision was due, not because it is well posed
         self._inflated: tuple = (None, None)  # (fit, its inflated circle): made once per accepted fit
         self._last: Estimate | None = None
-
-    @property
-    def tol(self) -> float:
-        """Largest RMS residual (m) accepted with this noise."""
-        return self.o.fit_tol + 3 * self.noise
 
     def update(self, k: int, t: float, m: ObstacleMap, d: float) -> Estimate:
         """Take the map after the reading of robot period ``k`` (time ``t``, reading ``d``).
@@ -211,9 +207,9 @@ class Estimator:
         -------
         Estimate
         """
-        seen = d < 1000.0
+        seen = d < NO_READING
         if seen and self._decided and self.o.refit and k % 5 == 0 and len(m) >= 10:
-            last, _ = m.last(10)
+            last = m.points[-10:]
             c = self.fit.circle
             e2 = (np.hypot(last[:, 0] - c.x, last[:, 1] - c.y) - c.r) ** 2
             if math.sqrt(e2.sum() / e2.size) > self.tol:  # the RMS residual (np.mean's sum and division)

@@ -175,7 +175,6 @@ class AvoidanceResult:
     x, y : (n,) end-effector position (m)
     d, theta : (n,) sensor readings (1000 = nothing in range)
     x_ref, y_ref : (n,) task-space reference actually used (the path, then any new reference)
-    clearance : (n,) true clearance of the whole arm to the obstacle (m)
     outcome : {"reached", "stopped", "collided", "diverged"}
         One of :attr:`OUTCOMES`.
     stop_reason : str or None
@@ -192,8 +191,6 @@ class AvoidanceResult:
     fit : CircleFit or None
     detour : object or None
         What the last :class:`~twolink.avoidance.strategy.NewReference` carried.
-    decisions : int
-        Fits accepted.
     mapped : (m, 2) the mapped obstacle points (eq. 33)
     circle : Circle
     strategy : str
@@ -221,7 +218,6 @@ class AvoidanceResult:
     theta: np.ndarray
     x_ref: np.ndarray
     y_ref: np.ndarray
-    clearance: np.ndarray
     outcome: str
     stop_reason: str | None
     min_clearance: float
@@ -232,7 +228,6 @@ class AvoidanceResult:
     case: str | None
     fit: CircleFit | None
     detour: object
-    decisions: int
     mapped: np.ndarray
     circle: Circle
     strategy: str
@@ -360,10 +355,16 @@ class _Episode:
         """Carry out the answer: stop, switch to a new reference, or command a task velocity for one period."""
         if isinstance(answer, Stop):
             return self.hold(str(answer.reason), obs)
-        if isinstance(answer, NewReference):
-            vx, vy = self._follow(answer, obs)
-        else:  # observe's eq. 29 step (same reference, same state) is the one committed
-            vx, vy = _velocity(answer, self.name, obs.t)
+        new = isinstance(answer, NewReference)  # else observe's eq. 29 step (same reference, same state) is committed
+        vx, vy = self._follow(answer, obs) if new else _velocity(answer, self.name, obs.t)
+        if not (math.isfinite(vx) and math.isfinite(vy)):
+            what = f"the NewReference returned at t = {obs.t:.4g} s gives" if new else "command(obs) returned"
+            hint = " (a reference too far away)" if new else ""
+            raise StrategyError(
+                f"strategy {self.name!r}: {what} a non-finite velocity ({vx!r}, {vy!r}) m/s at t = {obs.t:.4g} s{hint}",
+                self.name,
+                obs.t,
+            )
         vx, vy, clamped = self.failsafe.limit(vx, vy)  # no faster than max_speed
         self.clamped += clamped
         self.pi.commit()
@@ -389,15 +390,7 @@ class _Episode:
             ) from exc
         self.detour = answer.detour
         xr, yr, vxr, vyr = self.ref.row(k)
-        vx, vy = self.pi.peek(xr - obs.x, yr - obs.y, vxr, vyr)
-        if not (math.isfinite(vx) and math.isfinite(vy)):
-            raise StrategyError(
-                f"strategy {self.name!r}: the NewReference returned at t = {obs.t:.4g} s gives a non-finite command "
-                f"({vx!r}, {vy!r}) m/s (a reference too far away)",
-                self.name,
-                obs.t,
-            )
-        return vx, vy
+        return self.pi.peek(xr - obs.x, yr - obs.y, vxr, vyr)
 
     def _advance(self, r1: float, r2: float) -> None:
         try:
@@ -423,7 +416,7 @@ class _Episode:
 
 
 def _velocity(answer, name: str, t: float) -> tuple[float, float]:
-    """Check that a strategy's answer is a finite task velocity ``(vx, vy)`` (m/s) at time ``t`` (s); return it as floats."""
+    """Check that a strategy's answer is a task velocity ``(vx, vy)`` (m/s) at time ``t`` (s); return it as floats."""
     try:
         vx, vy = answer
         vx, vy = float(vx), float(vy)
@@ -434,10 +427,6 @@ def _velocity(answer, name: str, t: float) -> tuple[float, float]:
             name,
             t,
         ) from None
-    if not (math.isfinite(vx) and math.isfinite(vy)):
-        raise StrategyError(
-            f"strategy {name!r}: command(obs) returned a non-finite velocity ({vx!r}, {vy!r}) at t = {t:.4g} s", name, t
-        )
     return vx, vy
 
 
@@ -547,21 +536,10 @@ def _raised(strat, name: str, call: str, obs: Observation | None, exc: Exception
     )
 
 
-def _clearances(sim: SimResult, circle: Circle) -> np.ndarray:
-    """The arm's clearance (m) at every 1 ms step; -inf after a divergence."""
-    ok = np.isfinite(sim.q).all(axis=1)
-    if ok.all():  # no divergence: the same numbers without the masked copies
-        return arm_clearance(sim.q, circle, sim.params)
-    clr = np.full(sim.t.size, -np.inf)
-    clr[ok] = arm_clearance(sim.q[ok], circle, sim.params)
-    return clr
-
-
 def _result(run: _Episode, circle: Circle, name: str, case: str | None) -> AvoidanceResult:
     sim = run.loop.result()
-    step, c = run.loop.n_sub, run.control
+    step, tol = run.loop.n_sub, run.control.goal_tol
     m = (sim.t.size - 1) // step + 1  # robot instants available (fewer after a divergence)
-    clr_all = _clearances(sim, circle)
     xs, ys, tk = sim.x[::step], sim.y[::step], run.tk[:m]
     ds, ths = run.ds[:m], run.ths[:m]
     exact = Sensor(circle, range=run.sensor.range)  # the readings after a stop or arrival, for the plots
@@ -569,13 +547,14 @@ def _result(run: _Episode, circle: Circle, name: str, case: str | None) -> Avoid
     for kk in range(run.k + 1, m):
         if math.isfinite(xl[kk]):
             ds[kk], ths[kk] = exact.read(xl[kk], yl[kk])
-    goal = run.setup.goal
-    err = np.hypot(xs - goal[0], ys - goal[1])
+    err = np.hypot(xs - run.goal_xy[0], ys - run.goal_xy[1])
     t_goal = None
-    if not run.diverged and err[-1] < c.goal_tol:
-        out = np.nonzero(~(err < c.goal_tol))[0]
+    if not run.diverged and err[-1] < tol:
+        out = np.nonzero(~(err < tol))[0]
         t_goal = float(tk[out[-1] + 1]) if out.size else 0.0
-    min_clr, stop_reason = float(clr_all.min()), run.stop_reason
+    # the arm's clearance at every 1 ms step (-inf once it diverged)
+    min_clr = float(arm_clearance(sim.q, circle, sim.params).min()) if np.isfinite(sim.q).all() else -math.inf
+    stop_reason = run.stop_reason
     if run.diverged:
         outcome = "diverged"
     elif min_clr < 0:
@@ -586,7 +565,6 @@ def _result(run: _Episode, circle: Circle, name: str, case: str | None) -> Avoid
         outcome = "reached"
     else:
         outcome, stop_reason = "stopped", f"goal not reached by t = {tk[-1]:g} s"
-    est = run.estimator
     return AvoidanceResult(
         t=tk,
         q=sim.q[::step],
@@ -596,18 +574,16 @@ def _result(run: _Episode, circle: Circle, name: str, case: str | None) -> Avoid
         theta=ths,
         x_ref=run.ref.pos[:m, 0].copy(),
         y_ref=run.ref.pos[:m, 1].copy(),
-        clearance=clr_all[::step].copy(),
         outcome=outcome,
         stop_reason=stop_reason,
         min_clearance=min_clr,
         min_tip_distance=float(np.nanmin(circle.distance(sim.x, sim.y))),
         t_goal=t_goal,
         t_stop=run.t_stop,
-        t_fit=est.t_fit,
+        t_fit=run.estimator.t_fit,
         case=case,
-        fit=est.fit,
+        fit=run.estimator.fit,
         detour=run.detour,
-        decisions=est.accepted,
         mapped=run.map.points.copy(),
         circle=circle,
         strategy=name,

@@ -169,24 +169,6 @@ class ObstacleMap:
         """The reading directions as unit vectors, shape (m, 2), a read-only view."""
         return self._nrm.array()
 
-    def last(self, n: int) -> tuple[np.ndarray, np.ndarray]:
-        """The last ``n`` points and normals (read-only views).
-
-        Parameters
-        ----------
-        n : int
-
-        Examples
-        --------
-        >>> m = ObstacleMap()
-        >>> m.add(0.0, 0.0, 0.1, 0.0); m.add(0.0, 0.0, 0.1, np.pi / 2)
-        >>> m.last(1)[0].round(6).tolist()
-        [[0.0, 0.1]]
-        """
-        m = len(self)
-        start = max(m - n, 0) if n > 0 else 0
-        return self._pts.array()[start:], self._nrm.array()[start:]
-
 
 class _Rows:
     """Rows of ``width`` floats appended one at a time (a list), read as one array (filled when read)."""
