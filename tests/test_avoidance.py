@@ -17,13 +17,9 @@ import twolink.avoidance as av
 from twolink.avoidance import (
     BOOK_RULES,
     CASES,
-    NO_READING,
     REPORT_RULES,
     AvoidanceResult,
     Circle,
-    ControlOptions,
-    EstimateOptions,
-    Estimator,
     NewReference,
     Nominal,
     ObstacleMap,
@@ -39,7 +35,7 @@ from twolink.avoidance import (
     run_avoidance,
     summarize,
 )
-from twolink.avoidance.estimate import _largest_consistent_disc
+from twolink.avoidance._estimate import EstimateOptions, Estimator, _largest_consistent_disc
 from twolink.errors import ContractError, ParameterError
 from twolink.geometry import arm_clearance, dead_zone_radius, segment_distance
 from twolink.params import RobotParams
@@ -68,7 +64,7 @@ def test_sensor_outside_inside_and_out_of_range():
     d, th = s.read(1.25, 0.4)
     assert d == pytest.approx(0.05) and th == pytest.approx(0.0)
     # beyond range: both 1000
-    assert s.read(1.2, 0.4 + 0.1 + 0.36) == (NO_READING, NO_READING)
+    assert s.read(1.2, 0.4 + 0.1 + 0.36) == (Sensor.NO_READING, Sensor.NO_READING)
     assert s.read(1.2, 0.4 + 0.1 + 0.34)[0] == pytest.approx(0.34)
 
 
@@ -125,13 +121,13 @@ def test_options_reject_bad_values():
         with pytest.raises(ParameterError):
             EstimateOptions(**bad)
     with pytest.raises(ParameterError, match="damping"):
-        ControlOptions(damping=0.0)
+        replace(BOOK_RULES.control, damping=0.0)
     with pytest.raises(ParameterError, match="rules must be a Rules"):
         run_avoidance(FAR, rules={"fit_method": "kasa"})
     with pytest.raises(ParameterError, match="hold"):
-        ControlOptions(hold=0.0)
+        replace(BOOK_RULES.control, hold=0.0)
     with pytest.raises(ParameterError, match="barrier_margin"):
-        ControlOptions(barrier_margin=-0.01)
+        replace(BOOK_RULES.control, barrier_margin=-0.01)
 
 
 # ------------------------------------------------------------------- the runner and the strategy contract
@@ -144,7 +140,7 @@ def test_run_starts_on_the_path_and_settles_without_a_time_cap():
     assert res.q[0] == pytest.approx(start_configuration(TRAJECTORY_A), abs=1e-12)
     assert res.t[-1] == pytest.approx(TRAJECTORY_A.t_end + BOOK_RULES.control.settle)
     assert res.outcome == "reached" and res.stop_reason is None and res.fit is None
-    assert np.all(res.d == NO_READING)
+    assert np.all(res.d == Sensor.NO_READING)
     err = np.hypot(res.x - 1.485, res.y - 0.041)
     assert err[res.t >= res.t_goal].max() < BOOK_RULES.control.goal_tol  # it stays at the goal to the end
 

@@ -46,7 +46,7 @@ FLOORS: list[list[str]] = [
 SUBPACKAGES: dict[str, list[str]] = {
     "avoidance": [
         "sensor",
-        "estimate",
+        "_estimate",
         "failsafe",
         "reactive",
         "strategy",

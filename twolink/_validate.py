@@ -180,4 +180,4 @@ def check_fields(options, names: tuple[str, ...], *, positive: bool = False, fin
         number = isinstance(v, (int, float)) and not isinstance(v, bool) and not math.isnan(v)
         if not (number and (math.isfinite(v) or not finite) and (v > 0 if positive else v >= 0)):
             what = f"{'finite ' if finite else ''}number {'>' if positive else '>='} 0{' ' + unit if unit else ''}"
-            raise ParameterError(f"{type(options).__name__}.{name} must be a {what}, got {v!r}")
+            raise ParameterError(f"{type(options).__name__.lstrip('_')}.{name} must be a {what}, got {v!r}")

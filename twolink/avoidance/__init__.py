@@ -4,7 +4,7 @@ Its modules, in the order they import each other (each imports only modules abov
 imports sideways or up, not even inside a function; read them top-down):
 
 1. :mod:`~twolink.avoidance.sensor`: the course's sensor and the map of eq. 33;
-2. :mod:`~twolink.avoidance.estimate`: the obstacle estimate (fits accepted on enough arc);
+2. ``_estimate``: the obstacle estimate (fits accepted on enough arc), the runner's own plumbing;
 3. :mod:`~twolink.avoidance.failsafe`: the fail-safe layer around every strategy;
 4. :mod:`~twolink.avoidance.reactive`: the reactive strategy (a barrier filter);
 5. :mod:`~twolink.avoidance.strategy`: the strategy's contract, :class:`Strategy`: what it sees
@@ -25,25 +25,20 @@ Examples
 
 from ..errors import ContractError, StrategyError
 from ..geometry import Circle
-from .estimate import Estimate, EstimateOptions, Estimator
 from .evaluation import FALSE_STOP_CLEARANCE, evaluate, summarize, within_runs
 from .failsafe import FailsafeLayer, FailsafeOptions
 from .plots import plot_avoidance
 from .reactive import Reactive, ReactiveOptions
 from .replan import Detour, Replan, ReplanOptions, plan_detour
-from .runner import BOOK_RULES, REPORT_RULES, AvoidanceResult, ControlOptions, Rules, run_avoidance
+from .runner import BOOK_RULES, REPORT_RULES, AvoidanceResult, Rules, run_avoidance
 from .scenarios import CASES, classify, nominal_clearance, random_obstacle
-from .sensor import NO_READING, ObstacleMap, Sensor
+from .sensor import ObstacleMap, Sensor
 from .strategy import NewReference, Nominal, Observation, Setup, Stop, Strategy
 
 __all__ = [
     "Circle",
     "Sensor",
     "ObstacleMap",
-    "NO_READING",
-    "Estimate",
-    "EstimateOptions",
-    "Estimator",
     "FailsafeOptions",
     "FailsafeLayer",
     "Strategy",
@@ -61,7 +56,6 @@ __all__ = [
     "Reactive",
     "ReactiveOptions",
     "Rules",
-    "ControlOptions",
     "BOOK_RULES",
     "REPORT_RULES",
     "AvoidanceResult",

@@ -7,7 +7,7 @@ Each robot period, before the strategy is asked, :meth:`FailsafeLayer.check` che
   brake);
 * the links (the report watched only the end-effector): stop when either link comes within
   ``link_margin`` (plus the braking distance) of the working obstacle estimate
-  (:class:`~twolink.avoidance.estimate.Estimate`).
+  (the observation's ``estimate``).
 
 A stop holds the arm where it is (zero velocity reference; the joint PID holds it) to the end.
 

@@ -28,18 +28,18 @@ from ..params import RobotParams
 from ..sim import JointLoop, SimResult, sample_reference
 from ..taskspace import TaskSpacePI, start_configuration
 from ..trajectory import TRAJECTORY_A
-from .estimate import EstimateOptions, Estimator
+from ._estimate import EstimateOptions, Estimator
 from .failsafe import FailsafeLayer, FailsafeOptions
 from .reactive import Reactive, ReactiveOptions
 from .replan import Replan, ReplanOptions
-from .sensor import NO_READING, ObstacleMap, Sensor
+from .sensor import ObstacleMap, Sensor
 from .strategy import NewReference, Observation, Setup, Stop, declared_members
 
-__all__ = ["ControlOptions", "Rules", "BOOK_RULES", "REPORT_RULES", "AvoidanceResult", "run_avoidance"]
+__all__ = ["Rules", "BOOK_RULES", "REPORT_RULES", "AvoidanceResult", "run_avoidance"]
 
 
 @dataclass(frozen=True)
-class ControlOptions:
+class _ControlOptions:
     """The loops under the strategy.
 
     Parameters
@@ -64,9 +64,9 @@ class ControlOptions:
 
     Examples
     --------
-    >>> ControlOptions().settle, ControlOptions(joint_gains=REPORT_GAINS_WITH_G).joint_gains.Kp
+    >>> _ControlOptions().settle, _ControlOptions(joint_gains=REPORT_GAINS_WITH_G).joint_gains.Kp
     (1.0, (200.0, 37.5))
-    >>> ControlOptions().hold, ControlOptions().barrier_margin
+    >>> _ControlOptions().hold, _ControlOptions().barrier_margin
     (0.01, 0.01)
     """
 
@@ -93,27 +93,38 @@ class ControlOptions:
 class Rules:
     """The rules of a run (how it senses, stops, plans and is controlled), one frozen dataclass per concern.
 
+    Change a rule with :func:`dataclasses.replace`, e.g.
+    ``replace(BOOK_RULES, control=replace(BOOK_RULES.control, settle=3.0))``.
+
     Parameters
     ----------
     estimate : EstimateOptions
+        How the map becomes the obstacle estimate: ``fit_method`` (``"geometric"``; the report's
+        ``"kasa"``), ``min_points``, ``min_arc`` (rad), ``fit_tol`` (m), ``sigma_max`` (m),
+        ``d_decide`` (m), ``consistency``, ``refit``, ``r_assumed`` (m).
     failsafe : FailsafeOptions
     replan : ReplanOptions
         Used when the strategy is ``"replan"``.
     reactive : ReactiveOptions
         Used when the strategy is ``"reactive"``.
-    control : ControlOptions
+    control : the loops under the strategy
+        ``joint_gains`` (None: designed for the arm), ``task_gains`` (eq. 29), ``damping`` (lambda,
+        m, or a DampingRule), ``settle`` (s after the path), ``goal_tol`` (m), ``hold`` (the robot
+        period, s) and ``barrier_margin`` (rad, see the strategy's ``joint_barrier``).
 
     Examples
     --------
     >>> REPORT_RULES.estimate.fit_method, BOOK_RULES.estimate.fit_method
     ('kasa', 'geometric')
+    >>> BOOK_RULES.control.settle, BOOK_RULES.control.hold
+    (1.0, 0.01)
     """
 
     estimate: EstimateOptions = EstimateOptions()
     failsafe: FailsafeOptions = FailsafeOptions()
     replan: ReplanOptions = ReplanOptions()
     reactive: ReactiveOptions = ReactiveOptions()
-    control: ControlOptions = ControlOptions()
+    control: _ControlOptions = _ControlOptions()
 
     def strategy(self, strategy):
         """The strategy object of a run: ``"replan"`` or ``"reactive"`` built with these rules' options, or your object.
@@ -160,7 +171,7 @@ REPORT_RULES = Rules(
     replan=ReplanOptions(
         construction="secant", shift=True, check_plan=False, uncertainty=0.0, dead_zone_fit=False, dead_zone_points=True
     ),
-    control=ControlOptions(joint_gains=REPORT_GAINS_WITH_G, settle=0.0),
+    control=_ControlOptions(joint_gains=REPORT_GAINS_WITH_G, settle=0.0),
 )
 
 
@@ -310,7 +321,7 @@ class _Episode:
         self.damping = _pack.conversion(c.damping)
         self.setup = Setup(params=p, path=path, goal=goal, t_path=t_path, period=self.period, dead_zone=dead_zone_radius(p))
         self.map, self.estimator = ObstacleMap(sensor.range), Estimator(rules.estimate, sensor.noise)
-        self.ds, self.ths = np.full(self.n + 1, NO_READING), np.full(self.n + 1, NO_READING)
+        self.ds, self.ths = np.full(self.n + 1, Sensor.NO_READING), np.full(self.n + 1, Sensor.NO_READING)
         self.barrier = _JointBarrier.of(name, joint_barrier, p, c.barrier_margin)
         self.goal_xy, self.t_arrive = (float(goal[0]), float(goal[1])), t_path - 1e-9  # 1 ns: round-off of k * period
         self.k, self.stop_reason, self.t_stop, self.detour = 0, None, None, None
@@ -327,7 +338,7 @@ class _Episode:
         t = k * self.period
         est = self.estimator.update(k, t, self.map, d)
         xr, yr, vxr, vyr = self.ref.row(k)
-        seen = d < NO_READING
+        seen = d < Sensor.NO_READING
         return Observation(
             t=t,
             k=k,

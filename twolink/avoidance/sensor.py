@@ -17,10 +17,7 @@ from .._validate import check_fields
 from ..errors import ParameterError
 from ..geometry import Circle
 
-__all__ = ["NO_READING", "Sensor", "ObstacleMap"]
-
-#: What the sensor returns for ``d`` and ``theta`` when the obstacle is out of range.
-NO_READING = 1000.0
+__all__ = ["Sensor", "ObstacleMap"]
 
 
 class Sensor:
@@ -30,7 +27,7 @@ class Sensor:
     ----------
     circle : Circle
     range : float
-        Sensing range (m); beyond it :meth:`read` returns ``(1000, 1000)``.
+        Sensing range (m); beyond it :meth:`read` returns ``(1000, 1000)`` (:attr:`NO_READING`).
     noise : float
         Standard deviation (m) of Gaussian noise added to ``d`` (0: the course's exact sensor).
     seed : int, optional
@@ -44,7 +41,12 @@ class Sensor:
     (0.2, -90.0)
     >>> s.read(1.0, 0.6)
     (1000.0, 1000.0)
+    >>> Sensor.NO_READING
+    1000.0
     """
+
+    #: What the sensor returns for ``d`` and ``theta`` when the obstacle is out of range.
+    NO_READING = 1000.0
 
     def __init__(self, circle: Circle, range: float = 0.35, noise: float = 0.0, seed: int | None = None):  # noqa: A002
         if not isinstance(circle, Circle):
@@ -85,7 +87,7 @@ class Sensor:
                 self._z = self._rng.standard_normal(256).tolist()[::-1]
             d = abs(d + self.noise * self._z.pop())
         if d > self.range:
-            return NO_READING, NO_READING
+            return self.NO_READING, self.NO_READING
         if rho == 0.0:
             return d, 0.0
         theta = math.atan2(-vy, -vx) if rho > c.r else math.atan2(vy, vx)
@@ -133,7 +135,7 @@ class ObstacleMap:
         d, theta : float
             The reading (1000 when nothing is in range).
         """
-        if d >= NO_READING:
+        if d >= Sensor.NO_READING:
             self._free.rows.append((x, y, self.range))
             return
         self._free.rows.append((x, y, d))

@@ -196,7 +196,7 @@ class Strategy(Protocol):
         Shown in the result's ``strategy`` and in the tables (default: the class name).
     joint_barrier : float or None, optional
         A rate :math:`\\gamma` (1/s): the runner then lets the joints approach their limits (less
-        ``ControlOptions.barrier_margin``) no faster than :math:`\\gamma` times the distance left.
+        ``rules.control.barrier_margin``) no faster than :math:`\\gamma` times the distance left.
         None or absent: no barrier.
     case : str or None, optional
         The strategy's last decision (e.g. :class:`~twolink.avoidance.replan.Replan`'s

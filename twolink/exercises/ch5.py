@@ -33,22 +33,22 @@ def _near_course_arm(rng):
 
 def _map_point(q, d, theta, p):
     """eq. 33 at the end-effector of the pose q; None when nothing is in range."""
-    from ..avoidance.sensor import NO_READING
+    from ..avoidance.sensor import Sensor
     from ..kinematics import fk
 
-    if d >= NO_READING:
+    if d >= Sensor.NO_READING:
         return None
     x, y = fk(np.asarray(q, dtype=float), p)
     return np.array([float(x) + d * math.cos(theta), float(y) + d * math.sin(theta)])
 
 
 def _map_cases(rng):
-    from ..avoidance.sensor import NO_READING
+    from ..avoidance.sensor import Sensor
     from .ch1 import arm
 
     q, p = rng.uniform(-np.pi, np.pi, 2), arm(rng)
     if rng.random() < 0.2:
-        return q, NO_READING, NO_READING, p
+        return q, Sensor.NO_READING, Sensor.NO_READING, p
     return q, float(rng.uniform(0.0, 0.35)), float(rng.uniform(-np.pi, np.pi)), p
 
 

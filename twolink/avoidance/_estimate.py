@@ -26,9 +26,7 @@ from .._core import njit
 from .._validate import check_fields
 from ..errors import ParameterError
 from ..geometry import Circle, CircleFit, DegenerateFitError, arc_span, fit_circle
-from .sensor import NO_READING, ObstacleMap
-
-__all__ = ["EstimateOptions", "Estimate", "Estimator"]
+from .sensor import ObstacleMap, Sensor
 
 
 @dataclass(frozen=True)
@@ -207,7 +205,7 @@ class Estimator:
         -------
         Estimate
         """
-        seen = d < NO_READING
+        seen = d < Sensor.NO_READING
         if seen and self._decided and self.o.refit and k % 5 == 0 and len(m) >= 10:
             last = m.points[-10:]
             c = self.fit.circle
