@@ -274,22 +274,14 @@ class _Reference:
         self.pos[k:], self.vel[k:] = (x, y), 0.0
 
 
-@dataclass(frozen=True)
 class _JointBarrier:
     """A strategy's joint barrier: each joint approaches ``lo``/``hi`` (rad, the limits less the margin) no faster than ``rate`` times the distance left."""
 
-    rate: float
-    lo: tuple[float, float]
-    hi: tuple[float, float]
-
-    @classmethod
-    def of(cls, name: str, rate, p: RobotParams, margin: float) -> _JointBarrier | None:
-        if rate is None:
-            return None
+    def __init__(self, name: str, rate, p: RobotParams, margin: float):
         if isinstance(rate, bool) or not (isinstance(rate, numbers.Real) and 0 < rate < math.inf):
             raise StrategyError(f"strategy {name!r}: joint_barrier must be None or a finite rate > 0 (1/s), got {rate!r}", name)
         (lo1, hi1), (lo2, hi2) = p.limits.tolist()
-        return cls(float(rate), (lo1 + margin, lo2 + margin), (hi1 - margin, hi2 - margin))
+        self.rate, self.lo, self.hi = float(rate), (lo1 + margin, lo2 + margin), (hi1 - margin, hi2 - margin)
 
     def limit(self, r1: float, r2: float, q1: float, q2: float) -> tuple[float, float]:
         """The joint velocity reference ``(r1, r2)`` (rad/s) at the joint angles ``(q1, q2)``, barrier applied."""
@@ -322,7 +314,7 @@ class _Episode:
         self.setup = Setup(params=p, path=path, goal=goal, t_path=t_path, period=self.period, dead_zone=dead_zone_radius(p))
         self.map, self.estimator = ObstacleMap(sensor.range), Estimator(rules.estimate, sensor.noise)
         self.ds, self.ths = np.full(self.n + 1, Sensor.NO_READING), np.full(self.n + 1, Sensor.NO_READING)
-        self.barrier = _JointBarrier.of(name, joint_barrier, p, c.barrier_margin)
+        self.barrier = None if joint_barrier is None else _JointBarrier(name, joint_barrier, p, c.barrier_margin)
         self.goal_xy, self.t_arrive = (float(goal[0]), float(goal[1])), t_path - 1e-9  # 1 ns: round-off of k * period
         self.k, self.stop_reason, self.t_stop, self.detour = 0, None, None, None
         self.diverged = self.finished = False

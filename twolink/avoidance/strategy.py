@@ -138,11 +138,6 @@ class Observation:
         """The points mapped so far, shape (m, 2) (m)."""
         return self.map.points
 
-    @property
-    def normals(self) -> np.ndarray:
-        """Their reading directions (unit vectors), shape (m, 2)."""
-        return self.map.normals
-
 
 @dataclass(frozen=True)
 class Stop:
