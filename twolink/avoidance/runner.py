@@ -18,7 +18,7 @@ from typing import ClassVar
 import numpy as np
 
 from .. import _core, _pack
-from .._validate import check_fields, params_or_default, time_span
+from .._validate import check_fields, params_or_default
 from ..control import design_gains
 from ..conversion import DampingRule
 from ..errors import ParameterError, SimulationDiverged, StrategyError, TwolinkError
@@ -293,8 +293,12 @@ class _Episode:
     """The state of one run: the joint loop, the reference, the task-space PI, the map, the estimate and the fail-safes."""
 
     def __init__(self, p: RobotParams, path, rules: Rules, sensor: Sensor, name: str, joint_barrier):
-        c, t_path = rules.control, time_span(path)[1]
-        if not (t_path is not None and math.isfinite(t_path) and t_path > 0):
+        c = rules.control
+        try:
+            t_path = path.t_end
+        except AttributeError:
+            t_path = None
+        if not (isinstance(t_path, (int, float)) and math.isfinite(t_path) and t_path > 0):
             raise ParameterError(f"path must be a reference with a finite t_end > 0 (e.g. a CubicTrajectory), got {path!r:.80}")
         self.L1, self.L2, self.control, self.sensor, self.name = p.L1, p.L2, c, sensor, name
         self.failsafe, self.clamped = FailsafeLayer(rules.failsafe), 0
@@ -307,15 +311,17 @@ class _Episode:
         self.n, self.period = self.loop.n_periods, self.loop.hold
         self.tk = np.arange(self.n + 1) * self.period
         pos, vel = (np.array(a) for a in sample_reference(path, self.tk))
-        goal = np.array(sample_reference(path, np.array([t_path]))[0][0])
+        goal = np.array(sample_reference(path, np.array([float(t_path)]))[0][0])
         self.ref = _Reference(path, pos, vel)
         self.pi = TaskSpacePI(c.task_gains, period=self.period)  # eq. 29, its integral kept between periods
         self.damping = _pack.conversion(c.damping)
-        self.setup = Setup(params=p, path=path, goal=goal, t_path=t_path, period=self.period, dead_zone=dead_zone_radius(p))
+        self.setup = Setup(
+            params=p, path=path, goal=goal, t_path=float(t_path), period=self.period, dead_zone=dead_zone_radius(p)
+        )
         self.map, self.estimator = ObstacleMap(sensor.range), Estimator(rules.estimate, sensor.noise)
         self.ds, self.ths = np.full(self.n + 1, Sensor.NO_READING), np.full(self.n + 1, Sensor.NO_READING)
         self.barrier = None if joint_barrier is None else _JointBarrier(name, joint_barrier, p, c.barrier_margin)
-        self.goal_xy, self.t_arrive = (float(goal[0]), float(goal[1])), t_path - 1e-9  # 1 ns: round-off of k * period
+        self.goal_xy, self.t_arrive = (float(goal[0]), float(goal[1])), float(t_path) - 1e-9  # 1 ns: round-off of k * period
         self.k, self.stop_reason, self.t_stop, self.detour = 0, None, None, None
         self.diverged = self.finished = False
 

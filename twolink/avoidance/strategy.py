@@ -98,7 +98,10 @@ class Observation:
     map : ObstacleMap
         Every reading so far (:attr:`points`, :attr:`normals`, free discs).
     estimate : Estimate
-        The current obstacle estimate (working circle and accepted fit).
+        The current obstacle estimate: ``circle``, the working estimate the fail-safes watch (a
+        :class:`~twolink.geometry.Circle`, None before the first reading); ``fit``, the accepted
+        :class:`~twolink.geometry.CircleFit` or None; ``t_fit``, when it was accepted (s); and
+        ``accepted``, how many fits have been accepted so far.
     reference : callable
         The reference being followed (the path, or the last :class:`NewReference`).
     setup : Setup
