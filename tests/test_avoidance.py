@@ -26,7 +26,6 @@ from twolink.avoidance import (
     Sensor,
     Stop,
     Strategy,
-    StrategyError,
     classify,
     evaluate,
     nominal_clearance,
@@ -36,7 +35,7 @@ from twolink.avoidance import (
     summarize,
 )
 from twolink.avoidance._estimate import EstimateOptions, Estimator, _largest_consistent_disc
-from twolink.errors import ContractError, ParameterError
+from twolink.errors import ContractError, ParameterError, StrategyError
 from twolink.geometry import arm_clearance, dead_zone_radius, segment_distance
 from twolink.params import RobotParams
 from twolink.trajectory import TRAJECTORY_A, CubicTrajectory

@@ -23,7 +23,6 @@ Examples
 'reached'
 """
 
-from ..errors import ContractError, StrategyError
 from ..geometry import Circle
 from .evaluation import FALSE_STOP_CLEARANCE, evaluate, summarize, within_runs
 from .failsafe import FailsafeLayer, FailsafeOptions
@@ -47,8 +46,6 @@ __all__ = [
     "Stop",
     "NewReference",
     "Nominal",
-    "StrategyError",
-    "ContractError",
     "Replan",
     "ReplanOptions",
     "Detour",
