@@ -27,7 +27,7 @@ from ..geometry import Circle, CircleFit, arm_clearance, dead_zone_radius
 from ..params import RobotParams
 from ..sim import JointLoop, SimResult, sample_reference
 from ..taskspace import TaskSpacePI, start_configuration
-from ..trajectory import TRAJECTORY_A
+from ..trajectory import TRAJECTORY_A, CubicTrajectory
 from ._estimate import EstimateOptions, Estimator
 from .failsafe import FailsafeLayer, FailsafeOptions
 from .reactive import Reactive, ReactiveOptions
@@ -303,15 +303,14 @@ class _Episode:
         self.L1, self.L2, self.control, self.sensor, self.name = p.L1, p.L2, c, sensor, name
         self.failsafe, self.clamped = FailsafeLayer(rules.failsafe), 0
         gains = c.joint_gains if c.joint_gains is not None else design_gains(p)
+        q0, sample = _sampled(path, p)
         t_end = round((t_path + c.settle) / c.hold) * c.hold
-        q0 = start_configuration(path, p)
         self.loop = JointLoop(
             JointPID(gains, gravity_compensation=True), q0, t_end=t_end, hold=c.hold, params=p, joint_limits=True
         )
         self.n, self.period = self.loop.n_periods, self.loop.hold
         self.tk = np.arange(self.n + 1) * self.period
-        pos, vel = (np.array(a) for a in sample_reference(path, self.tk))
-        goal = np.array(sample_reference(path, np.array([float(t_path)]))[0][0])
+        pos, vel, goal = sample(self.n, self.period)
         self.ref = _Reference(path, pos, vel)
         self.pi = TaskSpacePI(c.task_gains, period=self.period)  # eq. 29, its integral kept between periods
         self.damping = _pack.conversion(c.damping)
@@ -437,6 +436,34 @@ def _velocity(answer, name: str, t: float) -> tuple[float, float]:
             t,
         ) from None
     return vx, vy
+
+
+_SAMPLED: dict = {}
+
+
+def _sampled(path, p: RobotParams):
+    """The start pose on ``path`` and ``sample(n, h)``: the path on the robot clock ``k h`` (``k = 0..n``) and its goal.
+
+    Both are computed once per path and arm when the path is a :class:`CubicTrajectory` (immutable)
+    and handed out as copies (the runner writes new references into its own).
+    """
+    key = (id(path), p)
+    hit = _SAMPLED.get(key)
+    if hit is None or hit[0] is not path:
+        hit = (path, start_configuration(path, p), {})
+        if isinstance(path, CubicTrajectory):
+            if len(_SAMPLED) >= 32:
+                _SAMPLED.clear()
+            _SAMPLED[key] = hit
+    _, q0, refs = hit
+
+    def sample(n: int, h: float):
+        if (n, h) not in refs:
+            pos, vel = (np.array(a) for a in sample_reference(path, np.arange(n + 1) * h))
+            refs[(n, h)] = (pos, vel, np.array(sample_reference(path, np.array([float(path.t_end)]))[0][0]))
+        return tuple(a.copy() for a in refs[(n, h)])
+
+    return q0.copy(), sample
 
 
 def run_avoidance(
