@@ -25,7 +25,6 @@ Examples
 'reached'
 """
 
-from ..errors import ContractError, StrategyError
 from ..geometry import Circle
 from .estimate import Estimate, EstimateOptions, Estimator
 from .evaluation import FALSE_STOP_CLEARANCE, evaluate, summarize, within_runs
@@ -33,16 +32,15 @@ from .failsafe import FailsafeLayer, FailsafeOptions
 from .plots import plot_avoidance
 from .reactive import Reactive, ReactiveOptions
 from .replan import Replan, ReplanOptions, plan_detour
-from .runner import BOOK_RULES, OUTCOMES, REPORT_RULES, AvoidanceResult, ControlOptions, Rules, run_avoidance
+from .runner import BOOK_RULES, REPORT_RULES, AvoidanceResult, ControlOptions, Rules, run_avoidance
 from .scenarios import classify, nominal_clearance, random_obstacle
-from .sensor import NO_READING, ObstacleMap, Sensor
+from .sensor import ObstacleMap, Sensor
 from .strategy import NewReference, Nominal, Observation, Setup, Stop, Strategy
 
 __all__ = [
     "Circle",
     "Sensor",
     "ObstacleMap",
-    "NO_READING",
     "Estimate",
     "EstimateOptions",
     "Estimator",
@@ -54,18 +52,15 @@ __all__ = [
     "Stop",
     "NewReference",
     "Nominal",
-    "StrategyError",
-    "ContractError",
     "Replan",
     "ReplanOptions",
     "plan_detour",
     "Reactive",
     "ReactiveOptions",
-    "Rules",
     "ControlOptions",
+    "Rules",
     "BOOK_RULES",
     "REPORT_RULES",
-    "OUTCOMES",
     "AvoidanceResult",
     "run_avoidance",
     "classify",

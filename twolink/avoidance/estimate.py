@@ -24,9 +24,10 @@ import numpy as np
 
 from .._circles import arc_span
 from .._core import njit
+from .._validate import check_fields
 from ..errors import DegenerateFitError, ParameterError
 from ..geometry import Circle, CircleFit, fit_circle
-from .sensor import ObstacleMap
+from .sensor import ObstacleMap, Sensor
 
 __all__ = ["EstimateOptions", "Estimate", "Estimator"]
 
@@ -73,10 +74,7 @@ class EstimateOptions:
     r_assumed: float = 0.2
 
     def __post_init__(self) -> None:
-        for name in ("min_arc", "fit_tol", "sigma_max", "d_decide", "r_assumed"):
-            v = getattr(self, name)
-            if not (isinstance(v, (int, float)) and not math.isnan(v) and v >= 0):
-                raise ParameterError(f"EstimateOptions.{name} must be a number >= 0, got {v!r}")
+        check_fields(self, ("min_arc", "fit_tol", "sigma_max", "d_decide", "r_assumed"), finite=False)
         if not (isinstance(self.min_points, int) and self.min_points >= 3):
             raise ParameterError(f"EstimateOptions.min_points must be an integer >= 3, got {self.min_points!r}")
 
@@ -185,6 +183,7 @@ class Estimator:
 
     def __init__(self, options: EstimateOptions, noise: float = 0.0):
         self.o, self.noise = options, float(noise)
+        self.tol = options.fit_tol + 3 * self.noise  # largest RMS residual (m) accepted with this noise
         self.fit: CircleFit | None = None
         self.t_fit: float | None = None
         self.accepted = 0
@@ -193,11 +192,6 @@ class Estimator:
         self._forced = False  # the accepted fit was taken because a decision was due, not because it is well posed
         self._inflated: tuple = (None, None)  # (fit, its inflated circle): made once per accepted fit
         self._last: Estimate | None = None
-
-    @property
-    def tol(self) -> float:
-        """Largest RMS residual (m) accepted with this noise."""
-        return self.o.fit_tol + 3 * self.noise
 
     def update(self, k: int, t: float, m: ObstacleMap, d: float) -> Estimate:
         """Take the map after the reading of robot period ``k`` (time ``t``, reading ``d``).
@@ -214,9 +208,9 @@ class Estimator:
         -------
         Estimate
         """
-        seen = d < 1000.0
+        seen = d < Sensor.NO_READING
         if seen and self._decided and self.o.refit and k % 5 == 0 and len(m) >= 10:
-            last, _ = m.last(10)
+            last = m.points[-10:]
             c = self.fit.circle
             e2 = (np.hypot(last[:, 0] - c.x, last[:, 1] - c.y) - c.r) ** 2
             if math.sqrt(e2.sum() / e2.size) > self.tol:  # the RMS residual (np.mean's sum and division)

@@ -22,7 +22,7 @@ from dataclasses import dataclass
 from itertools import combinations
 
 from .. import _core
-from .._validate import nonneg_fields, options_or_default
+from .._validate import check_fields, options_or_default
 from ..geometry import Circle
 
 __all__ = ["ReactiveOptions", "Reactive"]
@@ -64,7 +64,7 @@ class ReactiveOptions:
     kp: float = 2.0
 
     def __post_init__(self) -> None:
-        nonneg_fields(self, ("gamma", "keep", "link_keep", "workspace_margin", "v_max", "kp"))
+        check_fields(self, ("gamma", "keep", "link_keep", "workspace_margin", "v_max", "kp"))
 
 
 def _project_onto_constraints(v, rows) -> tuple[float, float]:

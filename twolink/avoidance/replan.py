@@ -23,7 +23,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from .._circles import arm_clearance
-from .._validate import nonneg_fields, options_or_default, params_or_default
+from .._validate import check_fields, options_or_default, params_or_default
 from ..errors import ParameterError, TwolinkError, UnreachableError
 from ..geometry import Circle, via_point
 from ..kinematics import ik
@@ -85,7 +85,7 @@ class ReplanOptions:
     def __post_init__(self) -> None:
         if self.construction not in ("tangent", "secant"):
             raise ParameterError(f"ReplanOptions.construction must be 'tangent' or 'secant', got {self.construction!r}")
-        nonneg_fields(self, ("margin", "plan_clearance", "joint_margin", "uncertainty"))
+        check_fields(self, ("margin", "plan_clearance", "joint_margin", "uncertainty"))
 
 
 def _path_poses(path_xy: np.ndarray, p: RobotParams, joint_margin: float = 0.0) -> np.ndarray | None:

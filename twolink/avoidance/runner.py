@@ -13,12 +13,13 @@ from __future__ import annotations
 import math
 import numbers
 from dataclasses import dataclass, field
+from typing import ClassVar
 
 import numpy as np
 
 from .. import _core, _pack
 from .._circles import arm_clearance, dead_zone_radius
-from .._validate import params_or_default, sample_reference
+from .._validate import check_fields, params_or_default, sample_reference
 from ..control import design_gains
 from ..conversion import DampingRule
 from ..errors import ParameterError, SimulationDiverged, StrategyError, TwolinkError
@@ -32,20 +33,10 @@ from .estimate import EstimateOptions, Estimator
 from .failsafe import FailsafeLayer, FailsafeOptions
 from .reactive import Reactive, ReactiveOptions
 from .replan import Replan, ReplanOptions
-from .sensor import NO_READING, ObstacleMap, Sensor
+from .sensor import ObstacleMap, Sensor
 from .strategy import NewReference, Observation, Setup, Stop, declared_members
 
-__all__ = [
-    "ControlOptions",
-    "Rules",
-    "BOOK_RULES",
-    "REPORT_RULES",
-    "OUTCOMES",
-    "AvoidanceResult",
-    "run_avoidance",
-]
-
-OUTCOMES = ("reached", "stopped", "collided", "diverged")
+__all__ = ["ControlOptions", "Rules", "BOOK_RULES", "REPORT_RULES", "AvoidanceResult", "run_avoidance"]
 
 
 @dataclass(frozen=True)
@@ -93,37 +84,41 @@ class ControlOptions:
             raise ParameterError(f"joint_gains must be None or a PIDGains, got {type(self.joint_gains).__name__}")
         if not isinstance(self.task_gains, TaskPIGains):
             raise ParameterError(f"task_gains must be a TaskPIGains, got {type(self.task_gains).__name__}")
-        d = self.damping
-        if not isinstance(d, DampingRule) and not (
-            isinstance(d, (int, float)) and not isinstance(d, bool) and math.isfinite(d) and d > 0
-        ):
-            raise ParameterError(f"damping must be a DampingRule or a finite lambda > 0 (m), got {d!r}")
-        for name in ("settle", "goal_tol", "barrier_margin"):
-            v = getattr(self, name)
-            if not (isinstance(v, (int, float)) and math.isfinite(v) and v >= 0):
-                raise ParameterError(f"ControlOptions.{name} must be a finite number >= 0, got {v!r}")
-        if not (isinstance(self.hold, (int, float)) and math.isfinite(self.hold) and self.hold > 0):
-            raise ParameterError(f"ControlOptions.hold must be a finite period > 0 s, got {self.hold!r}")
+        if not isinstance(self.damping, DampingRule):
+            check_fields(self, ("damping",), positive=True, unit="m, or a DampingRule")
+        check_fields(self, ("settle", "goal_tol", "barrier_margin"))
+        check_fields(self, ("hold",), positive=True, unit="s")
 
 
 @dataclass(frozen=True)
 class Rules:
     """The rules of a run (how it senses, stops, plans and is controlled), one frozen dataclass per concern.
 
+    Change a rule with :func:`dataclasses.replace`, e.g.
+    ``replace(BOOK_RULES, control=replace(BOOK_RULES.control, settle=3.0))``.
+
     Parameters
     ----------
     estimate : EstimateOptions
+        How the map becomes the obstacle estimate: ``fit_method`` (``"geometric"``; the report's
+        ``"kasa"``), ``min_points``, ``min_arc`` (rad), ``fit_tol`` (m), ``sigma_max`` (m),
+        ``d_decide`` (m), ``consistency``, ``refit``, ``r_assumed`` (m).
     failsafe : FailsafeOptions
     replan : ReplanOptions
         Used when the strategy is ``"replan"``.
     reactive : ReactiveOptions
         Used when the strategy is ``"reactive"``.
-    control : ControlOptions
+    control : the loops under the strategy
+        ``joint_gains`` (None: designed for the arm), ``task_gains`` (eq. 29), ``damping`` (lambda,
+        m, or a DampingRule), ``settle`` (s after the path), ``goal_tol`` (m), ``hold`` (the robot
+        period, s) and ``barrier_margin`` (rad, see the strategy's ``joint_barrier``).
 
     Examples
     --------
     >>> REPORT_RULES.estimate.fit_method, BOOK_RULES.estimate.fit_method
     ('kasa', 'geometric')
+    >>> BOOK_RULES.control.settle, BOOK_RULES.control.hold
+    (1.0, 0.01)
     """
 
     estimate: EstimateOptions = EstimateOptions()
@@ -192,8 +187,8 @@ class AvoidanceResult:
     x, y : (n,) end-effector position (m)
     d, theta : (n,) sensor readings (1000 = nothing in range)
     x_ref, y_ref : (n,) task-space reference actually used (the path, then any new reference)
-    clearance : (n,) true clearance of the whole arm to the obstacle (m)
     outcome : {"reached", "stopped", "collided", "diverged"}
+        One of :attr:`OUTCOMES`.
     stop_reason : str or None
     min_clearance : float
         Smallest true distance between the obstacle and either link over the run at every 1 ms step (m).
@@ -208,8 +203,6 @@ class AvoidanceResult:
     fit : CircleFit or None
     detour : object or None
         What the last :class:`~twolink.avoidance.strategy.NewReference` carried.
-    decisions : int
-        Fits accepted.
     mapped : (m, 2) the mapped obstacle points (eq. 33)
     circle : Circle
     strategy : str
@@ -223,8 +216,12 @@ class AvoidanceResult:
     >>> res = run_avoidance(Circle(5.0, 5.0, 0.1))
     >>> res.t.shape, res.outcome, res.stop_reason, res.clamped
     ((601,), 'reached', None, 0)
+    >>> AvoidanceResult.OUTCOMES
+    ('reached', 'stopped', 'collided', 'diverged')
     """
 
+    #: The outcomes of a run, in the order the tables show them.
+    OUTCOMES: ClassVar[tuple[str, ...]] = ("reached", "stopped", "collided", "diverged")
     t: np.ndarray
     q: np.ndarray
     x: np.ndarray
@@ -233,7 +230,6 @@ class AvoidanceResult:
     theta: np.ndarray
     x_ref: np.ndarray
     y_ref: np.ndarray
-    clearance: np.ndarray
     outcome: str
     stop_reason: str | None
     min_clearance: float
@@ -244,7 +240,6 @@ class AvoidanceResult:
     case: str | None
     fit: CircleFit | None
     detour: object
-    decisions: int
     mapped: np.ndarray
     circle: Circle
     strategy: str
@@ -280,22 +275,14 @@ class _Reference:
         self.pos[k:], self.vel[k:] = (x, y), 0.0
 
 
-@dataclass(frozen=True)
 class _JointBarrier:
     """A strategy's joint barrier: each joint approaches ``lo``/``hi`` (rad, the limits less the margin) no faster than ``rate`` times the distance left."""
 
-    rate: float
-    lo: tuple[float, float]
-    hi: tuple[float, float]
-
-    @classmethod
-    def of(cls, name: str, rate, p: RobotParams, margin: float) -> _JointBarrier | None:
-        if rate is None:
-            return None
+    def __init__(self, name: str, rate, p: RobotParams, margin: float):
         if isinstance(rate, bool) or not (isinstance(rate, numbers.Real) and 0 < rate < math.inf):
             raise StrategyError(f"strategy {name!r}: joint_barrier must be None or a finite rate > 0 (1/s), got {rate!r}", name)
         (lo1, hi1), (lo2, hi2) = p.limits.tolist()
-        return cls(float(rate), (lo1 + margin, lo2 + margin), (hi1 - margin, hi2 - margin))
+        self.rate, self.lo, self.hi = float(rate), (lo1 + margin, lo2 + margin), (hi1 - margin, hi2 - margin)
 
     def limit(self, r1: float, r2: float, q1: float, q2: float) -> tuple[float, float]:
         """The joint velocity reference ``(r1, r2)`` (rad/s) at the joint angles ``(q1, q2)``, barrier applied."""
@@ -332,8 +319,8 @@ class _Episode:
             params=p, path=path, goal=goal, t_path=float(t_path), period=self.period, dead_zone=dead_zone_radius(p)
         )
         self.map, self.estimator = ObstacleMap(sensor.range), Estimator(rules.estimate, sensor.noise)
-        self.ds, self.ths = np.full(self.n + 1, NO_READING), np.full(self.n + 1, NO_READING)
-        self.barrier = _JointBarrier.of(name, joint_barrier, p, c.barrier_margin)
+        self.ds, self.ths = np.full(self.n + 1, Sensor.NO_READING), np.full(self.n + 1, Sensor.NO_READING)
+        self.barrier = None if joint_barrier is None else _JointBarrier(name, joint_barrier, p, c.barrier_margin)
         self.goal_xy, self.t_arrive = (float(goal[0]), float(goal[1])), float(t_path) - 1e-9  # 1 ns: round-off of k * period
         self.k, self.stop_reason, self.t_stop, self.detour = 0, None, None, None
         self.diverged = self.finished = False
@@ -349,7 +336,7 @@ class _Episode:
         t = k * self.period
         est = self.estimator.update(k, t, self.map, d)
         xr, yr, vxr, vyr = self.ref.row(k)
-        seen = d < NO_READING
+        seen = d < Sensor.NO_READING
         return Observation(
             t=t,
             k=k,
@@ -377,10 +364,16 @@ class _Episode:
         """Carry out the answer: stop, switch to a new reference, or command a task velocity for one period."""
         if isinstance(answer, Stop):
             return self.hold(str(answer.reason), obs)
-        if isinstance(answer, NewReference):
-            vx, vy = self._follow(answer, obs)
-        else:  # observe's eq. 29 step (same reference, same state) is the one committed
-            vx, vy = _velocity(answer, self.name, obs.t)
+        new = isinstance(answer, NewReference)  # else observe's eq. 29 step (same reference, same state) is committed
+        vx, vy = self._follow(answer, obs) if new else _velocity(answer, self.name, obs.t)
+        if not (math.isfinite(vx) and math.isfinite(vy)):
+            what = f"the NewReference returned at t = {obs.t:.4g} s gives" if new else "command(obs) returned"
+            hint = " (a reference too far away)" if new else ""
+            raise StrategyError(
+                f"strategy {self.name!r}: {what} a non-finite velocity ({vx!r}, {vy!r}) m/s at t = {obs.t:.4g} s{hint}",
+                self.name,
+                obs.t,
+            )
         vx, vy, clamped = self.failsafe.limit(vx, vy)  # no faster than max_speed
         self.clamped += clamped
         self.pi.commit()
@@ -406,15 +399,7 @@ class _Episode:
             ) from exc
         self.detour = answer.detour
         xr, yr, vxr, vyr = self.ref.row(k)
-        vx, vy = self.pi.peek(xr - obs.x, yr - obs.y, vxr, vyr)
-        if not (math.isfinite(vx) and math.isfinite(vy)):
-            raise StrategyError(
-                f"strategy {self.name!r}: the NewReference returned at t = {obs.t:.4g} s gives a non-finite command "
-                f"({vx!r}, {vy!r}) m/s (a reference too far away)",
-                self.name,
-                obs.t,
-            )
-        return vx, vy
+        return self.pi.peek(xr - obs.x, yr - obs.y, vxr, vyr)
 
     def _advance(self, r1: float, r2: float) -> None:
         try:
@@ -440,7 +425,7 @@ class _Episode:
 
 
 def _velocity(answer, name: str, t: float) -> tuple[float, float]:
-    """Check that a strategy's answer is a finite task velocity ``(vx, vy)`` (m/s) at time ``t`` (s); return it as floats."""
+    """Check that a strategy's answer is a task velocity ``(vx, vy)`` (m/s) at time ``t`` (s); return it as floats."""
     try:
         vx, vy = answer
         vx, vy = float(vx), float(vy)
@@ -451,10 +436,6 @@ def _velocity(answer, name: str, t: float) -> tuple[float, float]:
             name,
             t,
         ) from None
-    if not (math.isfinite(vx) and math.isfinite(vy)):
-        raise StrategyError(
-            f"strategy {name!r}: command(obs) returned a non-finite velocity ({vx!r}, {vy!r}) at t = {t:.4g} s", name, t
-        )
     return vx, vy
 
 
@@ -592,21 +573,10 @@ def _raised(strat, name: str, call: str, obs: Observation | None, exc: Exception
     )
 
 
-def _clearances(sim: SimResult, circle: Circle) -> np.ndarray:
-    """The arm's clearance (m) at every 1 ms step; -inf after a divergence."""
-    ok = np.isfinite(sim.q).all(axis=1)
-    if ok.all():  # no divergence: the same numbers without the masked copies
-        return arm_clearance(sim.q, circle, sim.params)
-    clr = np.full(sim.t.size, -np.inf)
-    clr[ok] = arm_clearance(sim.q[ok], circle, sim.params)
-    return clr
-
-
 def _result(run: _Episode, circle: Circle, name: str, case: str | None) -> AvoidanceResult:
     sim = run.loop.result()
-    step, c = run.loop.n_sub, run.control
+    step, tol = run.loop.n_sub, run.control.goal_tol
     m = (sim.t.size - 1) // step + 1  # robot instants available (fewer after a divergence)
-    clr_all = _clearances(sim, circle)
     xs, ys, tk = sim.x[::step], sim.y[::step], run.tk[:m]
     ds, ths = run.ds[:m], run.ths[:m]
     exact = Sensor(circle, range=run.sensor.range)  # the readings after a stop or arrival, for the plots
@@ -614,13 +584,14 @@ def _result(run: _Episode, circle: Circle, name: str, case: str | None) -> Avoid
     for kk in range(run.k + 1, m):
         if math.isfinite(xl[kk]):
             ds[kk], ths[kk] = exact.read(xl[kk], yl[kk])
-    goal = run.setup.goal
-    err = np.hypot(xs - goal[0], ys - goal[1])
+    err = np.hypot(xs - run.goal_xy[0], ys - run.goal_xy[1])
     t_goal = None
-    if not run.diverged and err[-1] < c.goal_tol:
-        out = np.nonzero(~(err < c.goal_tol))[0]
+    if not run.diverged and err[-1] < tol:
+        out = np.nonzero(~(err < tol))[0]
         t_goal = float(tk[out[-1] + 1]) if out.size else 0.0
-    min_clr, stop_reason = float(clr_all.min()), run.stop_reason
+    # the arm's clearance at every 1 ms step (-inf once it diverged)
+    min_clr = float(arm_clearance(sim.q, circle, sim.params).min()) if np.isfinite(sim.q).all() else -math.inf
+    stop_reason = run.stop_reason
     if run.diverged:
         outcome = "diverged"
     elif min_clr < 0:
@@ -631,7 +602,6 @@ def _result(run: _Episode, circle: Circle, name: str, case: str | None) -> Avoid
         outcome = "reached"
     else:
         outcome, stop_reason = "stopped", f"goal not reached by t = {tk[-1]:g} s"
-    est = run.estimator
     return AvoidanceResult(
         t=tk,
         q=sim.q[::step],
@@ -641,18 +611,16 @@ def _result(run: _Episode, circle: Circle, name: str, case: str | None) -> Avoid
         theta=ths,
         x_ref=run.ref.pos[:m, 0].copy(),
         y_ref=run.ref.pos[:m, 1].copy(),
-        clearance=clr_all[::step].copy(),
         outcome=outcome,
         stop_reason=stop_reason,
         min_clearance=min_clr,
         min_tip_distance=float(np.nanmin(circle.distance(sim.x, sim.y))),
         t_goal=t_goal,
         t_stop=run.t_stop,
-        t_fit=est.t_fit,
+        t_fit=run.estimator.t_fit,
         case=case,
-        fit=est.fit,
+        fit=run.estimator.fit,
         detour=run.detour,
-        decisions=est.accepted,
         mapped=run.map.points.copy(),
         circle=circle,
         strategy=name,

@@ -13,13 +13,11 @@ import math
 
 import numpy as np
 
+from .._validate import check_fields
 from ..errors import ParameterError
 from ..geometry import Circle
 
-__all__ = ["NO_READING", "Sensor", "ObstacleMap"]
-
-#: What the sensor returns for ``d`` and ``theta`` when the obstacle is out of range.
-NO_READING = 1000.0
+__all__ = ["Sensor", "ObstacleMap"]
 
 
 class Sensor:
@@ -29,7 +27,7 @@ class Sensor:
     ----------
     circle : Circle
     range : float
-        Sensing range (m); beyond it :meth:`read` returns ``(1000, 1000)``.
+        Sensing range (m); beyond it :meth:`read` returns ``(1000, 1000)`` (:attr:`NO_READING`).
     noise : float
         Standard deviation (m) of Gaussian noise added to ``d`` (0: the course's exact sensor).
     seed : int, optional
@@ -43,15 +41,19 @@ class Sensor:
     (0.2, -90.0)
     >>> s.read(1.0, 0.6)
     (1000.0, 1000.0)
+    >>> Sensor.NO_READING
+    1000.0
     """
+
+    #: What the sensor returns for ``d`` and ``theta`` when the obstacle is out of range.
+    NO_READING = 1000.0
 
     def __init__(self, circle: Circle, range: float = 0.35, noise: float = 0.0, seed: int | None = None):  # noqa: A002
         if not isinstance(circle, Circle):
             raise ParameterError(f"circle must be a twolink.geometry.Circle, got {type(circle).__name__}")
-        for name, v in (("range", range), ("noise", noise)):
-            if not (isinstance(v, (int, float)) and math.isfinite(v) and v >= 0):
-                raise ParameterError(f"{name} must be a finite number >= 0 m, got {v!r}")
-        self.circle, self.range, self.noise = circle, float(range), float(noise)
+        self.circle, self.range, self.noise = circle, range, noise
+        check_fields(self, ("range", "noise"), unit="m")
+        self.range, self.noise = float(range), float(noise)
         self._seed, self._rng = seed, None  # the generator is made at the first noisy reading (the same stream)
         self._z: list = []  # standard normal draws not used yet, drawn in blocks (the same stream as one at a time)
 
@@ -85,7 +87,7 @@ class Sensor:
                 self._z = self._rng.standard_normal(256).tolist()[::-1]
             d = abs(d + self.noise * self._z.pop())
         if d > self.range:
-            return NO_READING, NO_READING
+            return self.NO_READING, self.NO_READING
         if rho == 0.0:
             return d, 0.0
         theta = math.atan2(-vy, -vx) if rho > c.r else math.atan2(vy, vx)
@@ -133,7 +135,7 @@ class ObstacleMap:
         d, theta : float
             The reading (1000 when nothing is in range).
         """
-        if d >= NO_READING:
+        if d >= Sensor.NO_READING:
             self._free.rows.append((x, y, self.range))
             return
         self._free.rows.append((x, y, d))
@@ -168,24 +170,6 @@ class ObstacleMap:
     def normals(self) -> np.ndarray:
         """The reading directions as unit vectors, shape (m, 2), a read-only view."""
         return self._nrm.array()
-
-    def last(self, n: int) -> tuple[np.ndarray, np.ndarray]:
-        """The last ``n`` points and normals (read-only views).
-
-        Parameters
-        ----------
-        n : int
-
-        Examples
-        --------
-        >>> m = ObstacleMap()
-        >>> m.add(0.0, 0.0, 0.1, 0.0); m.add(0.0, 0.0, 0.1, np.pi / 2)
-        >>> m.last(1)[0].round(6).tolist()
-        [[0.0, 0.1]]
-        """
-        m = len(self)
-        start = max(m - n, 0) if n > 0 else 0
-        return self._pts.array()[start:], self._nrm.array()[start:]
 
 
 class _Rows:

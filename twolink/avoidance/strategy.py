@@ -98,7 +98,10 @@ class Observation:
     map : ObstacleMap
         Every reading so far (:attr:`points`, :attr:`normals`, free discs).
     estimate : Estimate
-        The current obstacle estimate (working circle and accepted fit).
+        The current obstacle estimate: ``circle``, the working estimate the fail-safes watch (a
+        :class:`~twolink.geometry.Circle`, None before the first reading); ``fit``, the accepted
+        :class:`~twolink.geometry.CircleFit` or None; ``t_fit``, when it was accepted (s); and
+        ``accepted``, how many fits have been accepted so far.
     reference : callable
         The reference being followed (the path, or the last :class:`NewReference`).
     setup : Setup
@@ -137,11 +140,6 @@ class Observation:
     def points(self) -> np.ndarray:
         """The points mapped so far, shape (m, 2) (m)."""
         return self.map.points
-
-    @property
-    def normals(self) -> np.ndarray:
-        """Their reading directions (unit vectors), shape (m, 2)."""
-        return self.map.normals
 
 
 @dataclass(frozen=True)
@@ -196,7 +194,7 @@ class Strategy(Protocol):
         Shown in the result's ``strategy`` and in the tables (default: the class name).
     joint_barrier : float or None, optional
         A rate :math:`\\gamma` (1/s): the runner then lets the joints approach their limits (less
-        ``ControlOptions.barrier_margin``) no faster than :math:`\\gamma` times the distance left.
+        ``rules.control.barrier_margin``) no faster than :math:`\\gamma` times the distance left.
         None or absent: no barrier.
     case : str or None, optional
         The strategy's last decision (e.g. :class:`~twolink.avoidance.replan.Replan`'s
