@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 
 from twolink.errors import ShapeError
-from twolink.trajectory import JOINT_TRAJECTORY, TRAJECTORY_A, CubicTrajectory, numerical_velocity
+from twolink.trajectory import JOINT_TRAJECTORY, TRAJECTORY_A, CubicTrajectory
 
 
 def test_rest_to_rest_boundary_conditions():
@@ -43,10 +43,12 @@ def test_rests_outside_its_interval():
     assert np.all(vel == 0) and np.all(acc == 0)
 
 
-def test_numerical_velocity_matches_analytic_inside():
+def test_central_differences_match_the_analytic_velocity_inside():
+    """Chapter 2's gradient reference (MATLAB's ``gradient``, the report's way) differs from the cubic's velocity only
+    by O(dt^2) inside and at the one-sided ends."""
     t = np.arange(0, 5.001, 0.01)
     pos, vel, _ = JOINT_TRAJECTORY.evaluate(t)
-    num = numerical_velocity(pos, 0.01)
+    num = np.gradient(pos, 0.01, axis=0)
     np.testing.assert_allclose(num[1:-1], vel[1:-1], atol=1e-5)
     assert np.abs(num[0] - vel[0]).max() > 0  # one-sided at the ends, as MATLAB's gradient
 

@@ -22,7 +22,7 @@ import numpy as np
 from ._validate import finite_array
 from .errors import ShapeError
 
-__all__ = ["CubicTrajectory", "numerical_velocity", "TRAJECTORY_A", "TRAJECTORY_B", "JOINT_TRAJECTORY"]
+__all__ = ["CubicTrajectory", "TRAJECTORY_A", "TRAJECTORY_B", "JOINT_TRAJECTORY"]
 
 
 def _cubic(p0: np.ndarray, pf: np.ndarray, v0: np.ndarray, vf: np.ndarray, T: float) -> np.ndarray:
@@ -129,25 +129,6 @@ class CubicTrajectory:
         """Position and velocity at ``t`` (the reference interface of :func:`twolink.sim.simulate`)."""
         pos, vel, _ = self.evaluate(t)
         return pos, vel
-
-
-def numerical_velocity(positions, dt: float) -> np.ndarray:
-    """Velocity by central differences of sampled positions, as MATLAB's ``gradient`` (the report's way).
-
-    Parameters
-    ----------
-    positions : array_like, shape (n, ...)
-        Samples along the first axis.
-    dt : float
-        Sample period (s).
-
-    Examples
-    --------
-    >>> numerical_velocity([0.0, 1.0, 4.0, 9.0], 1.0)
-    array([1., 2., 4., 5.])
-    """
-    pos = finite_array(positions, "positions")
-    return np.gradient(pos, dt, axis=0)
 
 
 #: The report's task-space trajectory A: (x, y) from (0.71, 1.08) m to (1.485, 0.041) m in 5 s, rest to rest.
