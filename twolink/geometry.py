@@ -24,6 +24,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from . import _core
 from ._circles import arc_span, points_2d
 from .errors import DegenerateFitError, ParameterError, TwolinkError
 
@@ -448,11 +449,12 @@ def segment_distance(points, a, b) -> np.ndarray:
     >>> segment_distance([[0.5, 1.0], [2.0, 0.0], [-3.0, 4.0]], [0.0, 0.0], [1.0, 0.0])
     array([1., 1., 5.])
     """
-    p, a, b = (np.asarray(v, dtype=float) for v in (points, a, b))
-    ab = b - a
-    L2 = (ab**2).sum(axis=-1)
-    s = np.clip(((p - a) * ab).sum(axis=-1) / np.where(L2 > 0, L2, 1.0), 0.0, 1.0)
-    return np.hypot(*np.moveaxis(p - (a + s[..., None] * ab), -1, 0))
+    p, a, b = np.broadcast_arrays(*(np.asarray(v, dtype=float) for v in (points, a, b)))
+    out = np.empty(p.shape[:-1])
+    for i in np.ndindex(out.shape):  # the arm's clearance formula, _core.segment_offset, point by point
+        _, dx, dy = _core.segment_offset(a[i][0], a[i][1], b[i][0], b[i][1], p[i][0], p[i][1])
+        out[i] = math.hypot(dx, dy)
+    return out
 
 
 def fit_bias_study(
