@@ -14,7 +14,7 @@ from typing import Protocol, runtime_checkable
 
 import numpy as np
 
-from ._validate import nonneg_pair
+from ._validate import conform, nonneg_pair
 from .errors import ParameterError
 from .params import RobotParams
 
@@ -26,6 +26,7 @@ __all__ = [
     "gravity_compensation",
     "original_code_gains",
     "JointController",
+    "check_joint_controller",
     "TaskPIGains",
     "REPORT_TASK_GAINS_WITH_G",
     "REPORT_TASK_GAINS_MODEL_FREE",
@@ -167,7 +168,7 @@ class JointController(Protocol):
     **Members.** Required: :meth:`torque`. Optional: ``reset()``, without arguments; if the
     controller has it, the loop calls it once before the first step (so one object can serve
     several runs). The loop checks an object against these members once, when it is built
-    (:func:`twolink._validate.conform`); a member whose name is close to a declared one
+    (:func:`check_joint_controller`); a member whose name is close to a declared one
     (``torq``, ``resett``, ``rest``) is refused with "did you mean".
 
     **When it is called.** The loop calls :meth:`torque` once at every controller step
@@ -224,6 +225,43 @@ class JointController(Protocol):
     def torque(self, t: float, q: np.ndarray, qd: np.ndarray, q_ref: np.ndarray | None, qd_ref: np.ndarray):
         """The joint torques (N m) to apply: a pair ``(tau1, tau2)``."""
         ...
+
+
+def check_joint_controller(controller) -> frozenset[str]:
+    """Check ``controller`` once against :class:`JointController`; return the optional members it has.
+
+    :class:`twolink.sim.JointLoop` calls this once, when the loop is built, for any controller
+    that is not a :class:`JointPID`; the loop then calls exactly the members returned.
+
+    Parameters
+    ----------
+    controller : object
+        The candidate joint controller.
+
+    Returns
+    -------
+    frozenset of str
+        The optional members it has (``{"reset"}`` or empty).
+
+    Raises
+    ------
+    ContractError
+        If ``torque`` is missing or not a method, or a member's name is close to a declared one.
+
+    Examples
+    --------
+    >>> class Misspelt:
+    ...     def torque(self, t, q, qd, q_ref, qd_ref):
+    ...         return (0.0, 0.0)
+    ...     def rest(self):
+    ...         pass
+    >>> check_joint_controller(Misspelt())
+    Traceback (most recent call last):
+    ...
+    twolink.errors.ContractError: JointController Misspelt has a member 'rest': did you mean 'reset'? \
+(declared members: torque, reset)
+    """
+    return conform(controller, "JointController", ("torque",), ("reset",))
 
 
 @dataclass(frozen=True)

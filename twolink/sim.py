@@ -27,9 +27,9 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from . import _core, _pack
-from ._validate import check_samples, clock, conform, pair_array, params_or_default, sample_reference, steps_per_period
+from ._validate import check_samples, clock, pair_array, params_or_default, sample_reference, steps_per_period
 from .errors import ParameterError, ShapeError, SimulationDiverged
-from .gains import JointController, JointPID, PIDGains
+from .gains import JointController, JointPID, PIDGains, check_joint_controller
 from .kinematics import fk
 from .params import RobotParams
 
@@ -163,7 +163,7 @@ class JointLoop:
     ):
         controller = JointPID(PIDGains(), gravity_compensation=False) if controller is None else controller  # None: no torque
         self.compiled = isinstance(controller, JointPID)
-        optional = frozenset() if self.compiled else conform(controller, "JointController", ("torque",), ("reset",))
+        optional = frozenset() if self.compiled else check_joint_controller(controller)
         self.params = params_or_default(params)
         self.plant = self.params if plant is None else params_or_default(plant)
         self.clock = clock(dt, hold, rk_substeps, joint_limits, lock)
