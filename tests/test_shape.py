@@ -381,11 +381,11 @@ def test_the_import_order_check_can_fail(tmp_path):
 
 # --- thin, measured (issue 17, part 6) -----------------------------------------------------------
 
-#: The goal is at most 4,000 lines of code and 150 public names. Today's package is larger (the
-#: exercises' honest checks and the declared contracts came in with the same change that removed the
-#: copies and shims): these ceilings are today's size and may only come down.
-MAX_CODE_LINES = 6411
-MAX_PUBLIC_NAMES = 212
+#: The goal is at most 4,000 lines of code and 150 public names. Today's package is larger: these
+#: ceilings are today's size (6,411 lines and 212 names before the copies, shims and internal names
+#: went) and may only come down.
+MAX_CODE_LINES = 5654
+MAX_PUBLIC_NAMES = 169
 
 
 def code_lines(path: Path) -> int:
