@@ -1,4 +1,4 @@
-"""Markdown tables generated from the package's data (for the book's reference pages)."""
+"""Markdown tables generated from the package's data, and the listings of its source the chapters show."""
 
 from __future__ import annotations
 
@@ -7,7 +7,7 @@ from dataclasses import fields
 
 from .params import RobotParams
 
-__all__ = ["parameter_table", "verdict_table"]
+__all__ = ["parameter_table", "verdict_table", "show_source"]
 
 
 def _markdown_table(header: list[str], rows: list[list[object]]) -> str:
@@ -70,3 +70,33 @@ def verdict_table(rows: list[tuple[str, str, bool | None, str]]) -> str:
     """
     mark = {True: "✔ agrees", False: "✘ differs", None: "◐ in part"}
     return _markdown_table(["the report says", "this book finds", "verdict", "why"], [[c, o, mark[a], w] for c, o, a, w in rows])
+
+
+def show_source(fn):
+    """The source of ``fn`` as it runs, without its docstring, as a highlighted listing (Chapters 4 and 5).
+
+    A compiled helper shows the Python that numba compiles (its ``py_func``).
+
+    Parameters
+    ----------
+    fn : function, method or class
+
+    Examples
+    --------
+    >>> listing = show_source(verdict_table)
+    >>> listing.data.startswith("def verdict_table(rows") and "Examples" not in listing.data
+    True
+    """
+    import ast
+    import inspect
+    import textwrap
+
+    from IPython.display import Code
+
+    fn = getattr(fn, "py_func", fn)
+    lines = textwrap.dedent(inspect.getsource(fn)).splitlines()
+    node = ast.parse("\n".join(lines)).body[0]
+    doc = node.body[0]
+    if isinstance(doc, ast.Expr) and isinstance(doc.value, ast.Constant) and isinstance(doc.value.value, str):
+        lines = lines[: doc.lineno - 1] + lines[doc.end_lineno :]
+    return Code("\n".join(lines), language="python")

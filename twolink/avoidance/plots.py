@@ -20,7 +20,6 @@ __all__ = [
     "plot_via_steps",
     "plot_fit_bias",
     "plot_outcomes",
-    "show_source",
 ]
 
 _WINDOW = ((0.3, 1.75), (-0.15, 1.3))
@@ -376,22 +375,3 @@ def plot_outcomes(table: dict, rows: list[dict]):
         ax.set_ylabel("runs")
         ax.legend(fontsize=7)
     return fig
-
-
-def show_source(obj):
-    """The source code of ``obj`` as a Markdown code block: what the chapter shows is what runs.
-
-    Parameters
-    ----------
-    obj : function, method or class
-
-    Examples
-    --------
-    >>> show_source(show_source).data.startswith("```python")
-    True
-    """
-    import inspect
-
-    from IPython.display import Markdown
-
-    return Markdown(f"```python\n{inspect.getsource(obj)}```")
