@@ -252,7 +252,8 @@ class TaskLoop(JointLoop):
     """The joint loop of a task-space run, with the task reference sampled on its clock.
 
     A :class:`twolink.sim.JointLoop` (not yet stepped) with the end-effector reference at every
-    controller step; :func:`run_task_space` makes one and runs it (compiled for the book's PI, else :func:`task_space_loop`).
+    controller step; :func:`run_task_space` makes one and runs it with :meth:`run` (compiled for the book's PI, else
+    :func:`task_space_loop`).
 
     Parameters
     ----------
@@ -307,23 +308,54 @@ class TaskLoop(JointLoop):
         pr, vr = self.robot_samples()
         return (self.params.L1, self.params.L2, pr, vr, k, ti, *_pack.conversion(damping))
 
-    def _run_pi(self, pi: TaskSpacePI, damping: DampingRule | float | None, log: np.ndarray) -> bool:
-        """Run the whole loop with ``pi`` compiled (:func:`twolink._core.task_period`): True if it completed.
+    def run(self, task: TaskController, damping: DampingRule | float | None = None, on_failure: str = "raise") -> TaskSpaceResult:
+        """Run this loop, not yet stepped, under the task controller ``task`` (what :func:`run_task_space` does).
 
-        ``log`` (n_periods, 6) gets ``vx vy qd1_ref qd2_ref lambda sigma_min`` of every period run.
-        False means the plain inverse met a singular Jacobian (the loop stops before that period);
-        a divergence raises :class:`~twolink.errors.SimulationDiverged`, as :meth:`step` does.
-        ``pi.integral`` is left at its value after the last period, as stepping ``pi`` leaves it.
+        ``task`` is checked against :class:`TaskController` once, here, and reset if it has ``reset()``. A
+        :class:`TaskSpacePI` over a :class:`~twolink.gains.JointPID` runs compiled (:func:`twolink._core.task_run`,
+        the period the gain sweep runs; ``task.integral`` is left at its value after the last period, as stepping it
+        leaves it); any other controller runs in :func:`task_space_loop`.
+
+        Parameters
+        ----------
+        task : TaskController
+        damping : None, float or DampingRule
+            The conversion, as in :func:`run_task_space`.
+        on_failure : {"raise", "stop"}
+            As in :func:`run_task_space`.
+
+        Returns
+        -------
+        TaskSpaceResult
+
+        Examples
+        --------
+        >>> from twolink.gains import REPORT_GAINS_WITH_G, REPORT_TASK_GAINS_WITH_G, JointPID
+        >>> from twolink.trajectory import TRAJECTORY_A
+        >>> res = TaskLoop(TRAJECTORY_A, JointPID(REPORT_GAINS_WITH_G), t_end=1.0).run(TaskSpacePI(REPORT_TASK_GAINS_WITH_G))
+        >>> res.t_cmd.size, res.completed
+        (100, True)
         """
-        ti = pi.integral
-        n, status = _core.task_run(
-            self._a.joint, self._a.clock, self._task(_pack.task_gains(pi.gains, pi.period), ti, damping), log
-        )
-        pi.integral = ti
-        self._ran(n, -1)  # the periods that ran
-        if status >= 0:
-            self._ran(0, status)  # the joint loop diverged in period n: raises SimulationDiverged
-        return status == -1
+        if on_failure not in ("raise", "stop"):
+            raise ParameterError(f"on_failure must be 'raise' or 'stop', got {on_failure!r}")
+        if "reset" in conform(task, "task controller (or TaskPIGains)", _TASK_REQUIRED, _TASK_OPTIONAL):
+            task.reset()
+        if not (isinstance(task, TaskSpacePI) and self.compiled):
+            return task_space_loop(self, task, damping, on_failure)
+        log, failure, ti = np.zeros((self.n_periods, 6)), None, task.integral
+        try:
+            n, status = _core.task_run(
+                self._a.joint, self._a.clock, self._task(_pack.task_gains(task.gains, task.period), ti, damping), log
+            )
+            task.integral = ti
+            self._ran(n, -1)  # the periods that ran
+            if status >= 0:
+                self._ran(0, status)  # the joint loop diverged in period n: raises SimulationDiverged
+            if status != -1:  # the plain inverse met a singular Jacobian: the loop stopped before that period
+                failure = _singular(self, on_failure)
+        except SimulationDiverged as exc:
+            failure = _diverged(exc, on_failure)
+        return _task_result(self, log, task.gains, failure)
 
     def _grid(self, ks: np.ndarray, damping: DampingRule | float | None, workers: int) -> np.ndarray:
         """The whole loop compiled from this fresh start for every row of eq. 29's numbers ``ks`` (:func:`sweep_gains`).
@@ -417,23 +449,10 @@ def run_task_space(
     >>> float(res.sim.t[-1]), res.metrics().max_error < 0.01
     (5.0, True)
     """
-    if on_failure not in ("raise", "stop"):
-        raise ParameterError(f"on_failure must be 'raise' or 'stop', got {on_failure!r}")
     tl = TaskLoop(
         reference, joint_controller, params=params, plant=plant, q0=q0, t_end=t_end, dt=dt, hold=hold, joint_limits=joint_limits
     )
-    task = TaskSpacePI(gains, period=tl.hold) if isinstance(gains, TaskPIGains) else gains
-    if "reset" in conform(task, "task controller (or TaskPIGains)", _TASK_REQUIRED, _TASK_OPTIONAL):
-        task.reset()
-    if not (isinstance(task, TaskSpacePI) and tl.compiled):
-        return task_space_loop(tl, task, damping, on_failure)
-    log, failure = np.zeros((tl.n_periods, 6)), None
-    try:
-        if not tl._run_pi(task, damping, log):
-            failure = _singular(tl, on_failure)
-    except SimulationDiverged as exc:
-        failure = _diverged(exc, on_failure)
-    return _task_result(tl, log, task.gains, failure)
+    return tl.run(TaskSpacePI(gains, period=tl.hold) if isinstance(gains, TaskPIGains) else gains, damping, on_failure)
 
 
 def task_space_loop(
