@@ -253,7 +253,7 @@ def time_span(reference) -> tuple[float, float | None]:
     return float(reference.t_start) if "t_start" in has else 0.0, float(reference.t_end) if "t_end" in has else None
 
 
-# --- added by avoidance core: the options' field checks
+# --- the options classes' fields
 
 
 def check_fields(options, names: tuple[str, ...], *, positive: bool = False, finite: bool = True, unit: str = "") -> None:
@@ -271,13 +271,10 @@ def check_fields(options, names: tuple[str, ...], *, positive: bool = False, fin
     """
     for name in names:
         v = getattr(options, name)
-        number = isinstance(v, (int, float)) and not isinstance(v, bool) and not math.isnan(v)
+        number = isinstance(v, (int, float, np.floating, np.integer)) and not isinstance(v, bool) and not math.isnan(v)
         if not (number and (math.isfinite(v) or not finite) and (v > 0 if positive else v >= 0)):
             what = f"{'finite ' if finite else ''}number {'>' if positive else '>='} 0{' ' + unit if unit else ''}"
             raise ParameterError(f"{type(options).__name__}.{name} must be a {what}, got {v!r}")
-
-
-# --- added by avoidance strategies
 
 
 def options_or_default(options, cls):

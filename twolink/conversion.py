@@ -19,7 +19,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from . import _core, _pack
-from ._validate import finite_array, pair_array
+from ._validate import check_fields, finite_array, pair_array
 from .errors import ParameterError, ShapeError
 
 __all__ = ["joint_velocity", "singular_values", "DampingRule", "DEFAULT_DAMPING"]
@@ -148,12 +148,9 @@ class DampingRule:
     lambda_max: float = 0.05
 
     def __post_init__(self) -> None:
+        check_fields(self, ("epsilon", "lambda_max"), positive=True)
         for name in ("epsilon", "lambda_max"):
-            v = getattr(self, name)
-            number = isinstance(v, (int, float, np.floating, np.integer)) and not isinstance(v, bool)
-            if not (number and math.isfinite(v) and v > 0):
-                raise ParameterError(f"{name} must be a finite number > 0, got {v!r}")
-            object.__setattr__(self, name, float(v))
+            object.__setattr__(self, name, float(getattr(self, name)))
 
     def __call__(self, sigma_min: float) -> float:
         """Damping :math:`\\lambda` (m) for a smallest singular value ``sigma_min`` (m/rad).
