@@ -12,8 +12,8 @@ from hypothesis import strategies as st
 from twolink._circles import arc_span, arm_clearance, dead_zone_radius
 from twolink.errors import DegenerateFitError, ParameterError
 from twolink.geometry import (
-    FIT_METHODS,
     Circle,
+    CircleFit,
     fit_circle,
     segment_distance,
     tangent_angles,
@@ -41,7 +41,7 @@ def test_circle_rejects_bad_radius_and_nan():
 # ---------------------------------------------------------------------------------- fits
 
 
-@pytest.mark.parametrize("method", FIT_METHODS)
+@pytest.mark.parametrize("method", CircleFit.METHODS)
 @pytest.mark.parametrize("span_deg", [360.0, 90.0, 20.0, 5.0])
 def test_fits_are_exact_on_exact_points(method, span_deg):
     c = Circle(1.3, -0.2, 0.15)
@@ -52,7 +52,7 @@ def test_fits_are_exact_on_exact_points(method, span_deg):
     assert fit_circle(pts, method).residual < 1e-9
 
 
-@pytest.mark.parametrize("method", FIT_METHODS)
+@pytest.mark.parametrize("method", CircleFit.METHODS)
 def test_fits_with_noise_on_a_full_circle(method):
     rng = np.random.default_rng(0)
     c = Circle(0.5, 0.5, 0.2)
@@ -91,7 +91,7 @@ def test_fit_covariance_matches_spread():
     assert s == pytest.approx(radii.std(), rel=0.5)
 
 
-@pytest.mark.parametrize("method", FIT_METHODS)
+@pytest.mark.parametrize("method", CircleFit.METHODS)
 def test_degenerate_inputs_raise_clear_errors(method):
     with pytest.raises(DegenerateFitError, match="at least 3"):
         fit_circle([[0, 0], [1, 1]], method)

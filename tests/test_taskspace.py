@@ -10,8 +10,8 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from twolink._core import fk_jac, task_pi, task_to_joint
-from twolink.conversion import DEFAULT_DAMPING, DampingRule, joint_velocity, singular_values
-from twolink.errors import ContractError, ParameterError, ShapeError, TwolinkError, UnreachableError
+from twolink.conversion import DampingRule, joint_velocity, singular_values
+from twolink.errors import ContractError, ParameterError, ShapeError, SingularJacobianError, TwolinkError, UnreachableError
 from twolink.gains import (
     REPORT_GAINS_MODEL_FREE,
     REPORT_GAINS_WITH_G,
@@ -25,7 +25,7 @@ from twolink.kinematics import fk, ik, jacobian
 from twolink.reference import JointReference
 from twolink.sim import simulate
 from twolink.taskresult import TaskSpaceResult
-from twolink.taskspace import SingularJacobianError, TaskController, TaskSpacePI, run_task_space, start_configuration, sweep_gains
+from twolink.taskspace import TaskController, TaskSpacePI, run_task_space, start_configuration, sweep_gains
 from twolink.trajectory import TRAJECTORY_A, TRAJECTORY_B, CubicTrajectory
 
 WITH_G = JointPID(REPORT_GAINS_WITH_G, gravity_compensation=True)
@@ -33,6 +33,7 @@ MODEL_FREE = JointPID(REPORT_GAINS_MODEL_FREE, gravity_compensation=False)
 #: An inner loop with margin at every pose (the report's with-G gains are unstable near full stretch).
 SAFE = JointPID(PIDGains(Kp=(100, 15), Ki=(0.5, 0.1)), gravity_compensation=True)
 REACH_BEYOND = CubicTrajectory.rest_to_rest([1.3, 0.3], [1.75, 0.4], 2.0)
+DLS = DampingRule()  # the book's rule for the feedback loops
 
 
 # --- conversion -------------------------------------------------------------------------------
@@ -53,11 +54,9 @@ def test_singular_values_match_numpy(q1, q2, vx, vy):
 @given(st.floats(-3, 3), st.floats(0.3, 2.8), st.floats(-1, 1), st.floats(-1, 1))
 def test_dls_equals_plain_inverse_far_from_singularity(q1, q2, vx, vy):
     J = jacobian([q1, q2])
-    assert singular_values(J)[1] > DEFAULT_DAMPING.epsilon  # |q2| >= 0.3 rad is "far"
+    assert singular_values(J)[1] > DLS.epsilon  # |q2| >= 0.3 rad is "far"
     plain = joint_velocity(J, [vx, vy])
-    r1, r2, lam, *_ = task_to_joint(
-        J[0, 0], J[0, 1], J[1, 0], J[1, 1], vx, vy, 2, DEFAULT_DAMPING.epsilon, DEFAULT_DAMPING.lambda_max
-    )
+    r1, r2, lam, *_ = task_to_joint(J[0, 0], J[0, 1], J[1, 0], J[1, 1], vx, vy, 2, DLS.epsilon, DLS.lambda_max)
     assert lam == 0.0
     assert np.allclose([r1, r2], plain, atol=1e-12)
     # a tiny constant damping differs from the plain inverse only by O(lambda^2)
@@ -177,14 +176,14 @@ def test_perturbed_start_converges():
 
 def test_dls_identical_to_plain_on_trajectory_a():
     a = run_task_space(TRAJECTORY_A, WITH_G, REPORT_TASK_GAINS_WITH_G)
-    b = run_task_space(TRAJECTORY_A, WITH_G, REPORT_TASK_GAINS_WITH_G, damping=DEFAULT_DAMPING)
-    assert np.all(b.lam == 0.0) and b.sigma_min.min() > DEFAULT_DAMPING.epsilon
+    b = run_task_space(TRAJECTORY_A, WITH_G, REPORT_TASK_GAINS_WITH_G, damping=DLS)
+    assert np.all(b.lam == 0.0) and b.sigma_min.min() > DLS.epsilon
     assert np.array_equal(a.sim.q, b.sim.q)
 
 
 def test_beyond_reach_dls_bounded_plain_blows_up():
     plain = run_task_space(REACH_BEYOND, SAFE, REPORT_TASK_GAINS_WITH_G, t_end=3.0, on_failure="stop")
-    dls = run_task_space(REACH_BEYOND, SAFE, REPORT_TASK_GAINS_WITH_G, t_end=3.0, damping=DEFAULT_DAMPING)
+    dls = run_task_space(REACH_BEYOND, SAFE, REPORT_TASK_GAINS_WITH_G, t_end=3.0, damping=DLS)
     assert dls.completed and dls.lam.max() > 0
     assert np.abs(dls.qd_cmd).max() < 10 and dls.metrics().peak_torque < 200
     # it ends stretched towards the unreachable target: the error is its distance outside the reach
@@ -215,7 +214,7 @@ def test_task_controller_contract_and_the_python_loop_is_the_compiled_one():
         def reset(self):
             self.pi.reset()
 
-    for damping in (None, DEFAULT_DAMPING):
+    for damping in (None, DLS):
         w = Wrapped()
         w.pi.integral = (1.0, 1.0)  # reset() is called before the run
         a = run_task_space(TRAJECTORY_B, MODEL_FREE, w, q0=(0.3, 1.4), damping=damping, on_failure="stop")
@@ -288,7 +287,7 @@ def test_sweep_marks_failures():
     still = CubicTrajectory.rest_to_rest([1.6, 0.0], [1.6, 0.0], 0.1)
     sw = sweep_gains(still, WITH_G, [1.0], [0.0], q0=(0.0, 0.0), joint_limits=False)
     assert sw.status[0, 0] == 1 and np.isnan(sw.rms_error[0, 0])
-    sw = sweep_gains(still, WITH_G, [1.0], [0.0], q0=(0.0, 0.0), joint_limits=False, damping=DEFAULT_DAMPING)
+    sw = sweep_gains(still, WITH_G, [1.0], [0.0], q0=(0.0, 0.0), joint_limits=False, damping=DLS)
     assert sw.status[0, 0] == 0
 
 

@@ -4,7 +4,7 @@ A commanded task velocity :math:`v` becomes a joint velocity reference by the re
 eq. 24, :math:`\dot q = J^{-1} v`, where :math:`J` exists and is invertible; near the
 straight-arm singularity (:math:`\det J = L_1 L_2 \sin q_2 = 0`) the book uses damped least
 squares, :math:`\dot q = J^T (J J^T + \lambda^2 I)^{-1} v`, with the one damping rule
-:class:`DampingRule` (:data:`DEFAULT_DAMPING` in the feedback loops; a joint reference,
+:class:`DampingRule` (its defaults, ``DampingRule()``, in the feedback loops; a joint reference,
 :class:`twolink.reference.JointReference`, damps only at the singularity itself).
 
 The arithmetic exists once, compiled: :func:`twolink._core.task_to_joint`. Every loop calls
@@ -22,7 +22,7 @@ from . import _core, _pack
 from ._validate import check_fields, finite_array, pair_array
 from .errors import ParameterError, ShapeError
 
-__all__ = ["joint_velocity", "singular_values", "DampingRule", "DEFAULT_DAMPING"]
+__all__ = ["joint_velocity", "singular_values", "DampingRule"]
 
 
 def joint_velocity(J, v, damping=None) -> np.ndarray:
@@ -164,7 +164,3 @@ class DampingRule:
         if s >= self.epsilon:
             return 0.0
         return self.lambda_max * math.sqrt(1.0 - (s / self.epsilon) ** 2)
-
-
-#: The book's default singularity-robust conversion (the feedback loops of Chapters 4-5).
-DEFAULT_DAMPING = DampingRule()

@@ -16,6 +16,7 @@ __all__ = [
     "StrategyError",
     "ContractError",
     "DegenerateFitError",
+    "SingularJacobianError",
 ]
 
 
@@ -115,3 +116,30 @@ class StrategyError(ParameterError):
 
 class DegenerateFitError(TwolinkError):
     """The points do not determine a circle (fewer than 3, coincident or collinear)."""
+
+
+class SingularJacobianError(TwolinkError):
+    """The plain inverse :math:`J^{-1}` was asked for at a singular Jacobian (``sin q2 = 0``).
+
+    Parameters
+    ----------
+    message : str
+        What happened and what to do instead.
+    time : float
+        Simulation time (s) of the robot instant where it happened.
+
+    Attributes
+    ----------
+    time : float
+        As given.
+
+    Examples
+    --------
+    >>> err = SingularJacobianError("singular Jacobian at t = 0 s", time=0.0)
+    >>> isinstance(err, ValueError), err.time
+    (True, 0.0)
+    """
+
+    def __init__(self, message: str, time: float):
+        super().__init__(message)
+        self.time = time

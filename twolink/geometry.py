@@ -21,6 +21,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from typing import ClassVar
 
 import numpy as np
 
@@ -31,16 +32,12 @@ from .errors import DegenerateFitError, ParameterError, TwolinkError
 __all__ = [
     "Circle",
     "CircleFit",
-    "FIT_METHODS",
     "fit_circle",
     "tangent_angles",
     "via_point",
     "segment_distance",
     "fit_bias_study",
 ]
-
-#: Accepted ``method`` values of :func:`fit_circle`.
-FIT_METHODS = ("kasa", "pratt", "taubin", "hyper", "geometric")
 
 
 @dataclass(frozen=True)
@@ -115,6 +112,7 @@ class CircleFit:
     residual : float
         RMS orthogonal distance of the points to the fitted circle (m).
     method : str
+        One of :attr:`METHODS`.
     n : int
         Number of points.
     arc : float
@@ -132,6 +130,9 @@ class CircleFit:
     >>> f.n, round(f.residual, 12), round(float(np.degrees(f.arc)), 6)
     (9, 0.0, 180.0)
     """
+
+    #: The accepted ``method`` values of :func:`fit_circle`.
+    METHODS: ClassVar[tuple[str, ...]] = ("kasa", "pratt", "taubin", "hyper", "geometric")
 
     circle: Circle
     residual: float
@@ -278,7 +279,7 @@ def fit_circle(points, method: str = "geometric") -> CircleFit:
 
     >>> a = np.linspace(0, np.pi / 2, 7)
     >>> pts = np.column_stack([1 + 0.5 * np.cos(a), 2 + 0.5 * np.sin(a)])
-    >>> for m in FIT_METHODS:
+    >>> for m in CircleFit.METHODS:
     ...     c = fit_circle(pts, m).circle
     ...     print(m, round(c.x, 9), round(c.y, 9), round(c.r, 9))
     kasa 1.0 2.0 0.5
@@ -291,8 +292,8 @@ def fit_circle(points, method: str = "geometric") -> CircleFit:
     ...
     twolink.errors.DegenerateFitError: the 3 points are collinear: no finite circle passes through them
     """
-    if method not in FIT_METHODS:
-        raise ParameterError(f"method must be one of {FIT_METHODS}, got {method!r}")
+    if method not in CircleFit.METHODS:
+        raise ParameterError(f"method must be one of {CircleFit.METHODS}, got {method!r}")
     p = points_2d(points)
     mean, scale = _check_degenerate(p)
     c = (p - mean) / scale
@@ -458,7 +459,14 @@ def segment_distance(points, a, b) -> np.ndarray:
 
 
 def fit_bias_study(
-    spans_deg, methods=FIT_METHODS, *, r: float = 0.15, sigma: float = 0.001, n_points: int = 30, trials: int = 200, seed: int = 0
+    spans_deg,
+    methods=CircleFit.METHODS,
+    *,
+    r: float = 0.15,
+    sigma: float = 0.001,
+    n_points: int = 30,
+    trials: int = 200,
+    seed: int = 0,
 ) -> dict:
     """Monte Carlo of the fitted radius on short arcs: for each method and arc span, fit ``trials``
     noisy arcs (``n_points`` equally spaced points, Gaussian noise ``sigma`` m on both coordinates)
@@ -490,8 +498,8 @@ def fit_bias_study(
     noise = rng.standard_normal((spans.size, trials, n_points, 2)) * sigma
     start = rng.uniform(0, 2 * np.pi, (spans.size, trials))
     for m in methods:
-        if m not in FIT_METHODS:
-            raise ParameterError(f"method must be one of {FIT_METHODS}, got {m!r}")
+        if m not in CircleFit.METHODS:
+            raise ParameterError(f"method must be one of {CircleFit.METHODS}, got {m!r}")
         radii = np.full((spans.size, trials), np.nan)
         for i, span in enumerate(np.radians(spans)):
             for j in range(trials):

@@ -28,7 +28,6 @@ __all__ = [
     "plot_energy",
     "draw_workspace",
     "plot_separation",
-    "drift_summary",
 ]
 
 #: Colours: joint 1 / x, joint 2 / y, reference, arm, obstacle, ...; and the fills of the block diagrams' blocks:
@@ -486,28 +485,3 @@ def plot_separation(a, b, *, ax=None, label: str | None = None, color: str | Non
     ax = ax or plt.subplots()[1]
     ax.semilogy(a.t, np.abs(a.q - b.q).max(axis=1) + 1e-16, color=color or COLORS["j1"], label=label)
     return _time_axes(ax, r"separation $\max_j |\Delta q_j|$ (rad)", legend=bool(label))
-
-
-def drift_summary(dL1_mm: float, res, leftover: float) -> str:
-    """One line for Chapter 1's mismatch slider: the length error, the leftover torque and the end pose.
-
-    Parameters
-    ----------
-    dL1_mm : float
-        How much longer the plant's first link is than the model's (mm).
-    res : twolink.sim.SimResult
-        The run under the model's gravity feed-forward.
-    leftover : float
-        Unbalanced torque on joint 1 at the start (N m), model's G1 minus the plant's.
-
-    Examples
-    --------
-    >>> from twolink.sim import simulate
-    >>> drift_summary(0.0, simulate((0.0, 0.0), 0.1), 0.0)[:12]
-    'ΔL1 = 0 mm: '
-    """
-    q = np.degrees(res.q[-1])
-    return (
-        f"ΔL1 = {dL1_mm:g} mm: leftover torque on joint 1 {leftover:+.4f} N m; "
-        f"after {res.t[-1]:g} s q1 = {q[0]:+.2f} deg, q2 = {q[1]:+.2f} deg"
-    )

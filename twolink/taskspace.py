@@ -14,7 +14,7 @@ Contents:
 * :func:`run_task_space` - the outer loop on :class:`twolink.sim.JointLoop`, one robot period
   at a time (plain Python at 10 ms around the compiled 1 ms inner loop), returning a
   :class:`TaskSpaceResult` (joint run, references, task errors, commands, damping used); the
-  plain inverse at a singular Jacobian raises :class:`SingularJacobianError`, never a NaN;
+  plain inverse at a singular Jacobian raises :class:`~twolink.errors.SingularJacobianError`, never a NaN;
 * :func:`sweep_gains` runs the same loop compiled for every point of a ``(K_P, K_I)`` grid, on several
   threads (Chapter 4, "Going further: gain maps"), into a :class:`~twolink.taskresult.GainSweep`;
 * :meth:`TaskSpaceResult.from_joint_run` - a joint-space-only run (Chapter 3's
@@ -33,7 +33,7 @@ from . import _core, _pack
 from ._core import njit
 from ._validate import conform, finite_array, pair_array, params_or_default, positive_time, sample_reference, time_span
 from .conversion import DampingRule
-from .errors import ParameterError, ShapeError, SimulationDiverged, TwolinkError
+from .errors import ParameterError, ShapeError, SimulationDiverged, SingularJacobianError
 from .gains import JointPID, TaskPIGains
 from .kinematics import ik
 from .params import RobotParams
@@ -42,7 +42,6 @@ from .taskresult import GainSweep, TaskSpaceResult
 
 __all__ = [
     "TaskSpacePI",
-    "SingularJacobianError",
     "start_configuration",
     "run_task_space",
     "TaskController",
@@ -50,33 +49,6 @@ __all__ = [
     "task_space_loop",
     "sweep_gains",
 ]
-
-
-class SingularJacobianError(TwolinkError):
-    """The plain inverse :math:`J^{-1}` was asked for at a singular Jacobian (``sin q2 = 0``).
-
-    Parameters
-    ----------
-    message : str
-        What happened and what to do instead.
-    time : float
-        Simulation time (s) of the robot instant where it happened.
-
-    Attributes
-    ----------
-    time : float
-        As given.
-
-    Examples
-    --------
-    >>> err = SingularJacobianError("singular Jacobian at t = 0 s", time=0.0)
-    >>> isinstance(err, ValueError), err.time
-    (True, 0.0)
-    """
-
-    def __init__(self, message: str, time: float):
-        super().__init__(message)
-        self.time = time
 
 
 class TaskSpacePI:
@@ -433,7 +405,7 @@ def run_task_space(
         constant damping :math:`\lambda` (m); a :class:`DampingRule`: variable damping.
     on_failure : {"raise", "stop"}
         What to do when the plain inverse meets a singular Jacobian (:math:`|\det J| < 10^{-9}`
-        m^2/rad^2) or the simulation diverges: raise (:class:`SingularJacobianError` or
+        m^2/rad^2) or the simulation diverges: raise (:class:`~twolink.errors.SingularJacobianError` or
         :class:`~twolink.errors.SimulationDiverged`), or stop and return the run so far with
         ``failure`` set. Never a silent NaN.
 

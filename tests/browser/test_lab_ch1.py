@@ -21,7 +21,9 @@ pytestmark = [pytest.mark.browser, pytest.mark.xdist_group("jupyterlab")]
 
 def expected_summary(dL1_mm: float) -> str:
     """What the notebook prints under the figure for ``dL1_mm``: Task 1c re-run here."""
-    from twolink import RobotParams, dynamics, plotting
+    import numpy as np
+
+    from twolink import RobotParams, dynamics
     from twolink.gains import gravity_compensation
     from twolink.sim import simulate
 
@@ -29,7 +31,11 @@ def expected_summary(dL1_mm: float) -> str:
     plant = replace(p, L1=p.L1 + dL1_mm / 1e3)
     res = simulate((0.0, 0.0), 5.0, controller=gravity_compensation(p), params=p, plant=plant)
     tau_e = dynamics.gravity([0.0, 0.0], p) - dynamics.gravity([0.0, 0.0], plant)
-    return plotting.drift_summary(dL1_mm, res, tau_e[0])
+    q1, q2 = np.degrees(res.q[-1])
+    return (
+        f"ΔL1 = {dL1_mm:g} mm: leftover torque on joint 1 {tau_e[0]:+.4f} N m; "
+        f"after {res.t[-1]:g} s q1 = {q1:+.2f} deg, q2 = {q2:+.2f} deg"
+    )
 
 
 def test_mismatch_slider_resimulates_while_dragged_in_jupyterlab(browser, lab):

@@ -33,7 +33,7 @@ from grading.compare import mismatch, show
 from grading.sandbox import OUTPUT_CAP, Died, Sandbox
 
 MAX_NOTEBOOK_BYTES = 50 * 1024 * 1024
-GRACE = 3.0  # seconds a cell or call gets to stop after the interrupt
+GRACE = 10.0  # seconds a cell or call gets to stop after the interrupt (a loaded machine may take seconds to schedule it)
 
 
 @dataclass(frozen=True)

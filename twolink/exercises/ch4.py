@@ -50,10 +50,10 @@ def _task_pi_cases(rng):
 def _ch4_damping_threshold():
     from scipy.optimize import brentq
 
-    from ..conversion import DEFAULT_DAMPING, singular_values
+    from ..conversion import DampingRule, singular_values
 
     def smin(deg):
-        return singular_values(jacobian([0.0, np.radians(deg)]))[1] - DEFAULT_DAMPING.epsilon
+        return singular_values(jacobian([0.0, np.radians(deg)]))[1] - DampingRule().epsilon
 
     return float(brentq(smin, 1e-3, 90.0, xtol=1e-10))
 
