@@ -384,8 +384,8 @@ def test_the_import_order_check_can_fail(tmp_path):
 #: The goal is at most 4,000 lines of code and 150 public names. Today's package is larger: these
 #: ceilings are today's size (6,411 lines and 212 names before the copies, shims and internal names
 #: went) and may only come down.
-MAX_CODE_LINES = 5656
-MAX_PUBLIC_NAMES = 169
+MAX_CODE_LINES = 5655
+MAX_PUBLIC_NAMES = 166
 
 
 def code_lines(path: Path) -> int:
