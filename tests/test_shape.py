@@ -505,6 +505,48 @@ def test_no_chapter_imports_a_private_module():
     assert len(private_imports(bad)) == 4  # three statements, and twolink._validate by name
 
 
+#: A chapter's imports of twolink fit in a few lines: one cell near the top holds them all, in at most this many
+#: statements (issue 27, part 4). Before, Chapters 2 to 5 and the reproduction page had 12, 19, 15, 17 and 20, spread
+#: over up to 8 cells; a name a chapter uses once is reached through its module (``stability.linear_growth``).
+MAX_IMPORT_STATEMENTS = 9
+
+
+def twolink_imports(nb: Path) -> dict[int, int]:
+    """``{code cell number: import statements of twolink}`` of a notebook (cells that import none left out)."""
+    import json
+
+    out = {}
+    code = [c for c in json.loads(nb.read_text())["cells"] if c["cell_type"] == "code"]
+    for i, cell in enumerate(code):
+        src = "\n".join(line for line in "".join(cell["source"]).splitlines() if not line.lstrip().startswith(("%", "!")))
+        n = sum(
+            isinstance(s, ast.ImportFrom) and (s.module or "").split(".")[0] == "twolink"
+            or isinstance(s, ast.Import) and any(a.name.split(".")[0] == "twolink" for a in s.names)
+            for s in ast.walk(ast.parse(src))
+        )
+        if n:
+            out[i] = n
+    return out
+
+
+@pytest.mark.parametrize("nb", [*sorted(ROOT.glob("notebooks/*.ipynb")), *sorted(ROOT.glob("book/*.ipynb"))], ids=lambda p: p.stem)
+def test_each_chapter_imports_in_a_few_lines(nb):
+    """Every chapter and book page imports twolink in one cell, in at most MAX_IMPORT_STATEMENTS statements."""
+    found = twolink_imports(nb)
+    assert len(found) == 1, f"{nb.name}: twolink is imported in code cells {sorted(found)}; import it in one cell"
+    (n,) = found.values()
+    assert n <= MAX_IMPORT_STATEMENTS, f"{nb.name}: {n} import statements of twolink, more than {MAX_IMPORT_STATEMENTS}"
+
+
+def test_the_import_count_sees_every_form(tmp_path):
+    import json
+
+    src = ["%pip install x\nfrom twolink import plotting\nimport twolink.kinematics as k\n", "def f():\n    from twolink.sim import simulate\n"]
+    nb = tmp_path / "x.ipynb"
+    nb.write_text(json.dumps({"cells": [{"cell_type": "code", "source": s} for s in src]}))
+    assert twolink_imports(nb) == {0: 2, 1: 1}
+
+
 def test_the_reach_check_sees_an_unexplained_name(monkeypatch):
     monkeypatch.setattr(sys.modules[__name__], "_api_lines", lambda: ["- {class}`twolink.batch.StepMetrics`: a result."])
     assert "batch.py:StepMetrics" in idle_public_names()  # an entry of fewer than six words explains nothing
