@@ -143,23 +143,23 @@ px = 1.2 + 0.15*cos(a) + 0.001*sin(7*k); py = 0.6 + 0.15*sin(a) + 0.001*cos(5*k)
 out('circfit', [xc, yc, R]);
 % Task 3, trajectory A: the code's run, then its errors against the cubic it follows (at the same instants)
 Task3_run
-tt = time + dtPID;
-xr = polyval(flip(XrefA_Coeff(:, 1)), tt); yr = polyval(flip(YrefA_Coeff(:, 1)), tt);
-xe = L1*cos(q1s) + L2*cos(q1s + q2s); ye = L1*sin(q1s) + L2*sin(q1s + q2s);
-out('task3_A_max_x_error_mm', 1e3*max(abs(xe - xr)));
-out('task3_A_max_y_error_mm', 1e3*max(abs(ye - yr)));
-out('task3_A_max_error_mm', 1e3*max(hypot(xe - xr, ye - yr)));
+{_a_errors("task3")}
 out('task3_A_q2_peak_deg', max(q2s)*180/pi);
 out('task3_B_end', [XrefB(end), YrefB(end)]);
 % Task 4, trajectory A (the script clears everything first)
 Task4_run
-tt = time + dtPID;
+{_a_errors("task4")}
+"""
+
+
+def _a_errors(task: str) -> str:
+    """Octave lines that print a run's largest errors against trajectory A's cubic, at the instants the run has."""
+    return f"""tt = time + dtPID;
 xr = polyval(flip(XrefA_Coeff(:, 1)), tt); yr = polyval(flip(YrefA_Coeff(:, 1)), tt);
 xe = L1*cos(q1s) + L2*cos(q1s + q2s); ye = L1*sin(q1s) + L2*sin(q1s + q2s);
-out('task4_A_max_x_error_mm', 1e3*max(abs(xe - xr)));
-out('task4_A_max_y_error_mm', 1e3*max(abs(ye - yr)));
-out('task4_A_max_error_mm', 1e3*max(hypot(xe - xr, ye - yr)));
-"""
+out('{task}_A_max_x_error_mm', 1e3*max(abs(xe - xr)));
+out('{task}_A_max_y_error_mm', 1e3*max(abs(ye - yr)));
+out('{task}_A_max_error_mm', 1e3*max(hypot(xe - xr, ye - yr)));"""
 
 
 def parse_transcript(text: str) -> dict:
