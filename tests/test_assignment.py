@@ -545,14 +545,8 @@ def test_two_students_arms_give_different_expected_values():
     assert free == set(ARM_FREE), f"value items that do not hang on the arm: {sorted(free)}"
 
 
-#: Value items that hang on the arm in part only, and why: the rows that do not can be shared between students.
-ARM_IN_PART = {
-    "4.table": "Chapter 4 runs run_task_space and simulate on their default arm (the course's): only the rows of the "
-    "inner loop designed for P differ between students",
-}
-
-
-def test_value_items_that_hang_on_the_arm_in_part():
+def test_every_row_of_the_table_hangs_on_the_arm():
+    """Chapter 4's table runs every row on the notebook's arm: no row can be shared between two students."""
     from grading import codec
     from grading.compare import mismatch
     from grading.roster import Student
@@ -561,7 +555,7 @@ def test_value_items_that_hang_on_the_arm_in_part():
     item = next(i for _, i in _items() if i.id == "4.table")
     a, b = (item.expected(arm_for(Student(k, k, (k,)), b"secret")) for k in ("101", "102"))
     differ = {row for row in a if mismatch(a[row], codec.decode(codec.encode(b[row])), item.atol, item.rtol) is not None}
-    assert differ == {"joint space only, designed", "task PI, designed"}, (differ, ARM_IN_PART)
+    assert differ == set(a) and len(a) == 6, sorted(set(a) - differ)
 
 
 def test_a_blank_names_what_to_assign_not_the_loop_variables():
@@ -668,13 +662,9 @@ LINT = {
 
 #: Cells of the teacher's chapters that raise in a student's notebook, through no blank (found by the lint; the chapters'
 #: own defects on a student's arm or in the grader's sandbox, left to fix there): a distinctive line of each, and why.
-#: A cell that raises and needs one of them (tests.nbdeps) is excused with it.
-RAISE_ANYWAY = {
-    "04_task_space_pi": {
-        "no_hold = simulate(": "simulate and ref_A run the course's arm, ComputedTorque's model and reach_A are P's "
-        "(with ref_A on P too, the teacher's answers lose 4.table: left to fix with the hidden item)",
-    },
-}  # Chapter 5's evaluate(cache=True) computes uncached where it cannot write its cache: it no longer raises there
+#: A cell that raises and needs one of them (tests.nbdeps) is excused with it. None is left: Chapter 4 runs every cell
+#: on the notebook's arm, and Chapter 5's evaluate(cache=True) computes uncached where it cannot write its cache.
+RAISE_ANYWAY: dict[str, dict[str, str]] = {}
 
 
 def hand_ins(stem: str, arm, slips: dict[str, list[tuple[str, str]]]) -> dict:

@@ -51,22 +51,22 @@ def long_cases(rng):
 
 
 def table(arm):
-    """The metrics of the chapter's table (Section 5), as its cells compute them: the runs go through run_task_space's
-    default arm, and the "designed" inner loop has the gains designed for ``arm`` (the notebook's P)."""
+    """The metrics of the chapter's table (Section 5), as its cells compute them: every run on ``arm`` (the notebook's
+    P), the "designed" inner loop with the gains designed for it."""
     with_g = JointPID(REPORT_GAINS_WITH_G, gravity_compensation=True)
     model_free = JointPID(REPORT_GAINS_MODEL_FREE, gravity_compensation=False)
     designed = JointPID(design_gains(arm), gravity_compensation=True)
-    ref = JointReference(TRAJECTORY_A)
+    ref = JointReference(TRAJECTORY_A, arm)
     rows = {}
     for name, inner in (("with G", with_g), ("model-free", model_free), ("designed", designed)):
-        sim = simulate(ref.q0, 5.0, controller=inner, reference=ref, joint_limits=True)
+        sim = simulate(ref.q0, 5.0, controller=inner, reference=ref, joint_limits=True, params=arm)
         rows[f"joint space only, {name}"] = TaskSpaceResult.from_joint_run(sim, ref).metrics()
     for name, inner, gains in (
         ("with G", with_g, REPORT_TASK_GAINS_WITH_G),
         ("model-free", model_free, REPORT_TASK_GAINS_MODEL_FREE),
         ("designed", designed, REPORT_TASK_GAINS_WITH_G),
     ):
-        rows[f"task PI, {name}"] = run_task_space(TRAJECTORY_A, inner, TaskSpacePI(gains)).metrics()
+        rows[f"task PI, {name}"] = run_task_space(TRAJECTORY_A, inner, TaskSpacePI(gains), params=arm).metrics()
     return rows
 
 
