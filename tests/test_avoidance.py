@@ -292,7 +292,7 @@ def test_an_exception_in_a_strategy_is_a_strategy_error_with_name_time_and_obser
     assert "'boom' (_Boom)" in msg and "ZeroDivisionError" in msg and "division by zero" in msg
     assert "at t = 0.5 s (period k = 50)" in msg and "q = (" in msg and "v_nominal = (" in msg and "d = None m" in msg
     assert err.strategy == "boom" and err.time == pytest.approx(0.5)
-    assert isinstance(err, ParameterError)  # a twolink error: score_strategy and the notebooks catch it
+    assert isinstance(err, ParameterError)  # a twolink error: the 5.5 check (_score_strategy) and the notebooks catch it
 
 
 def test_an_exception_in_reset_is_a_strategy_error_too():

@@ -15,11 +15,11 @@ from twolink.batch import _oscillation_period as oscillation_period
 from twolink.batch import _step_metrics as step_metrics
 from twolink.batch import oscillation_growth
 from twolink.control import (
+    _tuning_table,
     effective_inertia,
     pd_position_gains,
     predicted_growth,
     predicted_ultimate,
-    tuning_table,
 )
 from twolink.dynamics import forward_dynamics, gravity, mass_matrix
 from twolink.errors import ParameterError, TwolinkError
@@ -174,8 +174,8 @@ def test_find_ultimate_gain_interpolates_first_upward_crossing():
 
 
 def tuning_rule(rule, Ku, Tu):
-    """``(Kp, Ki, Kd)`` of one rule, through the public tuning_table (both joints alike)."""
-    g = tuning_table(Ku, Tu)[rule]
+    """``(Kp, Ki, Kd)`` of one rule, through _tuning_table (both joints alike)."""
+    g = _tuning_table(Ku, Tu)[rule]
     assert g.Kp[0] == g.Kp[1] and g.Ki[0] == g.Ki[1] and g.Kd[0] == g.Kd[1]
     return g.Kp[0], g.Ki[0], g.Kd[0]
 
@@ -190,7 +190,7 @@ def test_rule_table_matches_the_published_constants():
         "Tyreus-Luyben PI": (Ku / 3.2, 2.2 * Tu, 0.0),
         "Tyreus-Luyben PID": (Ku / 2.2, 2.2 * Tu, Tu / 6.3),
     }
-    assert set(expected) == set(tuning_table(1.0, 1.0))
+    assert set(expected) == set(_tuning_table(1.0, 1.0))
     for rule, (kp, ti, td) in expected.items():
         Kp, Ki, Kd = tuning_rule(rule, Ku, Tu)
         assert Kp == pytest.approx(kp)
@@ -200,7 +200,7 @@ def test_rule_table_matches_the_published_constants():
 
 @given(st.floats(1, 1e3), st.floats(1e-3, 1.0), st.floats(1.1, 10))
 def test_rules_scale_kp_with_ku_and_times_with_tu(Ku, Tu, s):
-    for rule in tuning_table(1.0, 1.0):
+    for rule in _tuning_table(1.0, 1.0):
         kp, ki, kd = tuning_rule(rule, Ku, Tu)
         kp2, ki2, kd2 = tuning_rule(rule, s * Ku, Tu)
         kp3, ki3, kd3 = tuning_rule(rule, Ku, s * Tu)
@@ -209,9 +209,9 @@ def test_rules_scale_kp_with_ku_and_times_with_tu(Ku, Tu, s):
 
 
 def test_report_kp_is_the_p_rule_of_its_ku():
-    assert tuning_table((400, 75), (0.02, 0.02))["ZN P"].Kp == REPORT_GAINS_WITH_G.Kp
+    assert _tuning_table((400, 75), (0.02, 0.02))["ZN P"].Kp == REPORT_GAINS_WITH_G.Kp
     with pytest.raises(ParameterError, match="Ku and Tu must be finite and > 0"):
-        tuning_table(0.0, 1.0)
+        _tuning_table(0.0, 1.0)
 
 
 # ---------------------------------------------------------------- the original code's "integral"

@@ -520,8 +520,10 @@ def twolink_imports(nb: Path) -> dict[int, int]:
     for i, cell in enumerate(code):
         src = "\n".join(line for line in "".join(cell["source"]).splitlines() if not line.lstrip().startswith(("%", "!")))
         n = sum(
-            isinstance(s, ast.ImportFrom) and (s.module or "").split(".")[0] == "twolink"
-            or isinstance(s, ast.Import) and any(a.name.split(".")[0] == "twolink" for a in s.names)
+            isinstance(s, ast.ImportFrom)
+            and (s.module or "").split(".")[0] == "twolink"
+            or isinstance(s, ast.Import)
+            and any(a.name.split(".")[0] == "twolink" for a in s.names)
             for s in ast.walk(ast.parse(src))
         )
         if n:
@@ -529,7 +531,9 @@ def twolink_imports(nb: Path) -> dict[int, int]:
     return out
 
 
-@pytest.mark.parametrize("nb", [*sorted(ROOT.glob("notebooks/*.ipynb")), *sorted(ROOT.glob("book/*.ipynb"))], ids=lambda p: p.stem)
+@pytest.mark.parametrize(
+    "nb", [*sorted(ROOT.glob("notebooks/*.ipynb")), *sorted(ROOT.glob("book/*.ipynb"))], ids=lambda p: p.stem
+)
 def test_each_chapter_imports_in_a_few_lines(nb):
     """Every chapter and book page imports twolink in one cell, in at most MAX_IMPORT_STATEMENTS statements."""
     found = twolink_imports(nb)
@@ -541,7 +545,10 @@ def test_each_chapter_imports_in_a_few_lines(nb):
 def test_the_import_count_sees_every_form(tmp_path):
     import json
 
-    src = ["%pip install x\nfrom twolink import plotting\nimport twolink.kinematics as k\n", "def f():\n    from twolink.sim import simulate\n"]
+    src = [
+        "%pip install x\nfrom twolink import plotting\nimport twolink.kinematics as k\n",
+        "def f():\n    from twolink.sim import simulate\n",
+    ]
     nb = tmp_path / "x.ipynb"
     nb.write_text(json.dumps({"cells": [{"cell_type": "code", "source": s} for s in src]}))
     assert twolink_imports(nb) == {0: 2, 1: 1}

@@ -27,7 +27,6 @@ __all__ = [
     "effective_inertia",
     "predicted_ultimate",
     "predicted_growth",
-    "tuning_table",
     "pd_position_gains",
     "design_gains",
 ]
@@ -188,7 +187,7 @@ def _tuning_rule(rule: str, Ku: float, Tu: float) -> tuple[float, float, float]:
     return kp, ki, kp * c * Tu
 
 
-def tuning_table(Ku, Tu) -> dict[str, PIDGains]:
+def _tuning_table(Ku, Tu) -> dict[str, PIDGains]:
     """Every tuning rule applied per joint to ``Ku = (Ku1, Ku2)``, ``Tu = (Tu1, Tu2)``.
 
     The rules give ``Kp = a Ku``, ``Ti = b Tu``, ``Td = c Tu`` (``Ki = Kp / Ti``, ``Kd = Kp Td``):
@@ -210,7 +209,7 @@ def tuning_table(Ku, Tu) -> dict[str, PIDGains]:
 
     Examples
     --------
-    >>> table = tuning_table((400, 75), (0.02, 0.02))
+    >>> table = _tuning_table((400, 75), (0.02, 0.02))
     >>> table["ZN P"].Kp, list(table)
     ((200.0, 37.5), ['ZN P', 'ZN PI', 'ZN PID', 'ZN no overshoot', 'Tyreus-Luyben PI', 'Tyreus-Luyben PID'])
     """

@@ -4,7 +4,7 @@ import numpy as np
 
 from instructor.hidden.api import Item, random_arm
 from twolink.batch import joint_tracking_metrics
-from twolink.control import effective_inertia, predicted_ultimate, tuning_table
+from twolink.control import _tuning_table, effective_inertia, predicted_ultimate
 from twolink.errors import SimulationDiverged
 from twolink.gains import REPORT_GAINS_MODEL_FREE, REPORT_GAINS_WITH_G, JointPID
 from twolink.sim import simulate
@@ -37,10 +37,10 @@ def rule_item(rule):
         describe=f"zn_gains, rule {rule!r}, on random (Ku, Tu) per joint (each gain within {RTOL_RULES:.0%})",
         function="zn_gains",
         cases=rule_cases(rule),
-        expected=lambda Ku, Tu, rule: tuning_table(Ku, Tu)[rule],
+        expected=lambda Ku, Tu, rule: _tuning_table(Ku, Tu)[rule],
         atol=1e-9,
         rtol=RTOL_RULES,
-    )  # forbidden: what expected calls (tuning_table and its rule), derived
+    )  # forbidden: what expected calls (_tuning_table and its rule), derived
 
 
 Q0 = np.radians([30.0, 75.0])  # the start of the report's joint trajectory

@@ -5,7 +5,7 @@
 * 5.3 (code): the Kåsa circle fit;
 * 5.4 (code): the tangent via point;
 * 5.5 (a strategy): an avoidance strategy of your own, scored on seeded obstacles by
-  :func:`score_strategy`.
+  :func:`_score_strategy`.
 """
 
 from __future__ import annotations
@@ -113,7 +113,7 @@ def _tip_only(circle, p):  # the report's habit: only the end-effector is watche
     return "avoidable" if detour_exists(circle, p) else "no checked detour"
 
 
-def score_strategy(strategy, *, seeds=tuple(range(10)), quiet: bool = False) -> bool | None:
+def _score_strategy(strategy, *, seeds=tuple(range(10)), quiet: bool = False) -> bool | None:
     """Run ``strategy`` on the obstacles of ``seeds`` (1 mm noise): does it pass the arena's bar?
 
     The bar: no collision, and the goal reached on every obstacle the undisturbed arm never comes
@@ -135,7 +135,7 @@ def score_strategy(strategy, *, seeds=tuple(range(10)), quiet: bool = False) -> 
     Examples
     --------
     >>> from twolink.avoidance import Nominal
-    >>> score_strategy(Nominal(), seeds=(0,), quiet=True)  # stops in front of an avoidable obstacle
+    >>> _score_strategy(Nominal(), seeds=(0,), quiet=True)  # stops in front of an avoidable obstacle
     False
     """
     from ..avoidance import random_obstacle, run_avoidance
@@ -216,7 +216,7 @@ def _via_cases(rng):
 
 
 def _judge_strategy(strategy):
-    """Exercise 5.5: a strategy of the reader's own that passes :func:`score_strategy`'s bar."""
+    """Exercise 5.5: a strategy of the reader's own that passes :func:`_score_strategy`'s bar."""
     from ..avoidance import Nominal, reactive, replan
     from ..avoidance.strategy import declared_members
 
@@ -231,7 +231,7 @@ def _judge_strategy(strategy):
     book = [reactive.Reactive.command, *(getattr(replan.Replan, n) for n in ("command", "decide") if hasattr(replan.Replan, n))]
     table = forbidden_table(book + [Nominal.command])  # by object: a class of the reader's is never refused for its name
     with Watch(table) as watch:
-        ok = score_strategy(strategy, quiet=False)
+        ok = _score_strategy(strategy, quiet=False)
     if watch.hit:
         return "wrong", f"your strategy calls {watch.hit}, one of the book's strategies; write your own"
     if ok is None:
