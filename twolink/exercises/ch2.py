@@ -63,17 +63,13 @@ def _map_cases(rng):
 
 
 def _map_one_step_late(Kp, Kd, J, dt, hold):
-    from ..stability import joint_period_map
-
-    return joint_period_map(Kp, Kd, J, dt, hold + dt)
+    return stability.joint_period_map(Kp, Kd, J, dt, hold + dt)
 
 
 def _kd_edge() -> float:
     from scipy.optimize import brentq
 
-    from ..stability import joint_period_map
-
-    rho = lambda kd: float(np.abs(np.linalg.eigvals(joint_period_map(150.0, kd, 1.5, 1e-3, 1e-2))).max())  # noqa: E731
+    rho = lambda kd: float(np.abs(np.linalg.eigvals(stability.joint_period_map(150.0, kd, 1.5, 1e-3, 1e-2))).max())  # noqa: E731
     return float(brentq(lambda kd: rho(kd) - 1.0, 0.0, 10.0, xtol=1e-12))
 
 
@@ -81,7 +77,6 @@ def _judge_design(gains):
     """Exercise 2.6: do the reader's joint gains meet :data:`DESIGN_SPEC` on this build's arm?"""
     from ..batch import step_experiment
     from ..control import design_gains
-    from ..stability import loop_spectral_radius
 
     if not isinstance(gains, PIDGains):
         return "blank", f"expected a twolink.gains.PIDGains, got {describe_value(gains)}"
@@ -89,7 +84,7 @@ def _judge_design(gains):
     if np.allclose(gains.as_array(), design_gains(p).as_array()):
         return "wrong", "these are design_gains' gains; the exercise asks for gains you choose by hand"
     q = np.stack(np.meshgrid(np.linspace(*p.q1_limits, 7), np.linspace(*p.q2_limits, 13), indexing="ij"), -1).reshape(-1, 2)
-    rho = loop_spectral_radius(q, gains, p)
+    rho = stability.loop_spectral_radius(q, gains, p)
     k = int(np.argmax(rho))
     if rho[k] >= 1.0:
         where = np.degrees(q[k]).round(0).tolist()

@@ -52,22 +52,18 @@ def _task_pi_cases(rng):
 def _ch4_damping_threshold():
     from scipy.optimize import brentq
 
-    from ..conversion import DampingRule, singular_values
-
     def smin(deg):
-        return singular_values(jacobian([0.0, np.radians(deg)]))[1] - DampingRule().epsilon
+        return conversion.singular_values(jacobian([0.0, np.radians(deg)]))[1] - conversion.DampingRule().epsilon
 
     return float(brentq(smin, 1e-3, 90.0, xtol=1e-10))
 
 
 def _dls_residual(J, v, epsilon, lambda_max, *, squared: bool = True):
     """What damped least squares leaves undone: v - J qd, with the damping rule (lambda instead of lambda^2 if not squared)."""
-    from ..conversion import DampingRule, joint_velocity, singular_values
-
-    J, v = np.asarray(J, dtype=float), np.asarray(v, dtype=float)
+    J, v, rule = np.asarray(J, dtype=float), np.asarray(v, dtype=float), conversion.DampingRule(epsilon, lambda_max)
     if squared:
-        return v - J @ joint_velocity(J, v, damping=DampingRule(epsilon=epsilon, lambda_max=lambda_max))
-    lam = DampingRule(epsilon=epsilon, lambda_max=lambda_max)(singular_values(J)[1])
+        return v - J @ conversion.joint_velocity(J, v, damping=rule)
+    lam = rule(conversion.singular_values(J)[1])
     return v - J @ (J.T @ np.linalg.solve(J @ J.T + lam * np.eye(2), v))
 
 

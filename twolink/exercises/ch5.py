@@ -48,20 +48,16 @@ def _near_course_arm(rng):
 
 def _map_point(q, d, theta, p):
     """eq. 33 at the end-effector of the pose q; None when nothing is in range."""
-    from ..avoidance.sensor import Sensor
-
-    if d >= Sensor.NO_READING:
+    if d >= _sensor().Sensor.NO_READING:
         return None
     x, y = fk(np.asarray(q, dtype=float), p)
     return np.array([float(x) + d * math.cos(theta), float(y) + d * math.sin(theta)])
 
 
 def _map_cases(rng):
-    from ..avoidance.sensor import Sensor
-
     q, p = rng.uniform(-np.pi, np.pi, 2), arm(rng)
     if rng.random() < 0.2:
-        return q, Sensor.NO_READING, Sensor.NO_READING, p
+        return q, _sensor().Sensor.NO_READING, _sensor().Sensor.NO_READING, p
     return q, float(rng.uniform(0.0, 0.35)), float(rng.uniform(-np.pi, np.pi)), p
 
 
@@ -102,13 +98,10 @@ def _case_cases(rng):
 
 
 def _tip_only(circle, p):  # the report's habit: only the end-effector is watched
-    from .._circles import dead_zone_radius
-    from ..avoidance.scenarios import nominal_poses
-
-    xe, ye = fk(nominal_poses(p), p)
+    xe, ye = fk(_scenarios().nominal_poses(p), p)
     if float(np.min(circle.distance(xe, ye))) >= 0.03:
         return "clear"
-    if math.hypot(circle.x, circle.y) - circle.r < dead_zone_radius(p):
+    if math.hypot(circle.x, circle.y) - circle.r < _circles.dead_zone_radius(p):
         return "no checked detour"
     return "avoidable" if detour_exists(circle, p) else "no checked detour"
 
@@ -161,9 +154,7 @@ def _score_strategy(strategy, *, seeds=tuple(range(10)), quiet: bool = False) ->
 
 
 def _kasa_reference(points):
-    from ..geometry import fit_circle
-
-    c = fit_circle(points, "kasa").circle
+    c = geometry.fit_circle(points, "kasa").circle
     return np.array([c.x, c.y, c.r])
 
 
@@ -184,23 +175,17 @@ def _kasa_cases(rng):
 
 def _kasa_forbidden():
     """geometry's circle fits (``fit_circle`` and its helpers)."""
-    from .. import geometry
-
     fits = (f for f in vars(geometry).values() if callable(f) and "fit" in getattr(f, "__name__", ""))
     return tuple(f for f in fits if getattr(f, "__module__", "").startswith("twolink.geometry"))
 
 
 def _via(B, C, xc, yc, r, side: str = "left"):
-    from ..geometry import Circle, via_point
-
-    return via_point(B, C, Circle(xc, yc, r), 0.0, side)
+    return geometry.via_point(B, C, geometry.Circle(xc, yc, r), 0.0, side)
 
 
 def _via_tangent_point(B, C, xc, yc, r):
     """A tangent point seen from B (the one nearer C), not where the two tangents meet."""
-    from ..geometry import Circle, tangent_angles
-
-    pts = [np.array([xc + r * math.cos(a), yc + r * math.sin(a)]) for a in tangent_angles(B, Circle(xc, yc, r))]
+    pts = [np.array([xc + r * math.cos(a), yc + r * math.sin(a)]) for a in geometry.tangent_angles(B, geometry.Circle(xc, yc, r))]
     return min(pts, key=lambda P: float(np.hypot(*(P - np.asarray(C)))))
 
 
