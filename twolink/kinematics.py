@@ -90,13 +90,10 @@ def joint_positions(q, p: RobotParams | None = None) -> np.ndarray:
     """
     p = params_or_default(p)
     q = pair_array(q, "q")
-    out = np.zeros(q.shape[:-1] + (3, 2))
     q1, q12 = q[..., 0], q[..., 0] + q[..., 1]
-    out[..., 1, 0] = p.L1 * np.cos(q1)
-    out[..., 1, 1] = p.L1 * np.sin(q1)
-    out[..., 2, 0] = out[..., 1, 0] + p.L2 * np.cos(q12)
-    out[..., 2, 1] = out[..., 1, 1] + p.L2 * np.sin(q12)
-    return out
+    elbow = np.stack([p.L1 * np.cos(q1), p.L1 * np.sin(q1)], axis=-1)
+    tip = elbow + np.stack([p.L2 * np.cos(q12), p.L2 * np.sin(q12)], axis=-1)
+    return np.stack([np.zeros_like(elbow), elbow, tip], axis=-2)
 
 
 def jacobian(q, p: RobotParams | None = None) -> np.ndarray:

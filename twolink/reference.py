@@ -62,11 +62,6 @@ _GRID = 20000  # grid intervals for locating workspace crossings
 _BISECT = 60
 
 
-def _inverse_jacobian_velocity(q, v, p: RobotParams) -> np.ndarray:
-    """:math:`J(q)^{-1} v`, damped only at the singularity (the one rule, with ``_DAMPING``)."""
-    return joint_velocity(jacobian(q, p), v, damping=_DAMPING)
-
-
 @dataclass(frozen=True, eq=False)
 class JointReference:
     """Joint reference of a task-space trajectory, usable as ``reference=`` of :func:`twolink.sim.simulate`.
@@ -214,7 +209,7 @@ class JointReference:
         q, ok = ik_trajectory(x, y, p, self.elbow)
         qd = np.zeros(q.shape)
         if np.any(ok):
-            qd[ok] = _inverse_jacobian_velocity(q[ok], vel[ok], p)
+            qd[ok] = joint_velocity(jacobian(q[ok], p), vel[ok], damping=_DAMPING)  # J^-1 v, damped only at the singularity
         lim = p.limits
         if np.all(ok):
             return np.clip(q, lim[:, 0], lim[:, 1]), qd, ok  # valid means within 1e-9 rad: snap onto the limits
