@@ -220,27 +220,27 @@ def _algebraic(c: np.ndarray, method: str) -> np.ndarray:
     return S @ U[:, k]
 
 
+def _residuals(p: np.ndarray, xc: float, yc: float, r: float) -> tuple[np.ndarray, np.ndarray]:
+    """The geometric residuals r_i = |p_i - c| - r of the points ``p`` (n, 2), and their Jacobian (n, 3) in (xc, yc, r)."""
+    dx, dy = p[:, 0] - xc, p[:, 1] - yc
+    rho = np.hypot(dx, dy)
+    safe = np.where(rho > 0, rho, 1.0)
+    return rho - r, np.column_stack([-dx / safe, -dy / safe, -np.ones_like(rho)])
+
+
 def _geometric(p: np.ndarray, seed: Circle, max_iter: int = 50, tol: float = 1e-12) -> Circle:
     """Levenberg–Marquardt on r_i = |p_i - c| - r."""
     xc, yc, r = seed.x, seed.y, seed.r
     lam = 1e-3
-
-    def resid(xc, yc, r):
-        dx, dy = p[:, 0] - xc, p[:, 1] - yc
-        rho = np.hypot(dx, dy)
-        return rho - r, dx, dy, rho
-
-    f, dx, dy, rho = resid(xc, yc, r)
+    f, J = _residuals(p, xc, yc, r)
     cost = float(f @ f)
     for _ in range(max_iter):
-        rho_safe = np.where(rho > 0, rho, 1.0)
-        J = np.column_stack([-dx / rho_safe, -dy / rho_safe, -np.ones_like(rho)])
         g = J.T @ f
         H = J.T @ J
         for _ in range(20):
             step = np.linalg.solve(H + lam * np.diag(np.diag(H) + 1e-15), -g)
             nx, ny, nr = xc + step[0], yc + step[1], r + step[2]
-            nf, ndx, ndy, nrho = resid(nx, ny, nr)
+            nf, nJ = _residuals(p, nx, ny, nr)
             ncost = float(nf @ nf)
             if ncost < cost and nr > 0:
                 lam = max(lam / 10, 1e-12)
@@ -249,7 +249,7 @@ def _geometric(p: np.ndarray, seed: Circle, max_iter: int = 50, tol: float = 1e-
         else:  # no step of the 20 lowered the cost
             break
         done = cost - ncost <= tol * max(cost, 1e-300) or float(np.abs(step).max()) < 1e-14 * max(1.0, abs(nr))
-        xc, yc, r, f, dx, dy, rho, cost = nx, ny, nr, nf, ndx, ndy, nrho, ncost
+        xc, yc, r, f, J, cost = nx, ny, nr, nf, nJ, ncost
         if done:
             break
     return Circle(xc, yc, r)
@@ -308,11 +308,7 @@ def fit_circle(points, method: str = "geometric") -> CircleFit:
         circle = Circle(mean[0] + scale * cs.x, mean[1] + scale * cs.y, scale * cs.r)
     else:
         circle = _from_algebraic(_algebraic(c, method), mean, scale, method)
-    dx, dy = p[:, 0] - circle.x, p[:, 1] - circle.y
-    rho = np.hypot(dx, dy)
-    res = rho - circle.r
-    rho = np.where(rho > 0, rho, 1.0)
-    J = np.column_stack([-dx / rho, -dy / rho, -np.ones_like(rho)])
+    res, J = _residuals(p, circle.x, circle.y, circle.r)  # the covariance from the Jacobian at the fit
     s2 = float(res @ res) / max(1, len(res) - 3)
     try:
         cov = s2 * np.linalg.inv(J.T @ J)
