@@ -337,8 +337,6 @@ def reachable(x, y, p: RobotParams | None = None) -> np.ndarray:
     >>> bool(reachable(1.1, 0.0))  # inside the dead zone r < sqrt(L1^2 + L2^2) = 1.166 m
     False
     """
-    p = params_or_default(p)
-    x, y = _xy(x, y)
     return ik_trajectory(x, y, p, "down")[1] | ik_trajectory(x, y, p, "up")[1]
 
 

@@ -64,19 +64,7 @@ _STYLE = {
 }
 
 
-def _use_style() -> None:
-    """Apply the book's matplotlib style (called on import of this module).
-
-    Examples
-    --------
-    >>> _use_style()
-    >>> plt.rcParams["axes.grid"]
-    True
-    """
-    plt.rcParams.update(_STYLE)
-
-
-_use_style()
+plt.rcParams.update(_STYLE)  # the book's style, applied on import of this module
 
 
 #: The joints' colours, joint 1 then joint 2.
