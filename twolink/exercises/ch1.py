@@ -11,7 +11,7 @@ from dataclasses import replace
 
 import numpy as np
 
-from .. import dynamics
+from .. import dynamics, sim
 from ..params import RobotParams
 from ._base import arm, register
 
@@ -25,10 +25,8 @@ def _gravity_45(angle: float = np.radians(45.0), elbow: bool = True):
 
 
 def _energy_change(friction: bool) -> float:
-    from ..sim import simulate
-
     p = RobotParams() if friction else replace(RobotParams(), friction=0.0)
-    res = simulate((0.0, 0.0), 5.0, params=p)
+    res = sim.simulate((0.0, 0.0), 5.0, params=p)
     T, V = dynamics.energy(res.q, res.qd, p)
     return float((T[0] + V[0]) - (T[-1] + V[-1]))
 

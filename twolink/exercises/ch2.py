@@ -6,7 +6,7 @@ import functools
 
 import numpy as np
 
-from .. import stability
+from .. import batch, control, sim, stability
 from ..dynamics import mass_matrix
 from ..errors import SimulationDiverged
 from ..gains import JointPID, PIDGains
@@ -22,17 +22,13 @@ DESIGN_SPEC = {"settling_5": 0.025, "overshoot": 5.0}
 
 def _inertia(joint: int, other: str, p=None, q2: float = np.pi / 2) -> float:
     """Joint ``joint``'s effective inertia at q = (0, q2), the other joint ``other`` ("locked" or "free")."""
-    from ..control import effective_inertia
-
-    return float(effective_inertia((0.0, q2), joint, other, p))
+    return float(control.effective_inertia((0.0, q2), joint, other, p))
 
 
 def _ku1(q2: float, other: str = "free") -> float:
     """The predicted ultimate gain of joint 1 at q = (0, q2), 10 ms hold."""
-    from ..control import predicted_ultimate
-
     p = RobotParams()
-    return float(predicted_ultimate(_inertia(1, other, p, q2), 0.01, friction=p.friction)[0])
+    return float(control.predicted_ultimate(_inertia(1, other, p, q2), 0.01, friction=p.friction)[0])
 
 
 def _ch2_deadbeat():
@@ -75,13 +71,10 @@ def _kd_edge() -> float:
 
 def _judge_design(gains):
     """Exercise 2.6: do the reader's joint gains meet :data:`DESIGN_SPEC` on this build's arm?"""
-    from ..batch import step_experiment
-    from ..control import design_gains
-
     if not isinstance(gains, PIDGains):
         return "blank", f"expected a twolink.gains.PIDGains, got {describe_value(gains)}"
     p = RobotParams()
-    if np.allclose(gains.as_array(), design_gains(p).as_array()):
+    if np.allclose(gains.as_array(), control.design_gains(p).as_array()):
         return "wrong", "these are design_gains' gains; the exercise asks for gains you choose by hand"
     q = np.stack(np.meshgrid(np.linspace(*p.q1_limits, 7), np.linspace(*p.q2_limits, 13), indexing="ij"), -1).reshape(-1, 2)
     rho = stability.loop_spectral_radius(q, gains, p)
@@ -91,7 +84,7 @@ def _judge_design(gains):
         return "wrong", f"the loop is unstable: rho = {rho[k]:.3f} at q = {where} deg (the coupled joints, not one joint alone)"
     problems = []
     for j in (1, 2):
-        _, m = step_experiment(gains.Kp[j - 1], joint=j, Ki=gains.Ki[j - 1], Kd=gains.Kd[j - 1], params=p)
+        _, m = batch.step_experiment(gains.Kp[j - 1], joint=j, Ki=gains.Ki[j - 1], Kd=gains.Kd[j - 1], params=p)
         if m is None:
             problems.append(f"joint {j}'s step diverges")
             continue
@@ -104,17 +97,13 @@ def _judge_design(gains):
 
 
 def _ch2_model_free_error(omega: float) -> float:
-    from ..batch import joint_tracking_metrics
-    from ..control import pd_position_gains
-    from ..sim import simulate
-
     A = mass_matrix(JOINT_TRAJECTORY(np.array([2.5]))[0][0])
-    controller = JointPID(pd_position_gains((A[0, 0], A[1, 1]), omega=omega), gravity_compensation=False)
+    controller = JointPID(control.pd_position_gains((A[0, 0], A[1, 1]), omega=omega), gravity_compensation=False)
     try:
-        res = simulate(JOINT_TRAJECTORY(np.array([0.0]))[0][0], 5.0, controller=controller, reference=JOINT_TRAJECTORY)
+        res = sim.simulate(JOINT_TRAJECTORY(np.array([0.0]))[0][0], 5.0, controller=controller, reference=JOINT_TRAJECTORY)
     except SimulationDiverged:
         return float("inf")
-    return float(joint_tracking_metrics(res)["max_error_deg"].max())
+    return float(batch.joint_tracking_metrics(res)["max_error_deg"].max())
 
 
 @functools.lru_cache(maxsize=1)

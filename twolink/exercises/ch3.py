@@ -6,10 +6,11 @@ from dataclasses import replace
 
 import numpy as np
 
-from .. import kinematics
+from .. import _core, kinematics, reference, stability
 from ..gains import REPORT_GAINS_WITH_G, PIDGains
 from ..kinematics import fk, ik, jacobian, within_limits, workspace_boundary
 from ..params import RobotParams
+from ..trajectory import TRAJECTORY_B
 from ._base import arm, register
 
 
@@ -36,10 +37,7 @@ def _ch3_dead_zone_wide():
 
 
 def _ch3_time_out_of_reach():
-    from ..reference import JointReference
-    from ..trajectory import TRAJECTORY_B
-
-    ref = JointReference(TRAJECTORY_B)
+    ref = reference.JointReference(TRAJECTORY_B)
     t0, tf = ref.trajectory.t_start, ref.trajectory.t_end
     out, left = 0.0, t0 if not bool(ref.valid(t0)) else None  # `left`: when the target last went out of reach
     for tc, d in ref.crossings:
@@ -56,15 +54,13 @@ def _stable_factor(scale_all: bool = True) -> float:
     """Largest s with the report's gains times s (all three, or Kp only) keeping rho < 1 for q1 = 0, 0 <= q2 <= 90 deg."""
     from scipy.optimize import brentq
 
-    from ..stability import loop_spectral_radius
-
     g = REPORT_GAINS_WITH_G
     q = np.stack([np.zeros(181), np.radians(np.linspace(0.0, 90.0, 181))], -1)
 
     def worst(s):
         k = s if scale_all else 1.0
         gains = PIDGains(Kp=tuple(s * np.asarray(g.Kp)), Ki=tuple(k * np.asarray(g.Ki)), Kd=tuple(k * np.asarray(g.Kd)))
-        return float(loop_spectral_radius(q, gains, RobotParams()).max()) - 1.0
+        return float(stability.loop_spectral_radius(q, gains, RobotParams()).max()) - 1.0
 
     hi = 1.0
     while worst(hi) < 0.0:  # stable at the report's gains (another arm): widen the bracket
@@ -99,8 +95,6 @@ def _point_case(rng):
 
 
 def _jac_point(q, s, p):
-    from .. import _core
-
     return np.array(_core.fk_jac(p.L1, s, float(q[0]), float(q[1]))[2:]).reshape(2, 2)
 
 

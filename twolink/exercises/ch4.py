@@ -11,11 +11,12 @@ from functools import partial
 
 import numpy as np
 
-from .. import conversion
+from .. import _core, conversion
 from ..gains import REPORT_GAINS_MODEL_FREE, REPORT_TASK_GAINS_MODEL_FREE, JointPID, TaskPIGains
 from ..kinematics import jacobian
 from ..params import RobotParams
-from ..taskspace import TaskSpacePI
+from ..taskspace import TaskSpacePI, run_task_space
+from ..trajectory import TRAJECTORY_A
 from ._base import arm, describe_value, register
 
 
@@ -28,8 +29,6 @@ def _ch4_task_velocity(late: bool = False):
 
 def _task_pi_sat(e, integral, v_ref, Kp, Ki, T, v_max, *, wind_up: bool = False):
     """eq. 29 with the command's length limited to v_max and the integral held while it is limited."""
-    from .. import _core
-
     vx, vy, ix, iy = _core.task_pi(e[0], e[1], integral[0], integral[1], v_ref[0], v_ref[1], Kp[0], Kp[1], Ki[0], Ki[1], T)
     v, new = np.array([vx, vy]), np.array([ix, iy])
     speed = float(np.hypot(vx, vy))
@@ -76,9 +75,6 @@ def _dls_cases(rng):
 
 def _judge_task_gains(gains):
     """Exercise 4.6: task gains with K_P <= 100/s on both axes and at most 2/3 of the report's RMS error (model-free)."""
-    from ..taskspace import run_task_space
-    from ..trajectory import TRAJECTORY_A
-
     if not isinstance(gains, TaskPIGains):
         return "blank", f"expected a twolink.gains.TaskPIGains, got {describe_value(gains)}"
     if max(gains.Kp) > 100.0:
