@@ -47,7 +47,7 @@ def finite_array(value, name: str) -> np.ndarray:
 
 def positive_time(value, name: str) -> None:
     """Refuse a duration or period (s) that is not a finite number > 0."""
-    if not (isinstance(value, (int, float, np.floating)) and math.isfinite(value) and value > 0):
+    if not (isinstance(value, (int, float, np.floating, np.integer)) and math.isfinite(value) and value > 0):
         raise ParameterError(f"{name} must be a finite time > 0 s, got {value!r}")
 
 
@@ -98,12 +98,20 @@ def clock(dt: float, hold: float, rk_substeps=1, joint_limits=False, lock=(False
     return n_sub, float(dt), int(rk_substeps), bool(joint_limits), *lock
 
 
-def joint_and_other(joint, other) -> None:
-    """Refuse a tested joint that is not 1 or 2, or an other joint that is neither ``"free"`` nor ``"locked"``."""
+def joint_and_other(joint, other) -> tuple[bool, bool]:
+    """Refuse a tested joint that is not 1 or 2, or an other joint that is neither ``"free"`` nor ``"locked"``;
+    return the joints' locks ``(lock1, lock2)`` of a run that tests ``joint`` (only a locked other joint is held).
+
+    Examples
+    --------
+    >>> joint_and_other(1, "locked"), joint_and_other(2, "free")
+    ((False, True), (False, False))
+    """
     if joint not in (1, 2):
         raise ParameterError(f"joint must be 1 or 2, got {joint!r}")
     if other not in ("free", "locked"):
         raise ParameterError(f"other must be 'free' (the other joint moves) or 'locked' (held rigidly), got {other!r}")
+    return (False, other == "locked") if joint == 1 else (other == "locked", False)
 
 
 #: The machine's physical memory (bytes), read once (8 GB where the system has no ``sysconf``, e.g. Windows).
@@ -290,6 +298,20 @@ def check_fields(options, names: tuple[str, ...], *, positive: bool = False, fin
             raise ParameterError(f"{type(options).__name__}.{name} must be a {what}, got {v!r}")
 
 
+def instance_of(value, cls: type, name: str) -> None:
+    """Refuse ``value`` unless it is a ``cls``, with a :class:`~twolink.errors.ParameterError` naming both.
+
+    Examples
+    --------
+    >>> instance_of(0.5, RobotParams, "params")
+    Traceback (most recent call last):
+    ...
+    twolink.errors.ParameterError: params must be a RobotParams, got float
+    """
+    if not isinstance(value, cls):
+        raise ParameterError(f"{name} must be a {cls.__name__}, got {type(value).__name__}")
+
+
 def options_or_default(options, cls):
     """``cls()`` for None, ``options`` if it is a ``cls``, else a :class:`~twolink.errors.ParameterError` naming both.
 
@@ -306,6 +328,5 @@ def options_or_default(options, cls):
     """
     if options is None:
         return cls()
-    if not isinstance(options, cls):
-        raise ParameterError(f"options must be a {cls.__name__}, got {type(options).__name__}")
+    instance_of(options, cls, "options")
     return options

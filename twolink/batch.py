@@ -469,12 +469,11 @@ def step_experiment(
     >>> round(float(np.degrees(res.q[-1, 0])), 2), m.overshoot < 1.0, m.settling_2 < 0.03
     (1.0, True, True)
     """
-    joint_and_other(joint, other)
+    lock = joint_and_other(joint, other)
 
     def on_joint(v):  # the tested joint's gain; the other joint's PID is off
         return (float(v), 0.0) if joint == 1 else (0.0, float(v))
 
-    lock = (False, other == "locked") if joint == 1 else (other == "locked", False)
     pid = JointPID(PIDGains(Kp=on_joint(Kp), Ki=on_joint(Ki), Kd=on_joint(Kd)), gravity_compensation=True)
     positive_time(t_end, "t_end")
     n_sub = steps_per_period(dt, hold)  # checks dt and hold before t_end / hold
@@ -585,7 +584,7 @@ def ku_sweep(
     >>> abs(s.Ku / s.Ku_pred - 1) < 0.01, round(s.Tu, 4)
     (True, 0.02)
     """
-    joint_and_other(joint, other)
+    lock = joint_and_other(joint, other)
     kp = np.asarray(kp, dtype=float)
     if kp.ndim != 1 or kp.size < 2 or np.any(np.diff(kp) <= 0) or np.any(kp < 0):
         raise ParameterError("kp must be a strictly increasing 1-D array of >= 2 gains >= 0")
@@ -596,7 +595,6 @@ def ku_sweep(
     j = joint - 1
     G = np.zeros((kp.size, 3, 2))
     G[:, 0, j] = kp
-    lock = (False, other == "locked") if joint == 1 else (other == "locked", False)
     ref = _pulse_reference(n_periods, joint, math.radians(size_deg), hold)
     b = _batch_simulate(G, q0, ref, feedforward=(1.0, 1.0), params=params, dt=dt, hold=hold, lock=lock, keep=("qd",))
     t0 = 2 * n_sub * dt

@@ -14,7 +14,7 @@ from typing import Protocol, runtime_checkable
 
 import numpy as np
 
-from ._validate import conform, nonneg_pair
+from ._validate import conform, instance_of, nonneg_pair
 from .errors import ParameterError
 from .params import RobotParams
 
@@ -103,8 +103,7 @@ class JointPID:
     enabled: tuple[bool, bool] = (True, True)
 
     def __post_init__(self) -> None:
-        if not isinstance(self.gains, PIDGains):
-            raise ParameterError(f"gains must be a PIDGains, got {type(self.gains).__name__}")
+        instance_of(self.gains, PIDGains, "gains")
         if self.model is not None and not isinstance(self.model, RobotParams):
             raise ParameterError(f"model must be a RobotParams or None, got {type(self.model).__name__}")
         gc = self.gravity_compensation
@@ -156,8 +155,7 @@ def original_code_gains(gains: PIDGains) -> PIDGains:
     >>> original_code_gains(REPORT_GAINS_MODEL_FREE)
     PIDGains(Kp=(225.0, 42.5), Ki=(0.0, 0.0), Kd=(0.01, 0.0025))
     """
-    if not isinstance(gains, PIDGains):
-        raise ParameterError(f"gains must be a PIDGains, got {type(gains).__name__}")
+    instance_of(gains, PIDGains, "gains")
     return PIDGains(Kp=tuple(p + i for p, i in zip(gains.Kp, gains.Ki)), Ki=(0.0, 0.0), Kd=gains.Kd)
 
 

@@ -27,7 +27,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from . import _core, _pack
-from ._validate import check_samples, clock, pair_array, params_or_default, sample_reference, steps_per_period
+from ._validate import check_samples, clock, pair_array, params_or_default, positive_time, sample_reference, steps_per_period
 from .errors import ParameterError, ShapeError, SimulationDiverged
 from .gains import JointController, JointPID, PIDGains, check_joint_controller
 from .kinematics import fk
@@ -177,8 +177,7 @@ class JointLoop:
         self.clock = clock(dt, hold, rk_substeps, joint_limits, lock)
         self.n_sub, self.dt, self.rk_substeps, self.joint_limits = self.clock[:4]
         self.lock = self.clock[4:]
-        if not (math.isfinite(t_end) and t_end > 0):
-            raise ParameterError(f"t_end must be a finite time > 0 s, got {t_end!r}")
+        positive_time(t_end, "t_end")
         n_periods = round(t_end / hold)
         if n_periods < 1 or abs(n_periods * hold - t_end) > 1e-9 * max(1.0, t_end):
             raise ParameterError(f"t_end ({t_end:g} s) must be a whole number of robot periods ({hold:g} s)")

@@ -23,8 +23,7 @@ import math
 from dataclasses import dataclass
 
 from .. import _core
-from .._validate import check_fields
-from ..errors import ParameterError
+from .._validate import check_fields, instance_of
 
 __all__ = ["FailsafeOptions", "FailsafeLayer"]
 
@@ -90,8 +89,7 @@ class FailsafeLayer:
     """
 
     def __init__(self, options: FailsafeOptions):
-        if not isinstance(options, FailsafeOptions):
-            raise ParameterError(f"options must be a FailsafeOptions, got {type(options).__name__}")
+        instance_of(options, FailsafeOptions, "options")
         self.options = options
         self._prev = None
 
