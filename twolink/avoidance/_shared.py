@@ -1,5 +1,6 @@
-"""What the avoidance modules share among themselves and no chapter imports: the report's three cases and
-the re-planner's :class:`Detour` (the object a re-planning run keeps in ``AvoidanceResult.detour``)."""
+"""What the avoidance modules share among themselves and no chapter imports: the report's three cases,
+the re-planner's :class:`Detour` (the object a re-planning run keeps in ``AvoidanceResult.detour``) and
+the cache of what is computed once per arm and path (:func:`cached`)."""
 
 from __future__ import annotations
 
@@ -11,6 +12,28 @@ from ..trajectory import CubicTrajectory
 
 #: The report's three cases, in the order the tables list them.
 CASES = ("clear", "avoidable", "no checked detour")
+
+_CACHE: dict = {}
+
+
+def cached(kind: str, p, path, make):
+    """``make()``, computed once per ``kind``, arm and path object (the cache holds the path, so its id stays its own).
+
+    At most 64 entries are kept: past that the cache starts again.
+
+    Examples
+    --------
+    >>> from twolink.params import RobotParams
+    >>> path, made = object(), []
+    >>> [cached("demo", RobotParams(), path, lambda: made.append(1) or len(made)) for _ in range(2)], made
+    ([1, 1], [1])
+    """
+    key = (kind, p, id(path))
+    if key not in _CACHE or _CACHE[key][0] is not path:
+        if len(_CACHE) >= 64:
+            _CACHE.clear()
+        _CACHE[key] = (path, make())
+    return _CACHE[key][1]
 
 
 @dataclass(frozen=True)

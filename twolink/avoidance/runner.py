@@ -20,7 +20,7 @@ import numpy as np
 
 from .. import _core, _pack
 from .._circles import arm_clearance, dead_zone_radius
-from .._validate import check_fields, params_or_default, sample_reference
+from .._validate import check_fields, instance_of, params_or_default, sample_reference
 from ..control import design_gains
 from ..conversion import DampingRule
 from ..errors import ParameterError, SimulationDiverged, StrategyError, TwolinkError
@@ -30,6 +30,7 @@ from ..params import RobotParams
 from ..sim import JointLoop, SimResult
 from ..taskspace import TaskSpacePI, start_configuration
 from ..trajectory import TRAJECTORY_A, CubicTrajectory
+from ._shared import cached
 from .estimate import EstimateOptions, Estimator
 from .failsafe import FailsafeLayer, FailsafeOptions
 from .reactive import Reactive, ReactiveOptions
@@ -83,8 +84,7 @@ class ControlOptions:
     def __post_init__(self) -> None:
         if self.joint_gains is not None and not isinstance(self.joint_gains, PIDGains):
             raise ParameterError(f"joint_gains must be None or a PIDGains, got {type(self.joint_gains).__name__}")
-        if not isinstance(self.task_gains, TaskPIGains):
-            raise ParameterError(f"task_gains must be a TaskPIGains, got {type(self.task_gains).__name__}")
+        instance_of(self.task_gains, TaskPIGains, "task_gains")
         if not isinstance(self.damping, DampingRule):
             check_fields(self, ("damping",), positive=True, unit="m, or a DampingRule")
         check_fields(self, ("settle", "goal_tol", "barrier_margin"))
@@ -330,10 +330,7 @@ class _Episode:
 
     def __init__(self, p: RobotParams, path, rules: Rules, sensor: Sensor, name: str, joint_barrier):
         c = rules.control
-        try:
-            t_path = path.t_end
-        except AttributeError:
-            t_path = None
+        t_path = getattr(path, "t_end", None)
         if not (isinstance(t_path, (int, float)) and math.isfinite(t_path) and t_path > 0):
             raise ParameterError(f"path must be a reference with a finite t_end > 0 (e.g. a CubicTrajectory), got {path!r:.80}")
         self.L1, self.L2, self.control, self.sensor, self.name = p.L1, p.L2, c, sensor, name
@@ -474,24 +471,14 @@ def _velocity(answer, name: str, t: float) -> tuple[float, float]:
     return vx, vy
 
 
-_SAMPLED: dict = {}
-
-
 def _sampled(path, p: RobotParams):
     """The start pose on ``path`` and ``sample(n, h)``: the path on the robot clock ``k h`` (``k = 0..n``) and its goal.
 
     Both are computed once per path and arm when the path is a :class:`CubicTrajectory` (immutable)
     and handed out as copies (the runner writes new references into its own).
     """
-    key = (id(path), p)
-    hit = _SAMPLED.get(key)
-    if hit is None or hit[0] is not path:
-        hit = (path, start_configuration(path, p), {})
-        if isinstance(path, CubicTrajectory):
-            if len(_SAMPLED) >= 32:
-                _SAMPLED.clear()
-            _SAMPLED[key] = hit
-    _, q0, refs = hit
+    make = lambda: (start_configuration(path, p), {})  # noqa: E731
+    q0, refs = cached("sampled", p, path, make) if isinstance(path, CubicTrajectory) else make()
 
     def sample(n: int, h: float):
         if (n, h) not in refs:

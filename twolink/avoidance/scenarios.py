@@ -19,7 +19,7 @@ from ..geometry import Circle
 from ..kinematics import fk, ik
 from ..params import RobotParams
 from ..trajectory import TRAJECTORY_A
-from ._shared import CASES
+from ._shared import CASES, cached
 from .replan import plan_detour
 
 __all__ = ["nominal_poses", "nominal_clearance", "classify", "random_obstacle"]
@@ -27,15 +27,6 @@ __all__ = ["nominal_poses", "nominal_clearance", "classify", "random_obstacle"]
 _CLEAR = 0.03  # clearance (m) that counts as clear, and that a detour must keep (ReplanOptions' plan_clearance)
 _R_RANGE = (0.04, 0.2)  # radii of the generated obstacles (m)
 _BUDGET = 400  # candidates of the pilot, and drawn for the drawn case before another case is accepted
-_CACHE: dict = {}
-
-
-def _cached(kind: str, p: RobotParams, path, make):
-    """``make()``, computed once per ``kind``, arm and path object (the cache holds the path, so its id stays its own)."""
-    key = (kind, p, id(path))
-    if key not in _CACHE or _CACHE[key][0] is not path:
-        _CACHE[key] = (path, make())
-    return _CACHE[key][1]
 
 
 def nominal_poses(params: RobotParams | None = None, path=TRAJECTORY_A) -> np.ndarray:
@@ -59,7 +50,7 @@ def nominal_poses(params: RobotParams | None = None, path=TRAJECTORY_A) -> np.nd
         q.setflags(write=False)
         return q
 
-    return _cached("poses", p, path, poses)
+    return cached("poses", p, path, poses)
 
 
 def nominal_clearance(circle: Circle, params: RobotParams | None = None, path=TRAJECTORY_A) -> float:
@@ -224,7 +215,7 @@ def random_obstacle(
         raise ParameterError(
             f"p_cases must be three probabilities (clear, avoidable, no checked detour) summing to 1, got {p_cases!r}"
         )
-    g = _cached("generator", p, path, lambda: _Generator(p, path))
+    g = cached("generator", p, path, lambda: _Generator(p, path))
     ok = np.array([pc[i] > 0 and g.possible(case) for i, case in enumerate(CASES)])
     weights = pc if ok[pc > 0].all() or not ok.any() else pc * ok / (pc * ok).sum()  # a case the pilot never finds: 0
     rng = np.random.default_rng(seed)
