@@ -1,6 +1,6 @@
 """The one place where the course's objects become the flat numbers of the compiled kernels (:mod:`twolink._core`).
 
-Public functions take :class:`~twolink.params.RobotParams`, the joint PID, the task gains and a
+Public functions take :class:`~twolink.params.RobotParams`, the joint PID and a
 :class:`~twolink.conversion.DampingRule`; the kernels take plain floats and flat float arrays so
 that numba can compile them. This module turns the one into the other, once, for every caller
 (the joint loop, the task-space loop, the gain sweep, the batch of joint runs, avoidance). It reads
@@ -45,11 +45,6 @@ def conversion(damping) -> tuple[int, float, float]:
             f"damping must be None (plain inverse), a DampingRule or a constant lambda >= 0 (m), got {damping!r}"
         ) from None
     return 2, eps, lam_max
-
-
-def task_gains(gains, period: float) -> np.ndarray:
-    """Eq. 29's numbers ``(K_Px, K_Py, K_Ix, K_Iy, T)`` of a :class:`~twolink.gains.TaskPIGains` and the period ``T``."""
-    return np.array([*gains.Kp, *gains.Ki, float(period)])
 
 
 def pid(controller) -> tuple[np.ndarray, np.ndarray]:

@@ -332,7 +332,7 @@ class TaskLoop(JointLoop):
             return task_space_loop(self, task, damping, on_failure)
         log, failure, ti = np.zeros((self.n_periods, 6)), None, task.integral
         try:
-            n, status = _core.task_run(*self.arrays, self._task(_pack.task_gains(task.gains, task.period), ti, damping), log)
+            n, status = _core.task_run(*self.arrays, self._task(np.array(task._k), ti, damping), log)
             task.integral = ti
             self.advance(n)  # the periods that ran
             if status >= 0:
