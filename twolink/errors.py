@@ -70,7 +70,15 @@ class UnreachableError(TwolinkError):
         self.excess = excess
 
 
-class SimulationDiverged(TwolinkError):
+class _AtTime(TwolinkError):
+    """A failure at a time of a run: the message and ``time`` (s)."""
+
+    def __init__(self, message: str, time: float):
+        super().__init__(message)
+        self.time = time
+
+
+class SimulationDiverged(_AtTime):
     """The simulated state became non-finite or absurdly large.
 
     Attributes
@@ -78,10 +86,6 @@ class SimulationDiverged(TwolinkError):
     time : float
         Simulation time (s) at which the state was first found invalid.
     """
-
-    def __init__(self, message: str, time: float):
-        super().__init__(message)
-        self.time = time
 
 
 class ContractError(ParameterError):
@@ -119,7 +123,7 @@ class DegenerateFitError(TwolinkError):
     """The points do not determine a circle (fewer than 3, coincident or collinear)."""
 
 
-class SingularJacobianError(TwolinkError):
+class SingularJacobianError(_AtTime):
     """The plain inverse :math:`J^{-1}` was asked for at a singular Jacobian (``sin q2 = 0``).
 
     Parameters
@@ -140,10 +144,6 @@ class SingularJacobianError(TwolinkError):
     >>> isinstance(err, ValueError), err.time
     (True, 0.0)
     """
-
-    def __init__(self, message: str, time: float):
-        super().__init__(message)
-        self.time = time
 
 
 class BestEffortWarning(UserWarning):
