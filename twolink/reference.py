@@ -210,9 +210,6 @@ class JointReference:
         qd = np.zeros(q.shape)
         if np.any(ok):
             qd[ok] = joint_velocity(jacobian(q[ok], p), vel[ok], damping=_DAMPING)  # J^-1 v, damped only at the singularity
-        lim = p.limits
-        if np.all(ok):
-            return np.clip(q, lim[:, 0], lim[:, 1]), qd, ok  # valid means within 1e-9 rad: snap onto the limits
         bad = ~ok
         if self.policy == "hold":
             th = self._hold_time(t[bad])
@@ -235,7 +232,8 @@ class JointReference:
                 w = (dx * v[on, 1] - dy * v[on, 0]) / np.maximum(r2, 1e-12)
                 qdp[on, j] = np.where(r2 > 1e-12, w, 0.0)
             q[bad], qd[bad] = qp, qdp
-        return np.clip(q, lim[:, 0], lim[:, 1]), qd, ok
+        lim = p.limits
+        return np.clip(q, lim[:, 0], lim[:, 1]), qd, ok  # valid means within 1e-9 rad: snap onto the limits
 
     def __call__(self, t) -> tuple[np.ndarray, np.ndarray]:
         """``(q_ref, qd_ref)`` at ``t``: the reference interface of :func:`twolink.sim.simulate`."""
