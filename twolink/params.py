@@ -93,6 +93,7 @@ class RobotParams:
             if not (ok and math.isfinite(v) and (v > 0 if positive else v >= 0)):
                 rel = "> 0" if positive else ">= 0"
                 raise ParameterError(f"{f.name} must be a finite number {rel} ({self.UNITS_AND_MEANINGS[f.name][0]}), got {v!r}")
+            object.__setattr__(self, f.name, float(v))
         for rc, L in (("rc1", "L1"), ("rc2", "L2")):
             if getattr(self, rc) > getattr(self, L):
                 raise ParameterError(
@@ -107,8 +108,6 @@ class RobotParams:
             if not (math.isfinite(lo) and math.isfinite(hi) and lo < hi):
                 raise ParameterError(f"{name} must be finite with lower < upper (rad), got {lim!r}")
             object.__setattr__(self, name, (lo, hi))
-        for f in numbers:
-            object.__setattr__(self, f.name, float(getattr(self, f.name)))
 
     def as_array(self) -> np.ndarray:
         """Pack the parameters into the flat float array the compiled kernels use.
