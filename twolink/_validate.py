@@ -24,22 +24,18 @@ def params_or_default(p: RobotParams | None) -> RobotParams:
 
 def pair_array(value, name: str) -> np.ndarray:
     """Return ``value`` as a float array whose last axis has length 2, all finite."""
-    try:
-        a = np.asarray(value, dtype=float)
-    except (TypeError, ValueError):
-        raise ShapeError(f"{name} must be numeric with last axis of length 2, got {value!r}") from None
+    a = finite_array(value, name, "numeric with last axis of length 2")
     if a.ndim == 0 or a.shape[-1] != 2:
         raise ShapeError(f"{name} must have a last axis of length 2 (joint 1, joint 2), got shape {a.shape}")
-    if not np.all(np.isfinite(a)):
-        raise ShapeError(f"{name} must be finite, got {a!r}")
     return a
 
 
-def finite_array(value, name: str) -> np.ndarray:
+def finite_array(value, name: str, kind: str = "numeric") -> np.ndarray:
+    """Return ``value`` as a float array, all finite; ``kind`` says what it must be, for the message."""
     try:
         a = np.asarray(value, dtype=float)
     except (TypeError, ValueError):
-        raise ShapeError(f"{name} must be numeric, got {value!r}") from None
+        raise ShapeError(f"{name} must be {kind}, got {value!r}") from None
     if not np.all(np.isfinite(a)):
         raise ShapeError(f"{name} must be finite, got {a!r}")
     return a
@@ -49,6 +45,21 @@ def positive_time(value, name: str) -> None:
     """Refuse a duration or period (s) that is not a finite number > 0."""
     if not (isinstance(value, (int, float, np.floating, np.integer)) and math.isfinite(value) and value > 0):
         raise ParameterError(f"{name} must be a finite time > 0 s, got {value!r}")
+
+
+def whole_number(value, name: str, least: int, error: type = ParameterError) -> None:
+    """Refuse a count that is not an integer >= ``least`` (a bool is not a count), with ``error``.
+
+    Examples
+    --------
+    >>> whole_number(2, "n", 2)
+    >>> whole_number(1.5, "n", 2)
+    Traceback (most recent call last):
+    ...
+    twolink.errors.ParameterError: n must be an integer >= 2, got 1.5
+    """
+    if not (isinstance(value, (int, np.integer)) and not isinstance(value, bool) and value >= least):
+        raise error(f"{name} must be an integer >= {least}, got {value!r}")
 
 
 def steps_per_period(dt: float, hold: float) -> int:
@@ -90,8 +101,7 @@ def clock(dt: float, hold: float, rk_substeps=1, joint_limits=False, lock=(False
     (10, 0.001, 1, False, False, True)
     """
     n_sub = steps_per_period(dt, hold)
-    if not (isinstance(rk_substeps, (int, np.integer)) and rk_substeps >= 1):
-        raise ParameterError(f"rk_substeps must be an integer >= 1, got {rk_substeps!r}")
+    whole_number(rk_substeps, "rk_substeps", 1)
     lock = tuple(bool(v) for v in lock)
     if len(lock) != 2:
         raise ParameterError(f"lock must be a pair of bools, got {lock!r}")
@@ -298,8 +308,8 @@ def check_fields(options, names: tuple[str, ...], *, positive: bool = False, fin
             raise ParameterError(f"{type(options).__name__}.{name} must be a {what}, got {v!r}")
 
 
-def instance_of(value, cls: type, name: str) -> None:
-    """Refuse ``value`` unless it is a ``cls``, with a :class:`~twolink.errors.ParameterError` naming both.
+def instance_of(value, cls: type, name: str, hint: str = "") -> None:
+    """Refuse ``value`` unless it is a ``cls``, with a :class:`~twolink.errors.ParameterError` naming both (and ``hint``).
 
     Examples
     --------
@@ -309,7 +319,7 @@ def instance_of(value, cls: type, name: str) -> None:
     twolink.errors.ParameterError: params must be a RobotParams, got float
     """
     if not isinstance(value, cls):
-        raise ParameterError(f"{name} must be a {cls.__name__}, got {type(value).__name__}")
+        raise ParameterError(f"{name} must be a {cls.__name__}{hint}, got {type(value).__name__}")
 
 
 def options_or_default(options, cls):

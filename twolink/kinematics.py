@@ -11,7 +11,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ._validate import finite_array, pair_array, params_or_default
+from ._validate import finite_array, pair_array, params_or_default, whole_number
 from .errors import ShapeError, UnreachableError
 from .params import RobotParams
 
@@ -390,8 +390,7 @@ def workspace_arcs(p: RobotParams | None = None, n: int = 100) -> dict[str, np.n
     array([1.1662, 1.1662, 1.1662, 1.1662, 1.1662])
     """
     p = params_or_default(p)
-    if not (isinstance(n, (int, np.integer)) and n >= 2):
-        raise ShapeError(f"n must be an integer >= 2, got {n!r}")
+    whole_number(n, "n", 2, ShapeError)
     (q1lo, q1hi), (q2lo, q2hi) = p.q1_limits, p.q2_limits
     s1, s2 = np.linspace(q1lo, q1hi, n), np.linspace(q2lo, q2hi, n)
     out = {
@@ -479,8 +478,7 @@ def workspace_boundary(p: RobotParams | None = None, n: int = 721) -> np.ndarray
     np.float64(90.96)
     """
     p = params_or_default(p)
-    if not (isinstance(n, (int, np.integer)) and n >= 8):
-        raise ShapeError(f"n must be an integer >= 8, got {n!r}")
+    whole_number(n, "n", 8, ShapeError)
     _check_supported(p)
     corners = _corner_angles(p)
     theta = np.union1d(np.linspace(corners.min(), corners.max(), n), corners)
@@ -651,8 +649,7 @@ def path_reachability(trajectory, p: RobotParams | None = None, n: int = 501, na
     (True, 0.0489)
     """
     p = params_or_default(p)
-    if not (isinstance(n, (int, np.integer)) and n >= 2):
-        raise ShapeError(f"n must be an integer >= 2, got {n!r}")
+    whole_number(n, "n", 2, ShapeError)
     t = np.linspace(trajectory.t_start, trajectory.t_end, n)
     xy = np.asarray(trajectory.evaluate(t)[0], dtype=float)
     if xy.shape != (n, 2):

@@ -28,7 +28,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from . import _pack
-from ._validate import clock, pair_array, params_or_default, steps_per_period
+from ._validate import clock, pair_array, params_or_default, steps_per_period, whole_number
 from .dynamics import mass_matrix
 from .errors import ParameterError, ShapeError
 from .gains import JointPID, PIDGains
@@ -566,8 +566,7 @@ def linear_growth(res, *, joint: int | None = None, grow_by: float = 100.0, min_
     """
     if not (isinstance(grow_by, (int, float)) and math.isfinite(grow_by) and grow_by > 1):
         raise ParameterError(f"grow_by must be a finite number > 1, got {grow_by!r}")
-    if not (isinstance(min_periods, (int, np.integer)) and min_periods >= 2):
-        raise ParameterError(f"min_periods must be an integer >= 2, got {min_periods!r}")
+    whole_number(min_periods, "min_periods", 2)
     k = res.robot_instants
     err = np.abs(res.qd if res.qd_ref is None else res.qd - res.qd_ref[: res.t.size])
     e = (err.max(axis=1) if joint is None else err[:, joint])[k]

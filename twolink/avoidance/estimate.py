@@ -24,8 +24,8 @@ import numpy as np
 
 from .._circles import arc_span
 from .._core import njit
-from .._validate import check_fields
-from ..errors import DegenerateFitError, ParameterError
+from .._validate import check_fields, whole_number
+from ..errors import DegenerateFitError
 from ..geometry import Circle, CircleFit, fit_circle
 from .sensor import ObstacleMap, Sensor
 
@@ -79,10 +79,8 @@ class EstimateOptions:
 
     def __post_init__(self) -> None:
         check_fields(self, ("min_arc", "fit_tol", "sigma_max", "d_decide", "r_assumed"), finite=False)
-        if not (isinstance(self.min_points, int) and self.min_points >= 3):
-            raise ParameterError(f"EstimateOptions.min_points must be an integer >= 3, got {self.min_points!r}")
-        if not (isinstance(self.fit_every, int) and self.fit_every >= 1):
-            raise ParameterError(f"EstimateOptions.fit_every must be an integer >= 1, got {self.fit_every!r}")
+        whole_number(self.min_points, "EstimateOptions.min_points", 3)
+        whole_number(self.fit_every, "EstimateOptions.fit_every", 1)
 
 
 @dataclass(frozen=True)

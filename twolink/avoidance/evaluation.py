@@ -24,7 +24,7 @@ from pathlib import Path
 
 import numpy as np
 
-from .._validate import params_or_default
+from .._validate import instance_of, params_or_default, whole_number
 from ..control import design_gains
 from ..errors import ParameterError
 from ..trajectory import TRAJECTORY_A
@@ -172,10 +172,8 @@ def evaluate(
     [('avoidable', 'replan', 'reached'), ('avoidable', 'reactive', 'reached'),
      ('clear', 'replan', 'reached'), ('clear', 'reactive', 'reached')]
     """
-    if not (isinstance(n, (int, np.integer)) and not isinstance(n, bool) and n >= 1):
-        raise ParameterError(f"n (the number of obstacles) must be an integer >= 1, got {n!r}")
-    if not isinstance(rules, Rules):
-        raise ParameterError(f"rules must be a Rules (e.g. BOOK_RULES), got {type(rules).__name__}")
+    whole_number(n, "n (the number of obstacles)", 1)
+    instance_of(rules, Rules, "rules", " (e.g. BOOK_RULES)")
     p = params_or_default(params)
     strategies = tuple(strategies)
     for s in strategies:

@@ -543,8 +543,7 @@ def run_avoidance(
     >>> run_avoidance(c, strategy="reactive").outcome
     'reached'
     """
-    if not isinstance(rules, Rules):
-        raise ParameterError(f"rules must be a Rules (e.g. BOOK_RULES), got {type(rules).__name__}")
+    instance_of(rules, Rules, "rules", " (e.g. BOOK_RULES)")
     p = params_or_default(params)
     strat = rules.strategy(strategy)
     has = declared_members(strat)
