@@ -90,10 +90,8 @@ def detour_exists(circle, p) -> bool:
 
 
 def _case_cases(rng):
-    from ..avoidance import random_obstacle
-
     p = _near_course_arm(rng)
-    circle, _ = random_obstacle(int(rng.integers(0, 10**6)), p)
+    circle, _ = _scenarios().random_obstacle(int(rng.integers(0, 10**6)), p)
     return circle, p
 
 
@@ -131,19 +129,18 @@ def _score_strategy(strategy, *, seeds=tuple(range(10)), quiet: bool = False) ->
     >>> _score_strategy(Nominal(), seeds=(0,), quiet=True)  # stops in front of an avoidable obstacle
     False
     """
-    from ..avoidance import random_obstacle, run_avoidance
+    from ..avoidance import run_avoidance
     from ..avoidance.evaluation import FALSE_STOP_CLEARANCE
-    from ..avoidance.scenarios import nominal_clearance
 
     ok, avoidable = True, []
     for seed in seeds:
-        circle, case = random_obstacle(seed)
+        circle, case = _scenarios().random_obstacle(seed)
         try:
             res = run_avoidance(circle, strategy=strategy, seed=seed, noise=0.001)
         except TwolinkError as exc:
             print(f"the strategy cannot run: {exc}")
             return None
-        far = nominal_clearance(circle) >= FALSE_STOP_CLEARANCE
+        far = _scenarios().nominal_clearance(circle) >= FALSE_STOP_CLEARANCE
         if res.outcome == "collided" or (far and res.outcome != "reached"):
             ok = False
         if case == "avoidable":
