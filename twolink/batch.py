@@ -359,8 +359,6 @@ def _batch_simulate(
     >>> bool(np.array_equal(b.q[2], loop.result().q))
     True
     """
-    if isinstance(gains, PIDGains):
-        gains = [gains]
     if len(gains) and isinstance(gains[0], PIDGains):
         gains = np.stack([g.as_array() for g in gains])
     G = np.ascontiguousarray(gains, dtype=float)
