@@ -382,14 +382,21 @@ def test_the_import_order_check_can_fail(tmp_path):
 
 # --- thin, measured (issue 17, part 6) -----------------------------------------------------------
 
-#: The goal is at most 4,000 lines of code and 150 public names. Today's package is larger: these
-#: ceilings are today's size (6,411 lines and 212 names before the copies, shims and internal names
-#: went) and may only come down. Issue 26 raised them once, to 5,711 lines and 171 names, for new behaviour its
-#: chapters need: the report's code's Task 5 rules (REPORT_RULES as Task5_main.m runs them, report_code_via_point,
-#: BOOK_READING_RULES) and the model checks that hold on any arm (stability.linear_growth and its LinearGrowth,
-#: errors.BestEffortWarning), 5 names; issue 27's clean-up paid for most of their lines. Issue 24 added 9 lines:
-#: Chapter 5's Monte Carlo cache never fails a run (a student's notebook in the grader's read-only root).
-MAX_CODE_LINES = 5720
+#: Ceilings on the package's size, lines of code (:func:`code_lines`, without the :data:`CHECKER` modules) and
+#: public names; they may only come down (issue 27 withdrew the goal of 4,000 lines and 150 names, and kept them).
+#: Set at the size of the day (6,410 lines, 212 names), they came down to 5,655 lines and 166 names on 17 Dec, as
+#: the copies, shims and internal names went. Then they rose, for new behaviour the chapters need: issue 26 added
+#: the report's code's Task 5 rules (REPORT_RULES as Task5_main.m runs them, report_code_via_point,
+#: BOOK_READING_RULES; 81 lines, 2 names) and the model checks that hold on any arm (stability.linear_growth and
+#: its LinearGrowth, errors.BestEffortWarning; 63 lines, 3 names), merged with issue 27's helper at 5,711 lines and
+#: 171 names; issue 24 added 9 lines (Chapter 5's Monte Carlo cache never fails a run, as in a student's notebook in
+#: the grader's read-only root): 5,720 (169 names today). Issue 27's cut took the package from 5,719 lines to 5,643 by removing
+#: duplicated logic, not features: checks written once in _validate (whole_number, instance_of, positive_time,
+#: pair_array through finite_array, the one-joint locks), one cache per arm and path for the avoidance runner and
+#: scenarios, the circle fit's residuals and Jacobian computed once, imports the exercises repeated inside
+#: functions, one-line wrappers and dead branches. Counted like-for-like with 17 Dec, when the exercises' watch
+#: (107 lines then) was inside the count, the package is still about 95 lines above that day's 5,655.
+MAX_CODE_LINES = 5643
 MAX_PUBLIC_NAMES = 171
 
 
