@@ -62,11 +62,6 @@ _GRID = 20000  # grid intervals for locating workspace crossings
 _BISECT = 60
 
 
-def _inverse_jacobian_velocity(q, v, p: RobotParams) -> np.ndarray:
-    """:math:`J(q)^{-1} v`, damped only at the singularity (the one rule, with ``_DAMPING``)."""
-    return joint_velocity(jacobian(q, p), v, damping=_DAMPING)
-
-
 @dataclass(frozen=True, eq=False)
 class JointReference:
     """Joint reference of a task-space trajectory, usable as ``reference=`` of :func:`twolink.sim.simulate`.
@@ -214,10 +209,7 @@ class JointReference:
         q, ok = ik_trajectory(x, y, p, self.elbow)
         qd = np.zeros(q.shape)
         if np.any(ok):
-            qd[ok] = _inverse_jacobian_velocity(q[ok], vel[ok], p)
-        lim = p.limits
-        if np.all(ok):
-            return np.clip(q, lim[:, 0], lim[:, 1]), qd, ok  # valid means within 1e-9 rad: snap onto the limits
+            qd[ok] = joint_velocity(jacobian(q[ok], p), vel[ok], damping=_DAMPING)  # J^-1 v, damped only at the singularity
         bad = ~ok
         if self.policy == "hold":
             th = self._hold_time(t[bad])
@@ -240,7 +232,8 @@ class JointReference:
                 w = (dx * v[on, 1] - dy * v[on, 0]) / np.maximum(r2, 1e-12)
                 qdp[on, j] = np.where(r2 > 1e-12, w, 0.0)
             q[bad], qd[bad] = qp, qdp
-        return np.clip(q, lim[:, 0], lim[:, 1]), qd, ok
+        lim = p.limits
+        return np.clip(q, lim[:, 0], lim[:, 1]), qd, ok  # valid means within 1e-9 rad: snap onto the limits
 
     def __call__(self, t) -> tuple[np.ndarray, np.ndarray]:
         """``(q_ref, qd_ref)`` at ``t``: the reference interface of :func:`twolink.sim.simulate`."""

@@ -11,11 +11,12 @@ from functools import partial
 
 import numpy as np
 
-from .. import conversion
+from .. import _core, conversion
 from ..gains import REPORT_GAINS_MODEL_FREE, REPORT_TASK_GAINS_MODEL_FREE, JointPID, TaskPIGains
 from ..kinematics import jacobian
 from ..params import RobotParams
-from ..taskspace import TaskSpacePI
+from ..taskspace import TaskSpacePI, run_task_space
+from ..trajectory import TRAJECTORY_A
 from ._base import arm, describe_value, register
 
 
@@ -28,8 +29,6 @@ def _ch4_task_velocity(late: bool = False):
 
 def _task_pi_sat(e, integral, v_ref, Kp, Ki, T, v_max, *, wind_up: bool = False):
     """eq. 29 with the command's length limited to v_max and the integral held while it is limited."""
-    from .. import _core
-
     vx, vy, ix, iy = _core.task_pi(e[0], e[1], integral[0], integral[1], v_ref[0], v_ref[1], Kp[0], Kp[1], Ki[0], Ki[1], T)
     v, new = np.array([vx, vy]), np.array([ix, iy])
     speed = float(np.hypot(vx, vy))
@@ -52,22 +51,18 @@ def _task_pi_cases(rng):
 def _ch4_damping_threshold():
     from scipy.optimize import brentq
 
-    from ..conversion import DampingRule, singular_values
-
     def smin(deg):
-        return singular_values(jacobian([0.0, np.radians(deg)]))[1] - DampingRule().epsilon
+        return conversion.singular_values(jacobian([0.0, np.radians(deg)]))[1] - conversion.DampingRule().epsilon
 
     return float(brentq(smin, 1e-3, 90.0, xtol=1e-10))
 
 
 def _dls_residual(J, v, epsilon, lambda_max, *, squared: bool = True):
     """What damped least squares leaves undone: v - J qd, with the damping rule (lambda instead of lambda^2 if not squared)."""
-    from ..conversion import DampingRule, joint_velocity, singular_values
-
-    J, v = np.asarray(J, dtype=float), np.asarray(v, dtype=float)
+    J, v, rule = np.asarray(J, dtype=float), np.asarray(v, dtype=float), conversion.DampingRule(epsilon, lambda_max)
     if squared:
-        return v - J @ joint_velocity(J, v, damping=DampingRule(epsilon=epsilon, lambda_max=lambda_max))
-    lam = DampingRule(epsilon=epsilon, lambda_max=lambda_max)(singular_values(J)[1])
+        return v - J @ conversion.joint_velocity(J, v, damping=rule)
+    lam = rule(conversion.singular_values(J)[1])
     return v - J @ (J.T @ np.linalg.solve(J @ J.T + lam * np.eye(2), v))
 
 
@@ -80,9 +75,6 @@ def _dls_cases(rng):
 
 def _judge_task_gains(gains):
     """Exercise 4.6: task gains with K_P <= 100/s on both axes and at most 2/3 of the report's RMS error (model-free)."""
-    from ..taskspace import run_task_space
-    from ..trajectory import TRAJECTORY_A
-
     if not isinstance(gains, TaskPIGains):
         return "blank", f"expected a twolink.gains.TaskPIGains, got {describe_value(gains)}"
     if max(gains.Kp) > 100.0:

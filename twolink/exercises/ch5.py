@@ -5,7 +5,7 @@
 * 5.3 (code): the Kåsa circle fit;
 * 5.4 (code): the tangent via point;
 * 5.5 (a strategy): an avoidance strategy of your own, scored on seeded obstacles by
-  :func:`score_strategy`.
+  :func:`_score_strategy`.
 """
 
 from __future__ import annotations
@@ -48,20 +48,16 @@ def _near_course_arm(rng):
 
 def _map_point(q, d, theta, p):
     """eq. 33 at the end-effector of the pose q; None when nothing is in range."""
-    from ..avoidance.sensor import Sensor
-
-    if d >= Sensor.NO_READING:
+    if d >= _sensor().Sensor.NO_READING:
         return None
     x, y = fk(np.asarray(q, dtype=float), p)
     return np.array([float(x) + d * math.cos(theta), float(y) + d * math.sin(theta)])
 
 
 def _map_cases(rng):
-    from ..avoidance.sensor import Sensor
-
     q, p = rng.uniform(-np.pi, np.pi, 2), arm(rng)
     if rng.random() < 0.2:
-        return q, Sensor.NO_READING, Sensor.NO_READING, p
+        return q, _sensor().Sensor.NO_READING, _sensor().Sensor.NO_READING, p
     return q, float(rng.uniform(0.0, 0.35)), float(rng.uniform(-np.pi, np.pi)), p
 
 
@@ -94,26 +90,21 @@ def detour_exists(circle, p) -> bool:
 
 
 def _case_cases(rng):
-    from ..avoidance import random_obstacle
-
     p = _near_course_arm(rng)
-    circle, _ = random_obstacle(int(rng.integers(0, 10**6)), p)
+    circle, _ = _scenarios().random_obstacle(int(rng.integers(0, 10**6)), p)
     return circle, p
 
 
 def _tip_only(circle, p):  # the report's habit: only the end-effector is watched
-    from .._circles import dead_zone_radius
-    from ..avoidance.scenarios import nominal_poses
-
-    xe, ye = fk(nominal_poses(p), p)
+    xe, ye = fk(_scenarios().nominal_poses(p), p)
     if float(np.min(circle.distance(xe, ye))) >= 0.03:
         return "clear"
-    if math.hypot(circle.x, circle.y) - circle.r < dead_zone_radius(p):
+    if math.hypot(circle.x, circle.y) - circle.r < _circles.dead_zone_radius(p):
         return "no checked detour"
     return "avoidable" if detour_exists(circle, p) else "no checked detour"
 
 
-def score_strategy(strategy, *, seeds=tuple(range(10)), quiet: bool = False) -> bool | None:
+def _score_strategy(strategy, *, seeds=tuple(range(10)), quiet: bool = False) -> bool | None:
     """Run ``strategy`` on the obstacles of ``seeds`` (1 mm noise): does it pass the arena's bar?
 
     The bar: no collision, and the goal reached on every obstacle the undisturbed arm never comes
@@ -135,22 +126,21 @@ def score_strategy(strategy, *, seeds=tuple(range(10)), quiet: bool = False) -> 
     Examples
     --------
     >>> from twolink.avoidance import Nominal
-    >>> score_strategy(Nominal(), seeds=(0,), quiet=True)  # stops in front of an avoidable obstacle
+    >>> _score_strategy(Nominal(), seeds=(0,), quiet=True)  # stops in front of an avoidable obstacle
     False
     """
-    from ..avoidance import random_obstacle, run_avoidance
+    from ..avoidance import run_avoidance
     from ..avoidance.evaluation import FALSE_STOP_CLEARANCE
-    from ..avoidance.scenarios import nominal_clearance
 
     ok, avoidable = True, []
     for seed in seeds:
-        circle, case = random_obstacle(seed)
+        circle, case = _scenarios().random_obstacle(seed)
         try:
             res = run_avoidance(circle, strategy=strategy, seed=seed, noise=0.001)
         except TwolinkError as exc:
             print(f"the strategy cannot run: {exc}")
             return None
-        far = nominal_clearance(circle) >= FALSE_STOP_CLEARANCE
+        far = _scenarios().nominal_clearance(circle) >= FALSE_STOP_CLEARANCE
         if res.outcome == "collided" or (far and res.outcome != "reached"):
             ok = False
         if case == "avoidable":
@@ -161,9 +151,7 @@ def score_strategy(strategy, *, seeds=tuple(range(10)), quiet: bool = False) -> 
 
 
 def _kasa_reference(points):
-    from ..geometry import fit_circle
-
-    c = fit_circle(points, "kasa").circle
+    c = geometry.fit_circle(points, "kasa").circle
     return np.array([c.x, c.y, c.r])
 
 
@@ -184,23 +172,17 @@ def _kasa_cases(rng):
 
 def _kasa_forbidden():
     """geometry's circle fits (``fit_circle`` and its helpers)."""
-    from .. import geometry
-
     fits = (f for f in vars(geometry).values() if callable(f) and "fit" in getattr(f, "__name__", ""))
     return tuple(f for f in fits if getattr(f, "__module__", "").startswith("twolink.geometry"))
 
 
 def _via(B, C, xc, yc, r, side: str = "left"):
-    from ..geometry import Circle, via_point
-
-    return via_point(B, C, Circle(xc, yc, r), 0.0, side)
+    return geometry.via_point(B, C, geometry.Circle(xc, yc, r), 0.0, side)
 
 
 def _via_tangent_point(B, C, xc, yc, r):
     """A tangent point seen from B (the one nearer C), not where the two tangents meet."""
-    from ..geometry import Circle, tangent_angles
-
-    pts = [np.array([xc + r * math.cos(a), yc + r * math.sin(a)]) for a in tangent_angles(B, Circle(xc, yc, r))]
+    pts = [np.array([xc + r * math.cos(a), yc + r * math.sin(a)]) for a in geometry.tangent_angles(B, geometry.Circle(xc, yc, r))]
     return min(pts, key=lambda P: float(np.hypot(*(P - np.asarray(C)))))
 
 
@@ -216,7 +198,7 @@ def _via_cases(rng):
 
 
 def _judge_strategy(strategy):
-    """Exercise 5.5: a strategy of the reader's own that passes :func:`score_strategy`'s bar."""
+    """Exercise 5.5: a strategy of the reader's own that passes :func:`_score_strategy`'s bar."""
     from ..avoidance import Nominal, reactive, replan
     from ..avoidance.strategy import declared_members
 
@@ -231,7 +213,7 @@ def _judge_strategy(strategy):
     book = [reactive.Reactive.command, *(getattr(replan.Replan, n) for n in ("command", "decide") if hasattr(replan.Replan, n))]
     table = forbidden_table(book + [Nominal.command])  # by object: a class of the reader's is never refused for its name
     with Watch(table) as watch:
-        ok = score_strategy(strategy, quiet=False)
+        ok = _score_strategy(strategy, quiet=False)
     if watch.hit:
         return "wrong", f"your strategy calls {watch.hit}, one of the book's strategies; write your own"
     if ok is None:
