@@ -390,14 +390,16 @@ def test_the_import_order_check_can_fail(tmp_path):
 #: BOOK_READING_RULES; 81 lines, 2 names) and the model checks that hold on any arm (stability.linear_growth and
 #: its LinearGrowth, errors.BestEffortWarning; 63 lines, 3 names), merged with issue 27's helper at 5,711 lines and
 #: 171 names; issue 24 added 9 lines (Chapter 5's Monte Carlo cache never fails a run, as in a student's notebook in
-#: the grader's read-only root): 5,720 (169 names today). Issue 27's cut took the package from 5,719 lines to 5,643 by removing
+#: the grader's read-only root): 5,720 lines. Issue 27's cut took the package from 5,719 lines to 5,643 by removing
 #: duplicated logic, not features: checks written once in _validate (whole_number, instance_of, positive_time,
 #: pair_array through finite_array, the one-joint locks), one cache per arm and path for the avoidance runner and
 #: scenarios, the circle fit's residuals and Jacobian computed once, imports the exercises repeated inside
-#: functions, one-line wrappers and dead branches. Counted like-for-like with 17 Dec, when the exercises' watch
-#: (107 lines then) was inside the count, the package is still about 95 lines above that day's 5,655.
+#: functions, one-line wrappers and dead branches; and 169 names, as control.tuning_table (the hidden test's
+#: Ziegler-Nichols answer) and exercises.ch5.score_strategy (the 5.5 check's scorer) became private. Counted
+#: like-for-like with 17 Dec, when the exercises' watch (107 lines then) was inside the count, the package is still
+#: about 95 lines above that day's 5,655, and 3 names above its 166.
 MAX_CODE_LINES = 5643
-MAX_PUBLIC_NAMES = 171
+MAX_PUBLIC_NAMES = 169
 
 
 def code_lines(path: Path) -> int:
