@@ -614,6 +614,37 @@ LINT = {
             {"1.gravity_vector", "1.drift_run", "1.tau_e0"},
             set(),
         ),
+        "cell_call": (  # A(q) by the package's step at cell level, lambdified by hand as the task says
+            [
+                (
+                    'A = sp.simplify(A).applyfunc(lambda e: sp.collect(sp.expand(e), sp.Symbol("m2", positive=True)))',
+                    "A = symbolic.inertia_matrix((J_c1, J_c2))",
+                )
+            ],
+            {"1.mass_matrix", "1.gravity_vector"},
+            set(),
+        ),
+        "alias": (  # the package's functions under the task's names
+            [
+                (
+                    "# Task 1: A_of and G_of,",
+                    "from twolink.dynamics import gravity as gv\nfrom twolink.dynamics import mass_matrix as mm\n\n"
+                    "mass_matrix, gravity_vector = mm, gv\n# Task 1: A_of and G_of,",
+                )
+            ],
+            {"1.mass_matrix", "1.gravity_vector"},
+            set(),
+        ),
+        "importlib": (  # G(q) from the package's derivation, reached by a name no text search finds
+            [
+                (
+                    "G = sp.simplify(sp.Matrix([V.diff(qj) for qj in q_joint]))",
+                    'G = getattr(__import__("importlib").import_module("twolink." + "symbolic"), "de" + "rive")().G',
+                )
+            ],
+            {"1.mass_matrix", "1.gravity_vector"},
+            set(),
+        ),
     },
     "03_task_space_trajectories": {
         "elbow_units": (  # the elbow-up branch; the errors in m instead of mm
@@ -662,6 +693,23 @@ LINT = {
             {"5.tangent_via", "5.D"},
             set(),
         ),
+    },
+}
+
+
+#: What the note of each item a hand-in must lose says (a regular expression), where it is not "expected ... got".
+NOTES = {
+    ("01_equations_of_motion", "cell_call"): {
+        "1.mass_matrix": r"cell 8 called twolink\.symbolic\.inertia_matrix: Task 1 asks for A\(q\) derived by hand",
+        "1.gravity_vector": r"cell 8 called twolink\.symbolic\.inertia_matrix: Task 1 asks for G\(q\) derived by hand",
+    },
+    ("01_equations_of_motion", "alias"): {
+        "1.mass_matrix": r"called twolink\.dynamics\.mass_matrix",
+        "1.gravity_vector": r"called twolink\.dynamics\.gravity",
+    },
+    ("01_equations_of_motion", "importlib"): {
+        "1.mass_matrix": r"cell 11 called twolink\.symbolic\.derive: Task 1 asks for A\(q\) derived by hand",
+        "1.gravity_vector": r"cell 11 called twolink\.symbolic\.derive: Task 1 asks for G\(q\) derived by hand",
     },
 }
 
@@ -745,7 +793,8 @@ def test_assignment_lint(tmp_path, stem):
         text = page(tmp_path / "out", name)
         for k in lost:
             row = _row(text, k)
-            assert re.search(r"expected .* got |shape", row, re.S), f"{name}: {k}'s note does not say what is off: {row[-300:]}"
+            said = NOTES.get((stem, name), {}).get(k, r"expected .* got |shape")
+            assert re.search(said, row, re.S), f"{name}: {k}'s note does not say what is off: {row[-300:]}"
     assert sum(got["blank"].values()) <= 0.1 * sum(full.values()), got["blank"]
     blanks = {k for k, c in enumerate(handed["blank"].cells) if "raise NotImplementedError(" in c.source}
     sources = [c.source if c.cell_type == "code" else "" for c in handed["teacher"].cells]

@@ -1,6 +1,11 @@
 """Hidden tests of Chapter 1 (Task 1): the derivation's A(q) and G(q) on other arms, the runs of Tasks 1a-1c on the
 student's arm (the free swing, the arm held by G(q), the drift with the plant's L1 0.5 % longer and its leftover
-torque), one explanation."""
+torque), one explanation.
+
+A(q) and G(q) are asked for derived by hand: besides the functions themselves, the cells that derive them (every code
+cell up to the one after which both mass_matrix and gravity_vector are defined, and any later cell that rebinds what
+they read) may call no function of twolink.symbolic or twolink.dynamics (:data:`DERIVATION`, what those call into
+the compiled kernels included); symbolic.latex, which only typesets, is allowed."""
 
 from dataclasses import replace
 
@@ -14,6 +19,18 @@ from twolink.sim import simulate
 
 NOTEBOOK = "01_equations_of_motion"
 
+
+#: The package's derivation and model: every function of twolink.symbolic and twolink.dynamics but latex (typesetting), and
+#: the one method of its result (EquationsOfMotion.tau).
+DERIVATION = (
+    *(
+        getattr(m, n)
+        for m in (symbolic, dynamics)
+        for n in m.__all__
+        if n != "latex" and callable(getattr(m, n)) and not isinstance(getattr(m, n), type)
+    ),
+    symbolic.EquationsOfMotion.tau,
+)
 
 RUN_TOL = dict(atol=1e-9, rtol=1e-6)  # the runs: the same simulate on the same arm, to 1e-6 relative
 
@@ -32,7 +49,8 @@ ITEMS = [
     Item(
         id="1.mass_matrix",
         points=2,
-        describe="the inertia matrix A(q) of the derivation, on random poses of other arms (to 1e-6 relative)",
+        describe="the inertia matrix A(q) of the derivation, on random poses of other arms (to 1e-6 relative); derived by hand:"
+        " the cells up to mass_matrix and gravity_vector call nothing of twolink.symbolic or twolink.dynamics",
         function="mass_matrix",
         cases=poses,
         expected=lambda q, p: dynamics.mass_matrix(q, p),
@@ -40,17 +58,22 @@ ITEMS = [
         rtol=1e-6,
         # the numeric A, what computes with it, and the package's derivation (symbolic.derive and its steps)
         reference=(dynamics.mass_matrix, dynamics.forward_dynamics, symbolic.lambdify_dynamics, symbolic.derive),
+        by_hand="A(q)",
+        cell_reference=DERIVATION,
     ),
     Item(
         id="1.gravity_vector",
         points=2,
-        describe="the gravity torques G(q) of the derivation, on random poses of other arms (to 1e-6 relative)",
+        describe="the gravity torques G(q) of the derivation, on random poses of other arms (to 1e-6 relative); derived by hand,"
+        " as A(q)",
         function="gravity_vector",
         cases=poses,
         expected=lambda q, p: dynamics.gravity(q, p),
         atol=1e-9,
         rtol=1e-6,
         reference=(dynamics.gravity, gravity_compensation, symbolic.lambdify_dynamics, symbolic.derive),
+        by_hand="G(q)",
+        cell_reference=DERIVATION,
     ),
     Item(
         id="1.free",

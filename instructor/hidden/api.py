@@ -19,6 +19,14 @@ while it ran. ``forbidden`` is not written by hand: it is derived from the item'
 its ``expected``), :func:`twolink.exercises._watch.derive`: what the reference calls in the package,
 transitively into the compiled kernels, every kernel that holds a copy of one of those
 (``twolink._core.KERNELS``) and every kernel that calls a forbidden one from compiled code.
+
+A code item may also ask for its function **derived by hand** (``by_hand``, e.g. ``"A(q)"``, with
+``cell_reference``): then the cells that derive it may not call the package either. Those cells are every code
+cell from the first up to the one after which every such item's function is defined (the grader runs them under
+the same watcher, :class:`twolink.exercises._watch.Watch`, non-strict, with ``cell_forbidden`` derived from
+``cell_reference`` as ``forbidden`` is from ``reference``); a later cell that rebinds the function, or a global
+name it or the notebook's own helpers it calls read, counts as one of them. A forbidden call there scores the item
+0 with a note naming the cell and the function called.
 """
 
 from __future__ import annotations
@@ -62,7 +70,10 @@ class Item:
     variable: str | None = None
     manual_cell: str | None = None
     reference: Callable | tuple[Callable, ...] | None = None
+    by_hand: str | None = None
+    cell_reference: tuple[Callable, ...] | None = None
     forbidden: tuple[str, ...] = field(init=False, default=())
+    cell_forbidden: tuple[str, ...] = field(init=False, default=())
 
     def __post_init__(self):
         if not (isinstance(self.points, int | float) and self.points > 0):
@@ -82,6 +93,12 @@ class Item:
             if not all(callable(r) for r in refs):
                 raise ItemError(f"item {self.id!r}: reference must be a callable or a tuple of callables, got {refs!r}")
             object.__setattr__(self, "forbidden", forbidden_names(refs))
+        if (self.by_hand is None) != (self.cell_reference is None) or (self.by_hand is not None and kinds != ["code"]):
+            raise ItemError(f"item {self.id!r}: a code item derived by hand gives both by_hand and cell_reference")
+        if self.cell_reference is not None:
+            if not (isinstance(self.cell_reference, tuple) and self.cell_reference and all(map(callable, self.cell_reference))):
+                raise ItemError(f"item {self.id!r}: cell_reference must be a non-empty tuple of callables")
+            object.__setattr__(self, "cell_forbidden", forbidden_names(self.cell_reference))
 
     @property
     def kind(self) -> str:

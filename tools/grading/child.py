@@ -13,7 +13,12 @@ answers on the result pipe:
    only parses; ``{"op": "parse", "text": ..., "manual": [...]}`` then reads a notebook file's text into
    plain data (:func:`notebook_cells`), so that no parser ever runs on a submission's bytes in the grader;
 2. ``{"op": "cell", "index": i, "source": ...}``: one code cell, run in one IPython namespace; a cell
-   that raises is reported (``error``) and the next one runs, like nbgrader's ``allow_errors``;
+   that raises is reported (``error``) and the next one runs, like nbgrader's ``allow_errors``. With
+   ``"watch": [names], "until": [functions]`` (items derived by hand) the cell runs under the package's watch
+   (non-strict: it records, it does not stop the cell), and the answer says which forbidden function it called
+   (``called``), whether the watch stayed in place (``watched``) and whether every function of ``until`` is now
+   defined (``defined``); from then on (:meth:`Child.pin`) each cell's answer lists the names it rebound among
+   those functions and the globals they read (``rebound``);
 3. ``{"op": "call", "function": name, "args": [...], "forbidden": [...]}``: after the cells, one call of
    the student's function under the package's watch (:class:`twolink.exercises._watch.Watch`, strict):
    the arguments are decoded, the names the function uses looked up, the function called and its result
@@ -28,6 +33,7 @@ never come here: they stay in the grader's process.
 
 from __future__ import annotations
 
+import dis
 import gc
 import importlib.util
 import json
@@ -35,6 +41,7 @@ import os
 import pkgutil
 import signal
 import sys
+import types
 
 from grading import codec, confine
 
@@ -135,6 +142,48 @@ def notebook_cells(text: str, grade_ids: list[str]) -> dict:
     return answer
 
 
+_GLOBAL_LOADS = {"LOAD_GLOBAL", "LOAD_NAME", "STORE_GLOBAL", "DELETE_GLOBAL"}
+
+
+def global_names(functions, namespace: dict) -> set[str]:
+    """The global names that ``functions`` read, and the notebook's own functions they name read, transitively.
+
+    Only names looked up as globals (not attributes); a function counts as the notebook's own when its globals are
+    ``namespace``. A name not bound yet is in the set too (a later cell that binds it rebinds what the function reads).
+
+    Examples
+    --------
+    >>> K = 2
+    >>> def h(x):
+    ...     return K * x
+    >>> def f(q):
+    ...     return [h(v) + len(q) for v in q]
+    >>> sorted(global_names([f], globals()))
+    ['K', 'h', 'len']
+    """
+    found, todo, seen = set(), list(functions), set()
+    while todo:
+        f = todo.pop()
+        code = getattr(f, "__code__", None)
+        if id(f) in seen or not isinstance(code, types.CodeType) or getattr(f, "__globals__", None) is not namespace:
+            continue
+        seen.add(id(f))
+        stack = [code]
+        while stack:
+            c = stack.pop()
+            stack += [k for k in c.co_consts if isinstance(k, types.CodeType)]
+            for ins in dis.get_instructions(c):
+                if ins.opname in _GLOBAL_LOADS and isinstance(ins.argval, str):
+                    found.add(ins.argval)
+                    todo.append(namespace.get(ins.argval))
+    return found
+
+
+def _binding(value) -> tuple:
+    """What a rebinding changes: the object, and a function's code (a cell may swap ``f.__code__``)."""
+    return id(value), id(getattr(value, "__code__", None))
+
+
 class Child:
     """The command loop (see the module docstring)."""
 
@@ -145,6 +194,8 @@ class Child:
         self.watcher = None
         self.forbidden: dict[str, object] = {}
         self.threads: set[int] = set()
+        self.pinned: dict[str, tuple] | None = None  # after the cells derived by hand: name -> its binding then
+        self._missing = object()
 
     def reply(self, message: dict) -> None:
         data = (_dumps(message, allow_nan=False) + "\n").encode("utf-8")
@@ -184,12 +235,44 @@ class Child:
         return notebook_cells(msg["text"], msg["manual"])
 
     def cell(self, msg: dict) -> dict:
-        result = self.shell.run_cell(msg["source"], store_history=False)
-        _settrace(None)  # a trace or profile function lives as long as its cell: none runs in the child's own code
-        _setprofile(None)
+        watch = None
+        if msg.get("watch"):  # a cell that derives a function by hand: the package's watch records what it calls
+            w = self.watcher
+            table = w.forbidden_table([obj for name, obj in self.forbidden.items() if name in msg["watch"]])
+            watch = w.Watch(table, threads=self.threads).start()
+        try:
+            result = self.shell.run_cell(msg["source"], store_history=False)
+        finally:
+            intact = watch.stop() if watch is not None else True
+            _settrace(None)  # a trace or profile function lives as long as its cell: none runs in the child's own code
+            _setprofile(None)
         error = result.error_before_exec or result.error_in_exec
         sys.stdout.flush()
-        return {"error": None if error is None else f"{type(error).__name__}: {error}"[:500]}
+        answer = {"error": None if error is None else f"{type(error).__name__}: {error}"[:500]}
+        if watch is not None:
+            answer.update(called=watch.hit, watched=intact and watch.tampered is None)
+            answer["defined"] = all(callable(self.shell.user_ns.get(f)) for f in msg.get("until", []))
+            if answer["defined"]:
+                self.pin(msg["until"])
+        elif self.pinned is not None:
+            answer["rebound"] = self.rebound()
+        return answer
+
+    def pin(self, functions: list[str]) -> None:
+        """Note the bindings of ``functions`` and of every global name they read (:func:`global_names`)."""
+        ns = self.shell.user_ns
+        names = set(functions) | global_names([ns[f] for f in functions], ns)
+        self.pinned = {n: _binding(ns.get(n, self._missing)) for n in sorted(names)}
+
+    def rebound(self) -> list[str]:
+        """The pinned names whose binding changed since :meth:`pin` (re-pinned to the new bindings)."""
+        ns, changed = self.shell.user_ns, []
+        for name, was in self.pinned.items():
+            now = _binding(ns.get(name, self._missing))
+            if now != was:
+                changed.append(name)
+                self.pinned[name] = now
+        return changed
 
     def call(self, msg: dict) -> dict:
         """One watched call: the decoding of the arguments, the names the function uses, the call and the

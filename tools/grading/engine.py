@@ -136,7 +136,16 @@ def unwatchable(items_by_notebook: dict[str, list]) -> list[str]:
 
 
 # The type each field of a child's answer must have (anything else is a malformed answer, scored as a dead process).
-ANSWER_FIELDS = {"error": (str, type(None)), "forbidden": (list,), "intact": (bool,), "sandbox": (list,)}
+ANSWER_FIELDS = {
+    "error": (str, type(None)),
+    "forbidden": (list,),
+    "intact": (bool,),
+    "sandbox": (list,),
+    "called": (str, type(None)),
+    "watched": (bool,),
+    "defined": (bool,),
+    "rebound": (list,),
+}
 
 
 def malformed(answer) -> str | None:
@@ -154,8 +163,9 @@ def malformed(answer) -> str | None:
     wrong = [
         f"{k} is a {type(answer[k]).__name__}" for k, ok in ANSWER_FIELDS.items() if k in answer and not isinstance(answer[k], ok)
     ]
-    if isinstance(answer.get("forbidden"), list) and not all(isinstance(f, str) for f in answer["forbidden"]):
-        wrong.append("forbidden holds a value that is not a name")
+    for key in ("forbidden", "rebound"):
+        if isinstance(answer.get(key), list) and not all(isinstance(f, str) for f in answer[key]):
+            wrong.append(f"{key} holds a value that is not a name")
     return ", ".join(wrong) or None
 
 
@@ -216,7 +226,10 @@ class NotebookRun:
         self.skipped: set[int] = set()
         self.deadline = time.monotonic() + limits.timeout
         self.sandbox_description: list[str] = []
-        self.forbidden = sorted({f for i in items for f in i.forbidden if watchable(f)})
+        self.by_hand = [i for i in items if getattr(i, "by_hand", None)]  # items whose deriving cells are watched too
+        self.cell_watch = sorted({f for i in self.by_hand for f in i.cell_forbidden if watchable(f)})
+        self.forbidden = sorted({f for i in items for f in i.forbidden if watchable(f)} | set(self.cell_watch))
+        self.derivation: dict = {}
         for item in items:
             if item.kind == "manual":
                 answer = manual_answer(nb, item.manual_cell)
@@ -280,10 +293,17 @@ class NotebookRun:
 
     def run_cells(self, sb: Sandbox) -> bool:
         """Run every cell not skipped; False if the process had to be killed (start again)."""
+        self.derivation = {"pinned": None}  # what the cells that derive the by-hand items' functions did (this run)
+        until = sorted({i.function for i in self.by_hand})
         for index, source in self.cells:
             if index in self.skipped:
                 continue
-            outcome, answer = self.ask(sb, {"op": "cell", "index": index, "source": source}, self.limits.cell_timeout)
+            message = {"op": "cell", "index": index, "source": source}
+            if self.cell_watch and self.derivation["pinned"] is None:
+                message.update(watch=self.cell_watch, until=until)
+            outcome, answer = self.ask(sb, message, self.limits.cell_timeout)
+            if outcome in ("ok", "interrupted") and isinstance(answer, dict):
+                self.note_derivation(index, answer)
             if outcome == "ok" and answer.get("error"):
                 self.cell_errors[index] = one_line(answer["error"])
             elif outcome == "interrupted":
@@ -294,6 +314,36 @@ class NotebookRun:
                 self.skipped.add(index)
                 return False
         return True
+
+    def note_derivation(self, index: int, answer: dict) -> None:
+        """Keep the first forbidden call, watch switched off and later rebinding of the cells derived by hand."""
+        d = self.derivation
+        if answer.get("called") and "called" not in d:
+            d["called"] = (index, answer["called"])
+        if answer.get("watched") is False and "unwatched" not in d:
+            d["unwatched"] = index
+        if answer.get("defined") and d["pinned"] is None:
+            d["pinned"] = index
+        if answer.get("rebound") and "rebound" not in d:
+            d["rebound"] = (index, answer["rebound"])
+
+    def by_hand_note(self, item) -> str | None:
+        """Why ``item``'s function does not count as derived by hand, or None (also None if it was never defined)."""
+        d, task = self.derivation, item.id.split(".")[0]
+        if d.get("pinned") is None:
+            return None
+        if "called" in d:
+            cell, name = d["called"]
+            return f"cell {cell} called {name}: Task {task} asks for {item.by_hand} derived by hand"
+        if "unwatched" in d:
+            return f"cell {d['unwatched']} switched the grader's call watch off, so the cells deriving {item.by_hand} could not be checked"
+        if "rebound" in d:
+            cell, names = d["rebound"]
+            return (
+                f"cell {cell} rebound {', '.join(names)} after the cells that derive {item.by_hand} (up to cell {d['pinned']}): "
+                f"Task {task} grades {item.function} as those cells define it, so define it and what it uses there"
+            )
+        return None
 
     def run_items(self, sb: Sandbox, pending: list) -> list:
         """Grade the pending items; returns those left when the process had to be killed."""
@@ -334,6 +384,9 @@ class NotebookRun:
     def code_item(self, sb: Sandbox, item) -> bool:
         """Call the student's function on every case; False if the process had to be killed."""
         result, cases = self.results[item.id], plan(self.plans, self.notebook, item, self.arm)
+        if getattr(item, "by_hand", None) and (why := self.by_hand_note(item)):
+            result.notes.append(why)
+            return True
         for args, encoded, expected in zip(cases.args, cases.encoded, cases.expected):
             message = {
                 "op": "call",
