@@ -266,9 +266,10 @@ def test_graded_names_are_blanks_with_units(edition, module, item):
         assert UNITS.search(doc), f"{item.id}: the docstring of {item.function} names no unit: {doc!r}"
         assert "raise NotImplementedError(" in cell.source, f"{item.id}: {item.function} is not in a blank cell"
         assert item.function in _defs(t)
-        cases = item.cases(np.random.default_rng(0))
+        arm = (RobotParams(),) if item.drive else ()  # a driven run's cases and expected run take the student's arm
+        cases = item.cases(np.random.default_rng(0), *arm)
         assert cases and all(isinstance(c, tuple) for c in cases)
-        item.expected(*cases[0])  # the trusted reference runs on the cases
+        item.expected(*arm, *cases[0])  # the trusted reference runs on the cases
     else:
         comments = [
             line for c in nb.cells if c.cell_type == "code" for line in c.source.splitlines() if line.lstrip().startswith("#")
@@ -683,14 +684,24 @@ LINT = {
         ),
     },
     "05_obstacle_avoidance": {
-        "side": (  # right and left swapped
+        "side": (  # right and left swapped: the re-planning run takes its detour on the side it did not ask for
             [('1.0 if side == "right" else -1.0', '-1.0 if side == "right" else 1.0')],
-            {"5.tangent_via", "5.D"},
+            {"5.tangent_via", "5.D", "5.replan"},
             set(),
         ),
-        "tangent_point": (  # C's tangent point on the same turn as B's
+        "tangent_point": (  # C's tangent point on the same turn as B's (the run may come out the same on some arms)
             [("thC = phiC - s * math.acos(", "thC = phiC + s * math.acos(")],
             {"5.tangent_via", "5.D"},
+            {"5.replan"},
+        ),
+        "margin_left_out": (  # the margin taken off r (the circle's own radius): the run passes at another margin
+            [
+                (
+                    'centre, s = np.asarray(centre, dtype=float), 1.0 if side == "right" else -1.0',
+                    'centre, s, r = np.asarray(centre, dtype=float), 1.0 if side == "right" else -1.0, r - 0.025',
+                )
+            ],
+            {"5.tangent_via", "5.D", "5.replan"},
             set(),
         ),
     },

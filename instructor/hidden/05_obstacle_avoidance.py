@@ -1,13 +1,23 @@
-"""Hidden tests of Chapter 5 (Task 5): the tangent via point on random circles, start and goal points and sides; one explanation."""
+"""Hidden tests of Chapter 5 (Task 5): the tangent via point on random circles, start and goal points and sides; the
+re-planning run on the student's arm past a hidden obstacle with the student's via point; one explanation."""
+
+import contextlib
 
 import numpy as np
 
+import twolink.avoidance.replan as replan_module
 from instructor.hidden.api import Item
+from twolink._circles import arm_clearance
+from twolink.avoidance import random_obstacle, run_avoidance
+from twolink.errors import TwolinkError
 from twolink.geometry import Circle, via_point
 from twolink.trajectory import TRAJECTORY_A
 
 NOTEBOOK = "05_obstacle_avoidance"
 START, GOAL = np.array(TRAJECTORY_A.positions[0]), np.array(TRAJECTORY_A.positions[-1])
+RUN = dict(noise=0.001, seed=0)  # the chapter's Task 5 run: 1 mm of sensor noise, seed 0
+CLEARANCE_TOL = 0.001  # m: the run's min clearance, the student's via point against the teacher's
+MARGIN = 0.025  # m: the re-planning's base margin (ReplanOptions.margin)
 
 
 def via_cases(rng, n=10):
@@ -26,10 +36,126 @@ def via_cases(rng, n=10):
     return out
 
 
+def teacher_tangent(B, C, centre, r, side):
+    """The via point of tangent_via's contract (r with the margin included), by the package."""
+    return via_point(B, C, Circle(*centre, r), 0.0, side)
+
+
+class NoVia(TwolinkError):
+    """The via-point function gave no usable point on this side (it raised, or returned no finite (2,) point)."""
+
+
+@contextlib.contextmanager
+def via_from(tangent):
+    """The re-planning strategy with its tangent via point from ``tangent(B, C, centre, r, side)`` while the block runs.
+
+    :class:`twolink.avoidance.Replan` plans through :func:`twolink.geometry.via_point` (its module's name); here that
+    name points, for the run, to ``tangent`` called as the chapter's ``tangent_via`` is (the margin added to r). A
+    point it cannot give counts as the package's does: that side and margin are not tried (:class:`NoVia`).
+    """
+    original = replan_module.via_point
+
+    def via(p0, goal, circle, margin, side, construction="tangent", shift=False):
+        if construction != "tangent" or shift:
+            return original(p0, goal, circle, margin, side, construction=construction, shift=shift)
+        B, C, centre = np.array(p0, dtype=float), np.array(goal, dtype=float), np.array([circle.x, circle.y])
+        try:
+            D = np.asarray(tangent(B, C, centre, float(circle.r + margin), side), dtype=float)
+        except Exception as exc:  # the function raised or returned what is not a number
+            raise NoVia(f"no via point on the {side}: {exc}") from None
+        if D.shape != (2,) or not np.all(np.isfinite(D)):
+            raise NoVia(f"no via point on the {side}: got shape {D.shape}")
+        return D
+
+    replan_module.via_point = via
+    try:
+        yield
+    finally:
+        replan_module.via_point = original
+
+
+def _run(tangent, arm, circle):
+    with via_from(tangent):
+        return run_avoidance(Circle(*circle), params=arm, **RUN)
+
+
+def outcome_of(res, arm) -> dict:
+    """What the item compares of a run: its outcome, the side and margin of its (last) detour (the planner keeps the
+    smallest margin whose path passes its checks: a via point that counts the margin twice, or leaves it out, passes
+    at another), its min clearance over the whole run and from the start of the detour on (the part the via point
+    shapes; the whole run's if there is no detour)."""
+    detour = res.detour
+    since = detour.trajectory.times[0] if detour is not None else res.t[0]
+    q = res.sim.q[res.sim.t >= since - 1e-9]
+    return {
+        "outcome": res.outcome,
+        "detour side": detour.side if detour is not None else "none",
+        "detour margin (m)": float(detour.margin) if detour is not None else 0.0,
+        "min clearance (m)": float(res.min_clearance),
+        "min clearance on the detour (m)": float(arm_clearance(q, res.circle, arm).min()) if len(q) else float(res.min_clearance),
+    }
+
+
+def replan_outcome(tangent, arm, circle) -> dict:
+    """The chapter's re-planning run (1 mm noise, seed 0) on ``arm`` past ``circle`` (x, y, r), via points by
+    ``tangent``: :func:`outcome_of` it."""
+    return outcome_of(_run(tangent, arm, circle), arm)
+
+
+def _moved(tangent, by: float = 0.0, wider: float = 0.0):
+    """``tangent`` for a circle ``wider`` m wider, its via point then moved ``by`` m further from the centre."""
+
+    def f(B, C, centre, r, side):
+        D = np.asarray(tangent(B, C, centre, r + wider, side), dtype=float)
+        return D + by * (D - centre) / np.linalg.norm(D - centre)
+
+    return f
+
+
+def _differ(a: dict, b: dict, tol: float) -> bool:
+    return (
+        a["outcome"] != b["outcome"]
+        or a["detour side"] != b["detour side"]
+        or abs(a["min clearance (m)"] - b["min clearance (m)"]) > tol
+    )
+
+
+def hidden_obstacles(rng, arm, tries: int = 40) -> list[tuple]:
+    """One hidden obstacle (x, y, r) on ``arm`` from :func:`twolink.avoidance.random_obstacle` (seeds drawn by ``rng``):
+    an avoidable one on which the teacher's run is robust and hangs on the via point. Robust: it re-plans and reaches
+    the goal with at least 5 mm of clearance, and via points 1 µm further out change neither the outcome nor the side
+    nor the margin nor a clearance by 0.1 mm. Hangs on the via point: via points for a circle one margin (2.5 cm)
+    wider, as if the margin were counted twice, change the outcome, the side, the margin or a clearance by more than
+    3 tolerances. An arm with
+    no avoidable obstacle gets a robust one the planner stops for; if no draw of ``tries`` meets the rule, the first."""
+    first = {}
+    for want, p_cases in (("avoidable", (0.0, 1.0, 0.0)), ("no checked detour", (0.0, 0.0, 1.0))):
+        for _ in range(tries):
+            circle, case = random_obstacle(int(rng.integers(2**31 - 1)), arm, p_cases=p_cases)
+            if case != want:  # random_obstacle found none of that case: the arm has (next to) none
+                break
+            c = (float(circle.x), float(circle.y), float(circle.r))
+            first.setdefault(want, c)
+            out = replan_outcome(teacher_tangent, arm, c)
+            if want == "avoidable" and (
+                out["outcome"] != "reached" or out["detour side"] == "none" or out["min clearance (m)"] < 0.005
+            ):
+                continue
+            if _differ(replan_outcome(_moved(teacher_tangent, by=1e-6), arm, c), out, 1e-4):
+                continue
+            if want != "avoidable" or _differ(
+                replan_outcome(_moved(teacher_tangent, wider=MARGIN), arm, c), out, 3 * CLEARANCE_TOL
+            ):
+                return [(c,)]
+        if want in first:
+            return [(first[want],)]
+    raise ValueError("no avoidable or stopping obstacle on this arm: the re-planning item cannot be graded on it")
+
+
 ITEMS = [
     Item(
         id="5.tangent_via",
-        points=7,
+        points=5,
         describe="the tangent via point D on random circles, points and both sides (to 1e-9 relative)",
         function="tangent_via",
         cases=via_cases,
@@ -47,6 +173,20 @@ ITEMS = [
         expected=lambda B, C, centre, r, side: via_point(B, C, Circle(*centre, r), 0.0, side),
         atol=1e-9,
         rtol=1e-9,
+    ),
+    Item(
+        id="5.replan",
+        points=2,
+        describe="Task 5's re-planning run on your arm past a hidden avoidable obstacle (1 mm sensor noise, seed 0), every"
+        " via point by your tangent_via: the outcome and the detour's side as the teacher's run, the detour's margin and"
+        f" the min clearance over the run and on the detour within {1000 * CLEARANCE_TOL:g} mm",
+        function="tangent_via",
+        cases=hidden_obstacles,
+        expected=lambda arm, circle: replan_outcome(teacher_tangent, arm, circle),
+        drive=replan_outcome,
+        reference=teacher_tangent,
+        atol=CLEARANCE_TOL,
+        rtol=0.0,
     ),
     Item(
         id="5.why",

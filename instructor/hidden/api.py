@@ -20,6 +20,12 @@ its ``expected``), :func:`twolink.exercises._watch.derive`: what the reference c
 transitively into the compiled kernels, every kernel that holds a copy of one of those
 (``twolink._core.KERNELS``) and every kernel that calls a forbidden one from compiled code.
 
+A code item may also **drive a run** (``drive``): the grader then calls ``drive(function, arm, *args)`` in its own
+process for each case of ``cases(rng, arm)``, where ``function`` stands for the student's function (each of its calls
+one watched call in the sandbox, as above; one that raises or cannot be graded raises an ``Exception`` in the
+grader, one that calls a forbidden function or tampers ends the run) and ``arm`` is the notebook's arm; the result is
+compared with ``expected(arm, *args)``, the teacher's run on the same arm and case.
+
 A code item may also ask for its function **derived by hand** (``by_hand``, e.g. ``"A(q)"``, with
 ``cell_reference``): then the cells that derive it may not call the package either. Those cells are every code
 cell from the first up to the one after which every such item's function is defined (the grader runs them under
@@ -70,6 +76,7 @@ class Item:
     variable: str | None = None
     manual_cell: str | None = None
     reference: Callable | tuple[Callable, ...] | None = None
+    drive: Callable | None = None
     by_hand: str | None = None
     cell_reference: tuple[Callable, ...] | None = None
     forbidden: tuple[str, ...] = field(init=False, default=())
@@ -93,6 +100,8 @@ class Item:
             if not all(callable(r) for r in refs):
                 raise ItemError(f"item {self.id!r}: reference must be a callable or a tuple of callables, got {refs!r}")
             object.__setattr__(self, "forbidden", forbidden_names(refs))
+        if self.drive is not None and (kinds != ["code"] or not callable(self.drive)):
+            raise ItemError(f"item {self.id!r}: only a code item drives a run, and drive must be callable")
         if (self.by_hand is None) != (self.cell_reference is None) or (self.by_hand is not None and kinds != ["code"]):
             raise ItemError(f"item {self.id!r}: a code item derived by hand gives both by_hand and cell_reference")
         if self.cell_reference is not None:

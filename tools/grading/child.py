@@ -179,6 +179,41 @@ def global_names(functions, namespace: dict) -> set[str]:
     return found
 
 
+def library_roots() -> tuple[str, ...]:
+    """The folders whose code is the libraries' and the package's, not the submission's (Python's, the venv's, twolink's)."""
+    import twolink
+
+    roots = {sys.prefix, sys.base_prefix, sys.exec_prefix, os.path.dirname(os.path.realpath(twolink.__file__))}
+    return tuple(os.path.realpath(r) + os.sep for r in roots)
+
+
+def cell_watch(watcher, table, threads, roots: tuple[str, ...]):
+    """The package's watch (``watcher.Watch``, non-strict) for a cell that derives a function by hand.
+
+    The same watch as a call's, but a library's own look at frames or the collector's lists (``namedtuple``,
+    ``warnings`` and sympy's ``lambdify`` call ``sys._getframe``) is not the notebook's tampering: those calls count
+    only when the notebook's code makes them (code from a file outside ``roots``, or compiled from a cell).
+    """
+    benign = {id(f) for f in (sys._getframe, gc.get_objects, gc.get_referrers, gc.get_referents)}
+    library: dict[int, tuple] = {}  # id(code) -> (code, whether it is a library's)
+
+    def of_library(code) -> bool:
+        known = library.get(id(code))
+        if known is None or known[0] is not code:
+            name = code.co_filename
+            known = (code, os.path.isabs(name) and os.path.realpath(name).startswith(roots))
+            library[id(code)] = known
+        return known[1]
+
+    class CellWatch(watcher.Watch):
+        def __call__(self, frame, event, arg):
+            if event == "c_call" and id(arg) in benign and of_library(frame.f_code):
+                return None
+            return super().__call__(frame, event, arg)
+
+    return CellWatch(table, threads=threads)
+
+
 def _binding(value) -> tuple:
     """What a rebinding changes: the object, and a function's code (a cell may swap ``f.__code__``)."""
     return id(value), id(getattr(value, "__code__", None))
@@ -228,6 +263,7 @@ class Child:
             except LookupError:  # the grader sends only names it could resolve; the same package, so not expected
                 continue
         self.threads = set(sys._current_frames())  # the child's own threads; any other is a cell's
+        self.roots = library_roots()
         for name in [m for m in sys.modules if m == "grading" or m.startswith("grading.")]:
             del sys.modules[name]  # a cell that imports grading.child gets a fresh copy, not this one
 
@@ -239,7 +275,7 @@ class Child:
         if msg.get("watch"):  # a cell that derives a function by hand: the package's watch records what it calls
             w = self.watcher
             table = w.forbidden_table([obj for name, obj in self.forbidden.items() if name in msg["watch"]])
-            watch = w.Watch(table, threads=self.threads).start()
+            watch = cell_watch(w, table, self.threads, self.roots).start()
         try:
             result = self.shell.run_cell(msg["source"], store_history=False)
         finally:

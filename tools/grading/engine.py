@@ -96,9 +96,14 @@ def load_items(folder: Path) -> dict[str, list]:
     return found
 
 
+def per_arm(item) -> bool:
+    """Whether ``item``'s plan depends on the student's arm: a value item, or a code item that drives a run."""
+    return item.kind == "value" or getattr(item, "drive", None) is not None
+
+
 def plan(plans: dict, notebook: str, item, arm) -> Plan:
     """The plan of ``item`` for a notebook whose owner's arm is ``arm`` (code items: one plan for every arm)."""
-    return plans[notebook, item.id, arm if item.kind == "value" else None]
+    return plans[notebook, item.id, arm if per_arm(item) else None]
 
 
 def make_plans(items_by_notebook: dict[str, list], seed: int, arms=(COURSE_ARM,)) -> dict[tuple, Plan]:
@@ -107,7 +112,14 @@ def make_plans(items_by_notebook: dict[str, list], seed: int, arms=(COURSE_ARM,)
     plans = {}
     for notebook, items in items_by_notebook.items():
         for item in items:
-            if item.kind == "code":
+            if item.kind == "code" and getattr(item, "drive", None) is not None:  # the run's cases and the teacher's run, per arm
+                for arm in dict.fromkeys(arms):
+                    rng = np.random.default_rng(np.random.SeedSequence([seed, zlib.crc32(f"{notebook}/{item.id}".encode())]))
+                    args = [tuple(a) for a in item.cases(rng, arm)]
+                    if not args:
+                        raise ValueError(f"item {item.id}: cases() returned no cases")
+                    plans[notebook, item.id, arm] = Plan(args, [], [item.expected(arm, *a) for a in args])
+            elif item.kind == "code":
                 rng = np.random.default_rng(np.random.SeedSequence([seed, zlib.crc32(f"{notebook}/{item.id}".encode())]))
                 args = [tuple(a) for a in item.cases(rng)]
                 if not args:
@@ -212,6 +224,19 @@ def _cells(nb: submission.Notebook) -> list[tuple[int, str]]:
 def manual_answer(nb: submission.Notebook, grade_id: str) -> str | None:
     """The source of the cell whose nbgrader ``grade_id`` is ``grade_id`` (None if there is none)."""
     return nb.answers.get(grade_id)
+
+
+class Refused(BaseException):
+    """A call in a driven run that ends it: the function is missing, called a forbidden function, tampered, hung or
+    killed its process (``dead``). A ``BaseException``: the package code the run goes through does not catch it."""
+
+    def __init__(self, why: str, dead: bool = False):
+        super().__init__(why)
+        self.dead = dead
+
+
+class CallFailed(Exception):
+    """The student's function raised, or returned what cannot be read, in one call of a driven run."""
 
 
 class NotebookRun:
@@ -387,6 +412,8 @@ class NotebookRun:
         if getattr(item, "by_hand", None) and (why := self.by_hand_note(item)):
             result.notes.append(why)
             return True
+        if getattr(item, "drive", None) is not None:
+            return self.drive_item(sb, item, result, cases)
         for args, encoded, expected in zip(cases.args, cases.encoded, cases.expected):
             message = {
                 "op": "call",
@@ -417,6 +444,52 @@ class NotebookRun:
                 result.failing = shown
                 return True
             why = one_line(answer["error"]) if answer.get("error") else self._compare(expected, answer, item)
+            if why is not None:
+                result.failing = f"{shown}: {why}"
+                return True
+        result.points = float(item.points)
+        return True
+
+    def student_call(self, sb: Sandbox, item, args: tuple):
+        """One watched call of the student's function in a driven run: its decoded result (see :class:`Refused`)."""
+        message = {
+            "op": "call",
+            "function": item.function,
+            "args": codec.encode(args),
+            "forbidden": [f for f in item.forbidden if watchable(f)],
+        }
+        outcome, answer = self.ask(sb, message, self.limits.call_timeout)
+        if outcome in ("hung", "died"):
+            raise Refused(self._timed_out(self.limits.call_timeout) if outcome == "hung" else answer, dead=True)
+        if "intact" not in answer:
+            raise Refused(one_line(answer.get("error") or "no answer"))
+        if answer.get("forbidden"):
+            raise Refused("called " + ", ".join(answer["forbidden"]))
+        if not answer.get("intact", False):
+            raise Refused(f"{item.function} changed the grader's call watch (sys.setprofile), so its calls could not be checked")
+        if outcome == "interrupted":
+            raise Refused(f"{item.function} {self._timed_out(self.limits.call_timeout)}")
+        if answer.get("error"):
+            raise CallFailed(one_line(answer["error"]))
+        try:
+            return codec.decode(answer.get("value"))
+        except Exception as exc:
+            raise CallFailed(f"its result could not be read: {one_line(str(exc) or type(exc).__name__)}") from None
+
+    def drive_item(self, sb: Sandbox, item, result: Result, cases: Plan) -> bool:
+        """The runs of a driven item, the student's function called from the grader's run; False if the process died."""
+        for args, expected in zip(cases.args, cases.expected):
+            shown = f"input {show(args)}"
+            try:
+                got = item.drive(lambda *a: self.student_call(sb, item, a), self.arm, *args)
+            except Refused as exc:
+                result.notes.append(one_line(str(exc)))
+                result.failing = shown
+                return not exc.dead
+            except Exception as exc:  # the run itself failed on what the student's function returned
+                result.failing = f"{shown}: the run failed ({type(exc).__name__}: {one_line(str(exc))})"
+                return True
+            why = self._compare(expected, {"value": codec.encode(got)}, item)
             if why is not None:
                 result.failing = f"{shown}: {why}"
                 return True
