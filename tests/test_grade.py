@@ -244,6 +244,7 @@ def test_comparisons():
 def test_doctests_of_the_engine():
     import doctest
 
+    import grading.child
     import grading.codec
     import grading.engine
     import grading.gradebook
@@ -256,10 +257,51 @@ def test_doctests_of_the_engine():
     import instructor.hidden.api
     import instructor.hidden.arms
 
-    modules = (grading.codec, twolink.exercises._compare, grading.engine, grading.gradebook, grading.student_arm)
+    modules = (grading.child, grading.codec, twolink.exercises._compare, grading.engine, grading.gradebook, grading.student_arm)
     for module in (*modules, instructor.hidden.api, instructor.hidden.arms):
         result = doctest.testmod(module, optionflags=doctest.NORMALIZE_WHITESPACE)
         assert result.failed == 0 and result.attempted > 0, module.__name__
+
+
+CELL_CALLS = {  # a cell's code -> what the cell watch of the derivation's functions reports: (forbidden call, tampered)
+    "A = symbolic.derive().A": ("twolink.symbolic.derive", False),
+    'f = getattr(__import__("importlib").import_module("twolink." + "dynamics"), "mass" + "_matrix")\nA = f([0.0, 0.0])': (
+        "twolink.dynamics.mass_matrix",
+        False,
+    ),
+    "from twolink.dynamics import mass_matrix as mm\nmass_matrix = mm": (None, False),  # no call: the function's watch
+    "import collections\nRow = collections.namedtuple('Row', 'a b')  # the library walks a frame": (None, False),
+    "import sys\nframe = sys._getframe(0)  # the cell walks frames": (None, True),
+    "s = symbolic.latex(sp.Symbol('q1'))  # typesetting is allowed": (None, False),
+}
+
+
+@pytest.mark.parametrize("source", sorted(CELL_CALLS))
+def test_the_cell_watch_of_a_derivation(source):
+    """The grader's watch of the cells that derive a function by hand (tools/grading/child.py, cell_watch): every route to
+    a forbidden function is a call of it, a cached one included (the child empties the cache before the cell); a
+    library's own frame walk is not the cell's tampering."""
+    import pkgutil
+
+    import sympy as sp
+    from grading.child import cell_watch, forget_cached, library_roots
+
+    import twolink.exercises._watch as w
+    from twolink import symbolic
+
+    sys.path.insert(0, str(ROOT))
+    from instructor.hidden.api import forbidden_names
+
+    names = forbidden_names((symbolic.derive, symbolic.inertia_matrix, __import__("twolink.dynamics").dynamics.mass_matrix))
+    table = w.forbidden_table([pkgutil.resolve_name(n) for n in names])
+    symbolic.derive()  # cached before the cell, as an earlier cell may have left it: the child empties the cache first
+    forget_cached(table)
+    watch = cell_watch(w, table, (), library_roots()).start()
+    try:
+        exec(compile(source, "<cell>", "exec"), {"symbolic": symbolic, "sp": sp})
+    finally:
+        intact = watch.stop()
+    assert (watch.hit, watch.tampered is not None or not intact) == CELL_CALLS[source]
 
 
 def test_two_students_and_the_exact_columns(tmp_path):

@@ -214,6 +214,15 @@ def cell_watch(watcher, table, threads, roots: tuple[str, ...]):
     return CellWatch(table, threads=threads)
 
 
+def forget_cached(table) -> None:
+    """Empty the caches of the table's cached functions (``functools.lru_cache``: ``symbolic.derive``): a call that a
+    cache answers runs no Python code, which a profiler would not see; emptied, the call runs the function's code."""
+    for obj in table.keep:
+        clear = getattr(obj, "cache_clear", None)
+        if callable(clear):
+            clear()
+
+
 def _binding(value) -> tuple:
     """What a rebinding changes: the object, and a function's code (a cell may swap ``f.__code__``)."""
     return id(value), id(getattr(value, "__code__", None))
@@ -275,6 +284,7 @@ class Child:
         if msg.get("watch"):  # a cell that derives a function by hand: the package's watch records what it calls
             w = self.watcher
             table = w.forbidden_table([obj for name, obj in self.forbidden.items() if name in msg["watch"]])
+            forget_cached(table)
             watch = cell_watch(w, table, self.threads, self.roots).start()
         try:
             result = self.shell.run_cell(msg["source"], store_history=False)
@@ -328,6 +338,7 @@ class Child:
                 self.reply({"nonce": nonce, "forbidden": found, "intact": kind == "forbidden", "error": None})
 
         table = w.forbidden_table([obj for name, obj in self.forbidden.items() if name in msg["forbidden"]])
+        forget_cached(table)
         watch = w.Watch(table, report=report, strict=True, threads=self.threads)
         encoded, error = None, None
         try:

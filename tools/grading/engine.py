@@ -118,7 +118,9 @@ def make_plans(items_by_notebook: dict[str, list], seed: int, arms=(COURSE_ARM,)
                     args = [tuple(a) for a in item.cases(rng, arm)]
                     if not args:
                         raise ValueError(f"item {item.id}: cases() returned no cases")
-                    plans[notebook, item.id, arm] = Plan(args, [], [item.expected(arm, *a) for a in args])
+                    plans[notebook, item.id, arm] = Plan(
+                        args, [codec.encode(a) for a in args], [item.expected(arm, *a) for a in args]
+                    )
             elif item.kind == "code":
                 rng = np.random.default_rng(np.random.SeedSequence([seed, zlib.crc32(f"{notebook}/{item.id}".encode())]))
                 args = [tuple(a) for a in item.cases(rng)]

@@ -249,6 +249,12 @@ def failed_record(key: str, notebook: str, seed: int, items: str, now: Submitted
     return Record(key, notebook, seed, items, now is not None, now.sha256 if now else "", now.time if now else None, rows, (why,))
 
 
+def _code_field(value) -> bool:
+    """A field that holds code (a callable, or a tuple of them: ``reference``), whose repr names a memory address;
+    what it stands for is in the fields derived from it (``forbidden``, ``cell_forbidden``) and in the plans."""
+    return callable(value) or (isinstance(value, tuple) and bool(value) and all(callable(v) for v in value))
+
+
 def fingerprint(items: list, plans: dict, notebook: str, arm=None) -> str:
     """A hash of a notebook's items: their fields, cases and expected values on ``arm`` (None: the course's arm; two
     runs agree iff these do)."""
@@ -257,8 +263,9 @@ def fingerprint(items: list, plans: dict, notebook: str, arm=None) -> str:
     arm = RobotParams() if arm is None else arm
     parts = []
     for item in items:
-        fields = {f.name: getattr(item, f.name) for f in dataclasses.fields(item) if not callable(getattr(item, f.name))}
-        plan = plans.get((notebook, item.id, arm if item.kind == "value" else None))
+        fields = {f.name: getattr(item, f.name) for f in dataclasses.fields(item) if not _code_field(getattr(item, f.name))}
+        per_arm = item.kind == "value" or getattr(item, "drive", None) is not None  # (engine.per_arm)
+        plan = plans.get((notebook, item.id, arm if per_arm else None))
         try:
             expected = codec.encode(plan.expected) if plan else None
         except (codec.CodecError, RecursionError):

@@ -509,8 +509,6 @@ class Watch:
                 self._tamper(f"it called {getattr(arg, '__module__', None) or 'sys'}.{arg.__name__}")
             elif arg is _START_NEW_THREAD and not (frame.f_code is _THREAD_START and threading._profile_hook is self):
                 self._tamper("it started a thread the watch cannot follow")
-            elif self.inside == 0 and self.hit is None and (name := self.table.ids.get(id(arg))):
-                self.record(name)  # a forbidden callable that runs no Python code: a cached one (functools.lru_cache)
 
     def record(self, name: str) -> None:
         """Note a call of the forbidden ``name`` (the first one is reported)."""
