@@ -304,6 +304,70 @@ def test_the_cell_watch_of_a_derivation(source):
     assert (watch.hit, watch.tampered is not None or not intact) == CELL_CALLS[source]
 
 
+def test_the_cells_derived_by_hand_end_where_the_functions_exist():
+    """The child watches the cells until both functions exist (then pins what they read); a later cell that rebinds a
+    global they or the notebook's helpers they call read is reported, one that only calls the package is not."""
+    from grading.child import Child, library_roots, resolve
+    from IPython.core.interactiveshell import InteractiveShell
+
+    import twolink.exercises._watch as w
+
+    names = ["twolink.symbolic.derive", "twolink.dynamics.mass_matrix"]
+    child = object.__new__(Child)
+    child.shell, child.watcher, child.threads, child.roots = InteractiveShell.instance(), w, set(), library_roots()
+    child.forbidden, child.pinned, child._missing = {n: resolve(n) for n in names}, None, object()
+    watched = {"watch": names, "until": ["mass_matrix", "gravity_vector"]}
+    cells = [  # (source, watched, the answer's fields that matter)
+        ("from twolink import symbolic\nK = 2.0", True, {"called": None, "defined": False}),
+        ("def mass_matrix(q, p):\n    return K * helper(q)", True, {"called": None, "defined": False}),
+        ("def helper(q):\n    return q\n\n\ndef gravity_vector(q, p):\n    return q", True, {"defined": True}),
+        ("eom = symbolic.derive()", False, {"rebound": []}),
+        ("K = eom.A", False, {"rebound": ["K"]}),
+        ("def helper(q):\n    return 2 * q", False, {"rebound": ["helper"]}),
+        ("unrelated = 1", False, {"rebound": []}),
+    ]
+    for source, watch, want in cells:
+        answer = child.cell({"source": source, **(watched if watch else {})})
+        assert answer["error"] is None and {k: answer.get(k) for k in want} == want, (source, answer)
+    assert child.cell({"source": "symbolic.derive()", **watched})["called"] == "twolink.symbolic.derive"
+
+
+def test_by_hand_notes():
+    """What a by-hand item's note says, for each way its cells fail the rule (and nothing if the function never came)."""
+    import types
+
+    sys.path.insert(0, str(ROOT))
+    from instructor.hidden.api import Item
+    from twolink import dynamics
+
+    item = Item(
+        "1.mm",
+        2,
+        "A",
+        function="mm",
+        cases=lambda rng: [()],
+        expected=lambda: 0.0,
+        by_hand="A(q)",
+        cell_reference=(dynamics.mass_matrix,),
+    )
+    assert item.cell_forbidden and "twolink.dynamics.mass_matrix" in item.cell_forbidden
+    notes = {
+        "never": ({"pinned": None, "called": (3, "twolink.dynamics.mass_matrix")}, None),
+        "called": (
+            {"pinned": 9, "called": (7, "twolink.symbolic.inertia_matrix")},
+            "cell 7 called twolink.symbolic.inertia_matrix: Task 1 asks for A(q) derived by hand",
+        ),
+        "unwatched": ({"pinned": 9, "unwatched": 4}, "cell 4 switched the grader's call watch off"),
+        "rebound": (
+            {"pinned": 9, "rebound": (12, ["A_of"])},
+            "cell 12 rebound A_of after the cells that derive A(q) (up to cell 9)",
+        ),
+    }
+    for case, (derivation, said) in notes.items():
+        note = engine.NotebookRun.by_hand_note(types.SimpleNamespace(derivation=derivation), item)
+        assert (note is None) if said is None else note.startswith(said), (case, note)
+
+
 def test_two_students_and_the_exact_columns(tmp_path):
     for student, fixture in (("ann", "correct"), ("bob", "wrapper")):
         (tmp_path / "subs" / student).mkdir(parents=True)
