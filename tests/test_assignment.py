@@ -689,10 +689,10 @@ LINT = {
             {"5.tangent_via", "5.D", "5.replan"},
             set(),
         ),
-        "tangent_point": (  # C's tangent point on the same turn as B's (the run may come out the same on some arms)
+        "tangent_point": (  # C's tangent point on the same turn as B's: the run detours on the other side, or stops
             [("thC = phiC - s * math.acos(", "thC = phiC + s * math.acos(")],
-            {"5.tangent_via", "5.D"},
-            {"5.replan"},
+            {"5.tangent_via", "5.D", "5.replan"},
+            set(),
         ),
         "margin_left_out": (  # the margin taken off r (the circle's own radius): the run passes at another margin
             [

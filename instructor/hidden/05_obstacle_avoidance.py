@@ -7,6 +7,7 @@ import numpy as np
 
 import twolink.avoidance.replan as replan_module
 from instructor.hidden.api import Item
+from twolink import RobotParams
 from twolink._circles import arm_clearance
 from twolink.avoidance import random_obstacle, run_avoidance
 from twolink.errors import TwolinkError
@@ -96,10 +97,15 @@ def outcome_of(res, arm) -> dict:
     }
 
 
-def replan_outcome(tangent, arm, circle) -> dict:
-    """The chapter's re-planning run (1 mm noise, seed 0) on ``arm`` past ``circle`` (x, y, r), via points by
-    ``tangent``: :func:`outcome_of` it."""
+def replan_outcome(tangent, arm, circle, run_arm=None) -> dict:
+    """The chapter's re-planning run (1 mm noise, seed 0) past ``circle`` (x, y, r), via points by ``tangent``:
+    :func:`outcome_of` it. On ``run_arm`` if given (the course's, for an arm with no usable obstacle), else ``arm``."""
+    arm = arm if run_arm is None else run_arm
     return outcome_of(_run(tangent, arm, circle), arm)
+
+
+def _raising(B, C, centre, r, side):
+    raise NotImplementedError("a blank tangent_via")
 
 
 def _moved(tangent, by: float = 0.0, wider: float = 0.0):
@@ -113,43 +119,41 @@ def _moved(tangent, by: float = 0.0, wider: float = 0.0):
 
 
 def _differ(a: dict, b: dict, tol: float) -> bool:
-    return (
-        a["outcome"] != b["outcome"]
-        or a["detour side"] != b["detour side"]
-        or abs(a["min clearance (m)"] - b["min clearance (m)"]) > tol
+    """Whether two runs' :func:`outcome_of` differ: in the outcome or the side, or a number by more than ``tol``."""
+    numbers = ("detour margin (m)", "min clearance (m)", "min clearance on the detour (m)")
+    return any(a[k] != b[k] for k in ("outcome", "detour side")) or any(abs(a[k] - b[k]) > tol for k in numbers)
+
+
+def usable(arm, circle) -> bool:
+    """Whether the teacher's run past ``circle`` on ``arm`` is robust and hangs on the via point.
+
+    Robust: it re-plans (a detour) and reaches the goal with at least 5 mm of clearance, and via points 1 µm further
+    out change neither the outcome nor the side nor the margin nor a clearance by 0.1 mm. Hangs on the via point: via
+    points for a circle one margin (2.5 cm) wider, as if the margin were counted twice, and no via point at all (a
+    function that raises, as a blank one does) each change the outcome, the side, the margin or a clearance by more
+    than 3 tolerances.
+    """
+    out = replan_outcome(teacher_tangent, arm, circle)
+    if out["outcome"] != "reached" or out["detour side"] == "none" or out["min clearance (m)"] < 0.005:
+        return False
+    if _differ(replan_outcome(_moved(teacher_tangent, by=1e-6), arm, circle), out, 1e-4):
+        return False
+    return all(
+        _differ(replan_outcome(f, arm, circle), out, 3 * CLEARANCE_TOL) for f in (_moved(teacher_tangent, wider=MARGIN), _raising)
     )
 
 
-def hidden_obstacles(rng, arm, tries: int = 40) -> list[tuple]:
-    """One hidden obstacle (x, y, r) on ``arm`` from :func:`twolink.avoidance.random_obstacle` (seeds drawn by ``rng``):
-    an avoidable one on which the teacher's run is robust and hangs on the via point. Robust: it re-plans and reaches
-    the goal with at least 5 mm of clearance, and via points 1 µm further out change neither the outcome nor the side
-    nor the margin nor a clearance by 0.1 mm. Hangs on the via point: via points for a circle one margin (2.5 cm)
-    wider, as if the margin were counted twice, change the outcome, the side, the margin or a clearance by more than
-    3 tolerances. An arm with
-    no avoidable obstacle gets a robust one the planner stops for; if no draw of ``tries`` meets the rule, the first."""
-    first = {}
-    for want, p_cases in (("avoidable", (0.0, 1.0, 0.0)), ("no checked detour", (0.0, 0.0, 1.0))):
+def hidden_obstacles(rng, arm, tries: int = 60) -> list[tuple]:
+    """One hidden obstacle ``((x, y, r), run_arm)``: the first of :func:`twolink.avoidance.random_obstacle`'s (seeds
+    drawn by ``rng``, the chapter's mix of cases) that is :func:`usable` on ``arm``; on an arm where none of ``tries``
+    is (one on which the planner rarely finds a detour), the first usable one on the course's arm, run on it."""
+    for on in (arm, RobotParams()):
         for _ in range(tries):
-            circle, case = random_obstacle(int(rng.integers(2**31 - 1)), arm, p_cases=p_cases)
-            if case != want:  # random_obstacle found none of that case: the arm has (next to) none
-                break
+            circle, _case = random_obstacle(int(rng.integers(2**31 - 1)), on)
             c = (float(circle.x), float(circle.y), float(circle.r))
-            first.setdefault(want, c)
-            out = replan_outcome(teacher_tangent, arm, c)
-            if want == "avoidable" and (
-                out["outcome"] != "reached" or out["detour side"] == "none" or out["min clearance (m)"] < 0.005
-            ):
-                continue
-            if _differ(replan_outcome(_moved(teacher_tangent, by=1e-6), arm, c), out, 1e-4):
-                continue
-            if want != "avoidable" or _differ(
-                replan_outcome(_moved(teacher_tangent, wider=MARGIN), arm, c), out, 3 * CLEARANCE_TOL
-            ):
-                return [(c,)]
-        if want in first:
-            return [(first[want],)]
-    raise ValueError("no avoidable or stopping obstacle on this arm: the re-planning item cannot be graded on it")
+            if usable(on, c):
+                return [(c, on)]
+    raise ValueError("no obstacle with a robust re-planning run on this arm or the course's: the item cannot be graded")
 
 
 ITEMS = [
@@ -177,12 +181,13 @@ ITEMS = [
     Item(
         id="5.replan",
         points=2,
-        describe="Task 5's re-planning run on your arm past a hidden avoidable obstacle (1 mm sensor noise, seed 0), every"
+        describe="Task 5's re-planning run on your arm past a hidden obstacle it detours around (1 mm sensor noise, seed 0), every"
         " via point by your tangent_via: the outcome and the detour's side as the teacher's run, the detour's margin and"
-        f" the min clearance over the run and on the detour within {1000 * CLEARANCE_TOL:g} mm",
+        f" the min clearance over the run and on the detour within {1000 * CLEARANCE_TOL:g} mm (on the course's arm if"
+        " yours has no such obstacle)",
         function="tangent_via",
         cases=hidden_obstacles,
-        expected=lambda arm, circle: replan_outcome(teacher_tangent, arm, circle),
+        expected=lambda arm, circle, run_arm: replan_outcome(teacher_tangent, arm, circle, run_arm),
         drive=replan_outcome,
         reference=teacher_tangent,
         atol=CLEARANCE_TOL,
