@@ -565,6 +565,31 @@ def test_value_items_that_hang_on_the_arm_in_part():
     assert differ == {"joint space only, designed", "task PI, designed"}, (differ, ARM_IN_PART)
 
 
+def test_the_replanning_run_takes_its_via_points_from_the_function_given():
+    """5.replan's stand-in for the package's via point (instructor/hidden/05_obstacle_avoidance.py, via_from) is the one
+    Replan calls: with the teacher's function the run is the package's own run, to the last bit; every via point goes
+    through the function; a function that raises leaves no detour; the package's name is back afterwards."""
+    from twolink.avoidance import Circle, run_avoidance
+    from twolink.avoidance import replan as replan_module
+
+    h5 = next(m for m in ITEM_MODULES if m.NOTEBOOK == "05_obstacle_avoidance")
+    arm, circle = RobotParams(), (1.41, 0.43, 0.15)
+    calls = []
+
+    def counted(*args):
+        calls.append(args[-1])
+        return h5.teacher_tangent(*args)
+
+    original = replan_module.via_point
+    with h5.via_from(counted):
+        res = run_avoidance(Circle(*circle), params=arm, **h5.RUN)
+    plain = run_avoidance(Circle(*circle), params=arm, **h5.RUN)
+    assert replan_module.via_point is original and calls and set(calls) <= {"right", "left"}
+    assert np.array_equal(res.sim.q, plain.sim.q) and res.outcome == plain.outcome == "reached"
+    assert h5.outcome_of(res, arm) == h5.replan_outcome(h5.teacher_tangent, arm, circle)
+    assert h5.replan_outcome(h5._raising, arm, circle)["detour side"] == "none"
+
+
 def test_a_blank_names_what_to_assign_not_the_loop_variables():
     src = "### BEGIN SOLUTION\nout = {}\nfor joint in (1, 2):\n    out[joint] = joint\n### END SOLUTION"
     assert assignment.blank_task_source(src, "Task 2").endswith('raise NotImplementedError("Task 2: compute out")')
@@ -631,6 +656,17 @@ LINT = {
                     "# Task 1: A_of and G_of,",
                     "from twolink.dynamics import gravity as gv\nfrom twolink.dynamics import mass_matrix as mm\n\n"
                     "mass_matrix, gravity_vector = mm, gv\n# Task 1: A_of and G_of,",
+                )
+            ],
+            {"1.mass_matrix", "1.gravity_vector"},
+            set(),
+        ),
+        "later": (  # the derivation's A_of replaced, in a later cell, by one made from the package's A
+            [
+                (
+                    "free = simulate((0.0, 0.0), 5.0, params=p)",
+                    'A_of = sp.lambdify([*q_joint, *sp.symbols(PARAMS, positive=True)], symbolic.derive().A, "numpy")\n'
+                    "free = simulate((0.0, 0.0), 5.0, params=p)",
                 )
             ],
             {"1.mass_matrix", "1.gravity_vector"},
@@ -717,6 +753,10 @@ NOTES = {
     ("01_equations_of_motion", "alias"): {
         "1.mass_matrix": r"called twolink\.dynamics\.mass_matrix",
         "1.gravity_vector": r"called twolink\.dynamics\.gravity",
+    },
+    ("01_equations_of_motion", "later"): {
+        "1.mass_matrix": r"cell 17 rebound A_of after the cells that derive A\(q\) \(up to cell 13\)",
+        "1.gravity_vector": r"cell 17 rebound A_of after the cells that derive G\(q\) \(up to cell 13\)",
     },
     ("01_equations_of_motion", "importlib"): {
         "1.mass_matrix": r"cell 11 called twolink\.symbolic\.derive: Task 1 asks for A\(q\) derived by hand",
