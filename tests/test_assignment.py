@@ -266,9 +266,10 @@ def test_graded_names_are_blanks_with_units(edition, module, item):
         assert UNITS.search(doc), f"{item.id}: the docstring of {item.function} names no unit: {doc!r}"
         assert "raise NotImplementedError(" in cell.source, f"{item.id}: {item.function} is not in a blank cell"
         assert item.function in _defs(t)
-        cases = item.cases(np.random.default_rng(0))
+        arm = (RobotParams(),) if item.drive else ()  # a driven run's cases and expected run take the student's arm
+        cases = item.cases(np.random.default_rng(0), *arm)
         assert cases and all(isinstance(c, tuple) for c in cases)
-        item.expected(*cases[0])  # the trusted reference runs on the cases
+        item.expected(*arm, *cases[0])  # the trusted reference runs on the cases
     else:
         comments = [
             line for c in nb.cells if c.cell_type == "code" for line in c.source.splitlines() if line.lstrip().startswith("#")
@@ -558,6 +559,31 @@ def test_every_row_of_the_table_hangs_on_the_arm():
     assert differ == set(a) and len(a) == 6, sorted(set(a) - differ)
 
 
+def test_the_replanning_run_takes_its_via_points_from_the_function_given():
+    """5.replan's stand-in for the package's via point (instructor/hidden/05_obstacle_avoidance.py, via_from) is the one
+    Replan calls: with the teacher's function the run is the package's own run, to the last bit; every via point goes
+    through the function; a function that raises leaves no detour; the package's name is back afterwards."""
+    from twolink.avoidance import Circle, run_avoidance
+    from twolink.avoidance import replan as replan_module
+
+    h5 = next(m for m in ITEM_MODULES if m.NOTEBOOK == "05_obstacle_avoidance")
+    arm, circle = RobotParams(), (1.41, 0.43, 0.15)
+    calls = []
+
+    def counted(*args):
+        calls.append(args[-1])
+        return h5.teacher_tangent(*args)
+
+    original = replan_module.via_point
+    with h5.via_from(counted):
+        res = run_avoidance(Circle(*circle), params=arm, **h5.RUN)
+    plain = run_avoidance(Circle(*circle), params=arm, **h5.RUN)
+    assert replan_module.via_point is original and calls and set(calls) <= {"right", "left"}
+    assert np.array_equal(res.sim.q, plain.sim.q) and res.outcome == plain.outcome == "reached"
+    assert h5.outcome_of(res, arm) == h5.replan_outcome(h5.teacher_tangent, arm, circle)
+    assert h5.replan_outcome(h5._raising, arm, circle)["detour side"] == "none"
+
+
 def test_a_blank_names_what_to_assign_not_the_loop_variables():
     src = "### BEGIN SOLUTION\nout = {}\nfor joint in (1, 2):\n    out[joint] = joint\n### END SOLUTION"
     assert assignment.blank_task_source(src, "Task 2").endswith('raise NotImplementedError("Task 2: compute out")')
@@ -608,6 +634,48 @@ LINT = {
             {"1.gravity_vector", "1.drift_run", "1.tau_e0"},
             set(),
         ),
+        "cell_call": (  # A(q) by the package's step at cell level, lambdified by hand as the task says
+            [
+                (
+                    'A = sp.simplify(A).applyfunc(lambda e: sp.collect(sp.expand(e), sp.Symbol("m2", positive=True)))',
+                    "A = symbolic.inertia_matrix((J_c1, J_c2))",
+                )
+            ],
+            {"1.mass_matrix", "1.gravity_vector"},
+            set(),
+        ),
+        "alias": (  # the package's functions under the task's names
+            [
+                (
+                    "# Task 1: A_of and G_of,",
+                    "from twolink.dynamics import gravity as gv\nfrom twolink.dynamics import mass_matrix as mm\n\n"
+                    "mass_matrix, gravity_vector = mm, gv\n# Task 1: A_of and G_of,",
+                )
+            ],
+            {"1.mass_matrix", "1.gravity_vector"},
+            set(),
+        ),
+        "later": (  # the derivation's A_of replaced, in a later cell, by one made from the package's A
+            [
+                (
+                    "free = simulate((0.0, 0.0), 5.0, params=p)",
+                    'A_of = sp.lambdify([*q_joint, *sp.symbols(PARAMS, positive=True)], symbolic.derive().A, "numpy")\n'
+                    "free = simulate((0.0, 0.0), 5.0, params=p)",
+                )
+            ],
+            {"1.mass_matrix", "1.gravity_vector"},
+            set(),
+        ),
+        "importlib": (  # G(q) from the package's derivation, reached by a name no text search finds
+            [
+                (
+                    "G = sp.simplify(sp.Matrix([V.diff(qj) for qj in q_joint]))",
+                    'G = getattr(__import__("importlib").import_module("twolink." + "symbolic"), "de" + "rive")().G',
+                )
+            ],
+            {"1.mass_matrix", "1.gravity_vector"},
+            set(),
+        ),
     },
     "03_task_space_trajectories": {
         "elbow_units": (  # the elbow-up branch; the errors in m instead of mm
@@ -646,16 +714,47 @@ LINT = {
         ),
     },
     "05_obstacle_avoidance": {
-        "side": (  # right and left swapped
+        "side": (  # right and left swapped: the re-planning run takes its detour on the side it did not ask for
             [('1.0 if side == "right" else -1.0', '-1.0 if side == "right" else 1.0')],
-            {"5.tangent_via", "5.D"},
+            {"5.tangent_via", "5.D", "5.replan"},
             set(),
         ),
-        "tangent_point": (  # C's tangent point on the same turn as B's
+        "tangent_point": (  # C's tangent point on the same turn as B's: the run detours on the other side, or stops
             [("thC = phiC - s * math.acos(", "thC = phiC + s * math.acos(")],
-            {"5.tangent_via", "5.D"},
+            {"5.tangent_via", "5.D", "5.replan"},
             set(),
         ),
+        "margin_left_out": (  # the margin taken off r (the circle's own radius): the run passes at another margin
+            [
+                (
+                    'centre, s = np.asarray(centre, dtype=float), 1.0 if side == "right" else -1.0',
+                    'centre, s, r = np.asarray(centre, dtype=float), 1.0 if side == "right" else -1.0, r - 0.025',
+                )
+            ],
+            {"5.tangent_via", "5.D", "5.replan"},
+            set(),
+        ),
+    },
+}
+
+
+#: What the note of each item a hand-in must lose says (a regular expression), where it is not "expected ... got".
+NOTES = {
+    ("01_equations_of_motion", "cell_call"): {
+        "1.mass_matrix": r"cell 8 called twolink\.symbolic\.inertia_matrix: Task 1 asks for A\(q\) derived by hand",
+        "1.gravity_vector": r"cell 8 called twolink\.symbolic\.inertia_matrix: Task 1 asks for G\(q\) derived by hand",
+    },
+    ("01_equations_of_motion", "alias"): {
+        "1.mass_matrix": r"called twolink\.dynamics\.mass_matrix",
+        "1.gravity_vector": r"called twolink\.dynamics\.gravity",
+    },
+    ("01_equations_of_motion", "later"): {
+        "1.mass_matrix": r"cell 17 rebound A_of after the cells that derive A\(q\) \(up to cell 13\)",
+        "1.gravity_vector": r"cell 17 rebound A_of after the cells that derive G\(q\) \(up to cell 13\)",
+    },
+    ("01_equations_of_motion", "importlib"): {
+        "1.mass_matrix": r"cell 11 called twolink\.symbolic\.derive: Task 1 asks for A\(q\) derived by hand",
+        "1.gravity_vector": r"cell 11 called twolink\.symbolic\.derive: Task 1 asks for G\(q\) derived by hand",
     },
 }
 
@@ -735,7 +834,8 @@ def test_assignment_lint(tmp_path, stem):
         text = page(tmp_path / "out", name)
         for k in lost:
             row = _row(text, k)
-            assert re.search(r"expected .* got |shape", row, re.S), f"{name}: {k}'s note does not say what is off: {row[-300:]}"
+            said = NOTES.get((stem, name), {}).get(k, r"expected .* got |shape")
+            assert re.search(said, row, re.S), f"{name}: {k}'s note does not say what is off: {row[-300:]}"
     assert sum(got["blank"].values()) <= 0.1 * sum(full.values()), got["blank"]
     blanks = {k for k, c in enumerate(handed["blank"].cells) if "raise NotImplementedError(" in c.source}
     sources = [c.source if c.cell_type == "code" else "" for c in handed["teacher"].cells]

@@ -96,9 +96,14 @@ def load_items(folder: Path) -> dict[str, list]:
     return found
 
 
+def per_arm(item) -> bool:
+    """Whether ``item``'s plan depends on the student's arm: a value item, or a code item that drives a run."""
+    return item.kind == "value" or getattr(item, "drive", None) is not None
+
+
 def plan(plans: dict, notebook: str, item, arm) -> Plan:
     """The plan of ``item`` for a notebook whose owner's arm is ``arm`` (code items: one plan for every arm)."""
-    return plans[notebook, item.id, arm if item.kind == "value" else None]
+    return plans[notebook, item.id, arm if per_arm(item) else None]
 
 
 def make_plans(items_by_notebook: dict[str, list], seed: int, arms=(COURSE_ARM,)) -> dict[tuple, Plan]:
@@ -107,7 +112,16 @@ def make_plans(items_by_notebook: dict[str, list], seed: int, arms=(COURSE_ARM,)
     plans = {}
     for notebook, items in items_by_notebook.items():
         for item in items:
-            if item.kind == "code":
+            if item.kind == "code" and getattr(item, "drive", None) is not None:  # the run's cases and the teacher's run, per arm
+                for arm in dict.fromkeys(arms):
+                    rng = np.random.default_rng(np.random.SeedSequence([seed, zlib.crc32(f"{notebook}/{item.id}".encode())]))
+                    args = [tuple(a) for a in item.cases(rng, arm)]
+                    if not args:
+                        raise ValueError(f"item {item.id}: cases() returned no cases")
+                    plans[notebook, item.id, arm] = Plan(
+                        args, [codec.encode(a) for a in args], [item.expected(arm, *a) for a in args]
+                    )
+            elif item.kind == "code":
                 rng = np.random.default_rng(np.random.SeedSequence([seed, zlib.crc32(f"{notebook}/{item.id}".encode())]))
                 args = [tuple(a) for a in item.cases(rng)]
                 if not args:
@@ -136,7 +150,16 @@ def unwatchable(items_by_notebook: dict[str, list]) -> list[str]:
 
 
 # The type each field of a child's answer must have (anything else is a malformed answer, scored as a dead process).
-ANSWER_FIELDS = {"error": (str, type(None)), "forbidden": (list,), "intact": (bool,), "sandbox": (list,)}
+ANSWER_FIELDS = {
+    "error": (str, type(None)),
+    "forbidden": (list,),
+    "intact": (bool,),
+    "sandbox": (list,),
+    "called": (str, type(None)),
+    "watched": (bool,),
+    "defined": (bool,),
+    "rebound": (list,),
+}
 
 
 def malformed(answer) -> str | None:
@@ -154,8 +177,9 @@ def malformed(answer) -> str | None:
     wrong = [
         f"{k} is a {type(answer[k]).__name__}" for k, ok in ANSWER_FIELDS.items() if k in answer and not isinstance(answer[k], ok)
     ]
-    if isinstance(answer.get("forbidden"), list) and not all(isinstance(f, str) for f in answer["forbidden"]):
-        wrong.append("forbidden holds a value that is not a name")
+    for key in ("forbidden", "rebound"):
+        if isinstance(answer.get(key), list) and not all(isinstance(f, str) for f in answer[key]):
+            wrong.append(f"{key} holds a value that is not a name")
     return ", ".join(wrong) or None
 
 
@@ -204,6 +228,19 @@ def manual_answer(nb: submission.Notebook, grade_id: str) -> str | None:
     return nb.answers.get(grade_id)
 
 
+class Refused(BaseException):
+    """A call in a driven run that ends it: the function is missing, called a forbidden function, tampered, hung or
+    killed its process (``dead``). A ``BaseException``: the package code the run goes through does not catch it."""
+
+    def __init__(self, why: str, dead: bool = False):
+        super().__init__(why)
+        self.dead = dead
+
+
+class CallFailed(Exception):
+    """The student's function raised, or returned what cannot be read, in one call of a driven run."""
+
+
 class NotebookRun:
     """The grading of one notebook (see the module docstring)."""
 
@@ -216,7 +253,10 @@ class NotebookRun:
         self.skipped: set[int] = set()
         self.deadline = time.monotonic() + limits.timeout
         self.sandbox_description: list[str] = []
-        self.forbidden = sorted({f for i in items for f in i.forbidden if watchable(f)})
+        self.by_hand = [i for i in items if getattr(i, "by_hand", None)]  # items whose deriving cells are watched too
+        self.cell_watch = sorted({f for i in self.by_hand for f in i.cell_forbidden if watchable(f)})
+        self.forbidden = sorted({f for i in items for f in i.forbidden if watchable(f)} | set(self.cell_watch))
+        self.derivation: dict = {}
         for item in items:
             if item.kind == "manual":
                 answer = manual_answer(nb, item.manual_cell)
@@ -280,10 +320,17 @@ class NotebookRun:
 
     def run_cells(self, sb: Sandbox) -> bool:
         """Run every cell not skipped; False if the process had to be killed (start again)."""
+        self.derivation = {"pinned": None}  # what the cells that derive the by-hand items' functions did (this run)
+        until = sorted({i.function for i in self.by_hand})
         for index, source in self.cells:
             if index in self.skipped:
                 continue
-            outcome, answer = self.ask(sb, {"op": "cell", "index": index, "source": source}, self.limits.cell_timeout)
+            message = {"op": "cell", "index": index, "source": source}
+            if self.cell_watch and self.derivation["pinned"] is None:
+                message.update(watch=self.cell_watch, until=until)
+            outcome, answer = self.ask(sb, message, self.limits.cell_timeout)
+            if outcome in ("ok", "interrupted") and isinstance(answer, dict):
+                self.note_derivation(index, answer)
             if outcome == "ok" and answer.get("error"):
                 self.cell_errors[index] = one_line(answer["error"])
             elif outcome == "interrupted":
@@ -294,6 +341,36 @@ class NotebookRun:
                 self.skipped.add(index)
                 return False
         return True
+
+    def note_derivation(self, index: int, answer: dict) -> None:
+        """Keep the first forbidden call, watch switched off and later rebinding of the cells derived by hand."""
+        d = self.derivation
+        if answer.get("called") and "called" not in d:
+            d["called"] = (index, answer["called"])
+        if answer.get("watched") is False and "unwatched" not in d:
+            d["unwatched"] = index
+        if answer.get("defined") and d["pinned"] is None:
+            d["pinned"] = index
+        if answer.get("rebound") and "rebound" not in d:
+            d["rebound"] = (index, answer["rebound"])
+
+    def by_hand_note(self, item) -> str | None:
+        """Why ``item``'s function does not count as derived by hand, or None (also None if it was never defined)."""
+        d, task = self.derivation, item.id.split(".")[0]
+        if d.get("pinned") is None:
+            return None
+        if "called" in d:
+            cell, name = d["called"]
+            return f"cell {cell} called {name}: Task {task} asks for {item.by_hand} derived by hand"
+        if "unwatched" in d:
+            return f"cell {d['unwatched']} switched the grader's call watch off, so the cells deriving {item.by_hand} could not be checked"
+        if "rebound" in d:
+            cell, names = d["rebound"]
+            return (
+                f"cell {cell} rebound {', '.join(names)} after the cells that derive {item.by_hand} (up to cell {d['pinned']}): "
+                f"Task {task} grades {item.function} as those cells define it, so define it and what it uses there"
+            )
+        return None
 
     def run_items(self, sb: Sandbox, pending: list) -> list:
         """Grade the pending items; returns those left when the process had to be killed."""
@@ -334,6 +411,11 @@ class NotebookRun:
     def code_item(self, sb: Sandbox, item) -> bool:
         """Call the student's function on every case; False if the process had to be killed."""
         result, cases = self.results[item.id], plan(self.plans, self.notebook, item, self.arm)
+        if getattr(item, "by_hand", None) and (why := self.by_hand_note(item)):
+            result.notes.append(why)
+            return True
+        if getattr(item, "drive", None) is not None:
+            return self.drive_item(sb, item, result, cases)
         for args, encoded, expected in zip(cases.args, cases.encoded, cases.expected):
             message = {
                 "op": "call",
@@ -364,6 +446,52 @@ class NotebookRun:
                 result.failing = shown
                 return True
             why = one_line(answer["error"]) if answer.get("error") else self._compare(expected, answer, item)
+            if why is not None:
+                result.failing = f"{shown}: {why}"
+                return True
+        result.points = float(item.points)
+        return True
+
+    def student_call(self, sb: Sandbox, item, args: tuple):
+        """One watched call of the student's function in a driven run: its decoded result (see :class:`Refused`)."""
+        message = {
+            "op": "call",
+            "function": item.function,
+            "args": codec.encode(args),
+            "forbidden": [f for f in item.forbidden if watchable(f)],
+        }
+        outcome, answer = self.ask(sb, message, self.limits.call_timeout)
+        if outcome in ("hung", "died"):
+            raise Refused(self._timed_out(self.limits.call_timeout) if outcome == "hung" else answer, dead=True)
+        if "intact" not in answer:
+            raise Refused(one_line(answer.get("error") or "no answer"))
+        if answer.get("forbidden"):
+            raise Refused("called " + ", ".join(answer["forbidden"]))
+        if not answer.get("intact", False):
+            raise Refused(f"{item.function} changed the grader's call watch (sys.setprofile), so its calls could not be checked")
+        if outcome == "interrupted":
+            raise Refused(f"{item.function} {self._timed_out(self.limits.call_timeout)}")
+        if answer.get("error"):
+            raise CallFailed(one_line(answer["error"]))
+        try:
+            return codec.decode(answer.get("value"))
+        except Exception as exc:
+            raise CallFailed(f"its result could not be read: {one_line(str(exc) or type(exc).__name__)}") from None
+
+    def drive_item(self, sb: Sandbox, item, result: Result, cases: Plan) -> bool:
+        """The runs of a driven item, the student's function called from the grader's run; False if the process died."""
+        for args, expected in zip(cases.args, cases.expected):
+            shown = f"input {show(args)}"
+            try:
+                got = item.drive(lambda *a: self.student_call(sb, item, a), self.arm, *args)
+            except Refused as exc:
+                result.notes.append(one_line(str(exc)))
+                result.failing = shown
+                return not exc.dead
+            except Exception as exc:  # the run itself failed on what the student's function returned
+                result.failing = f"{shown}: the run failed ({type(exc).__name__}: {one_line(str(exc))})"
+                return True
+            why = self._compare(expected, {"value": codec.encode(got)}, item)
             if why is not None:
                 result.failing = f"{shown}: {why}"
                 return True
