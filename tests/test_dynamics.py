@@ -40,7 +40,7 @@ def lagrange_model():
     link1 = me.RigidBody("link1", P1, A, m1, (me.inertia(A, 0, 0, I1), P1))
     link2 = me.RigidBody("link2", P2, B, m2, (me.inertia(B, 0, 0, I2), P2))
     for body in (link1, link2):
-        body.potential_energy = body.mass * g * body.masscenter.pos_from(base).dot(N.y)
+        body._potential_energy = body.mass * g * body.masscenter.pos_from(base).dot(N.y)
     Lag = me.Lagrangian(N, link1, link2)
     forces = [(A, t1 * N.z - t2 * N.z), (B, t2 * N.z)]
     lm = me.LagrangesMethod(Lag, [q1, q2], forcelist=forces, frame=N)

@@ -394,12 +394,14 @@ def test_the_import_order_check_can_fail(tmp_path):
 #: duplicated logic, not features: checks written once in _validate (whole_number, instance_of, positive_time,
 #: pair_array through finite_array, the one-joint locks), one cache per arm and path for the avoidance runner and
 #: scenarios, the circle fit's residuals and Jacobian computed once, imports the exercises repeated inside
-#: functions, one-line wrappers and dead branches; and 169 names, as control.tuning_table (the hidden test's
-#: Ziegler-Nichols answer) and exercises.ch5.score_strategy (the 5.5 check's scorer) became private. Counted
-#: like-for-like with 17 Dec, when the exercises' watch (107 lines then) was inside the count, the package is still
-#: about 95 lines above that day's 5,655, and 3 names above its 166.
-MAX_CODE_LINES = 5643
-MAX_PUBLIC_NAMES = 169
+#: functions, one-line wrappers and dead branches. The names came down to 162: control.tuning_table (the hidden test's
+#: Ziegler-Nichols answer) and exercises.ch5.score_strategy (the 5.5 check's scorer) are private, and so are the
+#: symbolic derivation's steps (dh_transform, chain_transforms, com_positions, com_jacobians, christoffel_symbols,
+#: coriolis_centrifugal, potential_energy) once Chapter 1's Task 1 derives A and G by hand and no chapter calls them;
+#: the 7 lines of their __all__ entries went with them (5,636). Counted like-for-like with 17 Dec, when the exercises'
+#: watch (107 lines then) was inside the count, the package is still about 90 lines above that day's 5,655.
+MAX_CODE_LINES = 5636
+MAX_PUBLIC_NAMES = 162
 
 
 def code_lines(path: Path) -> int:

@@ -31,13 +31,13 @@ def test_step_by_step_equals_one_call_derive():
     from twolink import symbolic as s
 
     e = derive()
-    T = s.chain_transforms(s.DH_TABLE)
-    r = s.com_positions(T)
-    J = s.com_jacobians(r, T)
+    T = s._chain_transforms(s.DH_TABLE)
+    r = s._com_positions(T)
+    J = s._com_jacobians(r, T)
     A = s.inertia_matrix(J)
-    b = s.christoffel_symbols(A)
-    B, C = s.coriolis_centrifugal(b)
-    G = s.gravity_vector(s.potential_energy(r))
+    b = s._christoffel_symbols(A)
+    B, C = s._coriolis_centrifugal(b)
+    G = s.gravity_vector(s._potential_energy(r))
     zero = lambda M: sp.simplify(M) == sp.zeros(*M.shape)  # noqa: E731
     assert all(zero(a - b_) for a, b_ in zip(T, e.transforms))
     assert all(zero(a - b_) for a, b_ in zip(J, e.J_com))
@@ -88,21 +88,21 @@ def test_inertia_matrix_equals_independent_lagrangian(rng):
 
 def test_christoffel_symbols_of_a_generic_matrix():
     """The symbol formula on a matrix other than the arm's: b_{i,jk} is symmetric in j, k and matches a hand value."""
-    from twolink.symbolic import christoffel_symbols
+    from twolink.symbolic import _christoffel_symbols
 
     s = derive().symbols
     q1, q2 = s["q1"], s["q2"]
     A = sp.Matrix([[q2**2, q1 * q2], [q1 * q2, sp.sin(q1)]])
-    b = christoffel_symbols(A)
+    b = _christoffel_symbols(A)
     assert all(sp.simplify(b[(i, j, k)] - b[(i, k, j)]) == 0 for i in (1, 2) for j in (1, 2) for k in (1, 2))
     # b_{1,22} = d a12/d q2 - 1/2 d a22/d q1 = q1 - cos(q1)/2
     assert sp.simplify(b[(1, 2, 2)] - (q1 - sp.cos(q1) / 2)) == 0
 
 
 def test_chain_transforms_of_another_table():
-    """chain_transforms is not tied to the course's table: a single prismatic-like row shifts along X."""
-    from twolink.symbolic import chain_transforms
+    """_chain_transforms is not tied to the course's table: a single prismatic-like row shifts along X."""
+    from twolink.symbolic import _chain_transforms
 
     a = sp.Symbol("a")
-    (T,) = chain_transforms(((a, 0, 0, 0),))
+    (T,) = _chain_transforms(((a, 0, 0, 0),))
     assert T[:3, 3] == sp.Matrix([a, 0, 0])

@@ -2,13 +2,13 @@ r"""Symbolic derivation of the equations of motion with sympy (Chapter 1), one f
 
 The steps follow the course, and Chapter 1 calls them one by one:
 
-1. :data:`DH_TABLE` and :func:`dh_transform` -> :func:`chain_transforms` (:math:`{}^0_iT`);
-2. :func:`com_positions` (centres of mass in frame {0});
-3. :func:`com_jacobians` (:math:`J_{v_i}` and :math:`J_{\omega_i}`);
+1. :data:`DH_TABLE` and :func:`_dh_transform` -> :func:`_chain_transforms` (:math:`{}^0_iT`);
+2. :func:`_com_positions` (centres of mass in frame {0});
+3. :func:`_com_jacobians` (:math:`J_{v_i}` and :math:`J_{\omega_i}`);
 4. :func:`inertia_matrix`: :math:`A = \sum_i m_i J_{v_i}^T J_{v_i} + J_{\omega_i}^T I_i J_{\omega_i}`;
-5. :func:`christoffel_symbols`: :math:`b_{i,jk} = \tfrac12 (a_{ijk} + a_{ikj} - a_{jki})`;
-6. :func:`coriolis_centrifugal`: :math:`B` and :math:`C` from the symbols;
-7. :func:`potential_energy` and :func:`gravity_vector`: :math:`G = \partial V / \partial q`.
+5. :func:`_christoffel_symbols`: :math:`b_{i,jk} = \tfrac12 (a_{ijk} + a_{ikj} - a_{jki})`;
+6. :func:`_coriolis_centrifugal`: :math:`B` and :math:`C` from the symbols;
+7. :func:`_potential_energy` and :func:`gravity_vector`: :math:`G = \partial V / \partial q`.
 
 :func:`derive` chains the same functions in one call (cached) and returns an
 :class:`EquationsOfMotion`. The tests compare it with the steps, with an independent
@@ -31,14 +31,7 @@ import sympy as sp
 
 __all__ = [
     "DH_TABLE",
-    "dh_transform",
-    "chain_transforms",
-    "com_positions",
-    "com_jacobians",
     "inertia_matrix",
-    "christoffel_symbols",
-    "coriolis_centrifugal",
-    "potential_energy",
     "gravity_vector",
     "EquationsOfMotion",
     "derive",
@@ -61,7 +54,7 @@ DH_TABLE = (
 )
 
 
-def dh_transform(a, alpha, d, theta) -> sp.Matrix:
+def _dh_transform(a, alpha, d, theta) -> sp.Matrix:
     r"""Homogeneous transform :math:`{}^{i-1}_{i}T` of Craig's (modified) DH convention.
 
     :math:`{}^{i-1}_{i}T = R_x(\alpha_{i-1})\, D_x(a_{i-1})\, R_z(\theta_i)\, D_z(d_i)`.
@@ -73,7 +66,7 @@ def dh_transform(a, alpha, d, theta) -> sp.Matrix:
 
     Examples
     --------
-    >>> dh_transform(0, 0, 0, q1)[:2, :2]
+    >>> _dh_transform(0, 0, 0, q1)[:2, :2]
     Matrix([
     [cos(q1), -sin(q1)],
     [sin(q1),  cos(q1)]])
@@ -89,7 +82,7 @@ def dh_transform(a, alpha, d, theta) -> sp.Matrix:
     )
 
 
-def chain_transforms(table=DH_TABLE) -> tuple:
+def _chain_transforms(table=DH_TABLE) -> tuple:
     r"""The transforms :math:`{}^0_iT = {}^0_1T\,{}^1_2T \cdots {}^{i-1}_iT` of every row of a DH table.
 
     Parameters
@@ -104,24 +97,24 @@ def chain_transforms(table=DH_TABLE) -> tuple:
 
     Examples
     --------
-    >>> T01, T02, T03, T0E = chain_transforms()
+    >>> T01, T02, T03, T0E = _chain_transforms()
     >>> T02[:2, 3].T
     Matrix([[L1*cos(q1), L1*sin(q1)]])
     """
     T, out = sp.eye(4), []
     for row in table:
-        T = sp.simplify(T * dh_transform(*row))
+        T = sp.simplify(T * _dh_transform(*row))
         out.append(T)
     return tuple(out)
 
 
-def com_positions(transforms) -> tuple:
+def _com_positions(transforms) -> tuple:
     r"""Centre-of-mass positions in frame {0}: :math:`r_{ci} = {}^0_iT\,[r_{ci}, 0, 0, 1]^T` (on link i's X axis).
 
     Parameters
     ----------
     transforms : sequence of sympy.Matrix
-        :math:`{}^0_1T, {}^0_2T, \ldots` from :func:`chain_transforms` (the first two are used).
+        :math:`{}^0_1T, {}^0_2T, \ldots` from :func:`_chain_transforms` (the first two are used).
 
     Returns
     -------
@@ -130,7 +123,7 @@ def com_positions(transforms) -> tuple:
 
     Examples
     --------
-    >>> r1, r2 = com_positions(chain_transforms())
+    >>> r1, r2 = _com_positions(_chain_transforms())
     >>> r2[0]
     L1*cos(q1) + rc2*cos(q1 + q2)
     """
@@ -143,7 +136,7 @@ def _angular_jacobian(transforms, link: int) -> sp.Matrix:
     return sp.Matrix.hstack(*cols)
 
 
-def com_jacobians(r_com, transforms) -> tuple:
+def _com_jacobians(r_com, transforms) -> tuple:
     r"""The 6x2 centre-of-mass Jacobians :math:`[J_{v_i}; J_{\omega_i}]` of both links.
 
     :math:`J_{v_i} = \partial r_{ci} / \partial q`; column j of :math:`J_{\omega_i}` is the joint axis
@@ -152,9 +145,9 @@ def com_jacobians(r_com, transforms) -> tuple:
     Parameters
     ----------
     r_com : pair of sympy.Matrix
-        Centre-of-mass positions from :func:`com_positions`.
+        Centre-of-mass positions from :func:`_com_positions`.
     transforms : sequence of sympy.Matrix
-        :math:`{}^0_1T, {}^0_2T, \ldots` from :func:`chain_transforms`.
+        :math:`{}^0_1T, {}^0_2T, \ldots` from :func:`_chain_transforms`.
 
     Returns
     -------
@@ -163,8 +156,8 @@ def com_jacobians(r_com, transforms) -> tuple:
 
     Examples
     --------
-    >>> T = chain_transforms()
-    >>> J1, J2 = com_jacobians(com_positions(T), T)
+    >>> T = _chain_transforms()
+    >>> J1, J2 = _com_jacobians(_com_positions(T), T)
     >>> J1[:2, :]
     Matrix([
     [-rc1*sin(q1), 0],
@@ -179,11 +172,11 @@ def _end_effector_jacobian(transforms) -> sp.Matrix:
     Parameters
     ----------
     transforms : sequence of sympy.Matrix
-        From :func:`chain_transforms`; the last one is :math:`{}^0_ET`.
+        From :func:`_chain_transforms`; the last one is :math:`{}^0_ET`.
 
     Examples
     --------
-    >>> J = _end_effector_jacobian(chain_transforms())
+    >>> J = _end_effector_jacobian(_chain_transforms())
     >>> sp.simplify(J[:2, :].det())
     L1*L2*sin(q2)
     """
@@ -200,7 +193,7 @@ def inertia_matrix(J_com) -> sp.Matrix:
     Parameters
     ----------
     J_com : pair of sympy.Matrix
-        The 6x2 COM Jacobians from :func:`com_jacobians`.
+        The 6x2 COM Jacobians from :func:`_com_jacobians`.
 
     Returns
     -------
@@ -209,8 +202,8 @@ def inertia_matrix(J_com) -> sp.Matrix:
 
     Examples
     --------
-    >>> T = chain_transforms()
-    >>> A = inertia_matrix(com_jacobians(com_positions(T), T))
+    >>> T = _chain_transforms()
+    >>> A = inertia_matrix(_com_jacobians(_com_positions(T), T))
     >>> A[1, 1]
     I2 + m2*rc2**2
     """
@@ -221,7 +214,7 @@ def inertia_matrix(J_com) -> sp.Matrix:
     return sp.simplify(A).applyfunc(lambda e: sp.collect(sp.expand(e), m2))
 
 
-def christoffel_symbols(A) -> dict:
+def _christoffel_symbols(A) -> dict:
     r"""Christoffel symbols of the first kind, :math:`b_{i,jk} = \tfrac12 (a_{ijk} + a_{ikj} - a_{jki})`, :math:`a_{ijk} = \partial a_{ij}/\partial q_k`.
 
     Parameters
@@ -236,7 +229,7 @@ def christoffel_symbols(A) -> dict:
 
     Examples
     --------
-    >>> b = christoffel_symbols(derive().A)
+    >>> b = _christoffel_symbols(derive().A)
     >>> b[(2, 1, 1)]
     L1*m2*rc2*sin(q2)
     """
@@ -248,7 +241,7 @@ def christoffel_symbols(A) -> dict:
     }
 
 
-def coriolis_centrifugal(christoffel) -> tuple:
+def _coriolis_centrifugal(christoffel) -> tuple:
     r"""The Coriolis vector :math:`B` and the centrifugal matrix :math:`C` (report eqs. 13-14) from the Christoffel symbols.
 
     :math:`B = [2 b_{1,12}, 2 b_{2,12}]^T` multiplies :math:`\dot q_1 \dot q_2`;
@@ -258,7 +251,7 @@ def coriolis_centrifugal(christoffel) -> tuple:
     Parameters
     ----------
     christoffel : dict
-        ``(i, j, k) -> b_{i,jk}`` from :func:`christoffel_symbols`.
+        ``(i, j, k) -> b_{i,jk}`` from :func:`_christoffel_symbols`.
 
     Returns
     -------
@@ -267,7 +260,7 @@ def coriolis_centrifugal(christoffel) -> tuple:
 
     Examples
     --------
-    >>> B, C = coriolis_centrifugal(christoffel_symbols(derive().A))
+    >>> B, C = _coriolis_centrifugal(_christoffel_symbols(derive().A))
     >>> B.T
     Matrix([[-2*L1*m2*rc2*sin(q2), 0]])
     """
@@ -277,17 +270,17 @@ def coriolis_centrifugal(christoffel) -> tuple:
     return B, C
 
 
-def potential_energy(r_com) -> sp.Expr:
+def _potential_energy(r_com) -> sp.Expr:
     r"""Potential energy :math:`V = g \sum_i m_i\, y_{ci}` (gravity along :math:`-Y_0`; :math:`V = 0` on :math:`X_0`).
 
     Parameters
     ----------
     r_com : pair of sympy.Matrix
-        Centre-of-mass positions from :func:`com_positions`.
+        Centre-of-mass positions from :func:`_com_positions`.
 
     Examples
     --------
-    >>> potential_energy(com_positions(chain_transforms()))
+    >>> _potential_energy(_com_positions(_chain_transforms()))
     g*(m1*rc1*sin(q1) + m2*(L1*sin(q1) + rc2*sin(q1 + q2)))
     """
     return g * (m1 * r_com[0][1] + m2 * r_com[1][1])
@@ -299,7 +292,7 @@ def gravity_vector(V) -> sp.Matrix:
     Parameters
     ----------
     V : sympy expression
-        Potential energy as a function of :math:`q_1, q_2` (:func:`potential_energy`).
+        Potential energy as a function of :math:`q_1, q_2` (:func:`_potential_energy`).
 
     Returns
     -------
@@ -308,7 +301,7 @@ def gravity_vector(V) -> sp.Matrix:
 
     Examples
     --------
-    >>> gravity_vector(potential_energy(com_positions(chain_transforms())))[1]
+    >>> gravity_vector(_potential_energy(_com_positions(_chain_transforms())))[1]
     g*m2*rc2*cos(q1 + q2)
     """
     return sp.simplify(sp.Matrix([V]).jacobian(_Q).T)
@@ -377,13 +370,13 @@ def derive() -> EquationsOfMotion:
     >>> eom.G[1]
     g*m2*rc2*cos(q1 + q2)
     """
-    transforms = chain_transforms(DH_TABLE)
-    r_com = com_positions(transforms)
-    J_com = com_jacobians(r_com, transforms)
+    transforms = _chain_transforms(DH_TABLE)
+    r_com = _com_positions(transforms)
+    J_com = _com_jacobians(r_com, transforms)
     A = inertia_matrix(J_com)
-    b = christoffel_symbols(A)
-    B, C = coriolis_centrifugal(b)
-    V = potential_energy(r_com)
+    b = _christoffel_symbols(A)
+    B, C = _coriolis_centrifugal(b)
+    V = _potential_energy(r_com)
     return EquationsOfMotion(
         transforms=transforms,
         r_com=r_com,

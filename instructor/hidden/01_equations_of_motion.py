@@ -20,14 +20,14 @@ from twolink.sim import simulate
 NOTEBOOK = "01_equations_of_motion"
 
 
-#: The package's derivation and model: every function of twolink.symbolic and twolink.dynamics but latex (typesetting), and
-#: the one method of its result (EquationsOfMotion.tau).
+#: The package's derivation and model: every function defined in twolink.symbolic and twolink.dynamics, public or
+#: private (the derivation's steps), but latex (typesetting), and the one method of its result (EquationsOfMotion.tau).
 DERIVATION = (
     *(
-        getattr(m, n)
+        f
         for m in (symbolic, dynamics)
-        for n in m.__all__
-        if n != "latex" and callable(getattr(m, n)) and not isinstance(getattr(m, n), type)
+        for n, f in vars(m).items()
+        if n != "latex" and callable(f) and not isinstance(f, type) and getattr(f, "__module__", None) == m.__name__
     ),
     symbolic.EquationsOfMotion.tau,
 )
