@@ -417,34 +417,14 @@ class NotebookRun:
         if getattr(item, "drive", None) is not None:
             return self.drive_item(sb, item, result, cases)
         for args, encoded, expected in zip(cases.args, cases.encoded, cases.expected):
-            message = {
-                "op": "call",
-                "function": item.function,
-                "args": encoded,
-                "forbidden": [f for f in item.forbidden if watchable(f)],
-            }
-            outcome, answer = self.ask(sb, message, self.limits.call_timeout)
+            outcome, answer = self.call(sb, item, encoded)
             shown = f"input {show(args)}"
-            if outcome in ("hung", "died"):
-                why = self._timed_out(self.limits.call_timeout) if outcome == "hung" else answer
-                result.notes.append(f"{item.function}: {why}")
-                result.failing = shown
-                return False
-            if "intact" not in answer:  # the function is missing, or its arguments could not be made
-                result.notes.append(one_line(answer.get("error") or "no answer"))
-                return True
-            if answer.get("forbidden"):
-                result.notes.append("called " + ", ".join(answer["forbidden"]))
-                return True
-            if not answer.get("intact", False):
-                result.notes.append(
-                    f"{item.function} changed the grader's call watch (sys.setprofile), so its calls could not be checked"
-                )
-                return True
-            if outcome == "interrupted":
-                result.notes.append(f"{item.function} {self._timed_out(self.limits.call_timeout)}")
-                result.failing = shown
-                return True
+            if refused := self.refusal(item, outcome, answer):
+                why, dead, failed = refused
+                result.notes.append(f"{item.function}: {why}" if dead else why)
+                if failed:
+                    result.failing = shown
+                return not dead
             why = one_line(answer["error"]) if answer.get("error") else self._compare(expected, answer, item)
             if why is not None:
                 result.failing = f"{shown}: {why}"
@@ -452,25 +432,40 @@ class NotebookRun:
         result.points = float(item.points)
         return True
 
-    def student_call(self, sb: Sandbox, item, args: tuple):
-        """One watched call of the student's function in a driven run: its decoded result (see :class:`Refused`)."""
+    def call(self, sb: Sandbox, item, encoded: list) -> tuple[str, object]:
+        """One watched call of the student's function on the ``encoded`` arguments: ``(outcome, answer)``."""
         message = {
             "op": "call",
             "function": item.function,
-            "args": codec.encode(args),
+            "args": encoded,
             "forbidden": [f for f in item.forbidden if watchable(f)],
         }
-        outcome, answer = self.ask(sb, message, self.limits.call_timeout)
+        return self.ask(sb, message, self.limits.call_timeout)
+
+    def refusal(self, item, outcome: str, answer) -> tuple[str, bool, bool] | None:
+        """Why a call's answer ends the item before its value is looked at, as ``(why, the process died, the input
+        failed)``; None if the value is to be looked at."""
         if outcome in ("hung", "died"):
-            raise Refused(self._timed_out(self.limits.call_timeout) if outcome == "hung" else answer, dead=True)
-        if "intact" not in answer:
-            raise Refused(one_line(answer.get("error") or "no answer"))
+            return (self._timed_out(self.limits.call_timeout) if outcome == "hung" else answer), True, True
+        if "intact" not in answer:  # the function is missing, or its arguments could not be made
+            return one_line(answer.get("error") or "no answer"), False, False
         if answer.get("forbidden"):
-            raise Refused("called " + ", ".join(answer["forbidden"]))
+            return "called " + ", ".join(answer["forbidden"]), False, False
         if not answer.get("intact", False):
-            raise Refused(f"{item.function} changed the grader's call watch (sys.setprofile), so its calls could not be checked")
+            return (
+                f"{item.function} changed the grader's call watch (sys.setprofile), so its calls could not be checked",
+                False,
+                False,
+            )
         if outcome == "interrupted":
-            raise Refused(f"{item.function} {self._timed_out(self.limits.call_timeout)}")
+            return f"{item.function} {self._timed_out(self.limits.call_timeout)}", False, True
+        return None
+
+    def student_call(self, sb: Sandbox, item, args: tuple):
+        """One watched call of the student's function in a driven run: its decoded result (see :class:`Refused`)."""
+        outcome, answer = self.call(sb, item, codec.encode(args))
+        if refused := self.refusal(item, outcome, answer):
+            raise Refused(refused[0], dead=refused[1])
         if answer.get("error"):
             raise CallFailed(one_line(answer["error"]))
         try:
