@@ -521,10 +521,47 @@ def test_each_tuning_rule_is_graded_alone_and_accepts_the_usual_roundings():
             assert any(o is not None for o in wrong) == touched, (rule, slip, wrong)
 
 
+def test_the_sweep_item_tells_a_sweep_from_eq_ku():
+    """2.sweep: the teacher's ultimate (the notebook's, bisecting on the growth rate) passes every case; eq-ku typed in,
+    the sweep with the other joint locked, from the bent elbow, or on the course's arm each miss a case."""
+    from grading import codec
+    from grading.compare import mismatch
+
+    from twolink import batch
+    from twolink.control import effective_inertia
+
+    module = next(m for m in ITEM_MODULES if m.NOTEBOOK == "02_joint_pid")
+    item = next(i for i in module.ITEMS if i.id == "2.sweep")
+    source = next(c.source for c in teacher("02_joint_pid").cells if "def ultimate(" in c.source)
+    source = source[: source.index("\n\n\n# the package's sweep")]
+
+    def ultimate(*slips):
+        text = source
+        for old, new in slips:
+            assert old in text, old
+            text = text.replace(old, new)
+        space = {"np": np, "batch": batch, "effective_inertia": effective_inertia}
+        exec(compile(text, "ultimate", "exec"), space)
+        return space["ultimate"]
+
+    def missed(answer):
+        got = [mismatch(item.expected(*c), codec.decode(codec.encode(answer(*c))), item.atol, item.rtol) for c in cases]
+        return [c[1:] for c, m in zip(cases, got) if m is not None]
+
+    cases = item.cases(np.random.default_rng(2))
+    assert missed(ultimate()) == []
+    slips = {
+        "eq-ku": lambda p, j, hold: (2 * float(effective_inertia((0.0, 0.0), j, "free", p)) / hold, 2 * hold),
+        "other joint locked": ultimate(("hold=hold, size_deg", 'other="locked", hold=hold, size_deg')),
+        "bent elbow": ultimate(("params=p)", "params=p, q0=(0.0, np.pi / 2))")),
+        "course arm": ultimate(("params=p)", ")"), ('"free", p)', '"free")')),
+    }
+    for name, answer in slips.items():
+        assert missed(answer), name
+
+
 #: Value items whose expected value is the same on every arm, and why (a gap of the lint: such a number can be shared).
-ARM_FREE = {
-    "2.Tu": "T_u = 2T on every arm: the sampled loop's period is set by the hold alone",
-}
+ARM_FREE: dict[str, str] = {}
 
 
 def test_two_students_arms_give_different_expected_values():

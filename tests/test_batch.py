@@ -147,6 +147,44 @@ def test_ku_moves_with_the_pose():
     assert s.Ku_pred == pytest.approx(predicted_ultimate(2.0, 0.01, 0.1)[0])
 
 
+def _zoh_ultimate(p, joint, hold):
+    """Ku of the linearised arm at q = (0, 0), derived apart from the simulator: A w' = tau - b w between samples,
+    tau = -Kp w_joint held for T, so w_{n+1} = (Phi - Gamma Kp e e^T) w_n with Phi = exp(-A^-1 b T) and
+    Gamma = (A / b)(I - Phi) A^-1; Ku is the smallest Kp whose map has an eigenvalue on the unit circle."""
+    from scipy.linalg import expm
+    from scipy.optimize import brentq
+
+    from twolink.dynamics import mass_matrix
+
+    A = mass_matrix((0.0, 0.0), p)
+    Phi = expm(-np.linalg.solve(A, np.eye(2)) * p.friction * hold)
+    Gamma = A @ (np.eye(2) - Phi) @ np.linalg.inv(A) / p.friction
+    e = np.eye(2)[joint - 1]
+
+    def rho(kp):
+        return np.abs(np.linalg.eigvals(Phi - kp * np.outer(Gamma @ e, e))).max() - 1.0
+
+    J = float(effective_inertia((0.0, 0.0), joint, "free", p))
+    return brentq(rho, 0.5 * J / hold, 100 * J / hold, xtol=1e-12)
+
+
+@pytest.mark.parametrize("seed", range(4))
+def test_a_free_joint_held_by_its_friction_moves_ku_off_eq_ku(seed):
+    """On a light arm with a slow hold the free joint's friction drags it along (J/b below T): the sweep's Ku follows the
+    exact sampled map, far from 2 J_eff / T, and between the free and the locked joint's value (Task 2's hidden arms)."""
+    from instructor.hidden.arms import damped_arm
+
+    p, hold = damped_arm(np.random.default_rng(seed))
+    for joint in (1, 2):
+        free, locked = (float(effective_inertia((0.0, 0.0), joint, o, p)) for o in ("free", "locked"))
+        s = ku_sweep(np.linspace(1.0, 6.0, 1001) * 2 * free / hold, joint, hold=hold, params=p)
+        assert s.Ku == pytest.approx(_zoh_ultimate(p, joint, hold), rel=2e-3)
+        assert 1.1 * 2 * free / hold < s.Ku
+        assert s.Tu == pytest.approx(2 * hold, rel=0.01)
+        if joint == 1:
+            assert s.Ku < 2 * locked / hold
+
+
 def test_no_crossing_gives_nan():
     s = ku_sweep(np.linspace(10, 100, 10), 1)
     assert math.isnan(s.Ku) and math.isnan(s.Tu)

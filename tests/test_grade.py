@@ -538,9 +538,9 @@ def _chapter2_hand_ins(arm) -> dict:
     that always feeds G forward, so that its "model-free" runs are the runs with G)."""
     from tests.test_assignment import hand_ins
 
-    pose = ("hold=0.01, params=P)", "hold=0.01, params=P, q0=(0.0, np.pi / 2))")
+    pose = ("t_end=20 * hold, params=p)", "t_end=20 * hold, params=p, q0=(0.0, np.pi / 2))")
     ki = ("kp / (Ti_factor * t)", "1 / (Ti_factor * t)")
-    course = [("other, P), 0.01)", "other), 0.01)"), (", params=P)", ")")]
+    course = [('"free", p)', '"free")'), ("t_end=20 * hold, params=p)", "t_end=20 * hold)")]
     always_g = ("JointPID(gains, gravity_compensation=gc)", "JointPID(gains, gravity_compensation=True)")
     return hand_ins("02_joint_pid", arm, {"posekis": [pose, ki], "coursearm": [*course, always_g]})
 
@@ -574,13 +574,8 @@ def test_chapter2_lint_on_a_students_arm(tmp_path):
     full = {i.id: float(i.points) for i in items}
     assert got["teacher"] == full, got["teacher"]
     with_integral = {i.id for i in items if i.function == "zn_gains" and not i.id.endswith("ZN_P")}
-    # the sweep from the wrong pose may find no ultimate gain of a joint (NaN): its period, from the same sweep, goes too
-    lost_tu = got["posekis"]["2.Tu"] < full["2.Tu"]
-    wrong_pose = {"2.Ku": 0.0, **({"2.Tu": 0.0} if lost_tu else {})}
-    assert got["posekis"] == {**full, **wrong_pose, **dict.fromkeys(with_integral, 0.0)}, got["posekis"]
-    if lost_tu:
-        assert "nan" in _row(page(tmp_path / "out", "posekis"), "2.Tu").lower(), "2.Tu lost with every period found"
-    assert got["coursearm"] == {**full, "2.Ku": 0.0, "2.track": 0.0}, got["coursearm"]
+    assert got["posekis"] == {**full, "2.sweep": 0.0, **dict.fromkeys(with_integral, 0.0)}, got["posekis"]
+    assert got["coursearm"] == {**full, "2.sweep": 0.0, "2.track": 0.0}, got["coursearm"]
     for name in ("posekis", "coursearm"):
         text = page(tmp_path / "out", name)
         for k in (k for k, v in got[name].items() if v < full[k]):

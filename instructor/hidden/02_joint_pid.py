@@ -1,8 +1,11 @@
-"""Hidden tests of Chapter 2 (Task 2): the ultimate gains and periods of the student's arm, each tuning rule on other (Ku, Tu), one explanation."""
+"""Hidden tests of Chapter 2 (Task 2): the student's Ziegler–Nichols sweep on arms and holds the grader chooses, each
+tuning rule on other (Ku, Tu), the runs with and without G on other arms, one explanation."""
 
 import numpy as np
 
 from instructor.hidden.api import Item, random_arm
+from instructor.hidden.arms import damped_arm
+from twolink import batch
 from twolink.batch import joint_tracking_metrics
 from twolink.control import _tuning_table, effective_inertia, predicted_ultimate
 from twolink.errors import SimulationDiverged
@@ -12,13 +15,28 @@ from twolink.trajectory import JOINT_TRAJECTORY
 
 NOTEBOOK = "02_joint_pid"
 RULES = ("ZN P", "ZN PI", "ZN PID", "ZN no overshoot", "Tyreus-Luyben PI", "Tyreus-Luyben PID")
-HOLD = 0.01  # s
+RTOL_SWEEP = 0.03
 
 
-def ultimate(arm):
-    """(Ku, Tu) per joint of the arm's sampled loop, other joint free, from q = (0, 0): 2 J_eff / T and 2 T (the sweep agrees to 0.1 %)."""
-    pairs = [predicted_ultimate(effective_inertia((0.0, 0.0), joint, "free", arm), HOLD) for joint in (1, 2)]
-    return tuple(float(k) for k, _ in pairs), tuple(float(t) for _, t in pairs)
+def swept(p, joint, hold):
+    """(Ku, Tu) of the P-only experiment on joint ``joint`` of the arm p, other joint free, from q = (0, 0): the package's
+    sweep over 0.5-6 times eq-ku's 2 J_eff / T (``tests/test_batch.py`` checks it against the exact sampled map)."""
+    guess = 2 * float(effective_inertia((0.0, 0.0), joint, "free", p)) / hold
+    s = batch.ku_sweep(np.linspace(0.5 * guess, 6.0 * guess, 1101), joint, hold=hold, params=p)
+    return float(s.Ku), float(s.Tu)
+
+
+def sweep_cases(rng):
+    """Both joints of an arm of the book's ranges at the course's 10 ms hold (where eq-ku holds) and of two light,
+    damped arms at 20-40 ms holds, on each of which eq-ku is off by more than 10 % for both joints."""
+    cases = [(random_arm(rng), joint, 0.01) for joint in (1, 2)]
+    while len(cases) < 6:
+        p, hold = damped_arm(rng)
+        pair = [(p, joint, hold) for joint in (1, 2)]
+        eq_ku = [2 * float(effective_inertia((0.0, 0.0), j, "free", p)) / hold for j in (1, 2)]
+        if all(np.isfinite(swept(*c)[0]) and swept(*c)[0] > 1.1 * k for c, k in zip(pair, eq_ku)):
+            cases += pair
+    return cases
 
 
 RTOL_RULES = 0.02  # two-digit roundings of the factors pass (Ti = 0.83 Tu, Kp = 0.45 Ku for Ku/2.2); a wrong factor does not
@@ -69,22 +87,16 @@ def expected_track(gains, gc, p):
 
 ITEMS = [
     Item(
-        id="2.Ku",
-        points=2,
-        describe="the ultimate gains (K_u1, K_u2) of your arm with the other joint free, 10 ms hold (within 3 %)",
-        variable="Ku",
-        expected=lambda arm: ultimate(arm)[0],
+        id="2.sweep",
+        points=3,
+        describe="ultimate(p, joint, hold): your sweep's (K_u, T_u) on an arm of the book's ranges at a 10 ms hold and on "
+        f"light, damped arms at 20-40 ms holds, where eq-ku is off by over 10 % (each within {RTOL_SWEEP:.0%})",
+        function="ultimate",
+        cases=sweep_cases,
+        expected=swept,
+        reference=(batch._find_ultimate_gain, predicted_ultimate),  # the package's sweep and eq-ku; not its experiment
         atol=0.0,
-        rtol=0.03,
-    ),
-    Item(
-        id="2.Tu",
-        points=1,
-        describe="the ultimate periods (T_u1, T_u2) of your arm in s (within 5 %)",
-        variable="Tu",
-        expected=lambda arm: ultimate(arm)[1],
-        atol=0.0,
-        rtol=0.05,
+        rtol=RTOL_SWEEP,
     ),
     *(rule_item(rule) for rule in RULES),
     Item(
