@@ -25,6 +25,7 @@ import numpy as np
 import pytest
 
 from tests.browser.conftest import IN_CI
+from twolink import RobotParams
 from twolink.exercises._base import _REGISTRY
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -137,7 +138,7 @@ def test_answer_is_not_shown_before_its_exercise(built, ex_id):
     assert page is not None, f"no chapter page for exercise {ex_id}"
     before = page_text_before_checks(page)
     assert ex_id in before, f"{page.name} never calls check({ex_id!r}, ...)"
-    value = ex.expected()
+    value = ex.expected(RobotParams())
     if isinstance(value, (bool, np.bool_, str)):
         return  # a yes/no or one-word answer cannot be searched for; the page must still ask it (above)
     text = before[ex_id]

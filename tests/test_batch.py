@@ -13,6 +13,7 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
+from twolink import RobotParams
 from twolink.batch import _batch_simulate as batch_simulate
 from twolink.batch import _pulse_reference as pulse_reference
 from twolink.batch import joint_tracking_metrics, ku_sweep, step_experiment, step_summary
@@ -210,14 +211,14 @@ def test_chapter2_exercise_solutions_agree_with_simulation():
 
     # 2.2: the swept Ku of joint 1 with joint 2 locked at q2 = 90 deg matches 2 a11 / T
     sweep = ku_sweep(np.linspace(400.0, 560.0, 81), 1, other="locked", q0=(0.0, np.pi / 2))
-    assert sweep.Ku == pytest.approx(_REGISTRY["2.2"].expected(), rel=0.01)
+    assert sweep.Ku == pytest.approx(_REGISTRY["2.2"].expected(RobotParams()), rel=0.01)
     # 2.1: the deadbeat gain (joint 2 at q2 = 90 deg) is where the 1 deg step starts to overshoot
-    kd, q0 = _REGISTRY["2.1"].expected(), (0.0, np.pi / 2)
+    kd, q0 = _REGISTRY["2.1"].expected(RobotParams()), (0.0, np.pi / 2)
     assert step_experiment(0.98 * kd, joint=2, q0=q0)[1].overshoot == 0.0
     assert step_experiment(1.05 * kd, joint=2, q0=q0)[1].overshoot > 1.0
     # 2.3: just below the answer the model-free run misses 1 deg, just above it meets it
-    w = _REGISTRY["2.3"].expected()
-    assert _ch2_model_free_error(w - 0.3) > 1.0 > _ch2_model_free_error(w + 0.3)
+    w = _REGISTRY["2.3"].expected(RobotParams())
+    assert _ch2_model_free_error(RobotParams(), w - 0.3) > 1.0 > _ch2_model_free_error(RobotParams(), w + 0.3)
 
 
 def test_fallback_agrees_at_the_joint_limits_and_with_one_start_per_run():

@@ -46,6 +46,39 @@ def test_solution_passes_wrong_answer_and_guesses_fail(ex_id):
         assert verdict(ex_id, guess) is not None, f"{ex_id} is passed by the guess {guess!r}"
 
 
+VALUES = [i for i in exercise_ids() if not _REGISTRY[i].is_code and _REGISTRY[i].judge is None]
+#: Value exercises whose every number is given in the question, so that no arm enters the answer.
+ARM_FREE = {"2.8": "Kp, J, dt and the hold are given", "4.1": "the reference, the position and the gains are given"}
+
+
+@pytest.mark.parametrize("ex_id", VALUES)
+def test_a_value_exercise_is_checked_on_the_readers_arm(ex_id):
+    """check(id, answer, p) computes the answer for the arm p: a drawn arm's answer is right there and wrong on the
+    course's arm (the default), but for the exercises that give every number."""
+    from tests.arms import ARMS
+
+    other = RobotParams(**ARMS["arm03"])
+    ex = _REGISTRY[ex_id]
+    answer = ex.expected(other)
+    assert verdict(ex_id, answer, other) is None
+    assert (verdict(ex_id, answer) is None) == (ex_id in ARM_FREE), (ex_id, answer, ex.expected(RobotParams()))
+    assert "correct." in printed_on(ex_id, answer, other)
+
+
+def printed_on(ex_id, answer, p) -> str:
+    out = io.StringIO()
+    with redirect_stdout(out):
+        check(ex_id, answer, p)
+    return out.getvalue()
+
+
+def test_check_refuses_an_arm_that_is_not_a_robot():
+    from twolink.errors import ParameterError
+
+    with pytest.raises(ParameterError, match="a RobotParams"):
+        check("1.1", [1.0, 2.0], (1.0, 0.6))
+
+
 @pytest.mark.parametrize("ex_id", CODE)
 def test_a_wrapper_of_the_package_reference_fails(ex_id):
     reference = _REGISTRY[ex_id].expected()

@@ -102,7 +102,27 @@ def run_notebook(copy: Path, nb: Path, out_dir: Path) -> tuple[str, int, str, fl
     ]
     t0 = time.perf_counter()
     proc = subprocess.run(cmd, cwd=target.parent, env=env, capture_output=True, text=True)
-    return nb.name, proc.returncode, proc.stderr[-3000:], time.perf_counter() - t0
+    err = proc.stderr[-3000:] if proc.returncode else not_yet(out_dir / (target.stem + ".out.ipynb"))
+    return nb.name, proc.returncode or int(bool(err)), err, time.perf_counter() - t0
+
+
+#: Exercises whose worked answer is a choice made for the course's arm (gains, a strategy), not computed from the arm.
+SPECIFICATIONS = ("2.6", "4.6", "5.5")
+
+
+def not_yet(executed: Path) -> str:
+    """The verdicts of the executed notebook's check cells that are not "correct." (but the specifications'): on any
+    arm, each worked answer is computed from the notebook's arm, and ``check(id, answer, arm)`` judges it on that arm."""
+    import nbformat
+
+    lines = []
+    for cell in nbformat.read(executed, as_version=4).cells:
+        for out in cell.get("outputs", []) if cell.cell_type == "code" else []:
+            for line in out.get("text", "").splitlines():
+                m = re.match(r"Exercise (\d+\.\d+) \(.*?\): not yet", line)
+                if m and m.group(1) not in SPECIFICATIONS:
+                    lines.append(line)
+    return "\n".join(lines)
 
 
 def arms_to_run() -> dict[str, dict[str, object]]:

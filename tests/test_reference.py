@@ -192,13 +192,13 @@ def test_chapter3_exercise_solutions_match_independent_derivations():
 
     p = RobotParams()
     # 3.3: nearest approach at the largest |q2| = 120 deg (law of cosines)
-    assert _REGISTRY["3.3"].expected() == pytest.approx(
+    assert _REGISTRY["3.3"].expected(p) == pytest.approx(
         np.sqrt(p.L1**2 + p.L2**2 + 2 * p.L1 * p.L2 * np.cos(np.radians(120.0))), abs=1e-9
     )
     # 3.4: the crossings-based time out of reach against the fraction of a fine grid that is invalid
     ref = JointReference(TRAJECTORY_B)
     t = np.linspace(0.0, 5.0, 500001)
-    assert _REGISTRY["3.4"].expected() == pytest.approx(5.0 * (1.0 - ref.valid(t).mean()), abs=1e-4)
+    assert _REGISTRY["3.4"].expected(p) == pytest.approx(5.0 * (1.0 - ref.valid(t).mean()), abs=1e-4)
     # 3.5 (the stable gain factor, now from loop_spectral_radius) is tested against the simulated loop in
     # tests/test_exercises_ch3.py::test_stable_factor_is_where_the_simulated_loop_starts_to_grow
 

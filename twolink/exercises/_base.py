@@ -10,6 +10,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ..errors import ParameterError
 from ..params import RobotParams
 from ._arms import random_arm
 from ._compare import close
@@ -31,22 +32,24 @@ class Exercise:
     ask : str
         What to write: a value with its units, or a function's signature, returns and units.
     expected : callable
-        ``expected()`` gives what the check compares with: a value, or for a code exercise the
-        package's function with the exercise's signature.
+        ``expected(p)`` gives the value the check compares with on the arm ``p`` (a
+        :class:`~twolink.RobotParams`); for a code exercise ``expected()`` gives the package's
+        function with the exercise's signature.
     atol, rtol : float
         Tolerances (``numpy.allclose``); by default none (exact).
     hint : str
         Shown only after a wrong answer.
     mistakes : callable, optional
-        ``mistakes()`` gives ``{message: wrong value}`` of likely mistakes (numeric), or
-        ``{message: wrong function}`` (code).
+        ``mistakes(p)`` gives ``{message: wrong value}`` of likely mistakes on the arm ``p`` (numeric),
+        or ``mistakes()`` gives ``{message: wrong function}`` (code).
     cases : callable, optional
         Makes this a code exercise: ``cases(rng)`` returns one tuple of arguments.
     forbidden : callable, optional
         ``forbidden()`` gives the package functions (objects) this exercise asks the reader to write; what
         they call, and the compiled copies of it, are forbidden with them (:func:`~twolink.exercises._watch.derive`).
     judge : callable, optional
-        A specification: ``judge(answer)`` returns ``None`` (met), ``("blank", text)`` or ``("wrong", text)``.
+        A specification: ``judge(answer, p)`` on the arm ``p`` returns ``None`` (met), ``("blank", text)`` or
+        ``("wrong", text)``.
     n_cases : int
         How many random inputs a code exercise is checked on.
     allowed : callable, optional
@@ -317,23 +320,29 @@ def _check_code(ex: Exercise, fn) -> tuple[str, str] | None:
 # ------------------------------------------------------------------ the verdict
 
 
-def _evaluate(ex_id: str, answer) -> tuple[str, str] | None:
-    """``None`` if ``answer`` is right, else ``("blank" | "wrong", what is off)``."""
+def _evaluate(ex_id: str, answer, p: RobotParams | None) -> tuple[str, str] | None:
+    """``None`` if ``answer`` is right on the arm ``p`` (default: the course's), else ``("blank" | "wrong", what is off)``."""
     ex = _get(ex_id)
+    if p is not None and not isinstance(p, RobotParams):
+        raise ParameterError(f"check's third argument is the arm the answer is for, a RobotParams, got {describe_value(p)}")
+    p = RobotParams() if p is None else p
     if ex.judge is not None:
-        return ex.judge(answer)
+        return ex.judge(answer, p)
     if ex.is_code:
         return _check_code(ex, answer)
-    return compare(answer, ex.expected(), ex.atol, ex.rtol, ex.mistakes().items() if ex.mistakes else ())
+    return compare(answer, ex.expected(p), ex.atol, ex.rtol, ex.mistakes(p).items() if ex.mistakes else ())
 
 
-def verdict(ex_id: str, answer) -> str | None:
-    """What is off in ``answer`` to exercise ``ex_id``, or ``None`` if it is right (no printing, no hint).
+def verdict(ex_id: str, answer, p: RobotParams | None = None) -> str | None:
+    """What is off in ``answer`` to exercise ``ex_id`` on the arm ``p``, or ``None`` if it is right (no printing, no hint).
 
     Parameters
     ----------
     ex_id : str
     answer : object
+    p : RobotParams, optional
+        The arm the answer was computed for (default: the course's, ``RobotParams()``); a code exercise is checked on
+        arms of its own.
 
     Examples
     --------
@@ -342,11 +351,11 @@ def verdict(ex_id: str, answer) -> str | None:
     >>> verdict("1.1", True)
     'expected an array of shape (2,) (a list, tuple or numpy array), got the truth value True'
     """
-    off = _evaluate(ex_id, answer)
+    off = _evaluate(ex_id, answer, p)
     return None if off is None else off[1]
 
 
-def check(ex_id: str, answer) -> None:
+def check(ex_id: str, answer, p: RobotParams | None = None) -> None:
     """Check ``answer`` to exercise ``ex_id`` and print the verdict (one line; returns nothing).
 
     Parameters
@@ -356,6 +365,8 @@ def check(ex_id: str, answer) -> None:
     answer : object
         A number or array as the exercise asks, a function for a code exercise, or the object a
         specification asks for.
+    p : RobotParams, optional
+        The arm the answer was computed for: the chapter's arm ``P`` (or ``p``). Default: the course's arm.
 
     Examples
     --------
@@ -365,7 +376,7 @@ def check(ex_id: str, answer) -> None:
     Exercise 1.1 (gravity torques at q = (45, 0) deg): not yet: the value is off. Hint: ...
     """
     ex = _get(ex_id)
-    off = _evaluate(ex_id, answer)
+    off = _evaluate(ex_id, answer, p)
     head = f"Exercise {ex.id} ({ex.title}):"
     if off is None:
         print(f"{head} correct.")

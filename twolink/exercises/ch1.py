@@ -1,8 +1,7 @@
 """Exercises of Chapter 1 (registered on import of :mod:`twolink.exercises`).
 
-Numeric ones (1.1-1.3) are computed for the current :class:`~twolink.RobotParams` defaults, so
-they follow an instructor's arm. Code ones (1.4-1.6) are checked on random poses of the course's
-arm and of random arms.
+Numeric ones (1.1-1.3) are computed for the arm the reader's answer is for (``check(id, answer, p)``; by
+default the course's). Code ones (1.4-1.6) are checked on random poses of the course's arm and of random arms.
 """
 
 from __future__ import annotations
@@ -16,24 +15,22 @@ from ..params import RobotParams
 from ._base import arm, register
 
 
-def _gravity_45(angle: float = np.radians(45.0), elbow: bool = True):
-    """G at q = (45 deg, 0); ``angle`` what went into the cosines; without the elbow term if not ``elbow``."""
-    p = RobotParams()
+def _gravity_45(p: RobotParams, angle: float = np.radians(45.0), elbow: bool = True):
+    """G of the arm p at q = (45 deg, 0); ``angle`` what went into the cosines; without the elbow term if not ``elbow``."""
     c = np.cos(angle)
     g2 = p.g * p.m2 * p.rc2 * c
     return np.array([p.g * (p.m1 * p.rc1 + (p.m2 * p.L1 if elbow else 0.0)) * c + g2, g2])
 
 
-def _energy_change(friction: bool) -> float:
-    p = RobotParams() if friction else replace(RobotParams(), friction=0.0)
+def _energy_change(p: RobotParams, friction: bool) -> float:
+    p = p if friction else replace(p, friction=0.0)
     res = sim.simulate((0.0, 0.0), 5.0, params=p)
     T, V = dynamics.energy(res.q, res.qd, p)
     return float((T[0] + V[0]) - (T[-1] + V[-1]))
 
 
-def _leftover():
-    """eq-leftover at q = (0, 0): the model's G minus the plant's (L1 0.5 % longer)."""
-    p = RobotParams()
+def _leftover(p: RobotParams):
+    """eq-leftover at q = (0, 0) on the arm p: the model's G minus the plant's (L1 0.5 % longer)."""
     return dynamics.gravity([0.0, 0.0], p) - dynamics.gravity([0.0, 0.0], replace(p, L1=1.005 * p.L1))
 
 
@@ -68,22 +65,22 @@ register(
     rtol=1e-3,
     hint="G is the gradient of the potential energy: which centre-of-mass heights change when q1 turns, and when q2 "
     "turns? Link 2's weight hangs on link 1 too, and np.cos takes radians.",
-    mistakes=lambda: {
-        "45 went into the cosine as 45 rad: np.cos takes radians (np.radians(45))": _gravity_45(angle=45.0),
-        "G2 is right, but link 2's weight acting at the elbow is missing from G1": _gravity_45(elbow=False),
+    mistakes=lambda p: {
+        "45 went into the cosine as 45 rad: np.cos takes radians (np.radians(45))": _gravity_45(p, angle=45.0),
+        "G2 is right, but link 2's weight acting at the elbow is missing from G1": _gravity_45(p, elbow=False),
     },
 )
 register(
     "1.2",
     "energy dissipated by friction in the 5 s free swing",
     "one number in J (positive: the energy lost)",
-    lambda: _energy_change(True),
+    lambda p: _energy_change(p, True),
     rtol=1e-3,
     hint="With no torque, friction is the only force that does work: compare T + V at the first and the last sample of "
     "the swing of Task 1a.",
-    mistakes=lambda: {
+    mistakes=lambda p: {
         "that is the change of T + V of the frictionless run (`ideal`), which friction cannot drain: use the run `free` of "
-        "Task 1a": _energy_change(False),
+        "Task 1a": _energy_change(p, False),
     },
 )
 register(
@@ -94,7 +91,7 @@ register(
     atol=1e-6,
     rtol=1e-3,
     hint="Which terms of G contain L1? Evaluate only their difference between the two arms.",
-    mistakes=lambda: {"that is the plant minus the model; eq. (eq-leftover) takes the model minus the plant": -_leftover()},
+    mistakes=lambda p: {"that is the plant minus the model; eq. (eq-leftover) takes the model minus the plant": -_leftover(p)},
 )
 register(
     "1.4",

@@ -20,19 +20,18 @@ from ._base import describe_value, register
 DESIGN_SPEC = {"settling_5": 0.025, "overshoot": 5.0}
 
 
-def _inertia(joint: int, other: str, p=None, q2: float = np.pi / 2) -> float:
+def _inertia(joint: int, other: str, p: RobotParams, q2: float = np.pi / 2) -> float:
     """Joint ``joint``'s effective inertia at q = (0, q2), the other joint ``other`` ("locked" or "free")."""
     return float(control.effective_inertia((0.0, q2), joint, other, p))
 
 
-def _ku1(q2: float, other: str = "free") -> float:
-    """The predicted ultimate gain of joint 1 at q = (0, q2), 10 ms hold."""
-    p = RobotParams()
+def _ku1(p: RobotParams, q2: float, other: str = "free") -> float:
+    """The predicted ultimate gain of joint 1 of the arm p at q = (0, q2), 10 ms hold."""
     return float(control.predicted_ultimate(_inertia(1, other, p, q2), 0.01, friction=p.friction)[0])
 
 
-def _ch2_deadbeat():
-    p, T = RobotParams(), 0.01
+def _ch2_deadbeat(p: RobotParams):
+    T = 0.01
     J = _inertia(2, "free", p)
     if p.friction == 0.0:
         return J / T
@@ -69,11 +68,10 @@ def _kd_edge() -> float:
     return float(brentq(lambda kd: rho(kd) - 1.0, 0.0, 10.0, xtol=1e-12))
 
 
-def _judge_design(gains):
-    """Exercise 2.6: do the reader's joint gains meet :data:`DESIGN_SPEC` on this build's arm?"""
+def _judge_design(gains, p: RobotParams):
+    """Exercise 2.6: do the reader's joint gains meet :data:`DESIGN_SPEC` on the arm p?"""
     if not isinstance(gains, PIDGains):
         return "blank", f"expected a twolink.gains.PIDGains, got {describe_value(gains)}"
-    p = RobotParams()
     if np.allclose(gains.as_array(), control.design_gains(p).as_array()):
         return "wrong", "these are design_gains' gains; the exercise asks for gains you choose by hand"
     q = np.stack(np.meshgrid(np.linspace(*p.q1_limits, 7), np.linspace(*p.q2_limits, 13), indexing="ij"), -1).reshape(-1, 2)
@@ -96,20 +94,21 @@ def _judge_design(gains):
     return ("wrong", "; ".join(problems)) if problems else None
 
 
-def _ch2_model_free_error(omega: float) -> float:
-    A = mass_matrix(JOINT_TRAJECTORY(np.array([2.5]))[0][0])
+def _ch2_model_free_error(p: RobotParams, omega: float) -> float:
+    A = mass_matrix(JOINT_TRAJECTORY(np.array([2.5]))[0][0], p)
     controller = JointPID(control.pd_position_gains((A[0, 0], A[1, 1]), omega=omega), gravity_compensation=False)
+    q0 = JOINT_TRAJECTORY(np.array([0.0]))[0][0]
     try:
-        res = sim.simulate(JOINT_TRAJECTORY(np.array([0.0]))[0][0], 5.0, controller=controller, reference=JOINT_TRAJECTORY)
+        res = sim.simulate(q0, 5.0, controller=controller, reference=JOINT_TRAJECTORY, params=p)
     except SimulationDiverged:
         return float("inf")
     return float(batch.joint_tracking_metrics(res)["max_error_deg"].max())
 
 
-@functools.lru_cache(maxsize=1)
-def _ch2_smallest_omega() -> float:
+@functools.lru_cache(maxsize=4)  # keyed by the arm (a frozen RobotParams)
+def _ch2_smallest_omega(p: RobotParams) -> float:
     grid = np.arange(5.0, 60.01, 1.0)
-    ok = [_ch2_model_free_error(w) < 1.0 for w in grid]
+    ok = [_ch2_model_free_error(p, w) < 1.0 for w in grid]
     if not any(ok):
         return float("nan")
     i = ok.index(True)
@@ -118,14 +117,14 @@ def _ch2_smallest_omega() -> float:
     lo, hi = float(grid[i - 1]), float(grid[i])
     for _ in range(30):  # bisection on "max error < 1 deg"
         mid = 0.5 * (lo + hi)
-        lo, hi = (lo, mid) if _ch2_model_free_error(mid) < 1.0 else (mid, hi)
+        lo, hi = (lo, mid) if _ch2_model_free_error(p, mid) < 1.0 else (mid, hi)
     return hi
 
 
-def _ch2_pose_band():
+def _ch2_pose_band(p: RobotParams):
     from scipy.optimize import brentq
 
-    f = lambda deg: _ku1(np.radians(deg)) - 0.95 * _ku1(np.radians(90.0))  # noqa: E731
+    f = lambda deg: _ku1(p, np.radians(deg)) - 0.95 * _ku1(p, np.radians(90.0))  # noqa: E731
     return 0.0 if f(0.0) >= 0 else float(brentq(f, 0.0, 90.0, xtol=1e-10))
 
 
@@ -136,20 +135,20 @@ register(
     _ch2_deadbeat,
     rtol=0.01,
     hint="Deadbeat: the sampled pole of eq. (eq-sampled-pole) is zero. Which inertia does joint 2 see when joint 1 is free?",
-    mistakes=lambda: {
-        "that is the gain with joint 1 locked (J = a22); here joint 1 is free": _inertia(2, "locked") / 0.01,
-        "that is K_u = 2J/T, where z = -1 and the loop oscillates; deadbeat is z = 0": 2 * _inertia(2, "free") / 0.01,
+    mistakes=lambda p: {
+        "that is the gain with joint 1 locked (J = a22); here joint 1 is free": _inertia(2, "locked", p) / 0.01,
+        "that is K_u = 2J/T, where z = -1 and the loop oscillates; deadbeat is z = 0": 2 * _inertia(2, "free", p) / 0.01,
     },
 )
 register(
     "2.2",
     "Ku1 with joint 2 locked at q2 = 90 deg, 10 ms hold",
     "one number in N m s/rad",
-    lambda: _ku1(np.pi / 2, "locked"),
+    lambda p: _ku1(p, np.pi / 2, "locked"),
     rtol=0.02,
     hint="Which inertia does joint 1's torque accelerate when joint 2 cannot move relative to link 1?",
-    mistakes=lambda: {
-        "that is the value with joint 2 free (the Schur complement); here joint 2 is locked": 2.0 * _inertia(1, "free") / 0.01
+    mistakes=lambda p: {
+        "that is the value with joint 2 free (the Schur complement); here joint 2 is locked": 2.0 * _inertia(1, "free", p) / 0.01
     },
 )
 register(
@@ -167,9 +166,9 @@ register(
     _ch2_pose_band,
     atol=0.1,
     hint="Ku1 follows joint 1's free-joint inertia; solve for the angle where it is 95 % of its value at 90 deg.",
-    mistakes=lambda: {
+    mistakes=lambda p: {
         "that takes 5 % off cos^2 q2, not off Ku1 itself": float(np.degrees(np.arccos(np.sqrt(0.95)))),
-        "that is in rad; the exercise asks for degrees": float(np.radians(_ch2_pose_band())),
+        "that is in rad; the exercise asks for degrees": float(np.radians(_ch2_pose_band(p))),
     },
 )
 register(
@@ -215,7 +214,7 @@ register(
     "2.8",
     "smallest Kd that makes rho > 1 for Kp = 150, J = 1.5 kg m^2, dt = 1 ms, hold = 10 ms",
     "one number in N m s^2/rad",
-    _kd_edge,
+    lambda p: _kd_edge(),  # no arm: the exercise gives J
     rtol=1e-3,
     hint="rho of your map grows with Kd: find where it crosses 1 (a root finder on rho - 1).",
 )

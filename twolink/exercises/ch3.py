@@ -14,10 +14,9 @@ from ..trajectory import TRAJECTORY_B
 from ._base import arm, register
 
 
-def _pose_reaching(x: float, y: float, inside: bool = True) -> np.ndarray:
-    """The pose (deg) of the first branch that reaches (x, y) within the joint limits (outside them if not ``inside``);
-    nan, nan if none does."""
-    p = RobotParams()
+def _pose_reaching(p: RobotParams, x: float, y: float, inside: bool = True) -> np.ndarray:
+    """The pose (deg) of the first branch of the arm p that reaches (x, y) within the joint limits (outside them if not
+    ``inside``); nan, nan if none does."""
     for elbow in ("down", "up"):
         q = ik(x, y, p, elbow=elbow)
         if bool(within_limits(q, p)) == inside:
@@ -25,19 +24,18 @@ def _pose_reaching(x: float, y: float, inside: bool = True) -> np.ndarray:
     return np.full(2, np.nan)
 
 
-def _other_pose() -> np.ndarray:
-    """The pose (deg) of the elbow-down branch that puts the end-effector where q = (-20, -50) deg does."""
-    p = RobotParams()
+def _other_pose(p: RobotParams) -> np.ndarray:
+    """The pose (deg) of the elbow-down branch of the arm p that puts the end-effector where q = (-20, -50) deg does."""
     return np.degrees(ik(*fk(np.radians([-20.0, -50.0]), p), p, elbow="down"))
 
 
-def _ch3_dead_zone_wide():
-    wide = replace(RobotParams(), q2_limits=(-np.radians(120.0), np.radians(120.0)))
+def _ch3_dead_zone_wide(p: RobotParams):
+    wide = replace(p, q2_limits=(-np.radians(120.0), np.radians(120.0)))
     return float(np.hypot(*workspace_boundary(wide).T).min())
 
 
-def _ch3_time_out_of_reach():
-    ref = reference.JointReference(TRAJECTORY_B)
+def _ch3_time_out_of_reach(p: RobotParams):
+    ref = reference.JointReference(TRAJECTORY_B, params=p)
     t0, tf = ref.trajectory.t_start, ref.trajectory.t_end
     out, left = 0.0, t0 if not bool(ref.valid(t0)) else None  # `left`: when the target last went out of reach
     for tc, d in ref.crossings:
@@ -50,7 +48,7 @@ def _ch3_time_out_of_reach():
     return float(out)
 
 
-def _stable_factor(scale_all: bool = True) -> float:
+def _stable_factor(p: RobotParams, scale_all: bool = True) -> float:
     """Largest s with the report's gains times s (all three, or Kp only) keeping rho < 1 for q1 = 0, 0 <= q2 <= 90 deg."""
     from scipy.optimize import brentq
 
@@ -60,7 +58,7 @@ def _stable_factor(scale_all: bool = True) -> float:
     def worst(s):
         k = s if scale_all else 1.0
         gains = PIDGains(Kp=tuple(s * np.asarray(g.Kp)), Ki=tuple(k * np.asarray(g.Ki)), Kd=tuple(k * np.asarray(g.Kd)))
-        return float(stability.loop_spectral_radius(q, gains, RobotParams()).max()) - 1.0
+        return float(stability.loop_spectral_radius(q, gains, p).max()) - 1.0
 
     hi = 1.0
     while worst(hi) < 0.0:  # stable at the report's gains (another arm): widen the bracket
@@ -108,11 +106,11 @@ register(
     "3.1",
     "the pose that reaches (0.2, 1.3) m within the joint limits",
     "[q1, q2] in deg ([nan, nan] if no pose within the limits reaches the point)",
-    lambda: _pose_reaching(0.2, 1.3),
+    lambda p: _pose_reaching(p, 0.2, 1.3),
     atol=0.05,
     hint="Of the two branches of eq. (eq-ch3-ik), only one keeps q1 inside its limit here: compute both and test them.",
-    mistakes=lambda: {
-        "that pose reaches the point, but q1 is outside its limit: the other branch": _pose_reaching(0.2, 1.3, inside=False)
+    mistakes=lambda p: {
+        "that pose reaches the point, but q1 is outside its limit: the other branch": _pose_reaching(p, 0.2, 1.3, inside=False)
     },
 )
 register(
@@ -123,7 +121,7 @@ register(
     atol=0.05,
     hint="First decide which branch q belongs to (the sign of q2), then solve eq. (eq-ch3-ik) for the same point with "
     "the other sign.",
-    mistakes=lambda: {
+    mistakes=lambda p: {
         "changing the sign of q2 alone moves the end-effector: q1 changes too": np.array([-20.0, 50.0]),
         "that is the pose you started from": np.array([-20.0, -50.0]),
     },
@@ -136,7 +134,7 @@ register(
     atol=1e-3,
     hint="The distance from the base to the end-effector depends only on q2 (a triangle with sides L1 and L2): "
     "at which allowed q2 is it smallest?",
-    mistakes=lambda: {"that is the dead zone of the 90 deg limit": float(np.hypot(RobotParams().L1, RobotParams().L2))},
+    mistakes=lambda p: {"that is the dead zone of the 90 deg limit": float(np.hypot(p.L1, p.L2))},
 )
 register(
     "3.4",
@@ -153,7 +151,7 @@ register(
     _stable_factor,
     atol=2e-3,
     hint="rho grows with s: find where the worst rho over the elbow angles crosses 1, scaling Kp, Ki and Kd together.",
-    mistakes=lambda: {"that scales Kp only; scale all three gains": _stable_factor(False)},
+    mistakes=lambda p: {"that scales Kp only; scale all three gains": _stable_factor(p, False)},
 )
 register(
     "3.6",

@@ -48,11 +48,11 @@ def _task_pi_cases(rng):
     return e, integral, v_ref, Kp, Ki, float(rng.choice([0.01, 0.02])), float(rng.uniform(0.2, 2.0))
 
 
-def _ch4_damping_threshold():
+def _ch4_damping_threshold(p: RobotParams):
     from scipy.optimize import brentq
 
     def smin(deg):
-        return conversion.singular_values(jacobian([0.0, np.radians(deg)]))[1] - conversion.DampingRule().epsilon
+        return conversion.singular_values(jacobian([0.0, np.radians(deg)], p))[1] - conversion.DampingRule().epsilon
 
     return float(brentq(smin, 1e-3, 90.0, xtol=1e-10))
 
@@ -73,15 +73,15 @@ def _dls_cases(rng):
     return J, rng.uniform(-0.5, 0.5, 2), 0.05, float(rng.uniform(0.02, 0.1))
 
 
-def _judge_task_gains(gains):
+def _judge_task_gains(gains, p: RobotParams):
     """Exercise 4.6: task gains with K_P <= 100/s on both axes and at most 2/3 of the report's RMS error (model-free)."""
     if not isinstance(gains, TaskPIGains):
         return "blank", f"expected a twolink.gains.TaskPIGains, got {describe_value(gains)}"
     if max(gains.Kp) > 100.0:
         return "wrong", f"K_P = {tuple(float(k) for k in gains.Kp)} /s: the specification allows at most 100/s on each axis"
     inner = JointPID(REPORT_GAINS_MODEL_FREE, gravity_compensation=False)
-    target = 2 / 3 * run_task_space(TRAJECTORY_A, inner, REPORT_TASK_GAINS_MODEL_FREE).metrics().rms_error
-    r = run_task_space(TRAJECTORY_A, inner, gains)
+    target = 2 / 3 * run_task_space(TRAJECTORY_A, inner, REPORT_TASK_GAINS_MODEL_FREE, params=p).metrics().rms_error
+    r = run_task_space(TRAJECTORY_A, inner, gains, params=p)
     rms = r.metrics().rms_error if r.completed else float("inf")
     if not rms <= target:
         return "wrong", f"the RMS error is {rms * 1e3:.2f} mm; the specification asks for at most {target * 1e3:.2f} mm"
@@ -92,10 +92,10 @@ register(
     "4.1",
     "task velocity commanded by eq. 29",
     "(v_Cx, v_Cy) in m/s",
-    _ch4_task_velocity,
+    lambda p: _ch4_task_velocity(),  # no arm: the exercise gives every number
     atol=1e-6,
     hint="Form the error, then bring the running sum up to date for this instant before you use it.",
-    mistakes=lambda: {"the integral term uses the sum before this instant's e T was added": _ch4_task_velocity(late=True)},
+    mistakes=lambda p: {"the integral term uses the sum before this instant's e T was added": _ch4_task_velocity(late=True)},
 )
 register(
     "4.2",
@@ -120,16 +120,16 @@ register(
     _ch4_damping_threshold,
     atol=0.05,
     hint="sigma_min grows with the elbow angle from 0 at the straight arm: find where it crosses epsilon.",
-    mistakes=lambda: {"that sets |det J| = epsilon, forgetting sigma_max": float(np.degrees(np.arcsin(0.05 / 0.6)))},
+    mistakes=lambda p: {"that sets |det J| = epsilon, forgetting sigma_max": float(np.degrees(np.arcsin(0.05 / (p.L1 * p.L2))))},
 )
 register(
     "4.4",
     "smallest possible final task error for a target at (1.75, 0.40) m",
     "one number in m",
-    lambda: float(np.hypot(1.75, 0.40) - (RobotParams().L1 + RobotParams().L2)),
+    lambda p: float(np.hypot(1.75, 0.40) - (p.L1 + p.L2)),
     atol=1e-3,
     hint="Which reachable point is nearest to a target beyond the reach, and how far is it from the target?",
-    mistakes=lambda: {"that is the x distance only": 1.75 - 1.6},
+    mistakes=lambda p: {"that is the x distance only": 1.75 - (p.L1 + p.L2)},
 )
 register(
     "4.5",

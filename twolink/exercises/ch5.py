@@ -104,8 +104,9 @@ def _tip_only(circle, p):  # the report's habit: only the end-effector is watche
     return "avoidable" if detour_exists(circle, p) else "no checked detour"
 
 
-def _score_strategy(strategy, *, seeds=tuple(range(10)), quiet: bool = False) -> bool | None:
-    """Run ``strategy`` on the obstacles of ``seeds`` (1 mm noise): does it pass the arena's bar?
+def _score_strategy(strategy, p: RobotParams | None = None, *, seeds=tuple(range(10)), quiet: bool = False) -> bool | None:
+    """Run ``strategy`` on the arm ``p`` (default: the course's) and the obstacles of ``seeds`` (1 mm noise): does it pass
+    the arena's bar?
 
     The bar: no collision, and the goal reached on every obstacle the undisturbed arm never comes
     within 5 cm of, and on at least half of the avoidable ones. Prints one line per obstacle.
@@ -134,13 +135,13 @@ def _score_strategy(strategy, *, seeds=tuple(range(10)), quiet: bool = False) ->
 
     ok, avoidable = True, []
     for seed in seeds:
-        circle, case = _scenarios().random_obstacle(seed)
+        circle, case = _scenarios().random_obstacle(seed, p)
         try:
-            res = run_avoidance(circle, strategy=strategy, seed=seed, noise=0.001)
+            res = run_avoidance(circle, strategy=strategy, seed=seed, noise=0.001, params=p)
         except TwolinkError as exc:
             print(f"the strategy cannot run: {exc}")
             return None
-        far = _scenarios().nominal_clearance(circle) >= FALSE_STOP_CLEARANCE
+        far = _scenarios().nominal_clearance(circle, p) >= FALSE_STOP_CLEARANCE
         if res.outcome == "collided" or (far and res.outcome != "reached"):
             ok = False
         if case == "avoidable":
@@ -197,8 +198,8 @@ def _via_cases(rng):
             return B, C, float(O[0]), float(O[1]), float(r)
 
 
-def _judge_strategy(strategy):
-    """Exercise 5.5: a strategy of the reader's own that passes :func:`_score_strategy`'s bar."""
+def _judge_strategy(strategy, p: RobotParams):
+    """Exercise 5.5: a strategy of the reader's own that passes :func:`_score_strategy`'s bar on the arm p."""
     from ..avoidance import Nominal, reactive, replan
     from ..avoidance.strategy import declared_members
 
@@ -213,7 +214,7 @@ def _judge_strategy(strategy):
     book = [reactive.Reactive.command, *(getattr(replan.Replan, n) for n in ("command", "decide") if hasattr(replan.Replan, n))]
     table = forbidden_table(book + [Nominal.command])  # by object: a class of the reader's is never refused for its name
     with Watch(table) as watch:
-        ok = _score_strategy(strategy, quiet=False)
+        ok = _score_strategy(strategy, p, quiet=False)
     if watch.hit:
         return "wrong", f"your strategy calls {watch.hit}, one of the book's strategies; write your own"
     if ok is None:
