@@ -405,6 +405,18 @@ def test_evaluate_refuses_a_number_of_obstacles_that_is_not_a_positive_integer(n
         evaluate(n, workers=1)
 
 
+@pytest.mark.parametrize("workers", [0, 1.5, True, "2"])
+def test_evaluate_and_sweep_gains_refuse_a_worker_count_that_is_not_a_positive_integer(workers):
+    from twolink.gains import REPORT_GAINS_WITH_G, JointPID
+    from twolink.taskspace import sweep_gains
+    from twolink.trajectory import TRAJECTORY_A
+
+    with pytest.raises(ParameterError, match="workers must be an integer >= 1"):
+        evaluate(1, workers=workers)
+    with pytest.raises(ParameterError, match="workers must be an integer >= 1"):
+        sweep_gains(TRAJECTORY_A, JointPID(REPORT_GAINS_WITH_G), [10.0], [1.0], workers=workers)
+
+
 def test_a_plain_class_with_only_command_works_and_sees_the_observation():
     seen = []
 

@@ -95,7 +95,8 @@ it and notes "{not_yours}" if it was changed.
 ARM_NOTE = (
     "**Your arm.** The cell above states your arm, `{name} = RobotParams(...)`; the tasks are done and graded on it. "
     "Where the text quotes a number, it is the course's arm's worked example (`RobotParams()`); your arm's are yours to compute. "
-    "The exercises' `check(...)` knows only the course's arm: answer the exercises for `RobotParams()`."
+    "The exercises' checks are handed your arm, `check(id, answer, {name})`: answer them for it (or hand a check "
+    "`RobotParams()` to try your method on the course's arm first)."
 )
 #: The columns of the instructor's list of drawn arms (``arms.csv``): the student, then the arm's fields (SI units).
 ARM_COLUMNS = ("key", "name", *student_arm.DECIMALS)

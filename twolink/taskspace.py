@@ -30,7 +30,7 @@ from typing import Protocol, runtime_checkable
 
 import numpy as np
 
-from . import _core, _pack
+from . import _core, _pack, _validate
 from ._validate import conform, finite_array, pair_array, params_or_default, positive_time, sample_reference, time_span
 from .conversion import DampingRule
 from .errors import BestEffortWarning, ParameterError, ShapeError, SimulationDiverged, SingularJacobianError
@@ -583,8 +583,7 @@ def sweep_gains(
         raise ParameterError(f"Kp_values and Ki_values must be non-empty and >= 0, got {kp} and {ki}")
     if not (math.isfinite(y_scale) and y_scale >= 0):
         raise ParameterError(f"y_scale must be finite and >= 0, got {y_scale!r}")
-    if not (isinstance(workers, (int, np.integer)) and workers >= 1):
-        raise ParameterError(f"workers must be an integer >= 1, got {workers!r}")
+    _validate.whole_number(workers, "workers", 1)
     if not isinstance(joint_controller, JointPID):
         raise ShapeError(f"joint_controller must be a twolink.gains.JointPID, got {type(joint_controller).__name__}")
     tl = TaskLoop(reference, joint_controller, **loop)

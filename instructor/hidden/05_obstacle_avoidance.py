@@ -2,6 +2,7 @@
 re-planning run on the student's arm past a hidden obstacle with the student's via point; one explanation."""
 
 import contextlib
+import functools
 
 import numpy as np
 
@@ -104,6 +105,13 @@ def replan_outcome(tangent, arm, circle, run_arm=None) -> dict:
     return outcome_of(_run(tangent, arm, circle), arm)
 
 
+@functools.lru_cache(maxsize=16)
+def teacher_outcome(arm, circle) -> tuple:
+    """The teacher's :func:`replan_outcome` on ``arm``, run once per arm and obstacle: the search for a usable obstacle and
+    the item's expected value share it (as ``(key, value)`` pairs, so that no caller can change the cached run)."""
+    return tuple(replan_outcome(teacher_tangent, arm, circle).items())
+
+
 def _raising(B, C, centre, r, side):
     raise NotImplementedError("a blank tangent_via")
 
@@ -133,7 +141,7 @@ def usable(arm, circle) -> bool:
     function that raises, as a blank one does) each change the outcome, the side, the margin or a clearance by more
     than 3 tolerances.
     """
-    out = replan_outcome(teacher_tangent, arm, circle)
+    out = dict(teacher_outcome(arm, circle))
     if out["outcome"] != "reached" or out["detour side"] == "none" or out["min clearance (m)"] < 0.005:
         return False
     if _differ(replan_outcome(_moved(teacher_tangent, by=1e-6), arm, circle), out, 1e-4):
@@ -187,7 +195,7 @@ ITEMS = [
         " yours has no such obstacle)",
         function="tangent_via",
         cases=hidden_obstacles,
-        expected=lambda arm, circle, run_arm: replan_outcome(teacher_tangent, arm, circle, run_arm),
+        expected=lambda arm, circle, run_arm: dict(teacher_outcome(run_arm, circle)),  # run_arm: the arm it was found on
         drive=replan_outcome,
         reference=teacher_tangent,
         atol=CLEARANCE_TOL,

@@ -173,6 +173,7 @@ def evaluate(
      ('clear', 'replan', 'reached'), ('clear', 'reactive', 'reached')]
     """
     whole_number(n, "n (the number of obstacles)", 1)
+    whole_number(workers, "workers", 1)
     instance_of(rules, Rules, "rules", " (e.g. BOOK_RULES)")
     p = params_or_default(params)
     strategies = tuple(strategies)
