@@ -11,6 +11,7 @@ from hypothesis import strategies as st
 
 from twolink._circles import arc_span, arm_clearance, dead_zone_radius
 from twolink.errors import DegenerateFitError, ParameterError
+from twolink.exercises._arms import random_arm
 from twolink.geometry import (
     Circle,
     CircleFit,
@@ -210,6 +211,18 @@ def test_arm_clearance_matches_dense_sampling(q1, q2, x, y, r):
 
 def test_dead_zone_radius():
     assert dead_zone_radius() == pytest.approx(math.sqrt(1.0**2 + 0.6**2), abs=1e-12)
+
+
+@pytest.mark.parametrize("seed", range(20))
+def test_dead_zone_radius_is_the_closest_the_end_effector_comes_on_any_arm(seed):
+    """eq-deadzone against a dense sweep of the elbow over its limits (the distance does not depend on q1): on arms
+    whose q2 limits are not +-90 deg, and asymmetric, sqrt(L1^2 + L2^2) is not the dead zone."""
+    p = random_arm(np.random.default_rng(seed))
+    q2 = np.linspace(*p.q2_limits, 200001)
+    brute = float(np.hypot(*joint_positions(np.column_stack([np.zeros_like(q2), q2]), p)[:, -1].T).min())
+    assert dead_zone_radius(p) == pytest.approx(brute, abs=1e-6)
+    if not np.isclose(np.abs(p.q2_limits).max(), np.pi / 2, atol=1e-3):
+        assert abs(dead_zone_radius(p) - math.hypot(p.L1, p.L2)) > 1e-4
 
 
 def _circle_circle(P, R, O, r):  # noqa: E741

@@ -14,6 +14,7 @@ from collections.abc import Sequence
 import matplotlib.pyplot as plt
 import numpy as np
 
+from ._circles import dead_zone_radius
 from ._player import animation_player, render_frames
 from .errors import BestEffortWarning, ShapeError
 from .kinematics import joint_positions, workspace_arcs, workspace_boundary
@@ -205,7 +206,8 @@ def draw_arm(ax, q, p: RobotParams | None = None, *, alpha: float = 1.0, color: 
 def draw_workspace(ax, p: RobotParams | None = None, *, families: bool = False, label: str | None = "reachable workspace"):
     """Draw the workspace reachable under the joint limits (filled, exact boundary) on ``ax``.
 
-    The circle ``r = sqrt(L1^2 + L2^2)`` that the end-effector cannot enter is drawn dashed.
+    The dead zone's circle, which the end-effector cannot enter, is drawn dashed: its radius is the end-effector's
+    distance at the most folded elbow the limits allow (``sqrt(L1^2 + L2^2)`` for ``|q2| <= 90 deg``).
 
     Every XY figure of the book passes it as ``background=`` to :func:`plot_snapshots` and
     :func:`animate` (``functools.partial(draw_workspace, p=...)`` for other parameters).
@@ -255,7 +257,7 @@ def draw_workspace(ax, p: RobotParams | None = None, *, families: bool = False, 
         for name, pts in workspace_arcs(p).items():  # "q1=lo" ... "q2=hi" in their joint's colour, "q2=0" in grey
             color = COLORS["ref"] if name == "q2=0" else _JOINTS[int(name[1]) - 1]
             ax.plot(pts[:, 0], pts[:, 1], ls=":", lw=1.0, color=color, zorder=1)
-    r = float(np.hypot(p.L1, p.L2))  # the dead zone
+    r = dead_zone_radius(p)  # the dead zone: the end-effector's distance at the most folded elbow
     a = np.linspace(0, 2 * np.pi, 200)
     ax.plot(r * np.cos(a), r * np.sin(a), ls="--", lw=0.7, color=COLORS["limit"], zorder=1)
     return patch
