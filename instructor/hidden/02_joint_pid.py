@@ -1,6 +1,8 @@
 """Hidden tests of Chapter 2 (Task 2): the student's Ziegler–Nichols sweep on arms and holds the grader chooses, each
 tuning rule on other (Ku, Tu), the runs with and without G on other arms, one explanation."""
 
+import functools
+
 import numpy as np
 
 from instructor.hidden.api import Item, random_arm
@@ -18,10 +20,16 @@ RULES = ("ZN P", "ZN PI", "ZN PID", "ZN no overshoot", "Tyreus-Luyben PI", "Tyre
 RTOL_SWEEP = 0.03
 
 
+def eq_ku(p, joint, hold):
+    """eq-ku's 2 J_eff / T for joint ``joint`` of the arm p at q = (0, 0), the other joint free."""
+    return 2 * float(effective_inertia((0.0, 0.0), joint, "free", p)) / hold
+
+
+@functools.lru_cache(maxsize=64)  # the case search and the expected value share each sweep (a RobotParams is frozen)
 def swept(p, joint, hold):
     """(Ku, Tu) of the P-only experiment on joint ``joint`` of the arm p, other joint free, from q = (0, 0): the package's
-    sweep over 0.5-6 times eq-ku's 2 J_eff / T (``tests/test_batch.py`` checks it against the exact sampled map)."""
-    guess = 2 * float(effective_inertia((0.0, 0.0), joint, "free", p)) / hold
+    sweep over 0.5-6 times eq-ku (``tests/test_batch.py`` checks it against the exact sampled map)."""
+    guess = eq_ku(p, joint, hold)
     s = batch.ku_sweep(np.linspace(0.5 * guess, 6.0 * guess, 1101), joint, hold=hold, params=p)
     return float(s.Ku), float(s.Tu)
 
@@ -33,8 +41,7 @@ def sweep_cases(rng):
     while len(cases) < 6:
         p, hold = damped_arm(rng)
         pair = [(p, joint, hold) for joint in (1, 2)]
-        eq_ku = [2 * float(effective_inertia((0.0, 0.0), j, "free", p)) / hold for j in (1, 2)]
-        if all(np.isfinite(swept(*c)[0]) and swept(*c)[0] > 1.1 * k for c, k in zip(pair, eq_ku)):
+        if all(np.isfinite(ku := swept(*c)[0]) and ku > 1.1 * eq_ku(*c) for c in pair):
             cases += pair
     return cases
 
