@@ -551,7 +551,7 @@ def test_the_sweep_item_tells_a_sweep_from_eq_ku():
     cases = item.cases(np.random.default_rng(2))
     assert missed(ultimate()) == []
     slips = {
-        "eq-ku": lambda p, j, hold: (2 * float(effective_inertia((0.0, 0.0), j, "free", p)) / hold, 2 * hold),
+        "eq-ku": lambda p, j, hold: (module.eq_ku(p, j, hold), 2 * hold),
         "other joint locked": ultimate(("hold=hold, size_deg", 'other="locked", hold=hold, size_deg')),
         "bent elbow": ultimate(("params=p)", "params=p, q0=(0.0, np.pi / 2))")),
         "course arm": ultimate(("params=p)", ")"), ('"free", p)', '"free")')),
